@@ -1,0 +1,2 @@
+//! Controller micro-benchmarks.
+fn main() {}

@@ -1,0 +1,640 @@
+//! The controller's configuration: one struct with the paper's defaults.
+//!
+//! Angles a person types are in degrees (`_deg`), everything else in SI units. A
+//! configuration is plain data; [`ControllerConfig::validate`] checks it and names the field
+//! path and the bad value in its error, so a typo in a JSON file is found before the machine
+//! moves. The controller converts to radians once, when it is built.
+
+use crate::geodesy::Llh;
+
+#[cfg(feature = "serde")]
+use serde::{Deserialize, Serialize};
+
+/// A configuration value that is out of range, with the path of the field that holds it.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("invalid configuration: {field} = {value}: {reason}")]
+pub struct ConfigError {
+    /// Dotted path of the field, for example `guidance.lt_m`.
+    pub field: String,
+    /// The offending value as text.
+    pub value: String,
+    /// What the value should have been.
+    pub reason: String,
+}
+
+/// A latitude/longitude pair in degrees with an ellipsoidal height, as typed from a survey.
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(Serialize, Deserialize), serde(deny_unknown_fields))]
+pub struct LatLonDeg {
+    /// Latitude, degrees, north positive.
+    pub lat_deg: f64,
+    /// Longitude, degrees, east positive.
+    pub lon_deg: f64,
+    /// Height above the WGS-84 ellipsoid, metres.
+    pub height_m: f64,
+}
+
+impl LatLonDeg {
+    /// The same point as a geodetic [`Llh`].
+    pub fn to_llh(self) -> Llh {
+        Llh::from_deg(self.lat_deg, self.lon_deg, self.height_m)
+    }
+}
+
+/// Which way the first headland turn goes, seen in the direction of travel.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[cfg_attr(feature = "serde", derive(Serialize, Deserialize), serde(rename_all = "snake_case"))]
+pub enum TurnSide {
+    /// The next pass lies to the right of the current one.
+    Right,
+    /// The next pass lies to the left of the current one.
+    Left,
+}
+
+impl TurnSide {
+    /// +1 for right, −1 for left: the sign of the offset of the next pass.
+    pub fn sign(self) -> f64 {
+        match self {
+            TurnSide::Right => 1.0,
+            TurnSide::Left => -1.0,
+        }
+    }
+}
+
+/// The field and its plan of passes: where the rows are and where they end.
+///
+/// Row ends are known from this plan, not from a timer (issue requirement). Pass `i` is the
+/// first line shifted by `i · pass_spacing_m` towards `first_turn`, driven in alternating
+/// directions; each runs `row_length_m` from its start.
+#[derive(Debug, Clone, PartialEq)]
+#[cfg_attr(
+    feature = "serde",
+    derive(Serialize, Deserialize),
+    serde(deny_unknown_fields, default)
+)]
+pub struct FieldConfig {
+    /// South-west corner: the origin of the field frame.
+    pub sw: LatLonDeg,
+    /// South-east corner: the field frame's `x` axis runs SW→SE.
+    pub se: LatLonDeg,
+    /// North-west corner: must lie on the positive `y` side.
+    pub nw: LatLonDeg,
+    /// Start of the first pass, field frame `x`, metres.
+    pub first_line_x_m: f64,
+    /// Start of the first pass, field frame `y`, metres.
+    pub first_line_y_m: f64,
+    /// Direction of travel on the first pass, degrees clockwise from the field `+y` axis.
+    pub first_line_heading_deg: f64,
+    /// Length of each row from its start to its end, metres.
+    pub row_length_m: f64,
+    /// Distance between neighbouring passes. Paper: 6 rows × 0.30 m = 1.8 m.
+    pub pass_spacing_m: f64,
+    /// Number of passes in the plan.
+    pub passes: u32,
+    /// Side of the first headland turn.
+    pub first_turn: TurnSide,
+}
+
+impl Default for FieldConfig {
+    /// A 100 m × 60 m field near Daegu, Korea (Kyungpook National University's region);
+    /// the location is an assumption, the paper gives none.
+    fn default() -> Self {
+        let sw = LatLonDeg {
+            lat_deg: 35.890_000,
+            lon_deg: 128.610_000,
+            height_m: 40.0,
+        };
+        FieldConfig {
+            sw,
+            se: LatLonDeg {
+                lat_deg: 35.890_000,
+                lon_deg: 128.611_107,
+                ..sw
+            },
+            nw: LatLonDeg {
+                lat_deg: 35.890_541,
+                lon_deg: 128.610_000,
+                ..sw
+            },
+            first_line_x_m: 5.0,
+            first_line_y_m: 5.0,
+            first_line_heading_deg: 0.0,
+            row_length_m: 50.0,
+            pass_spacing_m: 1.8,
+            passes: 1,
+            first_turn: TurnSide::Right,
+        }
+    }
+}
+
+/// Where the GPS antenna sits relative to the vehicle's reference point on the ground.
+#[derive(Debug, Clone, PartialEq)]
+#[cfg_attr(
+    feature = "serde",
+    derive(Serialize, Deserialize),
+    serde(deny_unknown_fields, default)
+)]
+pub struct AntennaConfig {
+    /// Antenna height above the ground. Paper: 2.5 m.
+    pub height_m: f64,
+    /// Antenna ahead of the reference point, metres. The paper's reference is the GPS
+    /// point itself (its `G`), so 0.
+    pub forward_m: f64,
+    /// Antenna to the right of the reference point, metres.
+    pub right_m: f64,
+    /// Correct the antenna position for roll and pitch (Noguchi et al. 2001).
+    pub tilt_correction: bool,
+}
+
+impl Default for AntennaConfig {
+    fn default() -> Self {
+        AntennaConfig {
+            height_m: 2.5,
+            forward_m: 0.0,
+            right_m: 0.0,
+            tilt_correction: true,
+        }
+    }
+}
+
+/// The receiver link and how much each kind of fix is trusted.
+#[derive(Debug, Clone, PartialEq)]
+#[cfg_attr(
+    feature = "serde",
+    derive(Serialize, Deserialize),
+    serde(deny_unknown_fields, default)
+)]
+pub struct GpsConfig {
+    /// Serial rate of the receiver link. Paper: 19,200 baud. The fix is taken to be valid
+    /// one frame-transmission time (10 bits a byte) before its last byte arrives.
+    pub baud: u32,
+    /// Horizontal standard deviation of an RTK fixed solution (quality 4), metres.
+    /// About 1–2 cm (receiver specs; Carballido et al. 2014 measured 1.43 cm).
+    pub fixed_sigma_m: f64,
+    /// Standard deviation of an RTK float solution (quality 5), or of a fixed solution
+    /// whose corrections are stale, metres. Float is 0.2–1 m (receiver specs).
+    pub float_sigma_m: f64,
+    /// Standard deviation of an autonomous or DGPS solution (quality 1, 2, 3, 6), metres.
+    pub autonomous_sigma_m: f64,
+    /// Corrections older than this turn a fixed solution into a float one, seconds.
+    pub max_correction_age_s: f64,
+    /// Speed from consecutive fixes is used only when they are this close in time, seconds.
+    pub max_speed_baseline_s: f64,
+    /// With no usable fix for this long the estimate is flagged degraded, seconds.
+    pub max_coast_s: f64,
+}
+
+impl Default for GpsConfig {
+    fn default() -> Self {
+        GpsConfig {
+            baud: 19_200,
+            fixed_sigma_m: 0.015,
+            float_sigma_m: 0.3,
+            autonomous_sigma_m: 1.5,
+            max_correction_age_s: 10.0,
+            max_speed_baseline_s: 1.5,
+            max_coast_s: 3.0,
+        }
+    }
+}
+
+/// Noise models of the two Kalman filters (state `[x, y, ψ, ω, v]`).
+///
+/// Process noise is white in the derivative of each state: over a step of `T` seconds the
+/// covariance grows by `q² · T` for each state (a random walk). Increase a `q_*` if the filter
+/// lags a real change of that state, decrease it if the estimate is too jumpy.
+#[derive(Debug, Clone, PartialEq)]
+#[cfg_attr(
+    feature = "serde",
+    derive(Serialize, Deserialize),
+    serde(deny_unknown_fields, default)
+)]
+pub struct EstimatorConfig {
+    /// Position process noise, m/√s: side slip and model error of the PV model.
+    pub q_pos_m_per_sqrt_s: f64,
+    /// Heading process noise, rad/√s.
+    pub q_heading_rad_per_sqrt_s: f64,
+    /// Yaw-rate process noise, rad/s/√s: how fast the turn rate can change.
+    pub q_yaw_rate_radps_per_sqrt_s: f64,
+    /// Speed process noise, m/s/√s.
+    pub q_speed_mps_per_sqrt_s: f64,
+    /// Heading measurement noise of the attitude sensor, degrees. Its drift is ±2° in
+    /// 10 min (paper); the short-term noise is smaller.
+    pub r_heading_deg: f64,
+    /// Yaw-rate measurement noise, degrees per second.
+    pub r_yaw_rate_dps: f64,
+    /// Noise of the speed from two consecutive fixes, m/s: about √2 · σ_pos / 1 s.
+    pub r_speed_mps: f64,
+    /// Initial standard deviation of position, metres.
+    pub p0_pos_m: f64,
+    /// Initial standard deviation of heading, degrees.
+    pub p0_heading_deg: f64,
+    /// Initial standard deviation of yaw rate, degrees per second.
+    pub p0_yaw_rate_dps: f64,
+    /// Initial standard deviation of speed, m/s.
+    pub p0_speed_mps: f64,
+}
+
+impl Default for EstimatorConfig {
+    fn default() -> Self {
+        EstimatorConfig {
+            q_pos_m_per_sqrt_s: 0.003,
+            q_heading_rad_per_sqrt_s: 0.005,
+            q_yaw_rate_radps_per_sqrt_s: 0.05,
+            q_speed_mps_per_sqrt_s: 0.01,
+            r_heading_deg: 0.3,
+            r_yaw_rate_dps: 0.5,
+            r_speed_mps: 0.03,
+            p0_pos_m: 0.05,
+            p0_heading_deg: 2.0,
+            p0_yaw_rate_dps: 2.0,
+            p0_speed_mps: 0.5,
+        }
+    }
+}
+
+/// The row-following law: target angle, PID and stationary steering angle.
+#[derive(Debug, Clone, PartialEq)]
+#[cfg_attr(
+    feature = "serde",
+    derive(Serialize, Deserialize),
+    serde(deny_unknown_fields, default)
+)]
+pub struct GuidanceConfig {
+    /// Target point distance `L_T`, metres. Paper: 0.4–1.6 m, best about 1.0–1.1 m.
+    pub lt_m: f64,
+    /// Proportional gain, radians of steering per radian of angle error. Paper: 0.5 at 0.3
+    /// and 0.7 m/s, 0.2 at 1.2 m/s.
+    pub kp: f64,
+    /// Integral gain, 1/s. Paper: 0 except one 1.2 m/s trial at 0.2.
+    pub ki: f64,
+    /// Derivative gain, s. Paper: equal to `kp`.
+    pub kd: f64,
+    /// Bound of the integral term's contribution, degrees of steering (anti-windup).
+    pub integral_limit_deg: f64,
+    /// The fixed steering angle used instead of the PID while the offset exceeds
+    /// `offset_limit_m`, degrees. Paper: 5–20° tried, 6–8° smooth; default 7°.
+    pub stationary_angle_deg: f64,
+    /// Offset beyond which the stationary steering angle replaces the PID, metres.
+    /// Paper: 5 cm.
+    pub offset_limit_m: f64,
+}
+
+impl Default for GuidanceConfig {
+    fn default() -> Self {
+        GuidanceConfig {
+            lt_m: 1.0,
+            kp: 0.5,
+            ki: 0.0,
+            kd: 0.5,
+            integral_limit_deg: 5.0,
+            stationary_angle_deg: 7.0,
+            offset_limit_m: 0.05,
+        }
+    }
+}
+
+/// The headland turn and the acquisition of the next pass.
+#[derive(Debug, Clone, PartialEq)]
+#[cfg_attr(
+    feature = "serde",
+    derive(Serialize, Deserialize),
+    serde(deny_unknown_fields, default)
+)]
+pub struct UTurnConfig {
+    /// Radius of the planned turn arcs, metres. Must exceed the machine's minimum radius;
+    /// in flooded paddy the achievable radius is much larger than the geometric one
+    /// (Weise, Nagasaka and Taniwaki 2000), so leave a margin.
+    pub turn_radius_m: f64,
+    /// Target point distance used to track the turn path, metres.
+    pub path_lt_m: f64,
+    /// Gain on the path's angle error during the turn, radians per radian.
+    pub path_kp: f64,
+    /// The next pass is acquired once the offset is below this, metres.
+    pub acquire_offset_m: f64,
+    /// ... and the heading error below this, degrees.
+    pub acquire_heading_deg: f64,
+    /// Reset the gyro heading to the line's heading at the start of each row (paper).
+    pub heading_reset: bool,
+}
+
+impl Default for UTurnConfig {
+    fn default() -> Self {
+        UTurnConfig {
+            turn_radius_m: 2.5,
+            path_lt_m: 1.0,
+            path_kp: 1.0,
+            acquire_offset_m: 0.05,
+            acquire_heading_deg: 3.0,
+            heading_reset: true,
+        }
+    }
+}
+
+/// What the controller must know of the machine's geometry.
+#[derive(Debug, Clone, PartialEq)]
+#[cfg_attr(
+    feature = "serde",
+    derive(Serialize, Deserialize),
+    serde(deny_unknown_fields, default)
+)]
+pub struct VehicleGeometryConfig {
+    /// Distance from the front wheel to the rear axle, metres (assumption for the PZ60).
+    pub wheelbase_m: f64,
+    /// Largest front-wheel angle either way, degrees (assumption for the PZ60).
+    pub max_steer_deg: f64,
+}
+
+impl Default for VehicleGeometryConfig {
+    fn default() -> Self {
+        VehicleGeometryConfig {
+            wheelbase_m: 1.2,
+            max_steer_deg: 40.0,
+        }
+    }
+}
+
+/// The steering servo (the paper's third ECU): potentiometer in, stepper commands out.
+#[derive(Debug, Clone, PartialEq)]
+#[cfg_attr(
+    feature = "serde",
+    derive(Serialize, Deserialize),
+    serde(deny_unknown_fields, default)
+)]
+pub struct ServoConfig {
+    /// Stepper microsteps per radian of front-wheel angle (gear and linkage together).
+    pub steps_per_wheel_rad: f64,
+    /// Potentiometer: front-wheel radians per ADC count.
+    pub pot_rad_per_count: f64,
+    /// Potentiometer: ADC count at a straight front wheel.
+    pub pot_zero_counts: f64,
+    /// No steps while the wheel is closer than this to its target, degrees.
+    pub deadband_deg: f64,
+    /// Steps per second per step of error: the servo's proportional gain, 1/s.
+    pub gain_per_s: f64,
+    /// Highest step rate commanded, steps per second.
+    pub max_rate_hz: f64,
+    /// Largest change of the step rate, steps per second per second.
+    pub max_accel_hz_per_s: f64,
+}
+
+impl Default for ServoConfig {
+    fn default() -> Self {
+        ServoConfig {
+            // 1.8° full steps × 8 microsteps × 10:1 gear × 15:1 steering box:
+            // 1600 microsteps a motor turn, 240,000 a wheel turn (assumption, see
+            // vehicle-model's steering linkage).
+            steps_per_wheel_rad: 240_000.0 / std::f64::consts::TAU,
+            // 10-bit ADC over 300° of electrical travel, centred (assumption).
+            pot_rad_per_count: 300f64.to_radians() / 1023.0,
+            pot_zero_counts: 511.5,
+            deadband_deg: 0.3,
+            gain_per_s: 8.0,
+            max_rate_hz: 8_000.0,
+            max_accel_hz_per_s: 40_000.0,
+        }
+    }
+}
+
+/// Everything the controller is configured with, with the paper's defaults.
+#[derive(Debug, Clone, PartialEq, Default)]
+#[cfg_attr(
+    feature = "serde",
+    derive(Serialize, Deserialize),
+    serde(deny_unknown_fields, default)
+)]
+pub struct ControllerConfig {
+    /// The field and its passes.
+    pub field: FieldConfig,
+    /// The antenna's lever arm.
+    pub antenna: AntennaConfig,
+    /// The receiver and how fixes are trusted.
+    pub gps: GpsConfig,
+    /// The two Kalman filters.
+    pub estimator: EstimatorConfig,
+    /// Row following.
+    pub guidance: GuidanceConfig,
+    /// Headland turns.
+    pub uturn: UTurnConfig,
+    /// Machine geometry.
+    pub vehicle: VehicleGeometryConfig,
+    /// Steering servo.
+    pub servo: ServoConfig,
+}
+
+/// Collects range checks with the field path in the error.
+struct Checker {
+    prefix: &'static str,
+}
+
+impl Checker {
+    fn err(&self, name: &str, value: impl ToString, reason: impl Into<String>) -> ConfigError {
+        ConfigError {
+            field: format!("{}.{}", self.prefix, name),
+            value: value.to_string(),
+            reason: reason.into(),
+        }
+    }
+
+    /// `value` must be finite and within `[lo, hi]`.
+    fn range(&self, name: &str, value: f64, lo: f64, hi: f64) -> Result<(), ConfigError> {
+        if value.is_finite() && value >= lo && value <= hi {
+            Ok(())
+        } else {
+            Err(self.err(name, value, format!("must be a number in [{lo}, {hi}]")))
+        }
+    }
+
+    /// `value` must be finite and strictly positive, at most `hi`.
+    fn positive(&self, name: &str, value: f64, hi: f64) -> Result<(), ConfigError> {
+        if value.is_finite() && value > 0.0 && value <= hi {
+            Ok(())
+        } else {
+            Err(self.err(name, value, format!("must be a number in (0, {hi}]")))
+        }
+    }
+}
+
+impl ControllerConfig {
+    /// Check every field; the first bad one is reported with its path and value.
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        self.validate_field()?;
+        let c = Checker { prefix: "antenna" };
+        c.range("height_m", self.antenna.height_m, 0.0, 10.0)?;
+        c.range("forward_m", self.antenna.forward_m, -5.0, 5.0)?;
+        c.range("right_m", self.antenna.right_m, -5.0, 5.0)?;
+
+        let c = Checker { prefix: "gps" };
+        if !(1200..=921_600).contains(&self.gps.baud) {
+            return Err(c.err("baud", self.gps.baud, "must be in [1200, 921600]"));
+        }
+        c.positive("fixed_sigma_m", self.gps.fixed_sigma_m, 10.0)?;
+        c.positive("float_sigma_m", self.gps.float_sigma_m, 100.0)?;
+        c.positive("autonomous_sigma_m", self.gps.autonomous_sigma_m, 1000.0)?;
+        c.positive("max_correction_age_s", self.gps.max_correction_age_s, 3600.0)?;
+        c.positive("max_speed_baseline_s", self.gps.max_speed_baseline_s, 60.0)?;
+        c.positive("max_coast_s", self.gps.max_coast_s, 3600.0)?;
+
+        let c = Checker { prefix: "estimator" };
+        let e = &self.estimator;
+        c.positive("q_pos_m_per_sqrt_s", e.q_pos_m_per_sqrt_s, 10.0)?;
+        c.positive("q_heading_rad_per_sqrt_s", e.q_heading_rad_per_sqrt_s, 10.0)?;
+        c.positive(
+            "q_yaw_rate_radps_per_sqrt_s",
+            e.q_yaw_rate_radps_per_sqrt_s,
+            10.0,
+        )?;
+        c.positive("q_speed_mps_per_sqrt_s", e.q_speed_mps_per_sqrt_s, 10.0)?;
+        c.positive("r_heading_deg", e.r_heading_deg, 180.0)?;
+        c.positive("r_yaw_rate_dps", e.r_yaw_rate_dps, 180.0)?;
+        c.positive("r_speed_mps", e.r_speed_mps, 10.0)?;
+        c.positive("p0_pos_m", e.p0_pos_m, 1000.0)?;
+        c.positive("p0_heading_deg", e.p0_heading_deg, 180.0)?;
+        c.positive("p0_yaw_rate_dps", e.p0_yaw_rate_dps, 180.0)?;
+        c.positive("p0_speed_mps", e.p0_speed_mps, 10.0)?;
+
+        let c = Checker { prefix: "guidance" };
+        let g = &self.guidance;
+        c.range("lt_m", g.lt_m, 0.1, 20.0)?;
+        c.range("kp", g.kp, 0.0, 20.0)?;
+        c.range("ki", g.ki, 0.0, 20.0)?;
+        c.range("kd", g.kd, 0.0, 20.0)?;
+        c.range("integral_limit_deg", g.integral_limit_deg, 0.0, 90.0)?;
+        c.range("stationary_angle_deg", g.stationary_angle_deg, 5.0, 20.0)?;
+        c.positive("offset_limit_m", g.offset_limit_m, 10.0)?;
+
+        let c = Checker {
+            prefix: "vehicle",
+        };
+        c.range("wheelbase_m", self.vehicle.wheelbase_m, 0.3, 10.0)?;
+        c.range("max_steer_deg", self.vehicle.max_steer_deg, 5.0, 80.0)?;
+        if self.guidance.stationary_angle_deg > self.vehicle.max_steer_deg {
+            return Err(ConfigError {
+                field: "guidance.stationary_angle_deg".into(),
+                value: self.guidance.stationary_angle_deg.to_string(),
+                reason: format!(
+                    "must not exceed vehicle.max_steer_deg = {}",
+                    self.vehicle.max_steer_deg
+                ),
+            });
+        }
+
+        let c = Checker { prefix: "uturn" };
+        let u = &self.uturn;
+        let min_radius_m =
+            self.vehicle.wheelbase_m / self.vehicle.max_steer_deg.to_radians().tan();
+        c.range("turn_radius_m", u.turn_radius_m, min_radius_m, 100.0)?;
+        c.range("path_lt_m", u.path_lt_m, 0.1, 20.0)?;
+        c.range("path_kp", u.path_kp, 0.0, 20.0)?;
+        c.positive("acquire_offset_m", u.acquire_offset_m, 10.0)?;
+        c.positive("acquire_heading_deg", u.acquire_heading_deg, 90.0)?;
+
+        let c = Checker { prefix: "servo" };
+        let s = &self.servo;
+        c.positive("steps_per_wheel_rad", s.steps_per_wheel_rad, 1e9)?;
+        c.positive("pot_rad_per_count", s.pot_rad_per_count, 1.0)?;
+        c.range("pot_zero_counts", s.pot_zero_counts, 0.0, 65_535.0)?;
+        c.range("deadband_deg", s.deadband_deg, 0.0, 10.0)?;
+        c.positive("gain_per_s", s.gain_per_s, 1000.0)?;
+        c.positive("max_rate_hz", s.max_rate_hz, 1e6)?;
+        c.positive("max_accel_hz_per_s", s.max_accel_hz_per_s, 1e8)?;
+        Ok(())
+    }
+
+    fn validate_field(&self) -> Result<(), ConfigError> {
+        let c = Checker { prefix: "field" };
+        let f = &self.field;
+        for (name, corner) in [("sw", f.sw), ("se", f.se), ("nw", f.nw)] {
+            c.range(&format!("{name}.lat_deg"), corner.lat_deg, -89.0, 89.0)?;
+            c.range(&format!("{name}.lon_deg"), corner.lon_deg, -180.0, 180.0)?;
+            c.range(&format!("{name}.height_m"), corner.height_m, -1000.0, 10_000.0)?;
+        }
+        c.range("first_line_x_m", f.first_line_x_m, -1e5, 1e5)?;
+        c.range("first_line_y_m", f.first_line_y_m, -1e5, 1e5)?;
+        c.range(
+            "first_line_heading_deg",
+            f.first_line_heading_deg,
+            -360.0,
+            360.0,
+        )?;
+        c.positive("row_length_m", f.row_length_m, 1e5)?;
+        c.positive("pass_spacing_m", f.pass_spacing_m, 1000.0)?;
+        if f.passes == 0 || f.passes > 10_000 {
+            return Err(c.err("passes", f.passes, "must be in [1, 10000]"));
+        }
+        crate::geodesy::FieldFrame::from_corners(f.sw.to_llh(), f.se.to_llh(), f.nw.to_llh())
+            .map_err(|e| c.err("sw/se/nw", "corners", e.to_string()))?;
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn defaults_are_valid_and_the_papers() {
+        let cfg = ControllerConfig::default();
+        cfg.validate().unwrap();
+        assert_eq!(cfg.guidance.kp, 0.5);
+        assert_eq!(cfg.guidance.kd, 0.5);
+        assert_eq!(cfg.guidance.ki, 0.0);
+        assert_eq!(cfg.guidance.stationary_angle_deg, 7.0);
+        assert_eq!(cfg.guidance.offset_limit_m, 0.05);
+        assert_eq!(cfg.antenna.height_m, 2.5);
+        assert_eq!(cfg.gps.baud, 19_200);
+        assert!((cfg.field.pass_spacing_m - 6.0 * 0.30).abs() < 1e-12);
+    }
+
+    #[test]
+    fn a_nan_gain_is_named_with_its_value() {
+        let mut cfg = ControllerConfig::default();
+        cfg.guidance.kp = f64::NAN;
+        let err = cfg.validate().unwrap_err();
+        assert_eq!(err.field, "guidance.kp");
+        assert_eq!(err.value, "NaN");
+        assert!(err.to_string().contains("guidance.kp = NaN"));
+    }
+
+    #[test]
+    fn stationary_angle_outside_the_papers_range_is_refused() {
+        let mut cfg = ControllerConfig::default();
+        cfg.guidance.stationary_angle_deg = 25.0;
+        assert_eq!(
+            cfg.validate().unwrap_err().field,
+            "guidance.stationary_angle_deg"
+        );
+        cfg.guidance.stationary_angle_deg = 4.0;
+        assert!(cfg.validate().is_err());
+        cfg.guidance.stationary_angle_deg = 20.0;
+        cfg.validate().unwrap();
+    }
+
+    #[test]
+    fn a_turn_tighter_than_the_machine_can_drive_is_refused() {
+        let mut cfg = ControllerConfig::default();
+        cfg.uturn.turn_radius_m = 0.5;
+        assert_eq!(cfg.validate().unwrap_err().field, "uturn.turn_radius_m");
+    }
+
+    #[test]
+    fn degenerate_corners_are_refused() {
+        let mut cfg = ControllerConfig::default();
+        cfg.field.se = cfg.field.sw;
+        assert_eq!(cfg.validate().unwrap_err().field, "field.sw/se/nw");
+    }
+
+    #[test]
+    fn json_round_trip_and_unknown_fields() {
+        let cfg = ControllerConfig::default();
+        let text = serde_json::to_string_pretty(&cfg).unwrap();
+        let back: ControllerConfig = serde_json::from_str(&text).unwrap();
+        assert_eq!(back, cfg);
+        let partial: ControllerConfig =
+            serde_json::from_str(r#"{"guidance": {"lt_m": 1.4}}"#).unwrap();
+        assert_eq!(partial.guidance.lt_m, 1.4);
+        assert_eq!(partial.guidance.kp, 0.5);
+        let bad = serde_json::from_str::<ControllerConfig>(r#"{"guidance": {"lt": 1.4}}"#);
+        assert!(bad.unwrap_err().to_string().contains("unknown field `lt`"));
+    }
+}

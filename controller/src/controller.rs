@@ -1,0 +1,689 @@
+//! The one entry point: [`Controller`], with an event-style API.
+//!
+//! Sensors call in as their data arrives, each call with its own time stamp (seconds on the
+//! machine's clock; the controller never reads a clock):
+//!
+//! - [`Controller::on_nmea`]: a line from the GPS receiver, as bytes (GGA drives the global
+//!   filter; VTG/RMC speed is used where the receiver sends it);
+//! - [`Controller::on_attitude`]: heading, yaw rate, roll and pitch from the attitude sensor;
+//! - [`Controller::on_potentiometer`]: the front-wheel potentiometer, which runs the steering
+//!   servo and returns a stepper command;
+//! - [`Controller::tick`]: the 5 Hz guidance step (a timer on the real machine): local
+//!   filter, mode machine, steering law, servo. Returns the stepper command and the status.
+//!
+//! # What each kind of fix does
+//! - RTK fixed (quality 4) with fresh corrections: fused with `gps.fixed_sigma_m`.
+//! - RTK float (5), or a fixed solution whose corrections are older than
+//!   `gps.max_correction_age_s`: fused with `gps.float_sigma_m`, so the filter leans on the
+//!   gyro and the motion model.
+//! - Autonomous, DGPS, PPS, dead reckoning (1, 2, 3, 6): fused with `gps.autonomous_sigma_m`.
+//! - No fix (0, 7, 8 or no position), a missed or broken sentence: nothing is fused; the
+//!   local filter coasts on the gyro and the last GPS speed, and its covariance grows. After
+//!   `gps.max_coast_s` without a fused fix the status says `degraded`; guidance goes on (the
+//!   machine's own supervisor decides whether to stop).
+//! - Speed from consecutive fixes only when both are RTK fixed and at most
+//!   `gps.max_speed_baseline_s` apart; a VTG/RMC speed, when sent, replaces it.
+
+use crate::config::{ConfigError, ControllerConfig};
+use crate::estimator::{
+    self, wrap_angle_rad, Estimate, LeverArm, Measurement, ProcessNoise, StateCovariance,
+    StateVector, IOMEGA, IPSI, IV, IX, IY, STATE_DIM,
+};
+use crate::geodesy::{FieldFrame, Llh};
+use crate::guidance::{self, GuidanceLine, Pid, PidGains, PidTerms};
+use crate::nmea::{self, FixQuality, NmeaError, Sentence};
+use crate::servo::{ServoParams, SteeringServo, StepperCommand};
+use crate::uturn::{Event, Mode, PassPlan, Supervisor, TurnParams};
+use nalgebra::Vector2;
+
+/// One sample of the attitude sensor.
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub struct AttitudeSample {
+    /// Heading from the integrated gyro, radians clockwise, from the sensor's own zero.
+    pub heading_rad: f64,
+    /// Yaw rate, rad/s, positive turning right.
+    pub yaw_rate_radps: f64,
+    /// Roll, radians, right side down positive.
+    pub roll_rad: f64,
+    /// Pitch, radians, nose up positive.
+    pub pitch_rad: f64,
+}
+
+/// One reading of the front-wheel potentiometer.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub struct PotentiometerReading {
+    /// ADC counts.
+    pub counts: u16,
+}
+
+/// An input the controller refused. Its state is unchanged by a refused input.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum InputError {
+    /// A time stamp that is not a finite number.
+    #[error("time stamp {t_s} is not finite")]
+    NonFiniteTime {
+        /// The time stamp.
+        t_s: f64,
+    },
+    /// A time stamp earlier than one already seen.
+    #[error("time stamp {t_s} s is before the last input at {last_s} s")]
+    TimeWentBackwards {
+        /// The time stamp.
+        t_s: f64,
+        /// The latest time stamp seen before it.
+        last_s: f64,
+    },
+    /// A sentence that does not parse.
+    #[error("NMEA: {0}")]
+    Nmea(#[from] NmeaError),
+    /// An attitude value that is not finite.
+    #[error("attitude.{field} = {value} is not finite")]
+    NonFiniteAttitude {
+        /// The field.
+        field: &'static str,
+        /// Its value.
+        value: f64,
+    },
+}
+
+/// What the controller reports at each tick.
+#[derive(Debug, Clone, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize))]
+pub struct Status {
+    /// Time of this status, seconds.
+    pub t_s: f64,
+    /// Operating mode.
+    pub mode: Mode,
+    /// Pass being followed (or turned into).
+    pub pass: u32,
+    /// Estimate `[x_m, y_m, ψ_rad, ω_radps, v_mps]`, if there is one.
+    pub estimate: Option<[f64; STATE_DIM]>,
+    /// Its covariance, row by row.
+    pub covariance: Option<[[f64; STATE_DIM]; STATE_DIM]>,
+    /// Offset from the current line (row, acquire) or turn path (U-turn), metres.
+    pub offset_m: Option<f64>,
+    /// Heading relative to the line or path, radians.
+    pub relative_heading_rad: Option<f64>,
+    /// Target angle `θ`, radians.
+    pub target_angle_rad: Option<f64>,
+    /// The PID's terms at this tick (zero when it did not run).
+    pub pid: PidTerms,
+    /// The stationary steering angle replaced the PID at this tick.
+    pub stationary_active: bool,
+    /// Front-wheel angle the servo is driving to, radians.
+    pub steer_target_rad: f64,
+    /// Front-wheel angle from the potentiometer, radians.
+    pub steer_measured_rad: Option<f64>,
+    /// The command given to the stepper.
+    pub command: StepperCommand,
+    /// GGA quality digit of the last fix received, if any.
+    pub fix_quality: Option<u8>,
+    /// Seconds since the last fused fix.
+    pub fix_age_s: Option<f64>,
+    /// No fix fused for longer than `gps.max_coast_s`.
+    pub degraded: bool,
+    /// Gyro heading offset applied by the heading reset, radians.
+    pub heading_offset_rad: f64,
+    /// Sentences refused so far (bad checksum, truncated, …).
+    pub nmea_errors: u64,
+    /// Fixes fused so far.
+    pub fixes_used: u64,
+}
+
+/// The last fused fix.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct FixRecord {
+    t_s: f64,
+    pos_m: Vector2<f64>,
+    rtk_fixed: bool,
+}
+
+/// The guidance controller.
+#[derive(Debug, Clone)]
+pub struct Controller {
+    cfg: ControllerConfig,
+    frame: FieldFrame,
+    noise: ProcessNoise,
+    arm: LeverArm,
+    supervisor: Supervisor,
+    pid: Pid,
+    servo: SteeringServo,
+    max_steer_rad: f64,
+
+    last_input_s: Option<f64>,
+    attitude: Option<AttitudeSample>,
+    heading_offset_rad: f64,
+    pot_angle_rad: Option<f64>,
+    last_fix: Option<FixRecord>,
+    fix_quality: Option<u8>,
+    speed: Option<(f64, f64)>,
+    doppler_speed: Option<(f64, f64)>,
+    global: Option<Estimate>,
+    local: Option<Estimate>,
+    fresh_global: bool,
+    last_tick_s: Option<f64>,
+    steer_target_rad: f64,
+    command: StepperCommand,
+    nmea_errors: u64,
+    fixes_used: u64,
+    last_status: Option<Status>,
+}
+
+impl Controller {
+    /// Build a controller; the configuration is validated first.
+    pub fn new(cfg: ControllerConfig) -> Result<Self, ConfigError> {
+        cfg.validate()?;
+        let f = &cfg.field;
+        let frame = FieldFrame::from_corners(f.sw.to_llh(), f.se.to_llh(), f.nw.to_llh())
+            .map_err(|e| ConfigError {
+                field: "field.sw/se/nw".into(),
+                value: "corners".into(),
+                reason: e.to_string(),
+            })?;
+        let plan = PassPlan {
+            first: GuidanceLine {
+                origin_m: Vector2::new(f.first_line_x_m, f.first_line_y_m),
+                heading_rad: wrap_angle_rad(f.first_line_heading_deg.to_radians()),
+            },
+            row_length_m: f.row_length_m,
+            spacing_m: f.pass_spacing_m,
+            passes: f.passes,
+            first_side_sign: f.first_turn.sign(),
+        };
+        let u = &cfg.uturn;
+        let turn = TurnParams {
+            radius_m: u.turn_radius_m,
+            lead_out_m: 1.0,
+            acquire_offset_m: u.acquire_offset_m,
+            acquire_heading_rad: u.acquire_heading_deg.to_radians(),
+        };
+        let max_steer_rad = cfg.vehicle.max_steer_deg.to_radians();
+        let g = &cfg.guidance;
+        let pid = Pid::new(PidGains {
+            kp: g.kp,
+            ki: g.ki,
+            kd: g.kd,
+            integral_limit: g.integral_limit_deg.to_radians(),
+            output_limit: max_steer_rad,
+        });
+        let s = &cfg.servo;
+        let servo = SteeringServo::new(ServoParams {
+            steps_per_wheel_rad: s.steps_per_wheel_rad,
+            deadband_rad: s.deadband_deg.to_radians(),
+            gain_per_s: s.gain_per_s,
+            max_rate_hz: s.max_rate_hz,
+            max_accel_hz_per_s: s.max_accel_hz_per_s,
+        });
+        let e = &cfg.estimator;
+        let noise = ProcessNoise {
+            pos: e.q_pos_m_per_sqrt_s,
+            heading: e.q_heading_rad_per_sqrt_s,
+            yaw_rate: e.q_yaw_rate_radps_per_sqrt_s,
+            speed: e.q_speed_mps_per_sqrt_s,
+        };
+        let arm = LeverArm {
+            forward_m: cfg.antenna.forward_m,
+            right_m: cfg.antenna.right_m,
+            height_m: cfg.antenna.height_m,
+        };
+        Ok(Controller {
+            frame,
+            noise,
+            arm,
+            supervisor: Supervisor::new(plan, turn),
+            pid,
+            servo,
+            max_steer_rad,
+            cfg,
+            last_input_s: None,
+            attitude: None,
+            heading_offset_rad: 0.0,
+            pot_angle_rad: None,
+            last_fix: None,
+            fix_quality: None,
+            speed: None,
+            doppler_speed: None,
+            global: None,
+            local: None,
+            fresh_global: false,
+            last_tick_s: None,
+            steer_target_rad: 0.0,
+            command: StepperCommand::STOP,
+            nmea_errors: 0,
+            fixes_used: 0,
+            last_status: None,
+        })
+    }
+
+    /// The configuration in force.
+    pub fn config(&self) -> &ControllerConfig {
+        &self.cfg
+    }
+
+    /// The field frame built from the configured corners.
+    pub fn field_frame(&self) -> &FieldFrame {
+        &self.frame
+    }
+
+    /// The mode machine and its pass plan.
+    pub fn supervisor(&self) -> &Supervisor {
+        &self.supervisor
+    }
+
+    /// The status of the last tick, if one ran.
+    pub fn status(&self) -> Option<&Status> {
+        self.last_status.as_ref()
+    }
+
+    /// The latest estimate (local filter), if there is one.
+    pub fn estimate(&self) -> Option<&Estimate> {
+        self.local.as_ref()
+    }
+
+    /// The global filter's latest estimate (at the time of the last fused fix).
+    pub fn global_estimate(&self) -> Option<&Estimate> {
+        self.global.as_ref()
+    }
+
+    /// Process-noise densities in use.
+    pub fn process_noise(&self) -> &ProcessNoise {
+        &self.noise
+    }
+
+    fn accept_time(&mut self, t_s: f64) -> Result<(), InputError> {
+        if !t_s.is_finite() {
+            return Err(InputError::NonFiniteTime { t_s });
+        }
+        if let Some(last_s) = self.last_input_s {
+            if t_s < last_s {
+                return Err(InputError::TimeWentBackwards { t_s, last_s });
+            }
+        }
+        self.last_input_s = Some(t_s);
+        Ok(())
+    }
+
+    /// A line from the GPS receiver, received completely at `t_s`.
+    ///
+    /// A sentence that does not parse is counted, returned as an error, and changes nothing
+    /// else. Sentences other than GGA, VTG and RMC are refused as unsupported.
+    pub fn on_nmea(&mut self, t_s: f64, line: &[u8]) -> Result<(), InputError> {
+        if !t_s.is_finite() {
+            return Err(InputError::NonFiniteTime { t_s });
+        }
+        let sentence = match nmea::parse(line) {
+            Ok(s) => s,
+            Err(e) => {
+                self.nmea_errors += 1;
+                return Err(e.into());
+            }
+        };
+        self.accept_time(t_s)?;
+        match sentence {
+            Sentence::Gga(gga) => {
+                self.fix_quality = Some(gga.quality.as_digit());
+                // The fix was valid when its first byte left the receiver: one frame
+                // transmission earlier (10 bits a byte: start, 8 data, stop).
+                let frame_s = line.len() as f64 * 10.0 / f64::from(self.cfg.gps.baud);
+                self.fuse_fix(t_s - frame_s, &gga);
+            }
+            Sentence::Vtg(vtg) => {
+                if let Some(v) = vtg.speed_mps() {
+                    self.doppler_speed = Some((t_s, v));
+                }
+            }
+            Sentence::Rmc(rmc) => {
+                if let (true, Some(v)) = (rmc.valid, rmc.speed_mps()) {
+                    self.doppler_speed = Some((t_s, v));
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// An attitude sample taken at `t_s`.
+    pub fn on_attitude(&mut self, t_s: f64, sample: AttitudeSample) -> Result<(), InputError> {
+        for (field, value) in [
+            ("heading_rad", sample.heading_rad),
+            ("yaw_rate_radps", sample.yaw_rate_radps),
+            ("roll_rad", sample.roll_rad),
+            ("pitch_rad", sample.pitch_rad),
+        ] {
+            if !value.is_finite() {
+                return Err(InputError::NonFiniteAttitude { field, value });
+            }
+        }
+        self.accept_time(t_s)?;
+        self.attitude = Some(sample);
+        Ok(())
+    }
+
+    /// A potentiometer reading at `t_s`: the servo runs and returns the stepper command.
+    pub fn on_potentiometer(
+        &mut self,
+        t_s: f64,
+        reading: PotentiometerReading,
+    ) -> Result<StepperCommand, InputError> {
+        self.accept_time(t_s)?;
+        let s = &self.cfg.servo;
+        let angle = (f64::from(reading.counts) - s.pot_zero_counts) * s.pot_rad_per_count;
+        self.pot_angle_rad = Some(angle);
+        self.command = self.servo.update(t_s, self.steer_target_rad, angle);
+        Ok(self.command)
+    }
+
+    /// The heading the attitude sensor reports, with the row-start reset applied.
+    fn measured_heading_rad(&self) -> Option<f64> {
+        self.attitude
+            .map(|a| wrap_angle_rad(a.heading_rad + self.heading_offset_rad))
+    }
+
+    fn position_sigma_m(&self, gga: &nmea::Gga) -> Option<f64> {
+        let g = &self.cfg.gps;
+        let stale = gga
+            .age_of_corrections_s
+            .is_some_and(|age| age > g.max_correction_age_s);
+        match gga.quality {
+            FixQuality::RtkFixed if !stale => Some(g.fixed_sigma_m),
+            FixQuality::RtkFixed | FixQuality::RtkFloat => Some(g.float_sigma_m),
+            FixQuality::Gps | FixQuality::Dgps | FixQuality::Pps | FixQuality::DeadReckoning => {
+                Some(g.autonomous_sigma_m)
+            }
+            FixQuality::Invalid | FixQuality::Manual | FixQuality::Simulation => None,
+        }
+    }
+
+    fn fuse_fix(&mut self, t_fix_s: f64, gga: &nmea::Gga) {
+        let (Some(lat), Some(lon), Some(sigma)) =
+            (gga.lat_deg, gga.lon_deg, self.position_sigma_m(gga))
+        else {
+            return;
+        };
+        let height_m = gga.altitude_m.unwrap_or(0.0) + gga.geoid_separation_m.unwrap_or(0.0);
+        let antenna = self
+            .frame
+            .field_from_llh(&Llh::from_deg(lat, lon, height_m));
+        let heading_meas = self.measured_heading_rad();
+        let heading_for_tilt = self
+            .local
+            .as_ref()
+            .map(|e| e.x[IPSI])
+            .or(heading_meas)
+            .unwrap_or(0.0);
+        let reference = match (self.cfg.antenna.tilt_correction, self.attitude) {
+            (true, Some(a)) => estimator::reference_from_antenna(
+                &antenna,
+                &self.arm,
+                a.roll_rad,
+                a.pitch_rad,
+                heading_for_tilt,
+            ),
+            _ => antenna - estimator::antenna_offset_field_m(&self.arm, 0.0, 0.0, heading_for_tilt),
+        };
+        let pos = Vector2::new(reference.x, reference.y);
+        let rtk_fixed = sigma == self.cfg.gps.fixed_sigma_m;
+
+        // Speed from the last two fixes, where both are good and close in time.
+        if let Some(prev) = self.last_fix {
+            let dt = t_fix_s - prev.t_s;
+            if rtk_fixed && prev.rtk_fixed && dt > 0.0 && dt <= self.cfg.gps.max_speed_baseline_s {
+                self.speed = Some((t_fix_s, (pos - prev.pos_m).norm() / dt));
+            } else {
+                self.speed = None;
+            }
+        }
+        if let Some((t_d, v)) = self.doppler_speed {
+            if (t_fix_s - t_d).abs() <= 0.5 {
+                self.speed = Some((t_fix_s, v));
+            }
+        }
+        self.last_fix = Some(FixRecord {
+            t_s: t_fix_s,
+            pos_m: pos,
+            rtk_fixed,
+        });
+
+        let e = &self.cfg.estimator;
+        let omega_meas = self.attitude.map(|a| a.yaw_rate_radps);
+        let speed_meas = self.speed.map(|(_, v)| v);
+        let prior = match &self.global {
+            Some(g) => estimator::predict(g, (t_fix_s - g.t_s).max(0.0), &self.noise),
+            None => Estimate {
+                x: StateVector::from([
+                    pos.x,
+                    pos.y,
+                    heading_meas.unwrap_or(0.0),
+                    omega_meas.unwrap_or(0.0),
+                    speed_meas.unwrap_or(0.0),
+                ]),
+                p: StateCovariance::from_diagonal(&StateVector::from([
+                    e.p0_pos_m.powi(2),
+                    e.p0_pos_m.powi(2),
+                    e.p0_heading_deg.to_radians().powi(2),
+                    e.p0_yaw_rate_dps.to_radians().powi(2),
+                    e.p0_speed_mps.powi(2),
+                ])),
+                t_s: t_fix_s,
+            },
+        };
+        let mut z = vec![
+            Measurement {
+                index: IX,
+                value: pos.x,
+                sigma,
+            },
+            Measurement {
+                index: IY,
+                value: pos.y,
+                sigma,
+            },
+        ];
+        z.extend(self.rate_and_heading_measurements());
+        if let Some(v) = speed_meas {
+            z.push(Measurement {
+                index: IV,
+                value: v,
+                sigma: e.r_speed_mps,
+            });
+        }
+        let (posterior, _) = estimator::update(&prior, &z);
+        self.local = Some(posterior.clone());
+        self.global = Some(posterior);
+        self.fresh_global = true;
+        self.fixes_used += 1;
+    }
+
+    /// The gyro's heading and yaw rate as measurements, where a sample exists.
+    fn rate_and_heading_measurements(&self) -> Vec<Measurement> {
+        let e = &self.cfg.estimator;
+        let mut z = Vec::with_capacity(2);
+        if let Some(h) = self.measured_heading_rad() {
+            z.push(Measurement {
+                index: IPSI,
+                value: h,
+                sigma: e.r_heading_deg.to_radians(),
+            });
+        }
+        if let Some(a) = self.attitude {
+            z.push(Measurement {
+                index: IOMEGA,
+                value: a.yaw_rate_radps,
+                sigma: e.r_yaw_rate_dps.to_radians(),
+            });
+        }
+        z
+    }
+
+    /// The 5 Hz guidance step at `t_s`.
+    pub fn tick(&mut self, t_s: f64) -> Result<Status, InputError> {
+        self.accept_time(t_s)?;
+        let dt_s = self.last_tick_s.map_or(0.0, |last| t_s - last);
+        self.last_tick_s = Some(t_s);
+        self.step_local_filter(t_s);
+
+        let mut offset_m = None;
+        let mut relative_heading_rad = None;
+        let mut target_angle_rad = None;
+        let mut pid_terms = PidTerms::default();
+        let mut stationary_active = false;
+
+        if let Some(est) = self.local.clone() {
+            let p = Vector2::new(est.x[IX], est.x[IY]);
+            let heading = est.x[IPSI];
+            if let Some(event) = self.supervisor.update(&p, heading) {
+                self.on_event(event);
+            }
+            let est = self.local.clone().unwrap_or(est);
+            let heading = est.x[IPSI];
+            let g = &self.cfg.guidance;
+            self.steer_target_rad = match self.supervisor.mode() {
+                Mode::WaitingForFix | Mode::Finished => 0.0,
+                Mode::RowFollowing | Mode::Acquire => {
+                    let line = self.supervisor.line();
+                    let e = line.offset_m(&p);
+                    let rel = line.relative_heading_rad(heading);
+                    offset_m = Some(e);
+                    relative_heading_rad = Some(rel);
+                    target_angle_rad = Some(guidance::target_angle_rad(e, g.lt_m));
+                    let stationary = if self.supervisor.mode() == Mode::RowFollowing {
+                        guidance::stationary_steer_rad(
+                            e,
+                            g.offset_limit_m,
+                            g.stationary_angle_deg.to_radians(),
+                        )
+                    } else {
+                        None
+                    };
+                    match stationary {
+                        Some(angle) => {
+                            stationary_active = true;
+                            self.pid.forget_derivative();
+                            angle
+                        }
+                        None => {
+                            pid_terms = self
+                                .pid
+                                .update(guidance::angle_error_rad(e, rel, g.lt_m), dt_s);
+                            pid_terms.output
+                        }
+                    }
+                }
+                Mode::UTurn => {
+                    let u = &self.cfg.uturn;
+                    match self
+                        .supervisor
+                        .tracker_mut()
+                        .and_then(|t| t.update(&p, heading))
+                    {
+                        Some(errs) => {
+                            offset_m = Some(errs.offset_m);
+                            relative_heading_rad = Some(errs.relative_heading_rad);
+                            target_angle_rad =
+                                Some(guidance::target_angle_rad(errs.offset_m, u.path_lt_m));
+                            let feed_forward =
+                                (self.cfg.vehicle.wheelbase_m * errs.curvature_per_m).atan();
+                            let correction = u.path_kp
+                                * guidance::angle_error_rad(
+                                    errs.offset_m,
+                                    errs.relative_heading_rad,
+                                    u.path_lt_m,
+                                );
+                            feed_forward + correction
+                        }
+                        None => 0.0,
+                    }
+                }
+            }
+            .clamp(-self.max_steer_rad, self.max_steer_rad);
+        }
+
+        if let Some(angle) = self.pot_angle_rad {
+            self.command = self.servo.update(t_s, self.steer_target_rad, angle);
+        }
+        let fix_age_s = self.last_fix.map(|f| t_s - f.t_s);
+        let status = Status {
+            t_s,
+            mode: self.supervisor.mode(),
+            pass: self.supervisor.pass(),
+            estimate: self.local.as_ref().map(|e| e.x.into()),
+            covariance: self
+                .local
+                .as_ref()
+                .map(|e| std::array::from_fn(|i| std::array::from_fn(|j| e.p[(i, j)]))),
+            offset_m,
+            relative_heading_rad,
+            target_angle_rad,
+            pid: pid_terms,
+            stationary_active,
+            steer_target_rad: self.steer_target_rad,
+            steer_measured_rad: self.pot_angle_rad,
+            command: self.command,
+            fix_quality: self.fix_quality,
+            fix_age_s,
+            degraded: fix_age_s.is_none_or(|age| age > self.cfg.gps.max_coast_s),
+            heading_offset_rad: self.heading_offset_rad,
+            nmea_errors: self.nmea_errors,
+            fixes_used: self.fixes_used,
+        };
+        self.last_status = Some(status.clone());
+        Ok(status)
+    }
+
+    /// The local filter: restarted from each new global estimate (brought forward to now
+    /// without a measurement: the global step's own output), otherwise a predict–update
+    /// with `Z = [ψ_gyro, ω_gyro, v_GPS]`.
+    fn step_local_filter(&mut self, t_s: f64) {
+        let Some(local) = self.local.take() else {
+            return;
+        };
+        let dt = (t_s - local.t_s).max(0.0);
+        let predicted = estimator::predict(&local, dt, &self.noise);
+        if self.fresh_global {
+            self.fresh_global = false;
+            self.local = Some(predicted);
+            return;
+        }
+        let mut z = self.rate_and_heading_measurements();
+        if let Some((t_v, v)) = self.speed {
+            if t_s - t_v <= 2.0 * self.cfg.gps.max_speed_baseline_s {
+                z.push(Measurement {
+                    index: IV,
+                    value: v,
+                    sigma: self.cfg.estimator.r_speed_mps,
+                });
+            }
+        }
+        self.local = Some(estimator::update(&predicted, &z).0);
+    }
+
+    fn on_event(&mut self, event: Event) {
+        match event {
+            Event::RowStarted { .. } => {
+                self.pid.reset();
+                if self.cfg.uturn.heading_reset {
+                    self.reset_heading();
+                }
+            }
+            Event::TurnStarted { .. } | Event::TurnDone { .. } => self.pid.reset(),
+            Event::Finished => {}
+        }
+    }
+
+    /// The paper's heading reset at a row start: from now on the gyro heading reads the
+    /// line's heading; the estimates are shifted by the same amount, so the filters see
+    /// one consistent heading stream.
+    fn reset_heading(&mut self) {
+        let Some(a) = self.attitude else {
+            return;
+        };
+        let line_heading = self.supervisor.line().heading_rad;
+        let new_offset = wrap_angle_rad(line_heading - a.heading_rad);
+        let shift = wrap_angle_rad(new_offset - self.heading_offset_rad);
+        self.heading_offset_rad = new_offset;
+        for est in [self.global.as_mut(), self.local.as_mut()].into_iter().flatten() {
+            est.x[IPSI] = wrap_angle_rad(est.x[IPSI] + shift);
+        }
+    }
+}

@@ -1,0 +1,430 @@
+//! The paper's two Kalman filters on one position-velocity (PV) model.
+//!
+//! State `X = [x, y, ψ, ω, v]` in the field frame (see the crate docs for signs): position
+//! of the GPS reference point (m), heading from `+y` clockwise (rad), yaw rate (rad/s) and
+//! ground speed (m/s).
+//!
+//! The motion model over `T` seconds (the paper's equation (2), whose printed matrix is
+//! garbled; this is the placement the kinematics needs):
+//!
+//! ```text
+//! x ← x + T·v·sinψ      y ← y + T·v·cosψ      ψ ← ψ + T·ω      ω ← ω      v ← v
+//! ```
+//!
+//! It is nonlinear in `ψ`, so the covariance is propagated with its Jacobian (an extended
+//! Kalman filter); the paper's matrix, which treats `T·sinψ` as a coefficient of `v`, is the
+//! same mean propagation without the `∂/∂ψ` terms.
+//!
+//! - The **global filter** runs at each GPS fix (`T ≈ 1 s`) from its own previous estimate,
+//!   with `Z = [x_GPS, y_GPS, ψ_gyro, ω_gyro, v_GPS]` and `H = I5`.
+//! - The **local filter** restarts from each new global estimate and runs every 200 ms
+//!   with `Z = [ψ_gyro, ω_gyro, v_GPS]` (four steps between fixes).
+//!
+//! Measurements are fused one scalar at a time (equivalent to the joint update for a
+//! diagonal `R`), so a missing component is skipped rather than faked, and the Joseph form
+//! keeps the covariance symmetric positive definite.
+
+use nalgebra::{SMatrix, SVector, Vector3};
+
+/// Number of states.
+pub const STATE_DIM: usize = 5;
+/// Index of `x` (m) in the state.
+pub const IX: usize = 0;
+/// Index of `y` (m) in the state.
+pub const IY: usize = 1;
+/// Index of the heading `ψ` (rad) in the state.
+pub const IPSI: usize = 2;
+/// Index of the yaw rate `ω` (rad/s) in the state.
+pub const IOMEGA: usize = 3;
+/// Index of the speed `v` (m/s) in the state.
+pub const IV: usize = 4;
+
+/// A state vector `[x_m, y_m, ψ_rad, ω_radps, v_mps]`.
+pub type StateVector = SVector<f64, STATE_DIM>;
+/// A 5×5 state covariance.
+pub type StateCovariance = SMatrix<f64, STATE_DIM, STATE_DIM>;
+
+/// Wrap an angle to (−π, π].
+pub fn wrap_angle_rad(a: f64) -> f64 {
+    let tau = std::f64::consts::TAU;
+    let w = a - tau * ((a + std::f64::consts::PI) / tau).floor();
+    // floor maps exactly −π to −π; keep the half-open interval (−π, π].
+    if w <= -std::f64::consts::PI {
+        w + tau
+    } else {
+        w
+    }
+}
+
+/// An estimate: the state, its covariance and the time it is valid for.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Estimate {
+    /// The state `[x, y, ψ, ω, v]`.
+    pub x: StateVector,
+    /// Its covariance.
+    pub p: StateCovariance,
+    /// Time of validity, seconds on the controller's clock.
+    pub t_s: f64,
+}
+
+impl Estimate {
+    /// Diagonal of the covariance (variances), in state order.
+    pub fn variances(&self) -> [f64; STATE_DIM] {
+        std::array::from_fn(|i| self.p[(i, i)])
+    }
+}
+
+/// Process-noise densities of the PV model (see [`crate::config::EstimatorConfig`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ProcessNoise {
+    /// Position, m/√s.
+    pub pos: f64,
+    /// Heading, rad/√s.
+    pub heading: f64,
+    /// Yaw rate, rad/s/√s.
+    pub yaw_rate: f64,
+    /// Speed, m/s/√s.
+    pub speed: f64,
+}
+
+/// One scalar measurement: which state it observes, its value and its standard deviation.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Measurement {
+    /// State index observed (`H` is a row of the identity).
+    pub index: usize,
+    /// Measured value, in that state's unit.
+    pub value: f64,
+    /// Standard deviation of the measurement noise.
+    pub sigma: f64,
+}
+
+/// The result of fusing one measurement: its innovation and normalised test ratio.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Innovation {
+    /// State index observed.
+    pub index: usize,
+    /// Measurement minus prediction (wrapped for the heading).
+    pub innovation: f64,
+    /// innovation² / innovation variance: about 1 on average when the noise model is right.
+    pub test_ratio: f64,
+}
+
+/// Propagate an estimate by `dt_s` through the PV model.
+pub fn predict(est: &Estimate, dt_s: f64, q: &ProcessNoise) -> Estimate {
+    let dt = dt_s.max(0.0);
+    let s = &est.x;
+    let (sin_psi, cos_psi) = s[IPSI].sin_cos();
+    let v = s[IV];
+    let mut x = *s;
+    x[IX] += dt * v * sin_psi;
+    x[IY] += dt * v * cos_psi;
+    x[IPSI] = wrap_angle_rad(s[IPSI] + dt * s[IOMEGA]);
+
+    let mut f = StateCovariance::identity();
+    f[(IX, IPSI)] = dt * v * cos_psi;
+    f[(IX, IV)] = dt * sin_psi;
+    f[(IY, IPSI)] = -dt * v * sin_psi;
+    f[(IY, IV)] = dt * cos_psi;
+    f[(IPSI, IOMEGA)] = dt;
+
+    let qd = StateCovariance::from_diagonal(&StateVector::from([
+        q.pos * q.pos * dt,
+        q.pos * q.pos * dt,
+        q.heading * q.heading * dt,
+        q.yaw_rate * q.yaw_rate * dt,
+        q.speed * q.speed * dt,
+    ]));
+    let p = f * est.p * f.transpose() + qd;
+    Estimate {
+        x,
+        p: symmetrise(&p),
+        t_s: est.t_s + dt,
+    }
+}
+
+/// Fuse scalar measurements one after another (Joseph form).
+///
+/// A measurement with a non-finite value or a non-positive sigma is skipped, not fused.
+pub fn update(est: &Estimate, measurements: &[Measurement]) -> (Estimate, Vec<Innovation>) {
+    let mut x = est.x;
+    let mut p = est.p;
+    let mut innovations = Vec::with_capacity(measurements.len());
+    for m in measurements {
+        if m.index >= STATE_DIM || !m.value.is_finite() || !(m.sigma > 0.0 && m.sigma.is_finite())
+        {
+            continue;
+        }
+        let i = m.index;
+        let r = m.sigma * m.sigma;
+        let mut innov = m.value - x[i];
+        if i == IPSI {
+            innov = wrap_angle_rad(innov);
+        }
+        let s = p[(i, i)] + r;
+        let k: StateVector = p.column(i) / s;
+        x += k * innov;
+        x[IPSI] = wrap_angle_rad(x[IPSI]);
+        // Joseph form: P = (I − K H) P (I − K H)ᵀ + K R Kᵀ.
+        let mut ikh = StateCovariance::identity();
+        for row in 0..STATE_DIM {
+            ikh[(row, i)] -= k[row];
+        }
+        p = symmetrise(&(ikh * p * ikh.transpose() + k * k.transpose() * r));
+        innovations.push(Innovation {
+            index: i,
+            innovation: innov,
+            test_ratio: innov * innov / s,
+        });
+    }
+    (
+        Estimate {
+            x,
+            p,
+            t_s: est.t_s,
+        },
+        innovations,
+    )
+}
+
+fn symmetrise(p: &StateCovariance) -> StateCovariance {
+    (p + p.transpose()) * 0.5
+}
+
+/// The antenna's mounting on the vehicle, relative to the reference point on the ground.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LeverArm {
+    /// Ahead of the reference point, metres.
+    pub forward_m: f64,
+    /// To the right of the reference point, metres.
+    pub right_m: f64,
+    /// Above the ground, metres (paper: 2.5 m).
+    pub height_m: f64,
+}
+
+/// Offset from the reference point to the antenna in the field frame (x, y, z up), for the
+/// given attitude. Rotation body(FRD) → NED is `Rz(ψ)·Ry(pitch)·Rx(roll)`; the field frame is
+/// taken as ENU with `ψ` measured from `+y`.
+pub fn antenna_offset_field_m(arm: &LeverArm, roll_rad: f64, pitch_rad: f64, heading_rad: f64) -> Vector3<f64> {
+    let (sr, cr) = roll_rad.sin_cos();
+    let (sp, cp) = pitch_rad.sin_cos();
+    let (sy, cy) = heading_rad.sin_cos();
+    // Lever arm in FRD: up is −z.
+    let b = Vector3::new(arm.forward_m, arm.right_m, -arm.height_m);
+    // R = Rz(ψ) Ry(θ) Rx(φ), written out.
+    let r = nalgebra::Matrix3::new(
+        cy * cp,
+        cy * sp * sr - sy * cr,
+        cy * sp * cr + sy * sr,
+        sy * cp,
+        sy * sp * sr + cy * cr,
+        sy * sp * cr - cy * sr,
+        -sp,
+        cp * sr,
+        cp * cr,
+    );
+    let ned = r * b;
+    Vector3::new(ned.y, ned.x, -ned.z)
+}
+
+/// Tilt correction (after Noguchi et al. 2001, in the standard lever-arm form): the
+/// vehicle's reference point on the ground, from the antenna's measured position and the
+/// attitude. For an antenna 2.5 m up, one degree of roll moves the antenna 4.4 cm sideways.
+/// With the default lever arm (no forward or sideways offset) the reference point is the
+/// paper's GPS point `G`: the ground point below the antenna when the vehicle is level.
+pub fn reference_from_antenna(
+    antenna_field_m: &Vector3<f64>,
+    arm: &LeverArm,
+    roll_rad: f64,
+    pitch_rad: f64,
+    heading_rad: f64,
+) -> Vector3<f64> {
+    antenna_field_m - antenna_offset_field_m(arm, roll_rad, pitch_rad, heading_rad)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use proptest::prelude::*;
+
+    fn noise() -> ProcessNoise {
+        ProcessNoise {
+            pos: 0.01,
+            heading: 0.005,
+            yaw_rate: 0.05,
+            speed: 0.05,
+        }
+    }
+
+    fn est(x: [f64; 5], sd: [f64; 5]) -> Estimate {
+        Estimate {
+            x: StateVector::from(x),
+            p: StateCovariance::from_diagonal(&StateVector::from(sd.map(|s| s * s))),
+            t_s: 0.0,
+        }
+    }
+
+    fn is_spd(p: &StateCovariance) -> bool {
+        (p - p.transpose()).abs().max() < 1e-12 && p.clone().cholesky().is_some()
+    }
+
+    #[test]
+    fn wrap_is_half_open() {
+        use std::f64::consts::PI;
+        assert_eq!(wrap_angle_rad(PI), PI);
+        assert!((wrap_angle_rad(-PI) - PI).abs() < 1e-15);
+        assert!((wrap_angle_rad(3.0 * PI / 2.0) + PI / 2.0).abs() < 1e-12);
+        assert!((wrap_angle_rad(0.1 + 4.0 * PI) - 0.1).abs() < 1e-12);
+    }
+
+    #[test]
+    fn prediction_moves_along_the_heading_convention() {
+        // Heading 90° from +y clockwise is +x; 1 m/s for 2 s.
+        let e = est([0.0, 0.0, std::f64::consts::FRAC_PI_2, 0.0, 1.0], [0.1; 5]);
+        let p = predict(&e, 2.0, &noise());
+        assert!((p.x[IX] - 2.0).abs() < 1e-12);
+        assert!(p.x[IY].abs() < 1e-12);
+        assert_eq!(p.t_s, 2.0);
+        // Heading 0 is +y.
+        let e = est([0.0, 0.0, 0.0, 0.1, 0.5], [0.1; 5]);
+        let p = predict(&e, 1.0, &noise());
+        assert!((p.x[IY] - 0.5).abs() < 1e-12);
+        assert!((p.x[IPSI] - 0.1).abs() < 1e-12);
+    }
+
+    #[test]
+    fn jacobian_matches_finite_differences() {
+        let e = est([1.0, 2.0, 0.7, 0.05, 0.8], [0.1; 5]);
+        let dt = 0.2;
+        let base = predict(&e, dt, &noise());
+        // Recover F from P' = F P Fᵀ + Q with P = ε² I: columns by differencing the mean.
+        for j in 0..STATE_DIM {
+            let h = 1e-6;
+            let mut ej = e.clone();
+            ej.x[j] += h;
+            let pj = predict(&ej, dt, &noise());
+            let col = (pj.x - base.x) / h;
+            let mut f = StateCovariance::identity();
+            let (s, c) = e.x[IPSI].sin_cos();
+            f[(IX, IPSI)] = dt * e.x[IV] * c;
+            f[(IX, IV)] = dt * s;
+            f[(IY, IPSI)] = -dt * e.x[IV] * s;
+            f[(IY, IV)] = dt * c;
+            f[(IPSI, IOMEGA)] = dt;
+            for i in 0..STATE_DIM {
+                assert!((col[i] - f[(i, j)]).abs() < 1e-5, "F[{i},{j}]");
+            }
+        }
+    }
+
+    #[test]
+    fn scalar_update_is_the_textbook_gain() {
+        // One state observed: K = P/(P+R), P' = P R /(P+R).
+        let e = est([0.0, 0.0, 0.0, 0.0, 0.0], [0.2, 1.0, 1.0, 1.0, 1.0]);
+        let (u, inn) = update(
+            &e,
+            &[Measurement {
+                index: IX,
+                value: 1.0,
+                sigma: 0.1,
+            }],
+        );
+        let (p, r) = (0.04, 0.01);
+        assert!((u.x[IX] - p / (p + r)).abs() < 1e-12);
+        assert!((u.p[(IX, IX)] - p * r / (p + r)).abs() < 1e-12);
+        assert!((inn[0].test_ratio - 1.0 / (p + r)).abs() < 1e-9);
+    }
+
+    #[test]
+    fn heading_innovation_wraps() {
+        let e = est([0.0, 0.0, 3.1, 0.0, 0.0], [1.0; 5]);
+        let (u, inn) = update(
+            &e,
+            &[Measurement {
+                index: IPSI,
+                value: -3.1,
+                sigma: 1.0,
+            }],
+        );
+        assert!(inn[0].innovation > 0.0 && inn[0].innovation < 0.1);
+        assert!(u.x[IPSI].abs() > 3.1 - 1e-9);
+    }
+
+    #[test]
+    fn bad_measurements_are_skipped() {
+        let e = est([0.0; 5], [1.0; 5]);
+        let (u, inn) = update(
+            &e,
+            &[
+                Measurement {
+                    index: IX,
+                    value: f64::NAN,
+                    sigma: 1.0,
+                },
+                Measurement {
+                    index: IY,
+                    value: 1.0,
+                    sigma: 0.0,
+                },
+                Measurement {
+                    index: 9,
+                    value: 1.0,
+                    sigma: 1.0,
+                },
+            ],
+        );
+        assert!(inn.is_empty());
+        assert_eq!(u, e);
+    }
+
+    #[test]
+    fn level_antenna_needs_no_correction_and_roll_moves_it_right() {
+        let arm = LeverArm {
+            forward_m: 0.0,
+            right_m: 0.0,
+            height_m: 2.5,
+        };
+        let o = antenna_offset_field_m(&arm, 0.0, 0.0, 0.3);
+        assert!((o - Vector3::new(0.0, 0.0, 2.5)).norm() < 1e-12);
+        // Heading north (+y), roll 1° right side down: antenna moves east by h·sin(1°).
+        let o = antenna_offset_field_m(&arm, 1f64.to_radians(), 0.0, 0.0);
+        assert!((o.x - 2.5 * 1f64.to_radians().sin()).abs() < 1e-12);
+        assert!((o.x - 0.0436).abs() < 1e-4, "4.4 cm per degree");
+        // Heading east (+x), nose up: the antenna tilts backwards, to −x.
+        let o = antenna_offset_field_m(&arm, 0.0, 2f64.to_radians(), std::f64::consts::FRAC_PI_2);
+        assert!((o.x + 2.5 * 2f64.to_radians().sin()).abs() < 1e-12);
+        assert!(o.y.abs() < 1e-12);
+    }
+
+    #[test]
+    fn reference_point_is_recovered_from_a_tilted_antenna() {
+        let arm = LeverArm {
+            forward_m: 0.3,
+            right_m: -0.1,
+            height_m: 2.5,
+        };
+        let reference = Vector3::new(10.0, 20.0, 0.0);
+        let (roll, pitch, yaw) = (0.05, -0.03, 1.1);
+        let antenna = reference + antenna_offset_field_m(&arm, roll, pitch, yaw);
+        let back = reference_from_antenna(&antenna, &arm, roll, pitch, yaw);
+        assert!((back - reference).norm() < 1e-12);
+        // Without the correction the error would be centimetres: 5 % roll is 12 cm.
+        let uncorrected = reference_from_antenna(&antenna, &arm, 0.0, 0.0, yaw);
+        assert!((uncorrected - reference).xy().norm() > 0.1);
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig { cases: 200, ..ProptestConfig::default() })]
+        #[test]
+        fn covariance_stays_symmetric_positive_definite(
+            psi in -3.2f64..3.2, v in 0.0f64..2.0, omega in -0.5f64..0.5,
+            zs in proptest::collection::vec((-5.0f64..5.0, 0usize..5, 1e-3f64..2.0), 1..20),
+        ) {
+            let mut e = est([0.0, 0.0, psi, omega, v], [0.5, 0.5, 0.2, 0.1, 0.3]);
+            for (k, (z, i, sigma)) in zs.into_iter().enumerate() {
+                e = predict(&e, if k % 5 == 0 { 1.0 } else { 0.2 }, &noise());
+                e = update(&e, &[Measurement { index: i, value: z, sigma }]).0;
+                prop_assert!(is_spd(&e.p));
+            }
+        }
+    }
+}

@@ -1,0 +1,322 @@
+//! The row-following law: straight guidance lines, the target point, the target angle, a PID
+//! on the angle error, and the stationary steering angle.
+//!
+//! Signs (see the crate docs): the offset `e` is positive to the right of the line, the
+//! steering angle `δ` is positive to the right. The desired heading relative to the line is
+//! `−θ` with `θ = atan(e / L_T)`: the vehicle should point at the target point `L_T` ahead on
+//! the line. The angle error fed to the PID is `−θ − ψ_rel`, where `ψ_rel` is the heading
+//! relative to the line, so a vehicle right of the line steers left.
+
+use crate::estimator::wrap_angle_rad;
+use nalgebra::Vector2;
+
+/// A straight guidance line in the field frame.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct GuidanceLine {
+    /// A point on the line (the start of the pass), field frame, metres.
+    pub origin_m: Vector2<f64>,
+    /// Direction of travel, radians clockwise from `+y`.
+    pub heading_rad: f64,
+}
+
+impl GuidanceLine {
+    /// Unit vector along the direction of travel.
+    pub fn direction(&self) -> Vector2<f64> {
+        let (s, c) = self.heading_rad.sin_cos();
+        Vector2::new(s, c)
+    }
+
+    /// Unit vector pointing to the right of the direction of travel.
+    pub fn right_normal(&self) -> Vector2<f64> {
+        let (s, c) = self.heading_rad.sin_cos();
+        Vector2::new(c, -s)
+    }
+
+    /// Signed offset of `p` from the line, positive to the right, metres.
+    pub fn offset_m(&self, p: &Vector2<f64>) -> f64 {
+        (p - self.origin_m).dot(&self.right_normal())
+    }
+
+    /// Distance of `p`'s foot point along the line from its origin, metres.
+    pub fn along_m(&self, p: &Vector2<f64>) -> f64 {
+        (p - self.origin_m).dot(&self.direction())
+    }
+
+    /// The target point: on the line, `lt_m` ahead of `p`'s foot point.
+    pub fn target_point_m(&self, p: &Vector2<f64>, lt_m: f64) -> Vector2<f64> {
+        self.origin_m + self.direction() * (self.along_m(p) + lt_m)
+    }
+
+    /// Heading relative to the line, wrapped to (−π, π].
+    pub fn relative_heading_rad(&self, heading_rad: f64) -> f64 {
+        wrap_angle_rad(heading_rad - self.heading_rad)
+    }
+
+    /// The same line shifted sideways by `right_m` (to the right when positive) and turned
+    /// round when `reversed`; `along_m` moves its origin along the original direction.
+    pub fn shifted(&self, right_m: f64, along_m: f64, reversed: bool) -> GuidanceLine {
+        GuidanceLine {
+            origin_m: self.origin_m + self.right_normal() * right_m + self.direction() * along_m,
+            heading_rad: if reversed {
+                wrap_angle_rad(self.heading_rad + std::f64::consts::PI)
+            } else {
+                self.heading_rad
+            },
+        }
+    }
+}
+
+/// The paper's equation (7): `tan θ = e / L_T`.
+pub fn target_angle_rad(offset_m: f64, lt_m: f64) -> f64 {
+    (offset_m / lt_m).atan()
+}
+
+/// The angle error between the target direction and the heading: `−θ − ψ_rel`, radians.
+pub fn angle_error_rad(offset_m: f64, relative_heading_rad: f64, lt_m: f64) -> f64 {
+    wrap_angle_rad(-target_angle_rad(offset_m, lt_m) - relative_heading_rad)
+}
+
+/// Gains and limits of a PID.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PidGains {
+    /// Proportional gain.
+    pub kp: f64,
+    /// Integral gain, 1/s.
+    pub ki: f64,
+    /// Derivative gain, s.
+    pub kd: f64,
+    /// Largest magnitude of the integral term's contribution to the output.
+    pub integral_limit: f64,
+    /// Largest magnitude of the output.
+    pub output_limit: f64,
+}
+
+/// The terms of one PID evaluation, for the status and the log.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub struct PidTerms {
+    /// Error fed in.
+    pub error: f64,
+    /// Proportional term.
+    pub p: f64,
+    /// Integral term.
+    pub i: f64,
+    /// Derivative term.
+    pub d: f64,
+    /// Clamped output.
+    pub output: f64,
+    /// The output was clamped.
+    pub saturated: bool,
+}
+
+/// A PID with conditional-integration anti-windup and an output clamp.
+///
+/// The integral stops growing while the output is saturated in the direction the error
+/// pushes, and its contribution is bounded by `integral_limit`. The derivative acts on the
+/// error; after a [`Pid::reset`] the first step has no derivative kick.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Pid {
+    gains: PidGains,
+    integral: f64,
+    previous_error: Option<f64>,
+}
+
+impl Pid {
+    /// A PID at rest.
+    pub fn new(gains: PidGains) -> Self {
+        Pid {
+            gains,
+            integral: 0.0,
+            previous_error: None,
+        }
+    }
+
+    /// Forget the integral and the previous error.
+    pub fn reset(&mut self) {
+        self.integral = 0.0;
+        self.previous_error = None;
+    }
+
+    /// Forget only the previous error, so the next step has no derivative kick.
+    pub fn forget_derivative(&mut self) {
+        self.previous_error = None;
+    }
+
+    /// One step with `error` after `dt_s` seconds.
+    pub fn update(&mut self, error: f64, dt_s: f64) -> PidTerms {
+        let g = self.gains;
+        let dt = if dt_s.is_finite() && dt_s > 0.0 { dt_s } else { 0.0 };
+        let p = g.kp * error;
+        let d = match self.previous_error {
+            Some(prev) if dt > 0.0 => g.kd * (error - prev) / dt,
+            _ => 0.0,
+        };
+        self.previous_error = Some(error);
+        let i_old = g.ki * self.integral;
+        let unclamped_before = p + i_old + d;
+        let pushing_further = unclamped_before.abs() >= g.output_limit
+            && error.signum() == unclamped_before.signum();
+        if g.ki > 0.0 && !pushing_further {
+            self.integral += error * dt;
+            let max_integral = g.integral_limit / g.ki;
+            self.integral = self.integral.clamp(-max_integral, max_integral);
+        }
+        let i = g.ki * self.integral;
+        let raw = p + i + d;
+        let output = raw.clamp(-g.output_limit, g.output_limit);
+        PidTerms {
+            error,
+            p,
+            i,
+            d,
+            output,
+            saturated: output != raw,
+        }
+    }
+}
+
+/// The stationary steering rule: beyond `offset_limit_m` a fixed angle towards the line
+/// replaces the PID output (paper). Returns `None` inside the limit.
+pub fn stationary_steer_rad(offset_m: f64, offset_limit_m: f64, angle_rad: f64) -> Option<f64> {
+    if offset_m.abs() > offset_limit_m {
+        // Right of the line (e > 0): steer left (negative).
+        Some(-offset_m.signum() * angle_rad)
+    } else {
+        None
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use proptest::prelude::*;
+    use std::f64::consts::FRAC_PI_2;
+
+    fn gains() -> PidGains {
+        PidGains {
+            kp: 0.5,
+            ki: 0.2,
+            kd: 0.5,
+            integral_limit: 0.05,
+            output_limit: 0.6,
+        }
+    }
+
+    #[test]
+    fn line_geometry_north_and_east() {
+        let north = GuidanceLine {
+            origin_m: Vector2::new(5.0, 5.0),
+            heading_rad: 0.0,
+        };
+        let p = Vector2::new(5.3, 12.0);
+        assert!((north.offset_m(&p) - 0.3).abs() < 1e-12, "east of a northbound line is right");
+        assert!((north.along_m(&p) - 7.0).abs() < 1e-12);
+        let t = north.target_point_m(&p, 1.1);
+        assert!((t - Vector2::new(5.0, 13.1)).norm() < 1e-12);
+        let east = GuidanceLine {
+            origin_m: Vector2::zeros(),
+            heading_rad: FRAC_PI_2,
+        };
+        assert!((east.offset_m(&Vector2::new(3.0, -0.2)) - 0.2).abs() < 1e-12);
+        let back = north.shifted(1.8, 50.0, true);
+        assert!((back.origin_m - Vector2::new(6.8, 55.0)).norm() < 1e-12);
+        assert!((back.heading_rad.abs() - std::f64::consts::PI).abs() < 1e-12);
+        // Seen from the reversed line, the original is on its right.
+        assert!((back.offset_m(&Vector2::new(5.0, 30.0)) - 1.8).abs() < 1e-12);
+    }
+
+    #[test]
+    fn target_angle_closed_form() {
+        assert!((target_angle_rad(0.1, 1.0) - 0.1f64.atan()).abs() < 1e-15);
+        // e = L_T gives 45°.
+        assert!((target_angle_rad(0.8, 0.8) - std::f64::consts::FRAC_PI_4).abs() < 1e-15);
+        assert_eq!(target_angle_rad(0.0, 1.0), 0.0);
+        // Larger L_T, smaller angle for the same offset.
+        assert!(target_angle_rad(0.05, 1.6) < target_angle_rad(0.05, 0.4));
+    }
+
+    proptest! {
+        #[test]
+        fn signs_mirror(e in -2.0f64..2.0, psi in -0.5f64..0.5, lt in 0.3f64..2.0) {
+            let a = angle_error_rad(e, psi, lt);
+            let b = angle_error_rad(-e, -psi, lt);
+            prop_assert!((a + b).abs() < 1e-12);
+        }
+
+        #[test]
+        fn pid_output_stays_in_its_clamp(errors in proptest::collection::vec(-3.0f64..3.0, 1..50)) {
+            let mut pid = Pid::new(gains());
+            for e in errors {
+                let t = pid.update(e, 0.2);
+                prop_assert!(t.output.abs() <= gains().output_limit);
+                prop_assert!(t.i.abs() <= gains().integral_limit + 1e-12);
+            }
+        }
+    }
+
+    #[test]
+    fn right_of_line_steers_left() {
+        // Parallel to the line, 10 cm right: error negative, so a left steer.
+        assert!(angle_error_rad(0.1, 0.0, 1.0) < 0.0);
+        // On the line but heading right: steer left.
+        assert!(angle_error_rad(0.0, 0.05, 1.0) < 0.0);
+        // Right of the line but already pointing at the target: no correction.
+        let e = 0.1;
+        let aligned = -target_angle_rad(e, 1.0);
+        assert!(angle_error_rad(e, aligned, 1.0).abs() < 1e-15);
+    }
+
+    #[test]
+    fn pid_terms_closed_form() {
+        let mut pid = Pid::new(gains());
+        let t1 = pid.update(0.1, 0.2);
+        assert!((t1.p - 0.05).abs() < 1e-15);
+        assert_eq!(t1.d, 0.0, "no derivative kick on the first step");
+        assert!((t1.i - 0.2 * 0.1 * 0.2).abs() < 1e-15);
+        let t2 = pid.update(0.05, 0.2);
+        assert!((t2.d - 0.5 * (0.05 - 0.1) / 0.2).abs() < 1e-12);
+        assert!((t2.i - 0.2 * (0.02 + 0.01)).abs() < 1e-12);
+    }
+
+    #[test]
+    fn integral_does_not_wind_up_while_saturated() {
+        let mut pid = Pid::new(PidGains {
+            kp: 10.0,
+            ki: 1.0,
+            kd: 0.0,
+            integral_limit: 1.0,
+            output_limit: 0.5,
+        });
+        for _ in 0..100 {
+            let t = pid.update(1.0, 0.2);
+            assert!(t.saturated);
+        }
+        // The proportional term alone saturates, so the integral never started.
+        let t = pid.update(-0.01, 0.2);
+        assert!(t.i.abs() < 0.01, "integral {} wound up", t.i);
+        // Without saturation the integral accumulates up to its limit and no further.
+        let mut pid = Pid::new(PidGains {
+            kp: 0.0,
+            ki: 1.0,
+            kd: 0.0,
+            integral_limit: 0.3,
+            output_limit: 0.5,
+        });
+        for _ in 0..100 {
+            pid.update(1.0, 0.2);
+        }
+        let t = pid.update(0.0, 0.2);
+        assert!((t.i - 0.3).abs() < 1e-12);
+        pid.reset();
+        assert_eq!(pid.update(0.0, 0.2).i, 0.0);
+    }
+
+    #[test]
+    fn stationary_threshold() {
+        let a = 7f64.to_radians();
+        assert_eq!(stationary_steer_rad(0.05, 0.05, a), None, "at the limit the PID acts");
+        assert_eq!(stationary_steer_rad(0.049, 0.05, a), None);
+        assert_eq!(stationary_steer_rad(0.0501, 0.05, a), Some(-a));
+        assert_eq!(stationary_steer_rad(-0.2, 0.05, a), Some(a));
+    }
+}

@@ -1,0 +1,1 @@
+//! Scenario schema and built-in library.

@@ -1,0 +1,2 @@
+//! The `paddysim` command.
+fn main() {}

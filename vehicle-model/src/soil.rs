@@ -1,0 +1,392 @@
+//! Terramechanics of the paddy soil (Bekker pressure–sinkage, compaction resistance,
+//! Janosi–Hanamoto shear) and the [`Ground`] a wheel stands on.
+//!
+//! All closed forms are for a **rigid wheel** of diameter `D` and width `b` (Bekker 1956/1969, as
+//! given by Wong, *Theory of Ground Vehicles*, 4th ed. 2008, ch. 2):
+//!
+//! - pressure–sinkage `p = (k_c/b + k_φ) zⁿ`;
+//! - load supported at sinkage `z`: `W(z) = (3−n)(k_c + b k_φ) √D z^((2n+1)/2) / 3`;
+//! - static sinkage `z₀(W) = [3W / ((3−n)(k_c + b k_φ) √D)]^(2/(2n+1))`;
+//! - compaction (motion) resistance `R_c(z) = (k_c + b k_φ) z^(n+1) / (n+1)`, the work of
+//!   pressing a rut of depth `z` per metre travelled;
+//! - contact length: the horizontal projection of the front contact arc (the soil does not
+//!   spring back behind the lowest point), **exact chord**: `l = √(D z − z²)` for `0 ≤ z ≤ D/2`
+//!   (`≈ √(D z)` for shallow sinkage);
+//! - Mohr–Coulomb shear strength `τ_max = c + p tan φ`, and the Janosi–Hanamoto thrust of a
+//!   contact of area `A` and length `l` at slip `i`:
+//!   `F(i) = (A c + W tan φ) · [1 − K/(i l) · (1 − e^(−i l / K))]`.
+//!
+//! The soils are those of Wong's table as copied in `domain-notes.md`, converted to SI (kN → N).
+
+use serde::{Deserialize, Serialize};
+
+use crate::error::{check, check_non_negative, check_positive, ParamError};
+
+/// Bekker–Wong parameters of a soil.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct BekkerSoil {
+    /// Exponent of deformation `n` (dimensionless), `0 ≤ n < 3`.
+    pub n: f64,
+    /// Cohesive modulus of deformation `k_c`, N/m^(n+1).
+    pub k_c: f64,
+    /// Frictional modulus of deformation `k_φ`, N/m^(n+2).
+    pub k_phi: f64,
+    /// Cohesion `c`, Pa.
+    pub cohesion_pa: f64,
+    /// Angle of internal shearing resistance `φ`, rad.
+    pub friction_angle_rad: f64,
+    /// Janosi–Hanamoto shear deformation modulus `K`, m.
+    pub shear_modulus_k_m: f64,
+}
+
+/// Janosi–Hanamoto `K` used for all the tabulated soils, m.
+/// Assumption: 0.02 m, the middle of the 1–3 cm that domain-notes gives (itself an assumption)
+/// for clays; Wong's table does not list `K` for these soils.
+pub const DEFAULT_SHEAR_MODULUS_K_M: f64 = 0.02;
+
+impl Default for BekkerSoil {
+    /// The clayey soil (Thailand) at 55 % moisture: the wettest soil of the table and the one whose
+    /// shear strength (c = 2.07 kPa, φ = 10°) matches the 1.9–2.4 kPa, 10–11° reported for
+    /// saturated paddy (domain-notes).
+    fn default() -> Self {
+        Self::clayey_thailand_55pct()
+    }
+}
+
+impl BekkerSoil {
+    /// Clayey soil (Thailand), 38 % moisture. Source: Wong (2008) table via domain-notes:
+    /// n = 0.5, k_c = 13.19 kN/m^(n+1), k_φ = 692.15 kN/m^(n+2), c = 4.14 kPa, φ = 13°;
+    /// `K` = [`DEFAULT_SHEAR_MODULUS_K_M`] (assumption).
+    pub fn clayey_thailand_38pct() -> Self {
+        Self::from_table(0.5, 13.19, 692.15, 4.14, 13.0)
+    }
+
+    /// Clayey soil (Thailand), 55 % moisture. Source: Wong (2008) table via domain-notes:
+    /// n = 0.7, k_c = 16.03 kN/m^(n+1), k_φ = 1262.53 kN/m^(n+2), c = 2.07 kPa, φ = 10°;
+    /// `K` = [`DEFAULT_SHEAR_MODULUS_K_M`] (assumption). The default paddy soil.
+    pub fn clayey_thailand_55pct() -> Self {
+        Self::from_table(0.7, 16.03, 1262.53, 2.07, 10.0)
+    }
+
+    /// Heavy clay, 40 % moisture. Source: Wong (2008) table via domain-notes:
+    /// n = 0.11, k_c = 1.84 kN/m^(n+1), k_φ = 103.27 kN/m^(n+2), c = 20.69 kPa, φ = 6°;
+    /// `K` = [`DEFAULT_SHEAR_MODULUS_K_M`] (assumption).
+    pub fn heavy_clay_40pct() -> Self {
+        Self::from_table(0.11, 1.84, 103.27, 20.69, 6.0)
+    }
+
+    /// Lean clay, 32 % moisture. Source: Wong (2008) table via domain-notes:
+    /// n = 0.15, k_c = 1.52 kN/m^(n+1), k_φ = 119.61 kN/m^(n+2), c = 13.79 kPa, φ = 11°;
+    /// `K` = [`DEFAULT_SHEAR_MODULUS_K_M`] (assumption).
+    pub fn lean_clay_32pct() -> Self {
+        Self::from_table(0.15, 1.52, 119.61, 13.79, 11.0)
+    }
+
+    /// Build from the table's units: `k_c` in kN/m^(n+1), `k_φ` in kN/m^(n+2), `c` in kPa, `φ` in
+    /// degrees; `K` = [`DEFAULT_SHEAR_MODULUS_K_M`].
+    pub fn from_table(n: f64, k_c_kn: f64, k_phi_kn: f64, c_kpa: f64, phi_deg: f64) -> Self {
+        Self {
+            n,
+            k_c: k_c_kn * 1e3,
+            k_phi: k_phi_kn * 1e3,
+            cohesion_pa: c_kpa * 1e3,
+            friction_angle_rad: phi_deg.to_radians(),
+            shear_modulus_k_m: DEFAULT_SHEAR_MODULUS_K_M,
+        }
+    }
+
+    /// Check the parameters: `0 ≤ n < 3`, moduli ≥ 0 with `k_c + k_φ > 0`, `c ≥ 0`,
+    /// `0 ≤ φ < 90°`, `K > 0`.
+    pub fn validate(&self) -> Result<(), ParamError> {
+        check(
+            "n",
+            self.n,
+            self.n.is_finite() && (0.0..3.0).contains(&self.n),
+            "must be in [0, 3)",
+        )?;
+        check_non_negative("k_c", self.k_c)?;
+        check_non_negative("k_phi", self.k_phi)?;
+        check(
+            "k_phi",
+            self.k_phi,
+            self.k_c + self.k_phi > 0.0,
+            "k_c + k_phi must be > 0",
+        )?;
+        check_non_negative("cohesion_pa", self.cohesion_pa)?;
+        check(
+            "friction_angle_rad",
+            self.friction_angle_rad,
+            self.friction_angle_rad.is_finite()
+                && (0.0..std::f64::consts::FRAC_PI_2).contains(&self.friction_angle_rad),
+            "must be in [0, π/2)",
+        )?;
+        check_positive("shear_modulus_k_m", self.shear_modulus_k_m)
+    }
+
+    /// `k_c + b k_φ`, N/m^(n+1), for a contact of width `width_m`: the sinkage modulus times `b`.
+    pub fn width_modulus(&self, width_m: f64) -> f64 {
+        (self.k_c + width_m.max(0.0) * self.k_phi).max(0.0)
+    }
+
+    /// Bekker pressure under a plate of width `width_m` at sinkage `sinkage_m`,
+    /// `p = (k_c/b + k_φ) zⁿ`, Pa (0 for `z ≤ 0`).
+    pub fn pressure_pa(&self, sinkage_m: f64, width_m: f64) -> f64 {
+        if sinkage_m <= 0.0 || !sinkage_m.is_finite() {
+            return 0.0;
+        }
+        let b = width_m.max(1e-9);
+        (self.k_c / b + self.k_phi) * sinkage_m.powf(self.n)
+    }
+
+    fn wheel_coefficient(&self, diameter_m: f64, width_m: f64) -> f64 {
+        (3.0 - self.n).max(0.0) * self.width_modulus(width_m) * diameter_m.max(0.0).sqrt() / 3.0
+    }
+
+    /// Load carried by a rigid wheel at sinkage `sinkage_m`:
+    /// `W(z) = (3−n)(k_c + b k_φ) √D z^((2n+1)/2) / 3`, N (0 for `z ≤ 0`).
+    pub fn load_at_sinkage_n(&self, sinkage_m: f64, diameter_m: f64, width_m: f64) -> f64 {
+        if sinkage_m <= 0.0 || !sinkage_m.is_finite() {
+            return 0.0;
+        }
+        let w = self.wheel_coefficient(diameter_m, width_m)
+            * sinkage_m.powf((2.0 * self.n + 1.0) / 2.0);
+        w.min(f64::MAX)
+    }
+
+    /// Static sinkage of a rigid wheel carrying `load_n` (the inverse of
+    /// [`Self::load_at_sinkage_n`]): `z₀ = [3W / ((3−n)(k_c + b k_φ)√D)]^(2/(2n+1))`, m. Ignores
+    /// the hardpan; see [`crate::tyre::Tyre::static_sinkage_m`] for the capped value. 0 for
+    /// `W ≤ 0`; saturates at `f64::MAX` for a soil without bearing capacity.
+    pub fn sinkage_at_load_m(&self, load_n: f64, diameter_m: f64, width_m: f64) -> f64 {
+        if load_n <= 0.0 || load_n.is_nan() {
+            return 0.0;
+        }
+        let coef = self.wheel_coefficient(diameter_m, width_m);
+        if coef <= 0.0 {
+            return f64::MAX;
+        }
+        (load_n / coef)
+            .powf(2.0 / (2.0 * self.n + 1.0))
+            .min(f64::MAX)
+    }
+
+    /// Compaction resistance of a rigid wheel of width `width_m` running in a rut of depth
+    /// `sinkage_m`: `R_c = (k_c + b k_φ) z^(n+1) / (n+1)`, N (0 for `z ≤ 0`).
+    pub fn compaction_resistance_n(&self, sinkage_m: f64, width_m: f64) -> f64 {
+        if sinkage_m <= 0.0 || !sinkage_m.is_finite() {
+            return 0.0;
+        }
+        (self.width_modulus(width_m) * sinkage_m.powf(self.n + 1.0) / (self.n + 1.0)).min(f64::MAX)
+    }
+
+    /// Mohr–Coulomb shear strength at normal pressure `p`: `τ_max = c + p tan φ`, Pa.
+    pub fn shear_strength_pa(&self, normal_pressure_pa: f64) -> f64 {
+        self.cohesion_pa + normal_pressure_pa.max(0.0) * self.friction_angle_rad.tan()
+    }
+
+    /// Largest thrust the soil can give a contact of area `area_m2` carrying `load_n`:
+    /// `A c + W tan φ`, N.
+    pub fn max_thrust_n(&self, area_m2: f64, load_n: f64) -> f64 {
+        (area_m2.max(0.0) * self.cohesion_pa + load_n.max(0.0) * self.friction_angle_rad.tan())
+            .min(f64::MAX)
+    }
+
+    /// Janosi–Hanamoto thrust at slip `slip` (signed) of a contact of length `contact_length_m`,
+    /// area `area_m2` and load `load_n`:
+    /// `F(i) = (A c + W tan φ) [1 − K/(i l)(1 − e^(−i l/K))]`, N, odd in `i`.
+    pub fn janosi_hanamoto_thrust_n(
+        &self,
+        slip: f64,
+        contact_length_m: f64,
+        area_m2: f64,
+        load_n: f64,
+    ) -> f64 {
+        self.max_thrust_n(area_m2, load_n)
+            * janosi_hanamoto_factor(slip * contact_length_m.max(0.0), self.shear_modulus_k_m)
+    }
+}
+
+/// The Janosi–Hanamoto bracket for a contact whose shear displacement grows linearly from 0 at
+/// the front to `j` at the rear: the mean of `1 − e^(−x/K)` over `0..j`,
+/// `1 − K/j · (1 − e^(−j/K))`; odd in `j`, 0 at `j = 0` (series `j/2K − j²/6K²` near 0), tends
+/// to 1 as `j → ∞`. `K` is guarded to at least 1 nm.
+pub fn janosi_hanamoto_factor(shear_displacement_m: f64, k_m: f64) -> f64 {
+    if !shear_displacement_m.is_finite() {
+        return if shear_displacement_m.is_nan() {
+            0.0
+        } else {
+            shear_displacement_m.signum()
+        };
+    }
+    let k = if k_m.is_finite() { k_m.max(1e-9) } else { 1e-9 };
+    let x = (shear_displacement_m / k).abs();
+    let f = if x < 1e-4 {
+        x / 2.0 - x * x / 6.0 + x * x * x / 24.0
+    } else {
+        // 1 − e^(−x) = −expm1(−x), accurate for small x.
+        1.0 - (-(-x).exp_m1()) / x
+    };
+    f.clamp(0.0, 1.0).copysign(shear_displacement_m)
+}
+
+/// Contact length of a rigid wheel of diameter `diameter_m` sunk `sinkage_m` into soil that does
+/// not spring back: the horizontal projection of the front arc, exact chord
+/// `l = √(D z − z²)` with `z` clamped to `[0, D/2]` (so `l ≤ D/2`), m.
+pub fn contact_length_m(sinkage_m: f64, diameter_m: f64) -> f64 {
+    let d = if diameter_m.is_finite() {
+        diameter_m.max(0.0)
+    } else {
+        0.0
+    };
+    let z = crate::error::sanitize(sinkage_m, 0.0, d / 2.0);
+    (d * z - z * z).max(0.0).sqrt()
+}
+
+fn default_firm_friction_coeff() -> f64 {
+    0.8
+}
+fn default_firm_rolling_resistance_coeff() -> f64 {
+    0.03
+}
+fn default_firm_cornering_stiffness_per_rad() -> f64 {
+    5.0
+}
+fn default_firm_longitudinal_stiffness() -> f64 {
+    8.0
+}
+fn default_contact_stiffness_n_per_m() -> f64 {
+    200_000.0
+}
+fn default_contact_damping_n_s_per_m() -> f64 {
+    5_000.0
+}
+fn default_soft_layer_depth_m() -> f64 {
+    0.175
+}
+
+/// What a wheel stands on.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case", deny_unknown_fields)]
+pub enum Ground {
+    /// Firm ground such as the asphalt the paper's preliminary tests ran on: a stiff
+    /// spring–damper normal contact and a linear-then-saturating (at `μN`) tyre.
+    Firm {
+        /// Peak coefficient of adhesion `μ`. Source: Wong (2008), peak adhesion of tyres on
+        /// dry asphalt 0.8–0.9; lower end taken for lugged rubber wheels.
+        #[serde(default = "default_firm_friction_coeff")]
+        friction_coeff: f64,
+        /// Rolling resistance coefficient (resistance / load). Assumption: 0.03, typical of
+        /// agricultural rubber tyres on concrete/asphalt (0.02–0.04).
+        #[serde(default = "default_firm_rolling_resistance_coeff")]
+        rolling_resistance_coeff: f64,
+        /// Cornering stiffness per unit load, 1/rad (lateral force = this × N × tan α before
+        /// saturation). Assumption: 5 /rad; no measured value for transplanter lug wheels
+        /// (domain-notes: "not found"); agricultural tyres are usually quoted at 3–8 /rad.
+        #[serde(default = "default_firm_cornering_stiffness_per_rad")]
+        cornering_stiffness_per_rad: f64,
+        /// Longitudinal slip stiffness per unit load (force = this × N × slip before
+        /// saturation). Assumption: 8, i.e. `μ` reached near 10 % slip.
+        #[serde(default = "default_firm_longitudinal_stiffness")]
+        longitudinal_stiffness: f64,
+        /// Vertical contact stiffness, N/m. Assumption: 200 kN/m, of the order of a small
+        /// agricultural tyre's vertical stiffness; with ~240 kg per rear wheel the contact
+        /// frequency is ≈ 4.6 Hz, `ω·dt ≈ 0.14` at 200 Hz (stable).
+        #[serde(default = "default_contact_stiffness_n_per_m")]
+        stiffness_n_per_m: f64,
+        /// Vertical contact damping, N·s/m. Assumption: 5 kN·s/m, a damping ratio ≈ 0.36 for a
+        /// 240 kg wheel share on 200 kN/m; `c·dt/m ≈ 0.1` at 200 Hz.
+        #[serde(default = "default_contact_damping_n_s_per_m")]
+        damping_n_s_per_m: f64,
+    },
+    /// A puddled paddy: soft soil of Bekker parameters `soil` over a firm hardpan.
+    Paddy {
+        /// The soft (puddled) layer's soil.
+        #[serde(default)]
+        soil: BekkerSoil,
+        /// Depth of the hardpan (plough pan) below the soil surface, m. Source: domain-notes,
+        /// hardpan 15–20 cm down (IRRI glossary; Kukal et al.); the middle, 0.175 m, by default.
+        #[serde(default = "default_soft_layer_depth_m")]
+        soft_layer_depth_m: f64,
+        /// Stiffness of the hardpan floor, N/m. Assumption: 200 kN/m, the same as firm ground
+        /// (the wheel's own compliance dominates once it stands on the hardpan).
+        #[serde(default = "default_contact_stiffness_n_per_m")]
+        hardpan_stiffness_n_per_m: f64,
+        /// Damping of the hardpan floor, N·s/m. Assumption: 5 kN·s/m, as firm ground.
+        #[serde(default = "default_contact_damping_n_s_per_m")]
+        hardpan_damping_n_s_per_m: f64,
+    },
+}
+
+impl Default for Ground {
+    /// [`Ground::paddy`] with the default soil (clayey soil, Thailand, 55 % moisture).
+    fn default() -> Self {
+        Self::paddy(BekkerSoil::default())
+    }
+}
+
+impl Ground {
+    /// Dry asphalt with the documented firm-ground defaults.
+    pub fn asphalt() -> Self {
+        Ground::Firm {
+            friction_coeff: default_firm_friction_coeff(),
+            rolling_resistance_coeff: default_firm_rolling_resistance_coeff(),
+            cornering_stiffness_per_rad: default_firm_cornering_stiffness_per_rad(),
+            longitudinal_stiffness: default_firm_longitudinal_stiffness(),
+            stiffness_n_per_m: default_contact_stiffness_n_per_m(),
+            damping_n_s_per_m: default_contact_damping_n_s_per_m(),
+        }
+    }
+
+    /// A paddy of the given soil with the documented hardpan defaults (hardpan 0.175 m down).
+    pub fn paddy(soil: BekkerSoil) -> Self {
+        Ground::Paddy {
+            soil,
+            soft_layer_depth_m: default_soft_layer_depth_m(),
+            hardpan_stiffness_n_per_m: default_contact_stiffness_n_per_m(),
+            hardpan_damping_n_s_per_m: default_contact_damping_n_s_per_m(),
+        }
+    }
+
+    /// Depth of the hardpan below the soil surface, m; `None` on firm ground.
+    pub fn hardpan_depth_m(&self) -> Option<f64> {
+        match self {
+            Ground::Firm { .. } => None,
+            Ground::Paddy {
+                soft_layer_depth_m, ..
+            } => Some(*soft_layer_depth_m),
+        }
+    }
+
+    /// Check the parameters.
+    pub fn validate(&self) -> Result<(), ParamError> {
+        match self {
+            Ground::Firm {
+                friction_coeff,
+                rolling_resistance_coeff,
+                cornering_stiffness_per_rad,
+                longitudinal_stiffness,
+                stiffness_n_per_m,
+                damping_n_s_per_m,
+            } => {
+                check_non_negative("friction_coeff", *friction_coeff)?;
+                check_non_negative("rolling_resistance_coeff", *rolling_resistance_coeff)?;
+                check_non_negative("cornering_stiffness_per_rad", *cornering_stiffness_per_rad)?;
+                check_non_negative("longitudinal_stiffness", *longitudinal_stiffness)?;
+                check_positive("stiffness_n_per_m", *stiffness_n_per_m)?;
+                check_non_negative("damping_n_s_per_m", *damping_n_s_per_m)
+            }
+            Ground::Paddy {
+                soil,
+                soft_layer_depth_m,
+                hardpan_stiffness_n_per_m,
+                hardpan_damping_n_s_per_m,
+            } => {
+                soil.validate()?;
+                check_non_negative("soft_layer_depth_m", *soft_layer_depth_m)?;
+                check_positive("hardpan_stiffness_n_per_m", *hardpan_stiffness_n_per_m)?;
+                check_non_negative("hardpan_damping_n_s_per_m", *hardpan_damping_n_s_per_m)
+            }
+        }
+    }
+}
