@@ -1,2 +1,69 @@
-//! Controller micro-benchmarks.
-fn main() {}
+//! Micro-benchmarks of the controller: one filter step, one guidance tick, one GGA parse.
+
+#![allow(missing_docs)] // criterion_group! generates undocumented items
+
+use controller::config::ControllerConfig;
+use controller::controller::{AttitudeSample, Controller};
+use controller::estimator::{self, Estimate, ProcessNoise, StateCovariance, StateVector};
+use controller::nmea;
+use criterion::{black_box, criterion_group, criterion_main, Criterion};
+
+fn filter_step(c: &mut Criterion) {
+    let est = Estimate {
+        x: StateVector::from([1.0, 2.0, 0.1, 0.01, 0.7]),
+        p: StateCovariance::identity() * 0.01,
+        t_s: 0.0,
+    };
+    let q = ProcessNoise {
+        pos: 0.003,
+        heading: 0.005,
+        yaw_rate: 0.05,
+        speed: 0.01,
+    };
+    let z = [
+        estimator::Measurement {
+            index: estimator::IPSI,
+            value: 0.1,
+            sigma: 0.005,
+        },
+        estimator::Measurement {
+            index: estimator::IOMEGA,
+            value: 0.01,
+            sigma: 0.01,
+        },
+        estimator::Measurement {
+            index: estimator::IV,
+            value: 0.7,
+            sigma: 0.03,
+        },
+    ];
+    c.bench_function("local filter step (predict + 3 scalar updates)", |b| {
+        b.iter(|| estimator::update(&estimator::predict(black_box(&est), 0.2, &q), &z))
+    });
+}
+
+fn nmea_parse(c: &mut Criterion) {
+    let line = b"$GPGGA,092750.000,5321.6802,N,00630.3372,W,1,8,1.03,61.7,M,55.2,M,,*76";
+    c.bench_function("parse GGA", |b| b.iter(|| nmea::parse(black_box(line))));
+}
+
+fn controller_tick(c: &mut Criterion) {
+    let mut ctl = Controller::new(ControllerConfig::default()).expect("default config");
+    let att = AttitudeSample {
+        heading_rad: 0.0,
+        yaw_rate_radps: 0.0,
+        roll_rad: 0.0,
+        pitch_rad: 0.0,
+    };
+    let mut t = 0.0;
+    c.bench_function("controller attitude + tick", |b| {
+        b.iter(|| {
+            t += 0.2;
+            ctl.on_attitude(t, att).expect("finite");
+            ctl.tick(t).expect("monotonic")
+        })
+    });
+}
+
+criterion_group!(benches, filter_step, nmea_parse, controller_tick);
+criterion_main!(benches);

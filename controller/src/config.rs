@@ -24,7 +24,11 @@ pub struct ConfigError {
 
 /// A latitude/longitude pair in degrees with an ellipsoidal height, as typed from a survey.
 #[derive(Debug, Clone, Copy, PartialEq)]
-#[cfg_attr(feature = "serde", derive(Serialize, Deserialize), serde(deny_unknown_fields))]
+#[cfg_attr(
+    feature = "serde",
+    derive(Serialize, Deserialize),
+    serde(deny_unknown_fields)
+)]
 pub struct LatLonDeg {
     /// Latitude, degrees, north positive.
     pub lat_deg: f64,
@@ -43,7 +47,11 @@ impl LatLonDeg {
 
 /// Which way the first headland turn goes, seen in the direction of travel.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
-#[cfg_attr(feature = "serde", derive(Serialize, Deserialize), serde(rename_all = "snake_case"))]
+#[cfg_attr(
+    feature = "serde",
+    derive(Serialize, Deserialize),
+    serde(rename_all = "snake_case")
+)]
 pub enum TurnSide {
     /// The next pass lies to the right of the current one.
     Right,
@@ -306,10 +314,12 @@ pub struct UTurnConfig {
     /// in flooded paddy the achievable radius is much larger than the geometric one
     /// (Weise, Nagasaka and Taniwaki 2000), so leave a margin.
     pub turn_radius_m: f64,
-    /// Target point distance used to track the turn path, metres.
-    pub path_lt_m: f64,
-    /// Gain on the path's angle error during the turn, radians per radian.
-    pub path_kp: f64,
+    /// Pure-pursuit look-ahead distance along the turn path, metres. Longer is smoother and
+    /// starts steering earlier at the joins of the arcs; shorter cuts corners less.
+    pub lookahead_m: f64,
+    /// Straight driven on the new line at the end of the turn path, before acquisition,
+    /// metres.
+    pub lead_out_m: f64,
     /// The next pass is acquired once the offset is below this, metres.
     pub acquire_offset_m: f64,
     /// ... and the heading error below this, degrees.
@@ -322,8 +332,8 @@ impl Default for UTurnConfig {
     fn default() -> Self {
         UTurnConfig {
             turn_radius_m: 2.5,
-            path_lt_m: 1.0,
-            path_kp: 1.0,
+            lookahead_m: 1.2,
+            lead_out_m: 2.0,
             acquire_offset_m: 0.05,
             acquire_heading_deg: 3.0,
             heading_reset: true,
@@ -381,16 +391,18 @@ pub struct ServoConfig {
 impl Default for ServoConfig {
     fn default() -> Self {
         ServoConfig {
-            // 1.8° full steps × 8 microsteps × 10:1 gear × 15:1 steering box:
-            // 1600 microsteps a motor turn, 240,000 a wheel turn (assumption, see
-            // vehicle-model's steering linkage).
-            steps_per_wheel_rad: 240_000.0 / std::f64::consts::TAU,
+            // 1.8° full steps × 8 microsteps × 5:1 gear × 15:1 steering box:
+            // 1600 microsteps a motor turn, 120,000 a wheel turn (assumption, matching
+            // vehicle-model's default steering linkage).
+            steps_per_wheel_rad: 120_000.0 / std::f64::consts::TAU,
             // 10-bit ADC over 300° of electrical travel, centred (assumption).
             pot_rad_per_count: 300f64.to_radians() / 1023.0,
             pot_zero_counts: 511.5,
             deadband_deg: 0.3,
             gain_per_s: 8.0,
-            max_rate_hz: 8_000.0,
+            // 10,000 microsteps/s is 6.25 motor turns a second: about 30°/s at the wheel,
+            // a brisk human steering rate.
+            max_rate_hz: 10_000.0,
             max_accel_hz_per_s: 40_000.0,
         }
     }
@@ -471,11 +483,17 @@ impl ControllerConfig {
         c.positive("fixed_sigma_m", self.gps.fixed_sigma_m, 10.0)?;
         c.positive("float_sigma_m", self.gps.float_sigma_m, 100.0)?;
         c.positive("autonomous_sigma_m", self.gps.autonomous_sigma_m, 1000.0)?;
-        c.positive("max_correction_age_s", self.gps.max_correction_age_s, 3600.0)?;
+        c.positive(
+            "max_correction_age_s",
+            self.gps.max_correction_age_s,
+            3600.0,
+        )?;
         c.positive("max_speed_baseline_s", self.gps.max_speed_baseline_s, 60.0)?;
         c.positive("max_coast_s", self.gps.max_coast_s, 3600.0)?;
 
-        let c = Checker { prefix: "estimator" };
+        let c = Checker {
+            prefix: "estimator",
+        };
         let e = &self.estimator;
         c.positive("q_pos_m_per_sqrt_s", e.q_pos_m_per_sqrt_s, 10.0)?;
         c.positive("q_heading_rad_per_sqrt_s", e.q_heading_rad_per_sqrt_s, 10.0)?;
@@ -503,9 +521,7 @@ impl ControllerConfig {
         c.range("stationary_angle_deg", g.stationary_angle_deg, 5.0, 20.0)?;
         c.positive("offset_limit_m", g.offset_limit_m, 10.0)?;
 
-        let c = Checker {
-            prefix: "vehicle",
-        };
+        let c = Checker { prefix: "vehicle" };
         c.range("wheelbase_m", self.vehicle.wheelbase_m, 0.3, 10.0)?;
         c.range("max_steer_deg", self.vehicle.max_steer_deg, 5.0, 80.0)?;
         if self.guidance.stationary_angle_deg > self.vehicle.max_steer_deg {
@@ -521,11 +537,10 @@ impl ControllerConfig {
 
         let c = Checker { prefix: "uturn" };
         let u = &self.uturn;
-        let min_radius_m =
-            self.vehicle.wheelbase_m / self.vehicle.max_steer_deg.to_radians().tan();
+        let min_radius_m = self.vehicle.wheelbase_m / self.vehicle.max_steer_deg.to_radians().tan();
         c.range("turn_radius_m", u.turn_radius_m, min_radius_m, 100.0)?;
-        c.range("path_lt_m", u.path_lt_m, 0.1, 20.0)?;
-        c.range("path_kp", u.path_kp, 0.0, 20.0)?;
+        c.range("lookahead_m", u.lookahead_m, 0.2, 20.0)?;
+        c.range("lead_out_m", u.lead_out_m, 0.0, 100.0)?;
         c.positive("acquire_offset_m", u.acquire_offset_m, 10.0)?;
         c.positive("acquire_heading_deg", u.acquire_heading_deg, 90.0)?;
 
@@ -547,7 +562,12 @@ impl ControllerConfig {
         for (name, corner) in [("sw", f.sw), ("se", f.se), ("nw", f.nw)] {
             c.range(&format!("{name}.lat_deg"), corner.lat_deg, -89.0, 89.0)?;
             c.range(&format!("{name}.lon_deg"), corner.lon_deg, -180.0, 180.0)?;
-            c.range(&format!("{name}.height_m"), corner.height_m, -1000.0, 10_000.0)?;
+            c.range(
+                &format!("{name}.height_m"),
+                corner.height_m,
+                -1000.0,
+                10_000.0,
+            )?;
         }
         c.range("first_line_x_m", f.first_line_x_m, -1e5, 1e5)?;
         c.range("first_line_y_m", f.first_line_y_m, -1e5, 1e5)?;

@@ -33,7 +33,7 @@ use crate::geodesy::{FieldFrame, Llh};
 use crate::guidance::{self, GuidanceLine, Pid, PidGains, PidTerms};
 use crate::nmea::{self, FixQuality, NmeaError, Sentence};
 use crate::servo::{ServoParams, SteeringServo, StepperCommand};
-use crate::uturn::{Event, Mode, PassPlan, Supervisor, TurnParams};
+use crate::uturn::{self, Event, Mode, PassPlan, Supervisor, TurnParams};
 use nalgebra::Vector2;
 
 /// One sample of the attitude sensor.
@@ -176,11 +176,13 @@ impl Controller {
     pub fn new(cfg: ControllerConfig) -> Result<Self, ConfigError> {
         cfg.validate()?;
         let f = &cfg.field;
-        let frame = FieldFrame::from_corners(f.sw.to_llh(), f.se.to_llh(), f.nw.to_llh())
-            .map_err(|e| ConfigError {
-                field: "field.sw/se/nw".into(),
-                value: "corners".into(),
-                reason: e.to_string(),
+        let frame =
+            FieldFrame::from_corners(f.sw.to_llh(), f.se.to_llh(), f.nw.to_llh()).map_err(|e| {
+                ConfigError {
+                    field: "field.sw/se/nw".into(),
+                    value: "corners".into(),
+                    reason: e.to_string(),
+                }
             })?;
         let plan = PassPlan {
             first: GuidanceLine {
@@ -195,7 +197,7 @@ impl Controller {
         let u = &cfg.uturn;
         let turn = TurnParams {
             radius_m: u.turn_radius_m,
-            lead_out_m: 1.0,
+            lead_out_m: u.lead_out_m,
             acquire_offset_m: u.acquire_offset_m,
             acquire_heading_rad: u.acquire_heading_deg.to_radians(),
         };
@@ -571,26 +573,17 @@ impl Controller {
                     }
                 }
                 Mode::UTurn => {
-                    let u = &self.cfg.uturn;
-                    match self
-                        .supervisor
-                        .tracker_mut()
-                        .and_then(|t| t.update(&p, heading))
-                    {
-                        Some(errs) => {
-                            offset_m = Some(errs.offset_m);
-                            relative_heading_rad = Some(errs.relative_heading_rad);
-                            target_angle_rad =
-                                Some(guidance::target_angle_rad(errs.offset_m, u.path_lt_m));
-                            let feed_forward =
-                                (self.cfg.vehicle.wheelbase_m * errs.curvature_per_m).atan();
-                            let correction = u.path_kp
-                                * guidance::angle_error_rad(
-                                    errs.offset_m,
-                                    errs.relative_heading_rad,
-                                    u.path_lt_m,
-                                );
-                            feed_forward + correction
+                    let lookahead_m = self.cfg.uturn.lookahead_m;
+                    let wheelbase_m = self.cfg.vehicle.wheelbase_m;
+                    match self.supervisor.tracker_mut() {
+                        Some(tracker) => {
+                            if let Some(errs) = tracker.update(&p, heading) {
+                                offset_m = Some(errs.offset_m);
+                                relative_heading_rad = Some(errs.relative_heading_rad);
+                            }
+                            tracker.point_ahead_m(lookahead_m).map_or(0.0, |target| {
+                                uturn::pure_pursuit_steer_rad(&p, heading, &target, wheelbase_m)
+                            })
                         }
                         None => 0.0,
                     }
@@ -682,7 +675,10 @@ impl Controller {
         let new_offset = wrap_angle_rad(line_heading - a.heading_rad);
         let shift = wrap_angle_rad(new_offset - self.heading_offset_rad);
         self.heading_offset_rad = new_offset;
-        for est in [self.global.as_mut(), self.local.as_mut()].into_iter().flatten() {
+        for est in [self.global.as_mut(), self.local.as_mut()]
+            .into_iter()
+            .flatten()
+        {
             est.x[IPSI] = wrap_angle_rad(est.x[IPSI] + shift);
         }
     }

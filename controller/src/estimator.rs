@@ -150,8 +150,7 @@ pub fn update(est: &Estimate, measurements: &[Measurement]) -> (Estimate, Vec<In
     let mut p = est.p;
     let mut innovations = Vec::with_capacity(measurements.len());
     for m in measurements {
-        if m.index >= STATE_DIM || !m.value.is_finite() || !(m.sigma > 0.0 && m.sigma.is_finite())
-        {
+        if m.index >= STATE_DIM || !m.value.is_finite() || !(m.sigma > 0.0 && m.sigma.is_finite()) {
             continue;
         }
         let i = m.index;
@@ -176,14 +175,7 @@ pub fn update(est: &Estimate, measurements: &[Measurement]) -> (Estimate, Vec<In
             test_ratio: innov * innov / s,
         });
     }
-    (
-        Estimate {
-            x,
-            p,
-            t_s: est.t_s,
-        },
-        innovations,
-    )
+    (Estimate { x, p, t_s: est.t_s }, innovations)
 }
 
 fn symmetrise(p: &StateCovariance) -> StateCovariance {
@@ -204,7 +196,12 @@ pub struct LeverArm {
 /// Offset from the reference point to the antenna in the field frame (x, y, z up), for the
 /// given attitude. Rotation body(FRD) → NED is `Rz(ψ)·Ry(pitch)·Rx(roll)`; the field frame is
 /// taken as ENU with `ψ` measured from `+y`.
-pub fn antenna_offset_field_m(arm: &LeverArm, roll_rad: f64, pitch_rad: f64, heading_rad: f64) -> Vector3<f64> {
+pub fn antenna_offset_field_m(
+    arm: &LeverArm,
+    roll_rad: f64,
+    pitch_rad: f64,
+    heading_rad: f64,
+) -> Vector3<f64> {
     let (sr, cr) = roll_rad.sin_cos();
     let (sp, cp) = pitch_rad.sin_cos();
     let (sy, cy) = heading_rad.sin_cos();
@@ -264,7 +261,7 @@ mod tests {
     }
 
     fn is_spd(p: &StateCovariance) -> bool {
-        (p - p.transpose()).abs().max() < 1e-12 && p.clone().cholesky().is_some()
+        (p - p.transpose()).abs().max() < 1e-12 && (*p).cholesky().is_some()
     }
 
     #[test]

@@ -145,7 +145,11 @@ impl Pid {
     /// One step with `error` after `dt_s` seconds.
     pub fn update(&mut self, error: f64, dt_s: f64) -> PidTerms {
         let g = self.gains;
-        let dt = if dt_s.is_finite() && dt_s > 0.0 { dt_s } else { 0.0 };
+        let dt = if dt_s.is_finite() && dt_s > 0.0 {
+            dt_s
+        } else {
+            0.0
+        };
         let p = g.kp * error;
         let d = match self.previous_error {
             Some(prev) if dt > 0.0 => g.kd * (error - prev) / dt,
@@ -154,8 +158,8 @@ impl Pid {
         self.previous_error = Some(error);
         let i_old = g.ki * self.integral;
         let unclamped_before = p + i_old + d;
-        let pushing_further = unclamped_before.abs() >= g.output_limit
-            && error.signum() == unclamped_before.signum();
+        let pushing_further =
+            unclamped_before.abs() >= g.output_limit && error.signum() == unclamped_before.signum();
         if g.ki > 0.0 && !pushing_further {
             self.integral += error * dt;
             let max_integral = g.integral_limit / g.ki;
@@ -209,7 +213,10 @@ mod tests {
             heading_rad: 0.0,
         };
         let p = Vector2::new(5.3, 12.0);
-        assert!((north.offset_m(&p) - 0.3).abs() < 1e-12, "east of a northbound line is right");
+        assert!(
+            (north.offset_m(&p) - 0.3).abs() < 1e-12,
+            "east of a northbound line is right"
+        );
         assert!((north.along_m(&p) - 7.0).abs() < 1e-12);
         let t = north.target_point_m(&p, 1.1);
         assert!((t - Vector2::new(5.0, 13.1)).norm() < 1e-12);
@@ -314,7 +321,11 @@ mod tests {
     #[test]
     fn stationary_threshold() {
         let a = 7f64.to_radians();
-        assert_eq!(stationary_steer_rad(0.05, 0.05, a), None, "at the limit the PID acts");
+        assert_eq!(
+            stationary_steer_rad(0.05, 0.05, a),
+            None,
+            "at the limit the PID acts"
+        );
         assert_eq!(stationary_steer_rad(0.049, 0.05, a), None);
         assert_eq!(stationary_steer_rad(0.0501, 0.05, a), Some(-a));
         assert_eq!(stationary_steer_rad(-0.2, 0.05, a), Some(a));

@@ -158,7 +158,10 @@ mod tests {
             assert!((c.signed_rate_hz() - last).abs() <= 40_000.0 * 0.01 + 1e-9);
             last = c.signed_rate_hz();
         }
-        assert!((last - 8_000.0).abs() < 1e-9, "reaches the rate limit on a big error");
+        assert!(
+            (last - 8_000.0).abs() < 1e-9,
+            "reaches the rate limit on a big error"
+        );
     }
 
     #[test]
@@ -176,7 +179,10 @@ mod tests {
             max_wheel = max_wheel.max(wheel_rad);
         }
         assert!((wheel_rad - target).abs() <= p.deadband_rad + 1e-3);
-        assert!(max_wheel <= target + p.deadband_rad + 1e-3, "overshoot {max_wheel}");
+        assert!(
+            max_wheel <= target + p.deadband_rad + 1e-3,
+            "overshoot {max_wheel}"
+        );
     }
 
     proptest! {

@@ -12,6 +12,11 @@
 //! Every turn ends with a short lead-out straight on the new line, then the controller
 //! acquires the line and starts the next row, resetting the gyro heading (paper).
 //!
+//! The turn is tracked by pure pursuit ([`pure_pursuit_steer_rad`]): the machine steers
+//! onto the circle through the point a look-ahead distance further along the path. The arcs'
+//! curvature jumps at their joins, which a machine whose steering turns at a finite rate
+//! cannot follow exactly; looking ahead starts the change of steering before the join.
+//!
 //! The modes ([`Mode`]) and the events that change them ([`Event`]):
 //!
 //! ```text
@@ -217,6 +222,22 @@ impl PathTracker {
         }
     }
 
+    /// The point `distance_m` further along the path than the current foot point. Past the
+    /// end the path is continued straight along its final heading, so a pursuer never
+    /// chases a target that is about to be under its wheels.
+    pub fn point_ahead_m(&self, distance_m: f64) -> Option<Vector2<f64>> {
+        let mut remaining = distance_m.max(0.0) + self.s_m;
+        for seg in self.path.segments.iter().skip(self.segment) {
+            if remaining <= seg.length_m {
+                return Some(seg.point_at_m(remaining));
+            }
+            remaining -= seg.length_m;
+        }
+        let last = self.path.segments.last()?;
+        let h = last.heading_at_rad(last.length_m);
+        Some(last.end_m() + Vector2::new(h.sin(), h.cos()) * remaining)
+    }
+
     /// Move the foot point with the vehicle's position and return the errors.
     pub fn update(&mut self, p: &Vector2<f64>, heading_rad: f64) -> Option<PathErrors> {
         loop {
@@ -241,6 +262,25 @@ impl PathTracker {
             });
         }
     }
+}
+
+/// Pure pursuit: the front-wheel angle that puts a rear-axle reference point with heading
+/// `heading_rad` on the circle through `target_m`: `δ = atan(2·L·sin α / d)`, with `α` the
+/// bearing of the target relative to the heading (positive right) and `d` its distance.
+pub fn pure_pursuit_steer_rad(
+    p: &Vector2<f64>,
+    heading_rad: f64,
+    target_m: &Vector2<f64>,
+    wheelbase_m: f64,
+) -> f64 {
+    let d = target_m - p;
+    let dist = d.norm();
+    if dist < 1e-6 {
+        return 0.0;
+    }
+    // Bearing clockwise from +y, as every heading here.
+    let alpha = wrap_angle_rad(d.x.atan2(d.y) - heading_rad);
+    (2.0 * wheelbase_m * alpha.sin() / dist).atan()
 }
 
 /// The passes of the field plan.
@@ -505,7 +545,11 @@ mod tests {
             assert!(wrap_angle_rad(h - w[1].start_heading_rad).abs() < 1e-12);
         }
         let last = path.segments.last().unwrap();
-        assert!((last.end_m() - end).norm() < 1e-9, "{:?} vs {end:?}", last.end_m());
+        assert!(
+            (last.end_m() - end).norm() < 1e-9,
+            "{:?} vs {end:?}",
+            last.end_m()
+        );
         assert!(wrap_angle_rad(last.heading_at_rad(last.length_m) - end_heading).abs() < 1e-9);
     }
 
@@ -562,6 +606,39 @@ mod tests {
     }
 
     #[test]
+    fn pure_pursuit_closed_forms() {
+        // A target straight ahead: no steering.
+        let p = Vector2::new(1.0, 1.0);
+        assert_eq!(
+            pure_pursuit_steer_rad(&p, 0.0, &Vector2::new(1.0, 3.0), 1.2),
+            0.0
+        );
+        // A target on the circle of radius R through p, tangent to the heading: the
+        // kinematic steering angle atan(L/R). Heading north, right turn, centre at (R, 0).
+        let r = 2.5;
+        let phi: f64 = 0.6;
+        let target = Vector2::new(r - r * phi.cos(), r * phi.sin());
+        let delta = pure_pursuit_steer_rad(&Vector2::zeros(), 0.0, &target, 1.2);
+        assert!((delta - (1.2f64 / r).atan()).abs() < 1e-12);
+        // Mirror: a target to the left steers left by as much.
+        let mirrored = Vector2::new(-target.x, target.y);
+        let left = pure_pursuit_steer_rad(&Vector2::zeros(), 0.0, &mirrored, 1.2);
+        assert!((left + delta).abs() < 1e-12);
+    }
+
+    #[test]
+    fn point_ahead_walks_across_segments() {
+        let path = plan_uturn(Vector2::zeros(), 0.0, 1.0, 6.0, 2.0, 1.0);
+        let t = PathTracker::new(path.clone());
+        let first = path.segments[0];
+        let ahead = t.point_ahead_m(first.length_m + 0.5).unwrap();
+        assert!((ahead - path.segments[1].point_at_m(0.5)).norm() < 1e-12);
+        // Past the end: straight on along the final heading (south here).
+        let beyond = t.point_ahead_m(path.length_m() + 2.0).unwrap();
+        assert!((beyond - (path.end_m().unwrap() + Vector2::new(0.0, -2.0))).norm() < 1e-9);
+    }
+
+    #[test]
     fn passes_alternate_and_shift() {
         let p = plan(3);
         let l1 = p.line(1);
@@ -614,10 +691,7 @@ mod tests {
         );
         assert_eq!(s.mode(), Mode::RowFollowing);
         // The last row's end finishes.
-        assert_eq!(
-            s.update(&Vector2::new(6.8, 5.0), PI),
-            Some(Event::Finished)
-        );
+        assert_eq!(s.update(&Vector2::new(6.8, 5.0), PI), Some(Event::Finished));
         assert_eq!(s.mode(), Mode::Finished);
         assert_eq!(s.update(&Vector2::new(6.8, 0.0), PI), None);
     }

@@ -2,6 +2,8 @@
 //! machine on a straight line: 1 Hz GGA sentences with 1.5 cm noise, a 5 Hz attitude sensor
 //! and ticks every 200 ms, as on the prototype.
 
+#![allow(clippy::unwrap_used)] // test helpers may panic: a panic is a failed test
+
 use controller::config::ControllerConfig;
 use controller::controller::{AttitudeSample, Controller};
 use controller::estimator::{self, IPSI, IV, IX, IY};
@@ -26,7 +28,12 @@ impl Normal {
     }
 }
 
-fn gga_line(ctl: &Controller, antenna_field_m: Vector3<f64>, t_s: f64, quality: FixQuality) -> Vec<u8> {
+fn gga_line(
+    ctl: &Controller,
+    antenna_field_m: Vector3<f64>,
+    t_s: f64,
+    quality: FixQuality,
+) -> Vec<u8> {
     let llh = ctl.field_frame().llh_from_field(&antenna_field_m);
     let gga = Gga {
         talker: *b"GP",
@@ -138,11 +145,31 @@ fn straight_constant_speed_lines_converge() {
         // carries the position between fixes as well, and sideways (what guidance uses) it
         // is better than one axis of a raw fix.
         let raw_2d_m = sigma_m * std::f64::consts::SQRT_2;
-        assert!(r.pos_rms_m < raw_2d_m, "position RMS {} m at {speed}", r.pos_rms_m);
-        assert!(r.between_fix_rms_m < raw_2d_m, "between fixes {} m", r.between_fix_rms_m);
-        assert!(r.cross_track_rms_m < sigma_m, "cross-track {} m", r.cross_track_rms_m);
-        assert!(r.heading_rms_deg < 0.5, "heading RMS {}°", r.heading_rms_deg);
-        assert!(r.speed_rms_mps < 0.02 + 0.02 * speed, "speed RMS {}", r.speed_rms_mps);
+        assert!(
+            r.pos_rms_m < raw_2d_m,
+            "position RMS {} m at {speed}",
+            r.pos_rms_m
+        );
+        assert!(
+            r.between_fix_rms_m < raw_2d_m,
+            "between fixes {} m",
+            r.between_fix_rms_m
+        );
+        assert!(
+            r.cross_track_rms_m < sigma_m,
+            "cross-track {} m",
+            r.cross_track_rms_m
+        );
+        assert!(
+            r.heading_rms_deg < 0.5,
+            "heading RMS {}°",
+            r.heading_rms_deg
+        );
+        assert!(
+            r.speed_rms_mps < 0.02 + 0.02 * speed,
+            "speed RMS {}",
+            r.speed_rms_mps
+        );
     }
 }
 
@@ -162,7 +189,12 @@ fn local_filter_interpolates_and_restarts() {
         let t = f64::from(k) * 0.2;
         ctl.on_attitude(t, level).unwrap();
         if k % 5 == 0 {
-            let line = gga_line(&ctl, start + Vector3::new(0.0, v * t, 0.0), t, FixQuality::RtkFixed);
+            let line = gga_line(
+                &ctl,
+                start + Vector3::new(0.0, v * t, 0.0),
+                t,
+                FixQuality::RtkFixed,
+            );
             let arrival = t + line.len() as f64 * 10.0 / 19_200.0;
             ctl.on_nmea(arrival, &line).unwrap();
             let global = ctl.global_estimate().unwrap().clone();
@@ -204,7 +236,11 @@ fn float_fixes_are_trusted_less_and_missed_fixes_coast() {
             let t = f64::from(k) * 0.2;
             ctl.on_attitude(t, level).unwrap();
             if k % 5 == 0 && t < miss_after_s {
-                let q = if t < 10.0 { FixQuality::RtkFixed } else { quality };
+                let q = if t < 10.0 {
+                    FixQuality::RtkFixed
+                } else {
+                    quality
+                };
                 let line = gga_line(&ctl, start + Vector3::new(0.0, 0.5 * t, 0.0), t, q);
                 ctl.on_nmea(t + 0.04, &line).unwrap();
             }
@@ -216,7 +252,10 @@ fn float_fixes_are_trusted_less_and_missed_fixes_coast() {
     let float = run(FixQuality::RtkFloat, 100.0);
     let missed = run(FixQuality::RtkFixed, 12.0);
     let var_x = |s: &controller::controller::Status| s.covariance.unwrap()[0][0];
-    assert!(var_x(&float) > 2.0 * var_x(&fixed), "float widens the covariance");
+    assert!(
+        var_x(&float) > 2.0 * var_x(&fixed),
+        "float widens the covariance"
+    );
     assert!(var_x(&missed) > 2.0 * var_x(&fixed), "coasting widens it");
     assert!(!fixed.degraded);
     assert!(missed.degraded, "8 s without a fix is degraded");

@@ -1,1 +1,9 @@
-//! The paddysim simulator.
+//! The paddysim simulator: the rapier world, sensors, the closed loop, metrics and the
+//! batch runner behind the `paddysim` command.
+//!
+//! The simulator drives the real [`controller`] crate through its public event API only,
+//! exactly as the machine's sensors would.
+
+pub mod replay;
+pub mod rng;
+pub mod synthetic;

@@ -196,7 +196,9 @@ pub fn replay(controller: &mut Controller, records: &[Record], tick_period_s: f6
             let result = match r {
                 Record::Nmea { t_s, line } => controller.on_nmea(*t_s, line),
                 Record::Attitude { t_s, sample } => controller.on_attitude(*t_s, *sample),
-                Record::Pot { t_s, reading } => controller.on_potentiometer(*t_s, *reading).map(|_| ()),
+                Record::Pot { t_s, reading } => {
+                    controller.on_potentiometer(*t_s, *reading).map(|_| ())
+                }
             };
             if let Err(e) = result {
                 out.refused.push((r.t_s(), e.to_string()));

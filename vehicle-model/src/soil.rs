@@ -276,13 +276,15 @@ pub enum Ground {
         /// dry asphalt 0.8–0.9; lower end taken for lugged rubber wheels.
         #[serde(default = "default_firm_friction_coeff")]
         friction_coeff: f64,
-        /// Rolling resistance coefficient (resistance / load). Assumption: 0.03, typical of
-        /// agricultural rubber tyres on concrete/asphalt (0.02–0.04).
+        /// Rolling resistance coefficient (resistance / load). Assumption: 0.03, of the order of
+        /// rubber tyres on a hard surface, taken a little high for small lugged wheels; not
+        /// measured for the PZ60.
         #[serde(default = "default_firm_rolling_resistance_coeff")]
         rolling_resistance_coeff: f64,
         /// Cornering stiffness per unit load, 1/rad (lateral force = this × N × tan α before
         /// saturation). Assumption: 5 /rad; no measured value for transplanter lug wheels
-        /// (domain-notes: "not found"); agricultural tyres are usually quoted at 3–8 /rad.
+        /// (domain-notes: "not found"); with it the firm-ground lateral force saturates at
+        /// `μ N` near 9° of slip angle.
         #[serde(default = "default_firm_cornering_stiffness_per_rad")]
         cornering_stiffness_per_rad: f64,
         /// Longitudinal slip stiffness per unit load (force = this × N × slip before

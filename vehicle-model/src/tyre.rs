@@ -53,7 +53,7 @@
 //! # Why a transplanter turns wide in flooded paddy
 //!
 //! A steady turn of radius `R` at speed `v` needs a lateral force `m v²/R` from the tyres. On
-//! puddled soil the shear strength `A c + N tan φ` is small (c ≈ 2 kPa, φ ≈ 10°, so about 0.19 N
+//! puddled soil the shear strength `A c + N tan φ` is small (c ≈ 2 kPa, φ ≈ 10°, so about 0.19·N
 //! for the default rear wheel, against `μ N = 0.8 N` on asphalt) and, through the Janosi–Hanamoto
 //! law, builds up only slowly with slip angle, so the tyres run at large slip angles and the
 //! machine drifts out to a circle much wider than the geometric `L / tan δ` — the effect measured
@@ -87,6 +87,10 @@ pub enum Drive {
 }
 
 /// The state of one wheel's contact, filled by the simulator each step.
+///
+/// From a ray cast giving the wheel centre's heights above the soil surface `h_s` and above the
+/// hardpan `h_p` (measured along the ground normal): `sinkage_m = r − h_s`,
+/// `hardpan_penetration_m = r − h_p`, and the rates are `−dh_s/dt`, `−dh_p/dt`.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct WheelContactState {

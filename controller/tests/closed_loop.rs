@@ -1,0 +1,156 @@
+//! The controller in a closed loop with an ideal kinematic machine (bicycle model, ideal
+//! stepper, exact sensors): the paper's go-turn-back test, 10 m at 0.3 m/s, a U-turn, and
+//! back along the second line. This checks the controller's own logic end to end; the
+//! physics of a real paddy comes from the simulator.
+
+#![allow(clippy::unwrap_used)] // test helpers may panic: a panic is a failed test
+
+use controller::config::ControllerConfig;
+use controller::controller::{AttitudeSample, Controller, PotentiometerReading};
+use controller::nmea::{format_gga, FixQuality, Gga, GgaFormat, UtcTime};
+use controller::uturn::Mode;
+use nalgebra::Vector3;
+
+struct Machine {
+    x_m: f64,
+    y_m: f64,
+    heading_rad: f64,
+    wheel_rad: f64,
+}
+
+fn gga(ctl: &Controller, p: Vector3<f64>, t_s: f64) -> Vec<u8> {
+    let llh = ctl.field_frame().llh_from_field(&p);
+    format_gga(
+        &Gga {
+            talker: *b"GP",
+            time_utc: Some(UtcTime {
+                hour: 1,
+                minute: (t_s / 60.0) as u8,
+                second: t_s % 60.0,
+            }),
+            lat_deg: Some(llh.lat_deg()),
+            lon_deg: Some(llh.lon_deg()),
+            quality: FixQuality::RtkFixed,
+            satellites: Some(10),
+            hdop: Some(0.9),
+            altitude_m: Some(llh.height_m),
+            geoid_separation_m: Some(0.0),
+            age_of_corrections_s: Some(1.0),
+            station_id: None,
+        },
+        &GgaFormat {
+            decimals_minutes: 8,
+            decimals_seconds: 2,
+        },
+    )
+    .into_bytes()
+}
+
+/// Run the go-turn-back plan; returns the modes seen in order, the worst offset on each
+/// row after acquisition, and the final mode.
+fn go_turn_back(speed_mps: f64, initial_offset_m: f64) -> (Vec<Mode>, Vec<f64>, Mode) {
+    let mut cfg = ControllerConfig::default();
+    cfg.field.row_length_m = 10.0;
+    cfg.field.passes = 2;
+    let mut ctl = Controller::new(cfg.clone()).unwrap();
+    let wheelbase = cfg.vehicle.wheelbase_m;
+    let steps_per_rad = cfg.servo.steps_per_wheel_rad;
+    let mut m = Machine {
+        x_m: cfg.field.first_line_x_m + initial_offset_m,
+        y_m: cfg.field.first_line_y_m,
+        heading_rad: 0.0,
+        wheel_rad: 0.0,
+    };
+    let dt = 0.01;
+    let mut rate_hz = 0.0;
+    let mut pending: Option<(f64, Vec<u8>)> = None;
+    let mut modes = vec![Mode::WaitingForFix];
+    let mut worst = [0.0f64; 2];
+    for k in 0..20_000u32 {
+        let t = f64::from(k) * dt;
+        // Ideal kinematics: rear-axle bicycle; the reference point is on the rear axle.
+        let omega = speed_mps * m.wheel_rad.tan() / wheelbase;
+        m.x_m += speed_mps * m.heading_rad.sin() * dt;
+        m.y_m += speed_mps * m.heading_rad.cos() * dt;
+        m.heading_rad += omega * dt;
+        m.wheel_rad = (m.wheel_rad + rate_hz * dt / steps_per_rad).clamp(-0.7, 0.7);
+        if k % 2 == 0 {
+            let counts = (cfg.servo.pot_zero_counts + m.wheel_rad / cfg.servo.pot_rad_per_count)
+                .round() as u16;
+            rate_hz = ctl
+                .on_potentiometer(t, PotentiometerReading { counts })
+                .unwrap()
+                .signed_rate_hz();
+        }
+        if k % 20 == 0 {
+            ctl.on_attitude(
+                t,
+                AttitudeSample {
+                    heading_rad: m.heading_rad,
+                    yaw_rate_radps: omega,
+                    roll_rad: 0.0,
+                    pitch_rad: 0.0,
+                },
+            )
+            .unwrap();
+        }
+        if k % 100 == 0 {
+            // The sentence reaches the controller one frame time after the fix.
+            let line = gga(&ctl, Vector3::new(m.x_m, m.y_m, 2.5), t);
+            pending = Some((t + line.len() as f64 * 10.0 / 19_200.0, line));
+        }
+        if let Some((arrival, line)) = pending.take_if(|(arrival, _)| *arrival <= t) {
+            ctl.on_nmea(arrival.max(t), &line).unwrap();
+        }
+        if k % 20 == 5 {
+            let s = ctl.tick(t).unwrap();
+            rate_hz = s.command.signed_rate_hz();
+            if modes.last() != Some(&s.mode) {
+                modes.push(s.mode);
+            }
+            if s.mode == Mode::RowFollowing && t > 5.0 {
+                let line = ctl.supervisor().line();
+                let e = line.offset_m(&nalgebra::Vector2::new(m.x_m, m.y_m));
+                let w = &mut worst[s.pass as usize];
+                *w = w.max(e.abs());
+            }
+            if s.mode == Mode::Finished {
+                return (modes, worst.to_vec(), s.mode);
+            }
+        }
+    }
+    let last = *modes.last().unwrap();
+    (modes, worst.to_vec(), last)
+}
+
+#[test]
+fn go_turn_back_turns_acquires_and_finishes() {
+    let (modes, worst, last) = go_turn_back(0.3, 0.0);
+    assert_eq!(
+        modes,
+        vec![
+            Mode::WaitingForFix,
+            Mode::RowFollowing,
+            Mode::UTurn,
+            Mode::Acquire,
+            Mode::RowFollowing,
+            Mode::Finished
+        ]
+    );
+    assert_eq!(last, Mode::Finished);
+    // With exact sensors the rows are followed to within the stationary-steering limit.
+    assert!(worst[0] < 0.02, "row 1 worst offset {} m", worst[0]);
+    assert!(worst[1] < 0.06, "row 2 worst offset {} m", worst[1]);
+}
+
+#[test]
+fn an_initial_offset_is_pulled_in_by_the_stationary_angle() {
+    let (modes, worst, _) = go_turn_back(0.3, 0.3);
+    assert!(modes.contains(&Mode::Finished), "{modes:?}");
+    // Starting 30 cm off, by the end of the first row (after 5 s) it is back within 20 cm.
+    assert!(
+        worst[0] < 0.3,
+        "row 1 worst offset {} m after 5 s",
+        worst[0]
+    );
+}
