@@ -644,6 +644,7 @@ mod tests {
         assert_eq!(cfg.validate().unwrap_err().field, "field.sw/se/nw");
     }
 
+    #[cfg(feature = "serde")]
     #[test]
     fn json_round_trip_and_unknown_fields() {
         let cfg = ControllerConfig::default();

@@ -57,6 +57,41 @@ fn default_figures() {
             );
         }
     }
+    // Whole vehicle on the default paddy, rear wheels held (ωr = 0), front free, creeping at
+    // the regularisation speed: holding force against the slope component of the weight.
+    let g = Ground::default();
+    for deg in [5.0_f64, 10.0, 15.0] {
+        let th = deg.to_radians();
+        for (pitch, creep) in [(th, -v_reg), (-th, v_reg)] {
+            let loads = p.static_wheel_loads_on_slope_n(G, pitch);
+            let (mut total, mut shear) = (0.0, 0.0);
+            for wheel in WheelId::ALL {
+                let t = p.tyre(wheel);
+                let load = if wheel == WheelId::Front {
+                    loads.front_n
+                } else {
+                    loads.rear_each_n
+                };
+                let drive = if wheel.is_driven() {
+                    Drive::Speed { rim_speed_mps: 0.0 }
+                } else {
+                    Drive::Free
+                };
+                let mut st = t.static_contact_state(&g, load, drive);
+                st.v_long_mps = creep;
+                let f = t.forces(&g, &st);
+                total -= f.long_n * creep.signum();
+                shear -= (f.long_n + f.rolling_resistance_n * creep.signum()) * creep.signum();
+            }
+            println!(
+                "slope {deg}° pitch {:+.0}°: holding {total:.0} N (shear only {shear:.0} N) vs \
+                 m g sinθ {:.0} N",
+                pitch.to_degrees(),
+                p.mass_kg * G * th.sin()
+            );
+            assert!(total.is_finite() && shear.is_finite());
+        }
+    }
     let a = SteeringActuator::default();
     let spwr = a.steps_per_wheel_rad();
     let max_wheel_rate = a.stepper().params().max_step_rate_hz / spwr;
