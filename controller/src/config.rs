@@ -349,7 +349,8 @@ impl Default for UTurnConfig {
     serde(deny_unknown_fields, default)
 )]
 pub struct VehicleGeometryConfig {
-    /// Distance from the front wheel to the rear axle, metres (assumption for the PZ60).
+    /// Distance from the front wheel to the rear axle, metres (assumption for the PZ60,
+    /// as vehicle-model's default).
     pub wheelbase_m: f64,
     /// Largest front-wheel angle either way, degrees (assumption for the PZ60).
     pub max_steer_deg: f64,
@@ -358,7 +359,7 @@ pub struct VehicleGeometryConfig {
 impl Default for VehicleGeometryConfig {
     fn default() -> Self {
         VehicleGeometryConfig {
-            wheelbase_m: 1.2,
+            wheelbase_m: 1.1,
             max_steer_deg: 40.0,
         }
     }
@@ -389,20 +390,19 @@ pub struct ServoConfig {
 }
 
 impl Default for ServoConfig {
+    /// Matches vehicle-model's default actuator (all assumptions, documented there).
     fn default() -> Self {
         ServoConfig {
-            // 1.8° full steps × 8 microsteps × 5:1 gear × 15:1 steering box:
-            // 1600 microsteps a motor turn, 120,000 a wheel turn (assumption, matching
-            // vehicle-model's default steering linkage).
-            steps_per_wheel_rad: 120_000.0 / std::f64::consts::TAU,
-            // 10-bit ADC over 300° of electrical travel, centred (assumption).
-            pot_rad_per_count: 300f64.to_radians() / 1023.0,
-            pot_zero_counts: 511.5,
+            // 1.8° full steps × 8 microsteps × 10:1 gear × 15:1 steering box:
+            // 1600 microsteps a motor turn, 240,000 a wheel turn.
+            steps_per_wheel_rad: 240_000.0 / std::f64::consts::TAU,
+            // 10-bit ADC over 340° of electrical travel, zero at count 512.
+            pot_rad_per_count: 340f64.to_radians() / 1024.0,
+            pot_zero_counts: 512.0,
             deadband_deg: 0.3,
             gain_per_s: 8.0,
-            // 10,000 microsteps/s is 6.25 motor turns a second: about 30°/s at the wheel,
-            // a brisk human steering rate.
-            max_rate_hz: 10_000.0,
+            // 16,000 microsteps/s is 10 motor turns a second: 24°/s at the wheel.
+            max_rate_hz: 16_000.0,
             max_accel_hz_per_s: 40_000.0,
         }
     }
