@@ -6,4 +6,7 @@
 
 pub mod replay;
 pub mod rng;
+pub mod sensors;
 pub mod synthetic;
+pub mod terrain;
+pub mod world;

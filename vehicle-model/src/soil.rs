@@ -46,11 +46,9 @@ pub struct BekkerSoil {
 pub const DEFAULT_SHEAR_MODULUS_K_M: f64 = 0.02;
 
 impl Default for BekkerSoil {
-    /// The clayey soil (Thailand) at 55 % moisture: the wettest soil of the table and the one whose
-    /// shear strength (c = 2.07 kPa, φ = 10°) matches the 1.9–2.4 kPa, 10–11° reported for
-    /// saturated paddy (domain-notes).
+    /// [`BekkerSoil::puddled_paddy`]: the table's wettest clay, softened by puddling.
     fn default() -> Self {
-        Self::clayey_thailand_55pct()
+        Self::puddled_paddy()
     }
 }
 
@@ -64,9 +62,19 @@ impl BekkerSoil {
 
     /// Clayey soil (Thailand), 55 % moisture. Source: Wong (2008) table via domain-notes:
     /// n = 0.7, k_c = 16.03 kN/m^(n+1), k_φ = 1262.53 kN/m^(n+2), c = 2.07 kPa, φ = 10°;
-    /// `K` = [`DEFAULT_SHEAR_MODULUS_K_M`] (assumption). The default paddy soil.
+    /// `K` = [`DEFAULT_SHEAR_MODULUS_K_M`] (assumption).
     pub fn clayey_thailand_55pct() -> Self {
         Self::from_table(0.7, 16.03, 1262.53, 2.07, 10.0)
+    }
+
+    /// Puddled paddy topsoil: Wong's 55 % clayey soil with `k_c` and `k_φ` divided by ten,
+    /// cohesion and friction angle kept. Assumption: puddling turns the topsoil into a
+    /// slurry far softer than any in-situ soil of the table, so that — as observed in
+    /// transplanting — the wheels sink through it to the hardpan 15–20 cm down; the shear
+    /// strength (2.07 kPa, 10°) is the table's, which matches the 1.9–2.4 kPa, 10–11°
+    /// reported for saturated paddy (domain-notes). The default paddy soil.
+    pub fn puddled_paddy() -> Self {
+        Self::from_table(0.7, 1.603, 126.253, 2.07, 10.0)
     }
 
     /// Heavy clay, 40 % moisture. Source: Wong (2008) table via domain-notes:
@@ -317,7 +325,18 @@ pub enum Ground {
         /// Damping of the hardpan floor, N·s/m. Assumption: 5 kN·s/m, as firm ground.
         #[serde(default = "default_contact_damping_n_s_per_m")]
         hardpan_damping_n_s_per_m: f64,
+        /// Friction coefficient of the lugged wheel on the hardpan: the share of the load
+        /// the hardpan carries gives shear strength `μ_h · N_hardpan` (the lugs bite into
+        /// the plough pan), the soft layer's share `A c + N_soil tan φ`. Assumption: 0.6, a
+        /// friction angle of about 31° for a compacted clay pan; transplanters get their
+        /// traction from the pan, not from the slurry over it.
+        #[serde(default = "default_hardpan_friction_coeff")]
+        hardpan_friction_coeff: f64,
     },
+}
+
+fn default_hardpan_friction_coeff() -> f64 {
+    0.6
 }
 
 impl Default for Ground {
@@ -347,6 +366,7 @@ impl Ground {
             soft_layer_depth_m: default_soft_layer_depth_m(),
             hardpan_stiffness_n_per_m: default_contact_stiffness_n_per_m(),
             hardpan_damping_n_s_per_m: default_contact_damping_n_s_per_m(),
+            hardpan_friction_coeff: default_hardpan_friction_coeff(),
         }
     }
 
@@ -383,11 +403,13 @@ impl Ground {
                 soft_layer_depth_m,
                 hardpan_stiffness_n_per_m,
                 hardpan_damping_n_s_per_m,
+                hardpan_friction_coeff,
             } => {
                 soil.validate()?;
                 check_non_negative("soft_layer_depth_m", *soft_layer_depth_m)?;
                 check_positive("hardpan_stiffness_n_per_m", *hardpan_stiffness_n_per_m)?;
-                check_non_negative("hardpan_damping_n_s_per_m", *hardpan_damping_n_s_per_m)
+                check_non_negative("hardpan_damping_n_s_per_m", *hardpan_damping_n_s_per_m)?;
+                check_non_negative("hardpan_friction_coeff", *hardpan_friction_coeff)
             }
         }
     }

@@ -277,6 +277,7 @@ impl Tyre {
                 soil,
                 hardpan_stiffness_n_per_m,
                 hardpan_damping_n_s_per_m,
+                hardpan_friction_coeff,
                 ..
             } => {
                 let p = sanitize(state.hardpan_penetration_m, -d, d);
@@ -299,7 +300,8 @@ impl Tyre {
                 let normal = (n_soil + n_hardpan).min(f64::MAX);
 
                 let l = contact_length_m(s, d);
-                let limit = soil.max_thrust_n(b * l, normal);
+                let limit = soil.max_thrust_n(b * l, n_soil)
+                    + hardpan_friction_coeff.max(0.0) * n_hardpan;
                 let (fx, fy) = paddy_shear(soil, limit, l, slip, tan_alpha);
                 let rr = soil.compaction_resistance_n(z, b);
                 out.normal_n = normal;

@@ -125,7 +125,8 @@ fn sinkage_is_capped_by_the_hardpan() {
 #[test]
 fn normal_damping_is_hunt_crossley_and_never_pulls() {
     let (t, w) = rear_tyre_and_load();
-    let g = Ground::default();
+    // A soil on which the wheel stays above the hardpan.
+    let g = Ground::paddy(BekkerSoil::clayey_thailand_55pct());
     let lambda = t.model.soil_damping_s_per_m;
     let mut st = t.static_contact_state(&g, w, Drive::Free);
     st.sinkage_rate_mps = 0.05;
@@ -506,5 +507,5 @@ fn cap_force_to_stop_examples() {
 #[test]
 fn default_contact_parameters_validate() {
     VehicleParams::default().tyre.validate().unwrap();
-    assert!(soil_of(&Ground::default()) == &BekkerSoil::clayey_thailand_55pct());
+    assert!(soil_of(&Ground::default()) == &BekkerSoil::puddled_paddy());
 }

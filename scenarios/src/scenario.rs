@@ -1,0 +1,133 @@
+//! The scenario: everything one run needs, as plain data read from JSON.
+//!
+//! Every struct has `deny_unknown_fields` (a typo is an error, not a silently ignored
+//! field) and defaults for every field, so a scenario file gives only what differs from the
+//! defaults. Units are in the field names.
+
+use crate::sensors::SensorsSpec;
+use crate::terrain::TerrainSpec;
+use controller::config::ControllerConfig;
+use serde::{Deserialize, Serialize};
+use vehicle_model::potentiometer::PotentiometerParams;
+use vehicle_model::steering::SteeringLinkage;
+use vehicle_model::stepper::StepperParams;
+use vehicle_model::vehicle::VehicleParams;
+
+/// The steering actuator and the front-wheel potentiometer.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
+#[serde(deny_unknown_fields, default)]
+pub struct ActuatorSpec {
+    /// The stepper motor.
+    pub stepper: StepperParams,
+    /// Gear, steering box, backlash and end stops.
+    pub linkage: SteeringLinkage,
+    /// The potentiometer on the front wheel.
+    pub potentiometer: PotentiometerParams,
+}
+
+/// Where and how the machine starts, relative to the first pass of the field plan.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct StartSpec {
+    /// Sideways offset from the first line, positive right, metres.
+    pub offset_m: f64,
+    /// Distance along the first line from its start, metres.
+    pub along_m: f64,
+    /// Heading relative to the first line, degrees, positive right.
+    pub heading_error_deg: f64,
+}
+
+impl Default for StartSpec {
+    fn default() -> Self {
+        StartSpec {
+            offset_m: 0.0,
+            along_m: 0.0,
+            heading_error_deg: 0.0,
+        }
+    }
+}
+
+/// What the metrics cover.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct MetricsSpec {
+    /// Distance at the start of each row left out of the metrics, metres: the machine
+    /// settles onto the line after a start or a turn.
+    pub skip_row_start_m: f64,
+}
+
+impl Default for MetricsSpec {
+    fn default() -> Self {
+        MetricsSpec {
+            skip_row_start_m: 1.0,
+        }
+    }
+}
+
+/// How long, how fast, and at which rates.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct RunSpec {
+    /// Commanded ground speed (the rim speed of the driven rear wheels), m/s.
+    pub speed_mps: f64,
+    /// Time to reach it from rest, seconds.
+    pub speed_ramp_s: f64,
+    /// Longest run, seconds.
+    pub duration_s: f64,
+    /// End the run as soon as the controller reports the last row finished.
+    pub stop_when_finished: bool,
+    /// Physics rate, Hz (200 by the convergence check recorded in the README).
+    pub physics_hz: f64,
+    /// Controller guidance rate, Hz (paper: 5 Hz, one global and four local filter steps
+    /// a second).
+    pub control_hz: f64,
+    /// Delay of the controller's ticks after each whole second, seconds: the GGA frame of
+    /// the fix at the second arrives about 45 ms after it, and the paper's controller ran
+    /// on its arrival.
+    pub control_phase_s: f64,
+    /// Rate of the potentiometer readings and of the servo loop, Hz.
+    pub pot_rate_hz: f64,
+    /// The start pose.
+    pub start: StartSpec,
+    /// What the metrics cover.
+    pub metrics: MetricsSpec,
+}
+
+impl Default for RunSpec {
+    fn default() -> Self {
+        RunSpec {
+            speed_mps: 0.7,
+            speed_ramp_s: 1.0,
+            duration_s: 120.0,
+            stop_when_finished: true,
+            physics_hz: 200.0,
+            control_hz: 5.0,
+            control_phase_s: 0.05,
+            pot_rate_hz: 50.0,
+            start: StartSpec::default(),
+            metrics: MetricsSpec::default(),
+        }
+    }
+}
+
+/// One scenario.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
+#[serde(deny_unknown_fields, default)]
+pub struct Scenario {
+    /// Short name.
+    pub name: String,
+    /// What it is for.
+    pub description: String,
+    /// The ground.
+    pub terrain: TerrainSpec,
+    /// The machine.
+    pub vehicle: VehicleParams,
+    /// Its steering actuator.
+    pub actuator: ActuatorSpec,
+    /// Its sensors.
+    pub sensors: SensorsSpec,
+    /// The controller's own configuration, field plan included.
+    pub controller: ControllerConfig,
+    /// The run.
+    pub run: RunSpec,
+}

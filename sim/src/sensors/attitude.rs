@@ -1,0 +1,466 @@
+//! The strapdown attitude sensor (RAH150, Right M&C, in the paper): heading from an
+//! integrated yaw gyro, the yaw rate, roll and pitch.
+//!
+//! # Why the heading drifts
+//! A strapdown sensor has no absolute heading reference: its heading is the integral of the
+//! gyro's rate, so every gyro error accumulates. The model follows gnss-ins-sim
+//! (`imu_model.py`): the rate error is
+//! - white noise, whose integral is the angle random walk (ARW): after `t` seconds the
+//!   heading error has variance `ARW² · t`;
+//! - a bias wandering as a first-order Gauss–Markov process (the bias instability);
+//! - a turn-on bias, constant during a run and drawn once per run: the residual of the
+//!   sensor's start-up zeroing.
+//!
+//! The paper measured the result: the heading "waved between −2° and 2° when lasting for
+//! 10 minutes", and the controller resets its heading at every row start because of it.
+//! [`AttitudeParams::default`] is calibrated on that figure.
+//!
+//! # Heading zero
+//! The output heading starts at the sensor's own zero (`heading_zero_rad`), whatever the
+//! true heading, as an integrated gyro does: `heading = zero + (ψ_true − ψ_true,0) + error`,
+//! wrapped to (−π, π]. Relating it to the field is the controller's job.
+//!
+//! # Time
+//! The gyro error is integrated at every call of [`AttitudeSensor::step`] over the step it
+//! is given (the ARW is scaled by `√dt`, so its variance is right whatever the step);
+//! samples are emitted at the epochs `k / rate_hz`, the first at `t = 0`.
+
+use super::{normal, Checker, EpochClock, GaussMarkov, ParamError};
+use crate::rng::{self, Stream};
+use controller::controller::AttitudeSample;
+use controller::estimator::wrap_angle_rad;
+use serde::{Deserialize, Serialize};
+
+/// Seconds in an hour, for the gyro figures that datasheets give per hour.
+const SECONDS_PER_HOUR: f64 = 3600.0;
+
+/// The attitude sensor's parameters, with their sources.
+///
+/// **Calibration.** Calibrated so that a stationary 10-minute run stays within the paper's
+/// ±2° for most runs while still drifting visibly (Zhang et al. 2013: the gyro heading
+/// "waved between −2° and 2° when lasting for 10 minutes"; one run, no statistics given).
+/// The gyro figures are gnss-ins-sim's low-grade profile (ARW 0.75°/√h, bias instability
+/// 10°/h, τ = 100 s), which alone gives a median max drift of 0.83° and P(within ±2°) =
+/// 0.98 over 10 minutes; a turn-on bias residual of 5°/h (an assumption: what a start-up
+/// zeroing leaves) is added so that the paper's ±2° is about the 90th percentile of a run
+/// rather than an event one run in fifty reaches.
+/// Measured (the `calibration_*` tests: 200 seeds, stationary, dt = 0.05 s, max over the
+/// 20 Hz samples of |heading − zero| during 10 min): **median max drift 1.00°,
+/// P(within ±2°) = 0.900**.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct AttitudeParams {
+    /// Output rate, Hz. 20 Hz is an assumption (the paper gives no rate; the controller's
+    /// local filter runs at 5 Hz, four times per fix).
+    pub rate_hz: f64,
+    /// Angle random walk of the yaw gyro, degrees per √hour. 0.75: gnss-ins-sim low grade.
+    /// Sets the short-term wander of the heading (σ = 0.31° after 10 min).
+    pub arw_deg_per_sqrt_h: f64,
+    /// Stationary standard deviation of the Gauss–Markov bias (bias instability), degrees
+    /// per hour. 10: gnss-ins-sim low grade. The main cause of the 10-minute drift.
+    pub bias_sigma_dph: f64,
+    /// Correlation time of that bias, seconds. 100: gnss-ins-sim.
+    pub bias_tau_s: f64,
+    /// Standard deviation of the turn-on bias, degrees per hour, drawn once per run.
+    /// 5°/h is an assumption, calibrated (see [`AttitudeParams`]); increase it for a
+    /// steadier, one-sided drift.
+    pub turn_on_bias_dph: f64,
+    /// The sensor's own heading zero: the heading output at `t = 0`, radians.
+    pub heading_zero_rad: f64,
+    /// White noise on the yaw-rate output, degrees per second (1σ, per sample). 0.056 is
+    /// the ARW seen through one 20 Hz sample, `ARW / √(1/20 s)`.
+    pub rate_noise_dps: f64,
+    /// White noise on roll and pitch, degrees (1σ, per sample). 0.1°: a typical
+    /// accelerometer-levelled tilt (assumption; the RAH150 datasheet was not found).
+    pub roll_pitch_sigma_deg: f64,
+    /// `false` makes the sensor exact: no gyro error, no rate or tilt noise.
+    pub noise_enabled: bool,
+}
+
+impl Default for AttitudeParams {
+    fn default() -> Self {
+        AttitudeParams {
+            rate_hz: 20.0,
+            arw_deg_per_sqrt_h: 0.75,
+            bias_sigma_dph: 10.0,
+            bias_tau_s: 100.0,
+            turn_on_bias_dph: 5.0,
+            heading_zero_rad: 0.0,
+            rate_noise_dps: 0.056,
+            roll_pitch_sigma_deg: 0.1,
+            noise_enabled: true,
+        }
+    }
+}
+
+impl AttitudeParams {
+    /// Checks every field; the first bad one is reported with its name and value.
+    ///
+    /// # Errors
+    /// A [`ParamError`] naming the field (`attitude.<field>`) for a non-finite or
+    /// out-of-range value.
+    pub fn validate(&self) -> Result<(), ParamError> {
+        let c = Checker { prefix: "attitude" };
+        c.positive("rate_hz", self.rate_hz)?;
+        c.non_negative("arw_deg_per_sqrt_h", self.arw_deg_per_sqrt_h)?;
+        c.non_negative("bias_sigma_dph", self.bias_sigma_dph)?;
+        c.positive("bias_tau_s", self.bias_tau_s)?;
+        c.non_negative("turn_on_bias_dph", self.turn_on_bias_dph)?;
+        if !self.heading_zero_rad.is_finite() {
+            return Err(c.err("heading_zero_rad", self.heading_zero_rad, "must be finite"));
+        }
+        c.non_negative("rate_noise_dps", self.rate_noise_dps)?;
+        c.non_negative("roll_pitch_sigma_deg", self.roll_pitch_sigma_deg)?;
+        Ok(())
+    }
+}
+
+/// The simulated attitude sensor. Build it with [`AttitudeSensor::new`], call
+/// [`AttitudeSensor::step`] every physics step.
+#[derive(Debug, Clone)]
+pub struct AttitudeSensor {
+    params: AttitudeParams,
+    clock: EpochClock,
+    initial_true_heading_rad: f64,
+    /// ARW in rad/√s.
+    arw_rad_per_sqrt_s: f64,
+    gyro_rng: Stream,
+    bias_rng: Stream,
+    rate_rng: Stream,
+    tilt_rng: Stream,
+    /// Bias instability, rad/s.
+    bias: GaussMarkov,
+    /// Turn-on bias, rad/s.
+    turn_on_bias_radps: f64,
+    /// The integrated gyro error so far, rad (unwrapped).
+    heading_error_rad: f64,
+}
+
+impl AttitudeSensor {
+    /// A sensor whose heading output starts at `params.heading_zero_rad` while the vehicle's
+    /// true heading is `initial_true_heading_rad`, its noise drawn from the streams of `seed`.
+    ///
+    /// # Errors
+    /// The [`ParamError`] of [`AttitudeParams::validate`], or one naming
+    /// `initial_true_heading_rad` if it is not finite.
+    pub fn new(
+        params: AttitudeParams,
+        seed: u64,
+        initial_true_heading_rad: f64,
+    ) -> Result<Self, ParamError> {
+        params.validate()?;
+        if !initial_true_heading_rad.is_finite() {
+            return Err(Checker { prefix: "attitude" }.err(
+                "initial_true_heading_rad",
+                initial_true_heading_rad,
+                "must be finite",
+            ));
+        }
+        let dph = |v: f64| v.to_radians() / SECONDS_PER_HOUR;
+        let mut bias_rng = rng::stream(seed, "attitude.bias");
+        let bias = GaussMarkov::new(dph(params.bias_sigma_dph), params.bias_tau_s, &mut bias_rng);
+        let turn_on_bias_radps =
+            dph(params.turn_on_bias_dph) * normal(&mut rng::stream(seed, "attitude.turn_on"));
+        Ok(AttitudeSensor {
+            clock: EpochClock::new(params.rate_hz),
+            initial_true_heading_rad,
+            arw_rad_per_sqrt_s: params.arw_deg_per_sqrt_h.to_radians() / SECONDS_PER_HOUR.sqrt(),
+            gyro_rng: rng::stream(seed, "attitude.gyro"),
+            bias_rng,
+            rate_rng: rng::stream(seed, "attitude.rate"),
+            tilt_rng: rng::stream(seed, "attitude.tilt"),
+            bias,
+            turn_on_bias_radps,
+            heading_error_rad: 0.0,
+            params,
+        })
+    }
+
+    /// The parameters the sensor was built with.
+    pub fn params(&self) -> &AttitudeParams {
+        &self.params
+    }
+
+    /// The heading error accumulated so far (output minus the true heading change), rad,
+    /// unwrapped: for the log and the metrics, the controller never sees it.
+    pub fn heading_error_rad(&self) -> f64 {
+        self.heading_error_rad
+    }
+
+    /// The gyro's current total bias (turn-on plus bias instability), rad/s.
+    pub fn gyro_bias_radps(&self) -> f64 {
+        if self.params.noise_enabled {
+            self.turn_on_bias_radps + self.bias.value()
+        } else {
+            0.0
+        }
+    }
+
+    /// Called every physics step: integrates the gyro error over the step `dt_s` that ended
+    /// at `t_s`, and returns a sample if an output epoch was reached.
+    ///
+    /// Arguments are the truth at `t_s`: heading (rad, clockwise from field `+y`), yaw rate
+    /// (rad/s, positive turning right), roll (rad, right side down positive) and pitch (rad,
+    /// nose up positive). The first call is at `t_s = 0` with `dt_s = 0`; a non-finite or
+    /// negative `dt_s` integrates nothing. A step that jumps over several epochs yields one
+    /// sample.
+    pub fn step(
+        &mut self,
+        t_s: f64,
+        dt_s: f64,
+        true_heading_rad: f64,
+        true_yaw_rate_radps: f64,
+        true_roll_rad: f64,
+        true_pitch_rad: f64,
+    ) -> Option<AttitudeSample> {
+        if self.params.noise_enabled && dt_s.is_finite() && dt_s > 0.0 {
+            // Trapezoid over the bias path, exact Gauss–Markov step, ARW as √dt·N(0, 1).
+            let bias_before = self.bias.value();
+            self.bias.advance(dt_s, &mut self.bias_rng);
+            let bias_mean = 0.5 * (bias_before + self.bias.value());
+            self.heading_error_rad += (self.turn_on_bias_radps + bias_mean) * dt_s
+                + self.arw_rad_per_sqrt_s * dt_s.sqrt() * normal(&mut self.gyro_rng);
+        }
+        if self.clock.due(t_s).is_empty() {
+            return None;
+        }
+        let p = &self.params;
+        let heading_rad = wrap_angle_rad(
+            p.heading_zero_rad
+                + (true_heading_rad - self.initial_true_heading_rad)
+                + self.heading_error_rad,
+        );
+        let (rate_noise, roll_noise, pitch_noise) = if p.noise_enabled {
+            let tilt = p.roll_pitch_sigma_deg.to_radians();
+            (
+                p.rate_noise_dps.to_radians() * normal(&mut self.rate_rng),
+                tilt * normal(&mut self.tilt_rng),
+                tilt * normal(&mut self.tilt_rng),
+            )
+        } else {
+            (0.0, 0.0, 0.0)
+        };
+        Some(AttitudeSample {
+            heading_rad,
+            yaw_rate_radps: true_yaw_rate_radps + self.gyro_bias_radps() + rate_noise,
+            roll_rad: true_roll_rad + roll_noise,
+            pitch_rad: true_pitch_rad + pitch_noise,
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const TEN_MIN_S: f64 = 600.0;
+    const DT_S: f64 = 0.05;
+    const SEEDS: u64 = 200;
+
+    /// Max |heading output − zero| of a stationary 10-minute run, degrees.
+    fn max_drift_deg(params: &AttitudeParams, seed: u64, dt_s: f64) -> f64 {
+        let mut s = AttitudeSensor::new(params.clone(), seed, 0.3).unwrap();
+        let steps = (TEN_MIN_S / dt_s).round() as u64;
+        let mut max = 0.0f64;
+        for n in 0..=steps {
+            let dt = if n == 0 { 0.0 } else { dt_s };
+            if let Some(a) = s.step(n as f64 * dt_s, dt, 0.3, 0.0, 0.0, 0.0) {
+                max = max.max(wrap_angle_rad(a.heading_rad - params.heading_zero_rad).abs());
+            }
+        }
+        max.to_degrees()
+    }
+
+    /// (median of the max drift in degrees, fraction of seeds within ±2°).
+    fn drift_figures(params: &AttitudeParams) -> (f64, f64) {
+        let mut maxes: Vec<f64> = (0..SEEDS).map(|s| max_drift_deg(params, s, DT_S)).collect();
+        maxes.sort_by(f64::total_cmp);
+        let median = 0.5 * (maxes[maxes.len() / 2 - 1] + maxes[maxes.len() / 2]);
+        let within = maxes.iter().filter(|&&m| m <= 2.0).count() as f64 / maxes.len() as f64;
+        (median, within)
+    }
+
+    #[test]
+    fn calibration_default_drift_matches_the_paper() {
+        let (median, within) = drift_figures(&AttitudeParams::default());
+        eprintln!(
+            "attitude calibration over {SEEDS} seeds, 10 min stationary: \
+             median max |heading error| = {median:.2}°, P(within ±2°) = {within:.3}"
+        );
+        // Paper: within ±2° over 10 minutes. Most runs inside (≥ 80 %), but not all but a
+        // few (≤ 97 %, what the low-grade profile alone gives): the drift is there.
+        assert!((0.8..=0.97).contains(&within), "P(within 2°) = {within}");
+        assert!((0.5..=2.0).contains(&median), "median {median}");
+    }
+
+    #[test]
+    fn calibration_reference_profiles_printed() {
+        // For comparison: gnss-ins-sim's profiles without the turn-on bias.
+        for (name, arw, bias) in [("low grade", 0.75, 10.0), ("mid grade", 0.25, 3.5)] {
+            let p = AttitudeParams {
+                arw_deg_per_sqrt_h: arw,
+                bias_sigma_dph: bias,
+                turn_on_bias_dph: 0.0,
+                ..AttitudeParams::default()
+            };
+            let (median, within) = drift_figures(&p);
+            eprintln!(
+                "gnss-ins-sim {name} without turn-on bias, {SEEDS} seeds, 10 min: \
+                 median max |heading error| = {median:.2}°, P(within ±2°) = {within:.3}"
+            );
+            assert!(median > 0.0);
+        }
+    }
+
+    #[test]
+    fn noise_off_gives_exact_outputs() {
+        let p = AttitudeParams {
+            noise_enabled: false,
+            heading_zero_rad: 0.5,
+            ..AttitudeParams::default()
+        };
+        let mut s = AttitudeSensor::new(p, 1, 1.0).unwrap();
+        let mut t = 0.0;
+        let mut n = 0;
+        for k in 0..400 {
+            let dt = if k == 0 { 0.0 } else { 0.01 };
+            t += dt;
+            let psi = 1.0 + 0.2 * t;
+            if let Some(a) = s.step(t, dt, psi, 0.2, 0.01, -0.02) {
+                assert!((a.heading_rad - wrap_angle_rad(0.5 + 0.2 * t)).abs() < 1e-12);
+                assert_eq!(a.yaw_rate_radps, 0.2);
+                assert_eq!((a.roll_rad, a.pitch_rad), (0.01, -0.02));
+                n += 1;
+            }
+        }
+        assert_eq!(n, 80);
+        assert_eq!(s.heading_error_rad(), 0.0);
+    }
+
+    #[test]
+    fn heading_output_starts_at_heading_zero_and_wraps() {
+        for zero in [0.0, 1.0, -3.0] {
+            let p = AttitudeParams {
+                heading_zero_rad: zero,
+                ..AttitudeParams::default()
+            };
+            let mut s = AttitudeSensor::new(p, 2, 2.5).unwrap();
+            let a = s.step(0.0, 0.0, 2.5, 0.0, 0.0, 0.0).unwrap();
+            assert_eq!(a.heading_rad, zero);
+        }
+        let p = AttitudeParams {
+            noise_enabled: false,
+            heading_zero_rad: 3.0,
+            ..AttitudeParams::default()
+        };
+        let mut s = AttitudeSensor::new(p, 2, 0.0).unwrap();
+        s.step(0.0, 0.0, 0.0, 0.0, 0.0, 0.0);
+        let a = s.step(0.05, 0.05, 0.5, 0.0, 0.0, 0.0).unwrap();
+        let expect = 3.5 - std::f64::consts::TAU;
+        assert!((a.heading_rad - expect).abs() < 1e-12);
+    }
+
+    #[test]
+    fn arw_alone_gives_variance_arw2_t() {
+        let p = AttitudeParams {
+            bias_sigma_dph: 0.0,
+            turn_on_bias_dph: 0.0,
+            ..AttitudeParams::default()
+        };
+        let arw = p.arw_deg_per_sqrt_h.to_radians() / SECONDS_PER_HOUR.sqrt();
+        let expect = arw * arw * TEN_MIN_S;
+        // Two physics steps: the variance must not depend on dt.
+        for dt_s in [0.05, 0.2] {
+            let steps = (TEN_MIN_S / dt_s).round() as u64;
+            let n = 400u64;
+            let mut sum2 = 0.0;
+            for seed in 0..n {
+                let mut s = AttitudeSensor::new(p.clone(), seed, 0.0).unwrap();
+                for k in 1..=steps {
+                    s.step(k as f64 * dt_s, dt_s, 0.0, 0.0, 0.0, 0.0);
+                }
+                sum2 += s.heading_error_rad().powi(2);
+            }
+            let var = sum2 / n as f64;
+            // 400 seeds: the variance estimate scatters by √(2/400) = 7 %.
+            assert!(
+                (var / expect - 1.0).abs() < 0.2,
+                "dt {dt_s}: {var} vs {expect}"
+            );
+        }
+    }
+
+    #[test]
+    fn sample_count_does_not_depend_on_dt() {
+        for hz in [100u32, 200, 400] {
+            let dt = 1.0 / f64::from(hz);
+            let mut s = AttitudeSensor::new(AttitudeParams::default(), 1, 0.0).unwrap();
+            let count = (0..10 * hz)
+                .filter(|&n| {
+                    let step_dt = if n == 0 { 0.0 } else { dt };
+                    s.step(f64::from(n) * dt, step_dt, 0.0, 0.0, 0.0, 0.0)
+                        .is_some()
+                })
+                .count();
+            // 20 Hz over [0, 10 s): t = 0, 0.05, …, 9.95.
+            assert_eq!(count, 200, "dt = 1/{hz}");
+        }
+    }
+
+    #[test]
+    fn same_seed_identical_different_seed_differs() {
+        let run = |seed: u64| -> Vec<AttitudeSample> {
+            let mut s = AttitudeSensor::new(AttitudeParams::default(), seed, 0.0).unwrap();
+            (0..200)
+                .filter_map(|n| {
+                    let dt = if n == 0 { 0.0 } else { 0.01 };
+                    s.step(f64::from(n) * 0.01, dt, 0.0, 0.1, 0.0, 0.0)
+                })
+                .collect()
+        };
+        let (a, b, c) = (run(5), run(5), run(6));
+        assert_eq!(a, b);
+        assert_ne!(a, c);
+    }
+
+    #[test]
+    fn yaw_rate_carries_the_gyro_bias() {
+        // Rate noise off: the yaw-rate output is truth plus the bias the heading integrates.
+        let p = AttitudeParams {
+            rate_noise_dps: 0.0,
+            ..AttitudeParams::default()
+        };
+        let mut s = AttitudeSensor::new(p, 3, 0.0).unwrap();
+        s.step(0.0, 0.0, 0.0, 0.0, 0.0, 0.0);
+        let a = s.step(0.05, 0.05, 0.0, 0.3, 0.0, 0.0).unwrap();
+        assert_eq!(a.yaw_rate_radps, 0.3 + s.gyro_bias_radps());
+        assert!(s.gyro_bias_radps() != 0.0);
+    }
+
+    #[test]
+    fn validate_names_the_field() {
+        let bad = |p: AttitudeParams| p.validate().unwrap_err().field;
+        assert_eq!(
+            bad(AttitudeParams {
+                bias_tau_s: 0.0,
+                ..AttitudeParams::default()
+            }),
+            "attitude.bias_tau_s"
+        );
+        assert_eq!(
+            bad(AttitudeParams {
+                arw_deg_per_sqrt_h: -1.0,
+                ..AttitudeParams::default()
+            }),
+            "attitude.arw_deg_per_sqrt_h"
+        );
+        assert!(AttitudeParams::default().validate().is_ok());
+        assert!(AttitudeSensor::new(AttitudeParams::default(), 0, f64::NAN).is_err());
+        let text = serde_json::to_string(&AttitudeParams::default()).unwrap();
+        assert_eq!(
+            serde_json::from_str::<AttitudeParams>(&text).unwrap(),
+            AttitudeParams::default()
+        );
+        assert!(serde_json::from_str::<AttitudeParams>(r#"{"arw": 1.0}"#).is_err());
+    }
+}

@@ -1,0 +1,790 @@
+//! The RTK-GPS receiver: `$GPGGA` sentences as the paper's South S82E sends them, at 1 Hz on
+//! a 19 200 baud serial line.
+//!
+//! # Error model
+//! The measured antenna position is the true one plus, per axis of the field frame:
+//! - white noise (`white_sigma_m`), independent from fix to fix;
+//! - a bias that wanders slowly (first-order Gauss–Markov, `bias_sigma_m`, `bias_tau_s`):
+//!   RTK errors are correlated over minutes (multipath, the base-line residuals), which is
+//!   what makes a guidance line drift rather than jitter;
+//! - during an RTK float period, a larger error of its own (Gauss–Markov, `float_sigma_m`,
+//!   `float_tau_s`): float solutions are decimetres off and wander over tens of seconds.
+//!
+//! The vertical axis gets the same model with every standard deviation multiplied by
+//! `vertical_factor` (receiver specs: 1.5 cm vertical against 1 cm horizontal).
+//!
+//! # What a fix is
+//! Fix epochs are at `k / rate_hz`, the first at `t = 0`. [`GpsReceiver::step`] is called
+//! every physics step with the true antenna position; on the first call at or after an epoch
+//! (within a microsecond, see [`crate::sensors`]) it samples that position, stamps it with
+//! the epoch time and returns a [`GpsFix`]. A physics step that divides the fix period
+//! therefore samples the truth exactly at the epoch; a step that does not samples it up to
+//! one step late. Over the half-open interval `[0, T)` a 1 Hz receiver gives exactly
+//! `⌈T⌉` fixes (10 over 10 s) whatever the physics step.
+//!
+//! All random draws are made per epoch, in epoch order, from their own streams
+//! (`"gps.white"`, `"gps.bias"`, `"gps.float"`, `"gps.dropout"`), even for epochs whose
+//! sentence is lost or carries no position: the noise of fix `k` depends only on the seed
+//! and `k`, not on the physics step, the windows or the dropout probability.
+
+use super::{normal, Checker, EpochClock, GaussMarkov, ParamError};
+use crate::rng::{self, Stream};
+use controller::geodesy::FieldFrame;
+use controller::nmea::{format_gga, FixQuality, Gga, GgaFormat, UtcTime};
+use nalgebra::Vector3;
+use rand::Rng;
+use serde::{Deserialize, Serialize};
+
+/// Seconds in a UTC day: the GGA time field wraps at midnight.
+const SECONDS_PER_DAY: f64 = 86_400.0;
+/// Bits on the wire per byte: 8 data bits, a start and a stop bit (8N1).
+const BITS_PER_BYTE: f64 = 10.0;
+/// The line ending sent after every sentence; its bytes take time on the wire too.
+const LINE_ENDING_BYTES: usize = 2;
+
+/// A time interval `[start_s, end_s)` of simulation time, seconds.
+///
+/// Used for the scheduled receiver events of a scenario (RTK float, no fix): a fix whose
+/// epoch lies in the interval is affected.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TimeWindow {
+    /// First affected time, seconds (inclusive).
+    pub start_s: f64,
+    /// End of the window, seconds (exclusive); may be `+∞` in code (JSON has no infinity).
+    pub end_s: f64,
+}
+
+impl TimeWindow {
+    /// Whether `t_s` lies in `[start_s, end_s)`.
+    pub fn contains(&self, t_s: f64) -> bool {
+        t_s >= self.start_s && t_s < self.end_s
+    }
+}
+
+/// The receiver's parameters, with their sources.
+///
+/// Defaults: a South S82E-like RTK receiver in fixed mode, as in the paper, with no float
+/// periods, no outages and no lost sentences; the noise figures make the per-axis horizontal
+/// standard deviation `√(0.01² + 0.01²) ≈ 1.4 cm`, the 1.43 cm Carballido et al. (2014)
+/// measured in the field.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct GpsParams {
+    /// Fix rate, Hz. Paper: 1 Hz.
+    pub rate_hz: f64,
+    /// White noise per horizontal axis, metres (1σ). Receiver specs give 1 cm + 1 ppm for
+    /// RTK fixed; the white and bias parts share that, see [`GpsParams`].
+    pub white_sigma_m: f64,
+    /// Stationary standard deviation of the slowly wandering bias per horizontal axis,
+    /// metres. About 1 cm, so white and bias together match the measured 1.43 cm.
+    pub bias_sigma_m: f64,
+    /// Correlation time of that bias, seconds. 120 s is an assumption (RTK multipath
+    /// decorrelates over minutes); increase it for a slower drift of the guidance line.
+    pub bias_tau_s: f64,
+    /// Vertical standard deviations as a multiple of the horizontal ones. 1.5: receiver
+    /// specs give 1.5 cm + 1 ppm vertical against 1 cm + 1 ppm horizontal.
+    pub vertical_factor: f64,
+    /// Windows of RTK float (GGA quality 5): the extra float error is added.
+    pub float_periods: Vec<TimeWindow>,
+    /// Standard deviation of the extra float error per horizontal axis, metres. Float is
+    /// 0.2–1 m (receiver specs); 0.3 m, the controller's default belief.
+    pub float_sigma_m: f64,
+    /// Correlation time of the float error, seconds. 30 s is an assumption.
+    pub float_tau_s: f64,
+    /// Windows with no fix: the receiver still sends GGA, with quality 0 and empty position
+    /// fields, as receivers do when they lose the solution.
+    pub no_fix_periods: Vec<TimeWindow>,
+    /// Probability that a sentence is lost entirely (a corrupted or missed serial frame),
+    /// `0..=1`. The fix is still returned, with `delivered = false`, so the log can show it.
+    pub dropout_prob: f64,
+    /// Serial rate, bits per second. Paper: 19 200 baud. Sets the transmission delay.
+    pub baud: u32,
+    /// Receiver processing delay before the first byte is sent, seconds. 0 by default: the
+    /// paper gives none (Nagasaka et al. 2004 report about 70 ms of total GPS latency).
+    pub latency_s: f64,
+    /// Decimals of the minutes of latitude and longitude. 7 (`ddmm.mmmmmmm`, 0.2 mm), as RTK
+    /// receivers print; fewer decimals quantise the position.
+    pub decimals_minutes: usize,
+    /// Decimals of the seconds of the time field (`hhmmss.ss` → 2).
+    pub decimals_seconds: usize,
+    /// Talker id: two uppercase letters, not starting with `P`. Paper: `GP` (`$GPGGA`).
+    pub talker: String,
+    /// Number of satellites reported in a fix. 12: a typical open-sky count (assumption).
+    pub satellites: u8,
+    /// HDOP reported in a fix. 0.8: a typical open-sky value (assumption).
+    pub hdop: f64,
+    /// Age of the RTK corrections reported, seconds. 1.0: a base station sending at 1 Hz.
+    pub age_of_corrections_s: f64,
+    /// Reference station id reported, if any. None by default (an empty field).
+    pub station_id: Option<u16>,
+    /// UTC seconds of day at simulation `t = 0`; the GGA time is this plus the fix time,
+    /// wrapped at midnight. 3 h = 12:00 in Korea (UTC+9), a working morning (assumption).
+    pub utc_start_s: f64,
+    /// `false` turns every random effect off: positions are exact (no white, bias or float
+    /// error) and no sentence is dropped at random. The scheduled float and no-fix windows
+    /// still set the quality, as they are scenario events, not noise.
+    pub noise_enabled: bool,
+}
+
+impl Default for GpsParams {
+    fn default() -> Self {
+        GpsParams {
+            rate_hz: 1.0,
+            white_sigma_m: 0.01,
+            bias_sigma_m: 0.01,
+            bias_tau_s: 120.0,
+            vertical_factor: 1.5,
+            float_periods: Vec::new(),
+            float_sigma_m: 0.3,
+            float_tau_s: 30.0,
+            no_fix_periods: Vec::new(),
+            dropout_prob: 0.0,
+            baud: 19_200,
+            latency_s: 0.0,
+            decimals_minutes: 7,
+            decimals_seconds: 2,
+            talker: "GP".to_owned(),
+            satellites: 12,
+            hdop: 0.8,
+            age_of_corrections_s: 1.0,
+            station_id: None,
+            utc_start_s: 3.0 * 3600.0,
+            noise_enabled: true,
+        }
+    }
+}
+
+impl GpsParams {
+    /// Checks every field; the first bad one is reported with its name and value.
+    ///
+    /// # Errors
+    /// A [`ParamError`] naming the field (`gps.<field>`) for a non-finite or out-of-range
+    /// value, a window whose end is not after its start, or a talker that `format_gga`
+    /// would not print as given.
+    pub fn validate(&self) -> Result<(), ParamError> {
+        let c = Checker { prefix: "gps" };
+        c.positive("rate_hz", self.rate_hz)?;
+        c.non_negative("white_sigma_m", self.white_sigma_m)?;
+        c.non_negative("bias_sigma_m", self.bias_sigma_m)?;
+        c.positive("bias_tau_s", self.bias_tau_s)?;
+        c.non_negative("vertical_factor", self.vertical_factor)?;
+        c.non_negative("float_sigma_m", self.float_sigma_m)?;
+        c.positive("float_tau_s", self.float_tau_s)?;
+        for (name, windows) in [
+            ("float_periods", &self.float_periods),
+            ("no_fix_periods", &self.no_fix_periods),
+        ] {
+            for (i, w) in windows.iter().enumerate() {
+                if !w.start_s.is_finite() {
+                    return Err(c.err(
+                        &format!("{name}[{i}].start_s"),
+                        w.start_s,
+                        "must be finite",
+                    ));
+                }
+                if w.end_s.is_nan() || w.end_s <= w.start_s {
+                    return Err(c.err(
+                        &format!("{name}[{i}].end_s"),
+                        w.end_s,
+                        "must be greater than start_s",
+                    ));
+                }
+            }
+        }
+        if !(0.0..=1.0).contains(&self.dropout_prob) {
+            return Err(c.err("dropout_prob", self.dropout_prob, "must be within 0..=1"));
+        }
+        if self.baud == 0 {
+            return Err(c.err("baud", self.baud, "must be > 0"));
+        }
+        c.non_negative("latency_s", self.latency_s)?;
+        if self.decimals_minutes > GgaFormat::MAX_DECIMALS_MINUTES {
+            return Err(c.err(
+                "decimals_minutes",
+                self.decimals_minutes,
+                &format!("must be <= {}", GgaFormat::MAX_DECIMALS_MINUTES),
+            ));
+        }
+        if self.decimals_seconds > GgaFormat::MAX_DECIMALS_SECONDS {
+            return Err(c.err(
+                "decimals_seconds",
+                self.decimals_seconds,
+                &format!("must be <= {}", GgaFormat::MAX_DECIMALS_SECONDS),
+            ));
+        }
+        talker_bytes(&self.talker).ok_or_else(|| {
+            c.err(
+                "talker",
+                format!("{:?}", self.talker),
+                "must be two uppercase ASCII letters, not starting with P",
+            )
+        })?;
+        if !(self.hdop.is_finite() && (0.0..=99.99).contains(&self.hdop)) {
+            return Err(c.err("hdop", self.hdop, "must be within 0..=99.99"));
+        }
+        if !(self.age_of_corrections_s.is_finite()
+            && (0.0..=9_999.9).contains(&self.age_of_corrections_s))
+        {
+            return Err(c.err(
+                "age_of_corrections_s",
+                self.age_of_corrections_s,
+                "must be within 0..=9999.9",
+            ));
+        }
+        if !(self.utc_start_s.is_finite() && (0.0..SECONDS_PER_DAY).contains(&self.utc_start_s)) {
+            return Err(c.err("utc_start_s", self.utc_start_s, "must be within 0..86400"));
+        }
+        Ok(())
+    }
+}
+
+/// The talker as the two bytes of the address, if it is one `format_gga` prints unchanged.
+fn talker_bytes(talker: &str) -> Option<[u8; 2]> {
+    match talker.as_bytes() {
+        [a, b] if a.is_ascii_uppercase() && b.is_ascii_uppercase() && *a != b'P' => Some([*a, *b]),
+        _ => None,
+    }
+}
+
+/// One fix epoch of the receiver: the sentence and what went into it.
+#[derive(Debug, Clone, PartialEq)]
+pub struct GpsFix {
+    /// Time of validity of the fix (its epoch), seconds of simulation time.
+    pub t_fix_s: f64,
+    /// When the last byte (the line ending) has arrived at the controller, seconds:
+    /// `t_fix_s + latency_s + (sentence bytes + CR LF) × 10 bits / baud`. The controller is
+    /// handed the sentence at this time, as the machine's serial port would.
+    pub arrival_s: f64,
+    /// The line as sent, without CR LF.
+    pub sentence: Vec<u8>,
+    /// The noisy antenna position that was printed in the sentence (before the sentence's
+    /// rounding), field frame, metres; `None` when the sentence carries no position.
+    pub measured_field_m: Option<Vector3<f64>>,
+    /// The true antenna position the fix was made from, field frame, metres (for the log and
+    /// the metrics: the controller never sees it).
+    pub true_field_m: Vector3<f64>,
+    /// The quality written in the sentence.
+    pub quality: FixQuality,
+    /// `false` when the sentence was lost on the way: the caller must not hand it to the
+    /// controller. It is returned anyway so the log can record the loss.
+    pub delivered: bool,
+}
+
+/// The simulated RTK-GPS receiver. Build it with [`GpsReceiver::new`], call
+/// [`GpsReceiver::step`] every physics step.
+#[derive(Debug, Clone)]
+pub struct GpsReceiver {
+    params: GpsParams,
+    frame: FieldFrame,
+    format: GgaFormat,
+    talker: [u8; 2],
+    clock: EpochClock,
+    white_rng: Stream,
+    bias_rng: Stream,
+    float_rng: Stream,
+    dropout_rng: Stream,
+    /// The slowly wandering RTK bias per field axis (x, y, z).
+    bias: [GaussMarkov; 3],
+    /// The RTK float error per field axis (x, y, z), running all the time so that a float
+    /// window starts with an error drawn from its stationary distribution.
+    float_error: [GaussMarkov; 3],
+}
+
+impl GpsReceiver {
+    /// A receiver reporting in the geodetic coordinates of `frame`, its noise drawn from the
+    /// streams of `seed`.
+    ///
+    /// # Errors
+    /// The [`ParamError`] of [`GpsParams::validate`].
+    pub fn new(params: GpsParams, frame: FieldFrame, seed: u64) -> Result<Self, ParamError> {
+        params.validate()?;
+        let talker = talker_bytes(&params.talker).unwrap_or(*b"GP");
+        let mut bias_rng = rng::stream(seed, "gps.bias");
+        let mut float_rng = rng::stream(seed, "gps.float");
+        let vf = params.vertical_factor;
+        let (bs, bt) = (params.bias_sigma_m, params.bias_tau_s);
+        let (fs, ft) = (params.float_sigma_m, params.float_tau_s);
+        let bias = [
+            GaussMarkov::new(bs, bt, &mut bias_rng),
+            GaussMarkov::new(bs, bt, &mut bias_rng),
+            GaussMarkov::new(bs * vf, bt, &mut bias_rng),
+        ];
+        let float_error = [
+            GaussMarkov::new(fs, ft, &mut float_rng),
+            GaussMarkov::new(fs, ft, &mut float_rng),
+            GaussMarkov::new(fs * vf, ft, &mut float_rng),
+        ];
+        Ok(GpsReceiver {
+            format: GgaFormat {
+                decimals_minutes: params.decimals_minutes,
+                decimals_seconds: params.decimals_seconds,
+            },
+            talker,
+            clock: EpochClock::new(params.rate_hz),
+            white_rng: rng::stream(seed, "gps.white"),
+            bias_rng,
+            float_rng,
+            dropout_rng: rng::stream(seed, "gps.dropout"),
+            bias,
+            float_error,
+            params,
+            frame,
+        })
+    }
+
+    /// The parameters the receiver was built with.
+    pub fn params(&self) -> &GpsParams {
+        &self.params
+    }
+
+    /// Called every physics step with the time and the true antenna position (field frame,
+    /// metres); returns the fix of the epoch reached at this step, if any.
+    ///
+    /// If a step jumps over several epochs (a physics step longer than the fix period), the
+    /// skipped epochs' noise is drawn and discarded, so later fixes are unchanged, and only
+    /// the latest epoch's fix is returned.
+    pub fn step(&mut self, t_s: f64, antenna_true_field_m: Vector3<f64>) -> Option<GpsFix> {
+        let mut last = None;
+        for k in self.clock.due(t_s) {
+            last = Some(self.fix(k, antenna_true_field_m));
+        }
+        last
+    }
+
+    /// Advances the error processes to epoch `k` and makes its fix.
+    fn fix(&mut self, k: u64, truth_m: Vector3<f64>) -> GpsFix {
+        let t_fix_s = self.clock.epoch_s(k);
+        // Epoch 0 uses the processes' initial (stationary) values; every later epoch moves
+        // them on by exactly one fix period.
+        if k > 0 {
+            let period_s = 1.0 / self.params.rate_hz;
+            for b in &mut self.bias {
+                b.advance(period_s, &mut self.bias_rng);
+            }
+            for f in &mut self.float_error {
+                f.advance(period_s, &mut self.float_rng);
+            }
+        }
+        let p = &self.params;
+        let white = Vector3::new(
+            p.white_sigma_m * normal(&mut self.white_rng),
+            p.white_sigma_m * normal(&mut self.white_rng),
+            p.white_sigma_m * p.vertical_factor * normal(&mut self.white_rng),
+        );
+        let lost = self.dropout_rng.random::<f64>() < p.dropout_prob;
+
+        let in_window = |w: &[TimeWindow]| w.iter().any(|w| w.contains(t_fix_s));
+        let quality = if in_window(&p.no_fix_periods) {
+            FixQuality::Invalid
+        } else if in_window(&p.float_periods) {
+            FixQuality::RtkFloat
+        } else {
+            FixQuality::RtkFixed
+        };
+
+        let mut error = Vector3::zeros();
+        if p.noise_enabled {
+            error += white + Vector3::from_fn(|i, _| self.bias[i].value());
+            if quality == FixQuality::RtkFloat {
+                error += Vector3::from_fn(|i, _| self.float_error[i].value());
+            }
+        }
+        let measured_field_m = (quality != FixQuality::Invalid).then(|| truth_m + error);
+
+        let time_utc = Some(utc_time(p.utc_start_s + t_fix_s));
+        let gga = match measured_field_m {
+            Some(m) => {
+                let llh = self.frame.llh_from_field(&m);
+                Gga {
+                    talker: self.talker,
+                    time_utc,
+                    lat_deg: Some(llh.lat_deg()),
+                    lon_deg: Some(llh.lon_deg()),
+                    quality,
+                    satellites: Some(p.satellites),
+                    hdop: Some(p.hdop),
+                    // Ellipsoidal height as altitude with a zero geoid separation: the
+                    // controller's field frame works in ellipsoidal heights.
+                    altitude_m: Some(llh.height_m),
+                    geoid_separation_m: Some(0.0),
+                    age_of_corrections_s: Some(p.age_of_corrections_s),
+                    station_id: p.station_id,
+                }
+            }
+            // What receivers send without a solution: the time, quality 0, no satellites
+            // used, every other field empty.
+            None => Gga {
+                talker: self.talker,
+                time_utc,
+                lat_deg: None,
+                lon_deg: None,
+                quality,
+                satellites: Some(0),
+                hdop: None,
+                altitude_m: None,
+                geoid_separation_m: None,
+                age_of_corrections_s: None,
+                station_id: None,
+            },
+        };
+        let text = format_gga(&gga, &self.format);
+        let sentence = text.trim_end_matches(['\r', '\n']).as_bytes().to_vec();
+        let wire_bytes = sentence.len() + LINE_ENDING_BYTES;
+        let transmission_s = wire_bytes as f64 * BITS_PER_BYTE / f64::from(p.baud);
+        GpsFix {
+            t_fix_s,
+            arrival_s: t_fix_s + p.latency_s + transmission_s,
+            sentence,
+            measured_field_m,
+            true_field_m: truth_m,
+            quality,
+            delivered: !(p.noise_enabled && lost),
+        }
+    }
+}
+
+/// The GGA time of `seconds` since midnight UTC, wrapped to one day. Rounding to the
+/// printed decimals (and its carry into minutes and hours) is `format_gga`'s job.
+fn utc_time(seconds: f64) -> UtcTime {
+    let s = seconds.rem_euclid(SECONDS_PER_DAY);
+    let hour = (s / 3600.0).floor();
+    let minute = ((s - hour * 3600.0) / 60.0).floor();
+    let second = s - hour * 3600.0 - minute * 60.0;
+    UtcTime {
+        hour: hour.clamp(0.0, 23.0) as u8,
+        minute: minute.clamp(0.0, 59.0) as u8,
+        second: second.max(0.0),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use controller::config::FieldConfig;
+    use controller::geodesy::Llh;
+    use controller::nmea::{parse, Sentence};
+
+    fn frame() -> FieldFrame {
+        let f = FieldConfig::default();
+        FieldFrame::from_corners(f.sw.to_llh(), f.se.to_llh(), f.nw.to_llh()).unwrap()
+    }
+
+    fn truth() -> Vector3<f64> {
+        Vector3::new(12.3, 45.6, 2.5)
+    }
+
+    /// Every fix of `n` epochs, stepping exactly at the epochs.
+    fn run(params: GpsParams, seed: u64, n: u64) -> Vec<GpsFix> {
+        let period = 1.0 / params.rate_hz;
+        let mut rx = GpsReceiver::new(params, frame(), seed).unwrap();
+        (0..n)
+            .map(|k| rx.step(k as f64 * period, truth()).unwrap())
+            .collect()
+    }
+
+    fn parse_gga(line: &[u8]) -> Gga {
+        match parse(line).unwrap() {
+            Sentence::Gga(g) => g,
+            other => panic!("not GGA: {other:?}"),
+        }
+    }
+
+    #[test]
+    fn sentence_parses_back_to_the_measured_position() {
+        let fr = frame();
+        for fix in run(GpsParams::default(), 1, 50) {
+            let g = parse_gga(&fix.sentence);
+            assert_eq!(g.quality, FixQuality::RtkFixed);
+            assert_eq!(&g.talker, b"GP");
+            let back = fr.field_from_llh(&Llh::from_deg(
+                g.lat_deg.unwrap(),
+                g.lon_deg.unwrap(),
+                g.altitude_m.unwrap(),
+            ));
+            let m = fix.measured_field_m.unwrap();
+            // 7 decimals of minutes: half a unit is 0.09 mm of latitude.
+            assert!((back - m).xy().norm() < 2e-4, "{}", (back - m).xy().norm());
+            // Altitude printed in millimetres.
+            assert!((back.z - m.z).abs() < 6e-4);
+            // The time field is the UTC of the epoch.
+            let sod = g.time_utc.unwrap().seconds_of_day();
+            assert!((sod - (3.0 * 3600.0 + fix.t_fix_s)).abs() < 0.006);
+        }
+    }
+
+    #[test]
+    fn noise_off_gives_the_truth() {
+        let p = GpsParams {
+            noise_enabled: false,
+            float_periods: vec![TimeWindow {
+                start_s: 2.0,
+                end_s: 4.0,
+            }],
+            dropout_prob: 0.5,
+            ..GpsParams::default()
+        };
+        let fr = frame();
+        for fix in run(p, 9, 10) {
+            assert!(fix.delivered);
+            assert_eq!(fix.measured_field_m, Some(truth()));
+            let g = parse_gga(&fix.sentence);
+            let back = fr.field_from_llh(&Llh::from_deg(
+                g.lat_deg.unwrap(),
+                g.lon_deg.unwrap(),
+                g.altitude_m.unwrap(),
+            ));
+            assert!((back - truth()).norm() < 1e-3);
+        }
+    }
+
+    #[test]
+    fn arrival_is_the_serial_transmission_delay() {
+        for fix in run(GpsParams::default(), 2, 5) {
+            let bytes = fix.sentence.len() + 2;
+            let expect_s = bytes as f64 * 10.0 / 19_200.0;
+            assert!((fix.arrival_s - fix.t_fix_s - expect_s).abs() < 1e-12);
+            // An RTK GGA line of this format is 82–90 bytes: about 45 ms at 19 200 baud.
+            assert!((0.040..0.050).contains(&(fix.arrival_s - fix.t_fix_s)));
+            assert!(!fix.sentence.ends_with(b"\n") && !fix.sentence.ends_with(b"\r"));
+        }
+    }
+
+    #[test]
+    fn error_statistics_match_the_model() {
+        let p = GpsParams::default();
+        let expect = (p.white_sigma_m.powi(2) + p.bias_sigma_m.powi(2)).sqrt();
+        // 10 receivers × 2000 fixes: the bias decorrelates only every ~2τ = 240 s, so one
+        // receiver's 2000 fixes hold just ~8 independent bias values.
+        let (mut sx, mut sy, mut n) = (0.0, 0.0, 0.0);
+        for seed in 0..10 {
+            for fix in run(p.clone(), seed, 2000) {
+                let e = fix.measured_field_m.unwrap() - fix.true_field_m;
+                sx += e.x * e.x;
+                sy += e.y * e.y;
+                n += 1.0;
+            }
+        }
+        let (std_x, std_y) = ((sx / n).sqrt(), (sy / n).sqrt());
+        assert!((std_x / expect - 1.0).abs() < 0.15, "x {std_x} vs {expect}");
+        assert!((std_y / expect - 1.0).abs() < 0.15, "y {std_y} vs {expect}");
+    }
+
+    #[test]
+    fn bias_lag1_autocorrelation_is_exp_minus_period_over_tau() {
+        // White noise off: the error is the bias alone.
+        let p = GpsParams {
+            white_sigma_m: 0.0,
+            ..GpsParams::default()
+        };
+        let expect = (-1.0 / p.bias_tau_s).exp();
+        let e: Vec<f64> = run(p, 4, 2000)
+            .iter()
+            .map(|f| (f.measured_field_m.unwrap() - f.true_field_m).x)
+            .collect();
+        let mean = e.iter().sum::<f64>() / e.len() as f64;
+        let c0: f64 = e.iter().map(|v| (v - mean).powi(2)).sum();
+        let c1: f64 = e.windows(2).map(|w| (w[0] - mean) * (w[1] - mean)).sum();
+        let rho = c1 / c0;
+        // The lag-1 estimate of an AR(1) this close to 1 from 2000 samples is about
+        // 0.003 low and scatters by about 0.003.
+        assert!((rho - expect).abs() < 0.01, "rho {rho} vs {expect}");
+    }
+
+    #[test]
+    fn float_periods_give_quality_5_and_larger_errors() {
+        let p = GpsParams {
+            float_periods: vec![TimeWindow {
+                start_s: 100.0,
+                end_s: 400.0,
+            }],
+            ..GpsParams::default()
+        };
+        let fixes = run(p, 5, 500);
+        let (mut fixed2, mut nf, mut float2, mut nfl) = (0.0, 0.0, 0.0, 0.0);
+        for f in &fixes {
+            let g = parse_gga(&f.sentence);
+            assert_eq!(g.quality, f.quality);
+            let e2 = (f.measured_field_m.unwrap() - f.true_field_m)
+                .xy()
+                .norm_squared();
+            if (100.0..400.0).contains(&f.t_fix_s) {
+                assert_eq!(f.quality, FixQuality::RtkFloat);
+                float2 += e2;
+                nfl += 1.0;
+            } else {
+                assert_eq!(f.quality, FixQuality::RtkFixed);
+                fixed2 += e2;
+                nf += 1.0;
+            }
+        }
+        let (rms_fixed, rms_float) = ((fixed2 / nf).sqrt(), (float2 / nfl).sqrt());
+        assert!(rms_fixed < 0.05, "fixed {rms_fixed}");
+        assert!(rms_float > 0.1, "float {rms_float}");
+    }
+
+    #[test]
+    fn no_fix_periods_give_quality_0_and_empty_position() {
+        let p = GpsParams {
+            no_fix_periods: vec![TimeWindow {
+                start_s: 3.0,
+                end_s: 6.0,
+            }],
+            // No fix wins over float.
+            float_periods: vec![TimeWindow {
+                start_s: 0.0,
+                end_s: 5.0,
+            }],
+            ..GpsParams::default()
+        };
+        for f in run(p, 6, 10) {
+            let g = parse_gga(&f.sentence);
+            if (3.0..6.0).contains(&f.t_fix_s) {
+                assert_eq!(f.quality, FixQuality::Invalid);
+                assert_eq!(g.quality, FixQuality::Invalid);
+                assert!(f.measured_field_m.is_none());
+                assert!(g.lat_deg.is_none() && g.lon_deg.is_none() && g.altitude_m.is_none());
+                assert!(g.time_utc.is_some());
+            } else {
+                assert!(f.measured_field_m.is_some());
+                assert!(g.lat_deg.is_some());
+            }
+        }
+    }
+
+    #[test]
+    fn dropout_loses_about_the_given_fraction() {
+        let p = GpsParams {
+            dropout_prob: 0.2,
+            ..GpsParams::default()
+        };
+        let fixes = run(p, 7, 2000);
+        let lost = fixes.iter().filter(|f| !f.delivered).count() as f64 / 2000.0;
+        // Binomial scatter is 0.9 %.
+        assert!((lost - 0.2).abs() < 0.03, "lost {lost}");
+        // A lost sentence is still a complete, valid line for the log.
+        assert!(fixes.iter().all(|f| parse(&f.sentence).is_ok()));
+    }
+
+    #[test]
+    fn same_seed_same_bytes_different_seed_different_bytes() {
+        let p = GpsParams {
+            dropout_prob: 0.3,
+            ..GpsParams::default()
+        };
+        let a = run(p.clone(), 11, 30);
+        let b = run(p.clone(), 11, 30);
+        let c = run(p, 12, 30);
+        assert_eq!(a, b);
+        let bytes = |v: &[GpsFix]| v.iter().map(|f| f.sentence.clone()).collect::<Vec<_>>();
+        assert_ne!(bytes(&a), bytes(&c));
+    }
+
+    #[test]
+    fn fix_count_and_noise_do_not_depend_on_the_physics_step() {
+        // Fixes at t = 0, 1, …, 9 over [0, 10): exactly 10, for every step that divides 1 s.
+        let mut reference: Option<Vec<Vec<u8>>> = None;
+        for hz in [100u32, 200, 400] {
+            let mut rx = GpsReceiver::new(GpsParams::default(), frame(), 3).unwrap();
+            let dt = 1.0 / f64::from(hz);
+            let mut sentences = Vec::new();
+            let mut times = Vec::new();
+            for n in 0..10 * hz {
+                // Accumulated time, as a simulator's clock would: rounding must not matter.
+                let t = f64::from(n) * dt;
+                if let Some(f) = rx.step(t, truth()) {
+                    times.push(f.t_fix_s);
+                    sentences.push(f.sentence);
+                }
+            }
+            assert_eq!(sentences.len(), 10, "dt = 1/{hz}");
+            assert_eq!(times, (0..10).map(f64::from).collect::<Vec<_>>());
+            match &reference {
+                None => reference = Some(sentences),
+                Some(r) => assert_eq!(r, &sentences, "dt = 1/{hz}"),
+            }
+        }
+    }
+
+    #[test]
+    fn skipped_epochs_keep_later_fixes_unchanged() {
+        let mut a = GpsReceiver::new(GpsParams::default(), frame(), 8).unwrap();
+        let mut b = a.clone();
+        let every: Vec<_> = (0..6).map(|k| a.step(f64::from(k), truth())).collect();
+        assert!(b.step(0.0, truth()).is_some());
+        let jumped = b.step(5.0, truth()).unwrap();
+        assert_eq!(every[5].as_ref(), Some(&jumped));
+    }
+
+    #[test]
+    fn validate_names_the_field() {
+        let bad = |p: GpsParams| p.validate().unwrap_err().field;
+        assert_eq!(
+            bad(GpsParams {
+                rate_hz: 0.0,
+                ..GpsParams::default()
+            }),
+            "gps.rate_hz"
+        );
+        assert_eq!(
+            bad(GpsParams {
+                talker: "PX".into(),
+                ..GpsParams::default()
+            }),
+            "gps.talker"
+        );
+        assert_eq!(
+            bad(GpsParams {
+                float_periods: vec![TimeWindow {
+                    start_s: 5.0,
+                    end_s: 5.0
+                }],
+                ..GpsParams::default()
+            }),
+            "gps.float_periods[0].end_s"
+        );
+        assert_eq!(
+            bad(GpsParams {
+                dropout_prob: f64::NAN,
+                ..GpsParams::default()
+            }),
+            "gps.dropout_prob"
+        );
+        assert!(GpsParams::default().validate().is_ok());
+        assert!(GpsReceiver::new(
+            GpsParams {
+                baud: 0,
+                ..GpsParams::default()
+            },
+            frame(),
+            0
+        )
+        .is_err());
+    }
+
+    #[test]
+    fn params_round_trip_through_json_and_refuse_unknown_fields() {
+        let p = GpsParams {
+            float_periods: vec![TimeWindow {
+                start_s: 1.0,
+                end_s: 2.0,
+            }],
+            ..GpsParams::default()
+        };
+        let text = serde_json::to_string(&p).unwrap();
+        assert_eq!(serde_json::from_str::<GpsParams>(&text).unwrap(), p);
+        let partial: GpsParams = serde_json::from_str(r#"{"rate_hz": 5.0}"#).unwrap();
+        assert_eq!(partial.baud, 19_200);
+        assert!(serde_json::from_str::<GpsParams>(r#"{"rate": 5.0}"#).is_err());
+    }
+
+    #[test]
+    fn utc_wraps_at_midnight() {
+        let t = utc_time(86_399.5 + 1.0);
+        assert_eq!((t.hour, t.minute), (0, 0));
+        assert!((t.second - 0.5).abs() < 1e-9);
+        let t = utc_time(3.0 * 3600.0 + 61.25);
+        assert_eq!((t.hour, t.minute), (3, 1));
+        assert!((t.second - 1.25).abs() < 1e-9);
+    }
+}

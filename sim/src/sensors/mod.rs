@@ -1,0 +1,211 @@
+//! The simulated sensors: what the machine's RTK-GPS receiver and strapdown attitude sensor
+//! would send, made from the true state of the simulated world.
+//!
+//! - [`gps`]: the RTK-GPS receiver (South S82E in the paper): `$GPGGA` at 1 Hz on a 19 200
+//!   baud line, with white noise, a slowly wandering bias, RTK float and no-fix periods,
+//!   lost sentences and the serial transmission delay.
+//! - [`attitude`]: the strapdown attitude sensor (RAH150 in the paper): a heading integrated
+//!   from a gyro that drifts (angle random walk, bias instability, turn-on bias), the yaw
+//!   rate, roll and pitch.
+//!
+//! # Time and randomness
+//! Both sensors are called every physics step with the time and the truth, and decide
+//! themselves when they have something to send: at their own epochs `k / rate_hz`
+//! (`k = 0, 1, …`), so the number of outputs does not depend on the physics step. Every
+//! random number comes from [`crate::rng::stream`] with a stream per noise source
+//! (`"gps.white"`, `"gps.bias"`, `"attitude.gyro"`, …), so switching one source off or
+//! changing its parameters leaves the draws of every other source unchanged.
+//!
+//! Parameters are plain serde data with their sources in their docs; each has a
+//! `validate()` that names the offending field and value ([`ParamError`]), and the sensor
+//! constructors validate before building anything.
+
+pub mod attitude;
+pub mod gps;
+
+pub use attitude::{AttitudeParams, AttitudeSensor};
+pub use gps::{GpsFix, GpsParams, GpsReceiver, TimeWindow};
+
+use crate::rng::Stream;
+use rand_distr::{Distribution, StandardNormal};
+
+/// A sensor parameter that is out of range: which field, its value and why it is refused.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("invalid sensor parameter: {field} = {value}: {reason}")]
+pub struct ParamError {
+    /// Path of the field, for example `gps.float_periods[1].end_s`.
+    pub field: String,
+    /// The refused value, as text.
+    pub value: String,
+    /// What the value must be.
+    pub reason: String,
+}
+
+/// Builds [`ParamError`]s with the sensor's name in front of the field, so a scenario author
+/// sees `gps.rate_hz` rather than a bare `rate_hz`.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Checker {
+    /// `"gps"` or `"attitude"`.
+    pub(crate) prefix: &'static str,
+}
+
+impl Checker {
+    /// The error for `field` holding `value`.
+    pub(crate) fn err(
+        self,
+        field: &str,
+        value: impl std::fmt::Display,
+        reason: &str,
+    ) -> ParamError {
+        ParamError {
+            field: format!("{}.{}", self.prefix, field),
+            value: value.to_string(),
+            reason: reason.to_owned(),
+        }
+    }
+
+    /// `value` must be finite and `≥ 0` (a standard deviation, a delay).
+    pub(crate) fn non_negative(self, field: &str, value: f64) -> Result<(), ParamError> {
+        if value.is_finite() && value >= 0.0 {
+            Ok(())
+        } else {
+            Err(self.err(field, value, "must be finite and >= 0"))
+        }
+    }
+
+    /// `value` must be finite and `> 0` (a rate, a correlation time).
+    pub(crate) fn positive(self, field: &str, value: f64) -> Result<(), ParamError> {
+        if value.is_finite() && value > 0.0 {
+            Ok(())
+        } else {
+            Err(self.err(field, value, "must be finite and > 0"))
+        }
+    }
+}
+
+/// One standard normal draw.
+pub(crate) fn normal(rng: &mut Stream) -> f64 {
+    StandardNormal.sample(rng)
+}
+
+/// A first-order Gauss–Markov process (an Ornstein–Uhlenbeck process sampled exactly):
+/// the model of every slowly wandering sensor error here.
+///
+/// It starts from its stationary distribution, so a run does not begin with an
+/// unrealistically perfect sensor, and it advances with the exact discrete form
+/// `b ← φ·b + σ·√(1 − φ²)·w`, `φ = exp(−Δt/τ)`, which keeps the stationary standard
+/// deviation `σ` and the autocorrelation `exp(−|Δt|/τ)` whatever the step `Δt`.
+#[derive(Debug, Clone, PartialEq)]
+pub(crate) struct GaussMarkov {
+    sigma: f64,
+    tau_s: f64,
+    value: f64,
+}
+
+impl GaussMarkov {
+    /// A process of stationary standard deviation `sigma` and correlation time `tau_s`
+    /// (`> 0`), its first value drawn from `rng`.
+    pub(crate) fn new(sigma: f64, tau_s: f64, rng: &mut Stream) -> Self {
+        GaussMarkov {
+            sigma,
+            tau_s,
+            value: sigma * normal(rng),
+        }
+    }
+
+    /// The current value.
+    pub(crate) fn value(&self) -> f64 {
+        self.value
+    }
+
+    /// Advances by `dt_s` (`≥ 0`), drawing one normal number from `rng` whatever `dt_s`,
+    /// so the stream stays aligned with the calls.
+    pub(crate) fn advance(&mut self, dt_s: f64, rng: &mut Stream) {
+        let w = normal(rng);
+        if dt_s.is_nan() || dt_s <= 0.0 {
+            return;
+        }
+        let phi = (-dt_s / self.tau_s).exp();
+        self.value = phi * self.value + self.sigma * (1.0 - phi * phi).max(0.0).sqrt() * w;
+    }
+}
+
+/// A sensor's output schedule: epochs at `k / rate_hz`, `k = 0, 1, …`.
+///
+/// Epoch times are computed from `k` (never accumulated), and an epoch counts as reached
+/// when the physics time is within [`EpochClock::TOLERANCE_S`] of it, so a physics time
+/// built as `n·dt` that lands a rounding error short of a whole second still fires on that
+/// step. Hence the number of outputs over a run is the same for every physics step that
+/// divides the output period.
+#[derive(Debug, Clone, PartialEq)]
+pub(crate) struct EpochClock {
+    rate_hz: f64,
+    next_k: u64,
+}
+
+impl EpochClock {
+    /// How early (seconds) a physics time may be and still count as reaching an epoch:
+    /// far above the rounding of `n·dt` and far below any physics step.
+    pub(crate) const TOLERANCE_S: f64 = 1e-6;
+
+    /// A clock of `rate_hz` (`> 0`) whose first epoch is `t = 0`.
+    pub(crate) fn new(rate_hz: f64) -> Self {
+        EpochClock { rate_hz, next_k: 0 }
+    }
+
+    /// The time of epoch `k`, seconds.
+    pub(crate) fn epoch_s(&self, k: u64) -> f64 {
+        k as f64 / self.rate_hz
+    }
+
+    /// The epochs reached by `t_s` that were not reached before, as the half-open range of
+    /// their indices (empty when none is due). After this call they count as done.
+    pub(crate) fn due(&mut self, t_s: f64) -> std::ops::Range<u64> {
+        let first = self.next_k;
+        if !t_s.is_finite() {
+            return first..first;
+        }
+        let mut end = first;
+        while self.epoch_s(end) <= t_s + Self::TOLERANCE_S {
+            end += 1;
+        }
+        self.next_k = end;
+        first..end
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::rng;
+
+    #[test]
+    fn gauss_markov_keeps_its_variance_and_correlation() {
+        let mut r = rng::stream(3, "test.gm");
+        let mut gm = GaussMarkov::new(2.0, 10.0, &mut r);
+        let n = 20_000;
+        let (mut s2, mut s11) = (0.0, 0.0);
+        let mut prev = gm.value();
+        for _ in 0..n {
+            gm.advance(1.0, &mut r);
+            s2 += gm.value() * gm.value();
+            s11 += gm.value() * prev;
+            prev = gm.value();
+        }
+        let var = s2 / f64::from(n);
+        let rho = s11 / s2;
+        assert!((var.sqrt() - 2.0).abs() < 0.15, "std {}", var.sqrt());
+        assert!((rho - (-0.1f64).exp()).abs() < 0.02, "rho {rho}");
+    }
+
+    #[test]
+    fn epoch_clock_fires_once_per_epoch_with_rounding() {
+        let mut c = EpochClock::new(1.0);
+        assert_eq!(c.due(0.0), 0..1);
+        assert_eq!(c.due(0.5), 1..1);
+        assert_eq!(c.due(1.0 - 1e-12), 1..2);
+        assert_eq!(c.due(1.0), 2..2);
+        assert_eq!(c.due(3.2), 2..4);
+        assert_eq!(c.due(f64::NAN), 4..4);
+    }
+}

@@ -1,0 +1,243 @@
+//! The terrain as a query interface: soil-surface and hardpan heights, their gradients, and
+//! the ground at a point. Built once from a [`TerrainSpec`]; the hardpan is also sampled
+//! into the rapier height field the wheels' rays are cast against (see `world`).
+
+use crate::rng;
+use rand::Rng;
+use scenarios::terrain::{Rect, Slope, TerrainSpec};
+use vehicle_model::soil::Ground;
+
+/// One plane wave of the hardpan roughness.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Wave {
+    kx_per_m: f64,
+    ky_per_m: f64,
+    phase_rad: f64,
+    amplitude_m: f64,
+}
+
+/// The terrain, ready to be queried.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Terrain {
+    spec: TerrainSpec,
+    waves: Vec<Wave>,
+}
+
+/// Smooth step from 0 at `edge0` to 1 at `edge1` (cubic Hermite), for blending slopes.
+fn smoothstep(edge0: f64, edge1: f64, x: f64) -> f64 {
+    if edge1 <= edge0 {
+        return if x >= edge1 { 1.0 } else { 0.0 };
+    }
+    let t = ((x - edge0) / (edge1 - edge0)).clamp(0.0, 1.0);
+    t * t * (3.0 - 2.0 * t)
+}
+
+/// Weight of a slope patch at a point: 1 inside, fading to 0 over `blend_m` outside.
+fn patch_weight(r: &Rect, blend_m: f64, x: f64, y: f64) -> f64 {
+    let wx = smoothstep(r.x0_m - blend_m, r.x0_m, x) * (1.0 - smoothstep(r.x1_m, r.x1_m + blend_m, x));
+    let wy = smoothstep(r.y0_m - blend_m, r.y0_m, y) * (1.0 - smoothstep(r.y1_m, r.y1_m + blend_m, y));
+    wx * wy
+}
+
+fn slope_rise_m(s: &Slope, x: f64, y: f64) -> f64 {
+    let r = &s.region;
+    let dx = x.clamp(r.x0_m, r.x1_m) - r.x0_m;
+    let dy = y.clamp(r.y0_m, r.y1_m) - r.y0_m;
+    (s.grade_x * dx + s.grade_y * dy) * patch_weight(r, s.blend_m, x, y)
+}
+
+impl Terrain {
+    /// Build the terrain; the roughness waves are drawn from the terrain's own seed.
+    pub fn new(spec: &TerrainSpec) -> Self {
+        let r = &spec.roughness;
+        let mut waves = Vec::new();
+        if r.sigma_m > 0.0 && r.waves > 0 {
+            let mut stream = rng::stream(r.seed, "terrain.roughness");
+            let k = std::f64::consts::TAU / r.wavelength_m;
+            // Each wave of amplitude a has variance a²/2; n of them sum to sigma².
+            let amplitude_m = r.sigma_m * (2.0 / f64::from(r.waves)).sqrt();
+            for _ in 0..r.waves {
+                let dir: f64 = stream.random_range(0.0..std::f64::consts::TAU);
+                // Wavelengths spread over ±30 % so the pattern does not repeat.
+                let scale: f64 = stream.random_range(0.7..1.3);
+                waves.push(Wave {
+                    kx_per_m: k * scale * dir.cos(),
+                    ky_per_m: k * scale * dir.sin(),
+                    phase_rad: stream.random_range(0.0..std::f64::consts::TAU),
+                    amplitude_m,
+                });
+            }
+        }
+        Terrain {
+            spec: spec.clone(),
+            waves,
+        }
+    }
+
+    /// The specification it was built from.
+    pub fn spec(&self) -> &TerrainSpec {
+        &self.spec
+    }
+
+    /// The ground at a point: the last soil region containing it, or the default.
+    pub fn ground_at(&self, x_m: f64, y_m: f64) -> &Ground {
+        self.spec
+            .soil_regions
+            .iter()
+            .rev()
+            .find(|r| r.region.contains(x_m, y_m))
+            .map_or(&self.spec.ground, |r| &r.ground)
+    }
+
+    /// Depth of the soft layer over the hardpan before ditches and roughness, metres:
+    /// zero on firm ground.
+    fn soft_depth_m(&self, x_m: f64, y_m: f64) -> f64 {
+        self.ground_at(x_m, y_m).hardpan_depth_m().unwrap_or(0.0)
+    }
+
+    /// Height of the soil surface (the top of the ground the wheels sink into), metres.
+    pub fn soil_height_m(&self, x_m: f64, y_m: f64) -> f64 {
+        let s = &self.spec;
+        let mut h = s.base_height_m + s.base_grade_x * x_m + s.base_grade_y * y_m;
+        for slope in &s.slopes {
+            h += slope_rise_m(slope, x_m, y_m);
+        }
+        h
+    }
+
+    /// Depth of the hidden ditches below the nominal hardpan at a point, metres.
+    fn ditch_depth_m(&self, x_m: f64, y_m: f64) -> f64 {
+        let mut depth: f64 = 0.0;
+        for d in &self.spec.ditches {
+            let (ax, ay) = (d.x1_m - d.x0_m, d.y1_m - d.y0_m);
+            let len2 = ax * ax + ay * ay;
+            let t = if len2 > 0.0 {
+                (((x_m - d.x0_m) * ax + (y_m - d.y0_m) * ay) / len2).clamp(0.0, 1.0)
+            } else {
+                0.0
+            };
+            let (px, py) = (d.x0_m + t * ax, d.y0_m + t * ay);
+            let dist = ((x_m - px).powi(2) + (y_m - py).powi(2)).sqrt();
+            if dist < 0.5 * d.width_m {
+                let c = (std::f64::consts::PI * dist / d.width_m).cos();
+                depth = depth.max(d.depth_m * c * c);
+            }
+        }
+        depth
+    }
+
+    fn roughness_m(&self, x_m: f64, y_m: f64) -> f64 {
+        self.waves
+            .iter()
+            .map(|w| w.amplitude_m * (w.kx_per_m * x_m + w.ky_per_m * y_m + w.phase_rad).sin())
+            .sum()
+    }
+
+    /// Height of the hardpan (the firm floor under the soft layer), metres. On firm ground
+    /// it is the surface itself.
+    pub fn hardpan_height_m(&self, x_m: f64, y_m: f64) -> f64 {
+        self.soil_height_m(x_m, y_m)
+            - self.soft_depth_m(x_m, y_m)
+            - self.ditch_depth_m(x_m, y_m)
+            + self.roughness_m(x_m, y_m)
+    }
+
+    /// Gradient of the soil surface `(∂h/∂x, ∂h/∂y)`, by central differences over 1 cm.
+    pub fn soil_gradient(&self, x_m: f64, y_m: f64) -> (f64, f64) {
+        let e = 0.005;
+        (
+            (self.soil_height_m(x_m + e, y_m) - self.soil_height_m(x_m - e, y_m)) / (2.0 * e),
+            (self.soil_height_m(x_m, y_m + e) - self.soil_height_m(x_m, y_m - e)) / (2.0 * e),
+        )
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use scenarios::terrain::{Ditch, Roughness};
+
+    fn flat() -> TerrainSpec {
+        TerrainSpec::default()
+    }
+
+    #[test]
+    fn flat_paddy_has_its_hardpan_at_the_soft_layer_depth() {
+        let t = Terrain::new(&flat());
+        let depth = flat().ground.hardpan_depth_m().unwrap();
+        assert_eq!(t.soil_height_m(3.0, 4.0), 0.0);
+        assert!((t.hardpan_height_m(3.0, 4.0) + depth).abs() < 1e-12);
+    }
+
+    #[test]
+    fn a_ditch_lowers_only_the_hardpan() {
+        let mut spec = flat();
+        spec.ditches.push(Ditch {
+            x0_m: 5.0,
+            y0_m: 0.0,
+            x1_m: 5.0,
+            y1_m: 20.0,
+            depth_m: 0.1,
+            width_m: 0.6,
+        });
+        let t = Terrain::new(&spec);
+        let depth = spec.ground.hardpan_depth_m().unwrap();
+        assert!((t.hardpan_height_m(5.0, 10.0) + depth + 0.1).abs() < 1e-12);
+        assert!((t.hardpan_height_m(5.15, 10.0) + depth + 0.05).abs() < 1e-12);
+        assert!((t.hardpan_height_m(5.4, 10.0) + depth).abs() < 1e-12);
+        assert_eq!(t.soil_height_m(5.0, 10.0), 0.0, "hidden under the soil");
+    }
+
+    #[test]
+    fn slopes_are_continuous_and_tilt_inside() {
+        let mut spec = flat();
+        spec.slopes.push(Slope {
+            region: Rect {
+                x0_m: 0.0,
+                y0_m: 10.0,
+                x1_m: 10.0,
+                y1_m: 20.0,
+            },
+            grade_x: 0.05,
+            grade_y: 0.0,
+            blend_m: 2.0,
+        });
+        let t = Terrain::new(&spec);
+        assert!((t.soil_height_m(4.0, 15.0) - 0.2).abs() < 1e-12);
+        assert!((t.soil_gradient(4.0, 15.0).0 - 0.05).abs() < 1e-9);
+        assert_eq!(t.soil_height_m(4.0, 5.0), 0.0, "far outside");
+        let mut prev = t.soil_height_m(4.0, 6.0);
+        for k in 1..=400 {
+            let h = t.soil_height_m(4.0, 6.0 + f64::from(k) * 0.01);
+            assert!((h - prev).abs() < 2e-3, "jump at {k}");
+            prev = h;
+        }
+    }
+
+    #[test]
+    fn roughness_has_its_sigma_and_its_seed() {
+        let mut spec = flat();
+        spec.roughness = Roughness {
+            sigma_m: 0.02,
+            wavelength_m: 3.0,
+            waves: 16,
+            seed: 5,
+        };
+        let t = Terrain::new(&spec);
+        let depth = spec.ground.hardpan_depth_m().unwrap();
+        let (mut sum, mut sum2, mut n) = (0.0, 0.0, 0.0);
+        for i in 0..200 {
+            for j in 0..200 {
+                let r = t.hardpan_height_m(f64::from(i) * 0.37, f64::from(j) * 0.41) + depth;
+                sum += r;
+                sum2 += r * r;
+                n += 1.0;
+            }
+        }
+        let sd = (sum2 / n - (sum / n).powi(2)).sqrt();
+        assert!((sd - 0.02).abs() < 0.004, "sigma {sd}");
+        assert_eq!(Terrain::new(&spec), t);
+        spec.roughness.seed = 6;
+        assert_ne!(Terrain::new(&spec).hardpan_height_m(1.0, 1.0), t.hardpan_height_m(1.0, 1.0));
+    }
+}

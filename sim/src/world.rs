@@ -1,0 +1,426 @@
+//! The physical world in rapier3d: the hardpan as a height field, the chassis as a rigid
+//! body, and three wheels whose forces come from vehicle-model's soil–tyre element.
+//!
+//! # Axes
+//! The field frame (x east, y north, z up; see the controller crate) maps onto rapier's
+//! y-up axes as `X = x`, `Y = z`, `Z = −y`. The conversion happens only in [`to_rapier`]
+//! and [`from_rapier`]. The chassis' local axes are `+X` right, `+Y` up, `−Z` forward, with
+//! its origin at the rear-axle centre at ground level (vehicle-model's [`BodyPoint`] origin).
+//!
+//! # One physics step ([`World::step`])
+//! 1. For each wheel: its centre from the chassis pose; a ray down against the hardpan
+//!    height field; the soil surface from the terrain; sinkage, hardpan penetration and
+//!    their rates; the contact-point velocity in the wheel's heading frame.
+//! 2. vehicle-model's tyre forces (Bekker–Wong normal force, Janosi–Hanamoto traction and
+//!    side force, compaction resistance), the stiff tangential parts capped so they cannot
+//!    reverse the contact's sliding velocity within the step.
+//! 3. The forces act on the chassis at the contact points; rapier integrates it with gravity.
+
+use crate::terrain::Terrain;
+use nalgebra::Vector3;
+use rapier3d::parry::query::Ray;
+use rapier3d::parry::utils::Array2;
+use rapier3d::prelude::*;
+use vehicle_model::tyre::{cap_force_to_stop, Drive, Tyre, WheelContactState, WheelForces};
+use vehicle_model::vehicle::{BodyPoint, VehicleParams, WheelId};
+use vehicle_model::STANDARD_GRAVITY_MPS2;
+
+/// Field-frame vector to rapier's axes (f64 to f32 at the boundary).
+pub fn to_rapier(v: &Vector3<f64>) -> Vector {
+    Vector::new(v.x as f32, v.z as f32, -v.y as f32)
+}
+
+/// Rapier's axes to a field-frame vector.
+pub fn from_rapier(v: Vector) -> Vector3<f64> {
+    Vector3::new(f64::from(v.x), -f64::from(v.z), f64::from(v.y))
+}
+
+/// A point of the machine in the chassis' local rapier axes.
+fn local(p: &BodyPoint) -> Vector {
+    Vector::new(
+        p.right_of_centre_m as f32,
+        p.above_ground_m as f32,
+        -p.ahead_of_rear_axle_m as f32,
+    )
+}
+
+/// Where the chassis is and how it moves, in the field frame.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ChassisState {
+    /// The body origin (rear-axle centre at ground level), metres.
+    pub origin_m: Vector3<f64>,
+    /// Heading from `+y`, clockwise, radians.
+    pub heading_rad: f64,
+    /// Roll, right side down positive, radians.
+    pub roll_rad: f64,
+    /// Pitch, nose up positive, radians.
+    pub pitch_rad: f64,
+    /// Velocity of the body origin, m/s.
+    pub velocity_mps: Vector3<f64>,
+    /// Yaw rate about the vertical, positive turning right, rad/s.
+    pub yaw_rate_radps: f64,
+}
+
+/// What one wheel felt in the last step.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct WheelReport {
+    /// Depth of the wheel's lowest point below the soil surface, metres.
+    pub sinkage_m: f64,
+    /// Depth below the hardpan (positive: the hardpan carries load), metres.
+    pub hardpan_penetration_m: f64,
+    /// The tyre model's answer.
+    pub forces: WheelForces,
+}
+
+/// Why a world could not be built.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum WorldError {
+    /// The start lies outside the terrain's area.
+    #[error("start position ({x_m:.2}, {y_m:.2}) m lies outside terrain.area")]
+    StartOutside {
+        /// Field x.
+        x_m: f64,
+        /// Field y.
+        y_m: f64,
+    },
+}
+
+/// Trail of the front wheel's contact behind its steering axis, metres (assumption: a
+/// small caster, so the side force gives a self-aligning torque on the steering).
+const FRONT_TRAIL_M: f64 = 0.03;
+
+/// The rapier world with the hardpan and the machine.
+pub struct World {
+    terrain: Terrain,
+    vehicle: VehicleParams,
+    tyres: [Tyre; 3],
+    gravity: Vector,
+    params: IntegrationParameters,
+    pipeline: PhysicsPipeline,
+    islands: IslandManager,
+    broad_phase: DefaultBroadPhase,
+    narrow_phase: NarrowPhase,
+    bodies: RigidBodySet,
+    colliders: ColliderSet,
+    impulse_joints: ImpulseJointSet,
+    multibody_joints: MultibodyJointSet,
+    soft_bodies: SoftBodySet,
+    ccd: CCDSolver,
+    chassis: RigidBodyHandle,
+    hardpan: ColliderHandle,
+    wheels: [WheelReport; 3],
+    dt_s: f64,
+}
+
+impl World {
+    /// Build the world with the machine at rest at `(x, y)` with `heading_rad`, its wheels
+    /// at their static sinkage.
+    pub fn new(
+        terrain: Terrain,
+        vehicle: VehicleParams,
+        x_m: f64,
+        y_m: f64,
+        heading_rad: f64,
+        dt_s: f64,
+    ) -> Result<Self, WorldError> {
+        let area = terrain.spec().area;
+        if !area.contains(x_m, y_m) {
+            return Err(WorldError::StartOutside { x_m, y_m });
+        }
+        let mut colliders = ColliderSet::new();
+        let hardpan = colliders.insert(hardpan_collider(&terrain));
+
+        // Start at the static sinkage of the rear wheels on the ground under the start.
+        let ground = terrain.ground_at(x_m, y_m);
+        let loads = vehicle.static_wheel_loads_n(STANDARD_GRAVITY_MPS2);
+        let rear = vehicle.tyre(WheelId::RearLeft);
+        let sink = rear.static_sinkage_m(ground, loads.rear_each_n);
+        let z0 = terrain.soil_height_m(x_m, y_m) - sink;
+        let rotation = Rotation::from_rotation_y(-heading_rad as f32);
+        let cg = vehicle.cg();
+        let inertia = AngVector::new(
+            vehicle.pitch_inertia_kgm2 as f32,
+            vehicle.yaw_inertia_kgm2 as f32,
+            vehicle.roll_inertia_kgm2 as f32,
+        );
+        let body = RigidBodyBuilder::dynamic()
+            .pose(Pose::from_parts(
+                to_rapier(&Vector3::new(x_m, y_m, z0)),
+                rotation,
+            ))
+            .additional_mass_properties(MassProperties::new(
+                local(&cg),
+                vehicle.mass_kg as f32,
+                inertia,
+            ))
+            .can_sleep(false)
+            .build();
+        let mut bodies = RigidBodySet::new();
+        let chassis = bodies.insert(body);
+        let params = IntegrationParameters {
+            dt: dt_s as f32,
+            ..IntegrationParameters::default()
+        };
+        let tyres = WheelId::ALL.map(|w| vehicle.tyre(w));
+        Ok(World {
+            terrain,
+            vehicle,
+            tyres,
+            gravity: Vector::new(0.0, -STANDARD_GRAVITY_MPS2 as f32, 0.0),
+            params,
+            pipeline: PhysicsPipeline::new(),
+            islands: IslandManager::new(),
+            broad_phase: DefaultBroadPhase::new(),
+            narrow_phase: NarrowPhase::new(),
+            bodies,
+            colliders,
+            impulse_joints: ImpulseJointSet::new(),
+            multibody_joints: MultibodyJointSet::new(),
+            soft_bodies: SoftBodySet::new(),
+            ccd: CCDSolver::new(),
+            chassis,
+            hardpan,
+            wheels: [WheelReport::default(); 3],
+            dt_s,
+        })
+    }
+
+    /// The terrain.
+    pub fn terrain(&self) -> &Terrain {
+        &self.terrain
+    }
+
+    /// The machine's parameters.
+    pub fn vehicle(&self) -> &VehicleParams {
+        &self.vehicle
+    }
+
+    /// What each wheel felt in the last step, in [`WheelId::ALL`] order.
+    pub fn wheels(&self) -> &[WheelReport; 3] {
+        &self.wheels
+    }
+
+    fn body(&self) -> Option<&RigidBody> {
+        self.bodies.get(self.chassis)
+    }
+
+    /// A point of the machine in the field frame.
+    pub fn point_m(&self, p: &BodyPoint) -> Vector3<f64> {
+        self.body()
+            .map_or_else(Vector3::zeros, |b| from_rapier(b.position() * local(p)))
+    }
+
+    /// The chassis' state in the field frame.
+    pub fn chassis_state(&self) -> ChassisState {
+        let Some(b) = self.body() else {
+            return ChassisState {
+                origin_m: Vector3::zeros(),
+                heading_rad: 0.0,
+                roll_rad: 0.0,
+                pitch_rad: 0.0,
+                velocity_mps: Vector3::zeros(),
+                yaw_rate_radps: 0.0,
+            };
+        };
+        let rot = b.rotation();
+        let forward = from_rapier(*rot * Vector::new(0.0, 0.0, -1.0));
+        let right = from_rapier(*rot * Vector::new(1.0, 0.0, 0.0));
+        let up = from_rapier(*rot * Vector::new(0.0, 1.0, 0.0));
+        let origin = from_rapier(b.translation());
+        ChassisState {
+            origin_m: origin,
+            heading_rad: forward.x.atan2(forward.y),
+            roll_rad: (-right.z).atan2(up.z),
+            pitch_rad: forward.z.clamp(-1.0, 1.0).asin(),
+            velocity_mps: from_rapier(b.velocity_at_point(b.translation())),
+            yaw_rate_radps: -f64::from(b.angvel().y),
+        }
+    }
+
+    /// The self-aligning torque on the front wheel's steering axis from its side force, N·m
+    /// (positive turns the wheel right).
+    pub fn steering_torque_nm(&self) -> f64 {
+        -self.wheels[0].forces.lat_n * FRONT_TRAIL_M
+    }
+
+    /// The hardpan under a point: height and unit normal, by a ray cast against the height
+    /// field; the terrain's analytic height where the ray misses (off the area, or exactly
+    /// on a grid line).
+    pub fn hardpan_below(&self, p: &Vector3<f64>) -> (f64, Vector3<f64>) {
+        let top = 2.0;
+        if let Some(c) = self.colliders.get(self.hardpan) {
+            let ray = Ray::new(to_rapier(&(p + Vector3::new(0.0, 0.0, top))), Vector::new(0.0, -1.0, 0.0));
+            if let Some(hit) = c.shape().cast_ray_and_get_normal(c.position(), &ray, 2.0 * top as f32 + 2.0, true) {
+                let n = from_rapier(hit.normal);
+                if n.z > 0.05 {
+                    return (p.z + top - f64::from(hit.time_of_impact), n.normalize());
+                }
+            }
+        }
+        (self.terrain.hardpan_height_m(p.x, p.y), Vector3::z())
+    }
+
+    /// One physics step with the front wheel at `steer_rad` and the driven rear wheels'
+    /// mean rim speed `rim_speed_mps`.
+    pub fn step(&mut self, steer_rad: f64, rim_speed_mps: f64) {
+        let dt = self.dt_s;
+        let Some(body) = self.bodies.get(self.chassis) else {
+            return;
+        };
+        let pose = *body.position();
+        let yaw_rate = -f64::from(body.angvel().y);
+        let rot = pose.rotation;
+        let forward_body = from_rapier(rot * Vector::new(0.0, 0.0, -1.0));
+        let up_body = from_rapier(rot * Vector::new(0.0, 1.0, 0.0));
+        let mass_share_kg = self.vehicle.mass_kg / 3.0;
+        let gravity = Vector3::new(0.0, 0.0, -STANDARD_GRAVITY_MPS2);
+        let mut applied: [(Vector3<f64>, Vector3<f64>); 3] = [(Vector3::zeros(), Vector3::zeros()); 3];
+
+        for (k, wheel) in WheelId::ALL.into_iter().enumerate() {
+            let tyre = &self.tyres[k];
+            let centre_pt = self.vehicle.wheel_centre(wheel);
+            let centre = from_rapier(pose * local(&centre_pt));
+            let v_centre = from_rapier(body.velocity_at_point(to_rapier(&centre)));
+            let bottom_z = centre.z - tyre.radius_m;
+            let soil_h = self.terrain.soil_height_m(centre.x, centre.y);
+            let (gx, gy) = self.terrain.soil_gradient(centre.x, centre.y);
+            let (pan_h, pan_n) = self.hardpan_below(&centre);
+            let ground = self.terrain.ground_at(centre.x, centre.y);
+            let sinkage = soil_h - bottom_z;
+            let pen = pan_h - bottom_z;
+            let sink_rate = gx * v_centre.x + gy * v_centre.y - v_centre.z;
+            let pan_grad = (-pan_n.x / pan_n.z, -pan_n.y / pan_n.z);
+            let pen_rate = pan_grad.0 * v_centre.x + pan_grad.1 * v_centre.y - v_centre.z;
+            // The contact plane: the hardpan's where it carries load, else the soil's.
+            let normal = if pen > 0.0 {
+                pan_n
+            } else {
+                Vector3::new(-gx, -gy, 1.0).normalize()
+            };
+            // The wheel's heading: the chassis' forward, turned by the steering angle
+            // about the chassis' up axis (positive right = clockwise seen from above).
+            let heading_dir = if wheel == WheelId::Front {
+                let (s, c) = steer_rad.sin_cos();
+                let right_body = forward_body.cross(&up_body);
+                forward_body * c + right_body * s
+            } else {
+                forward_body
+            };
+            let long_dir = (heading_dir - normal * heading_dir.dot(&normal)).normalize();
+            let lat_dir = long_dir.cross(&normal);
+            let contact = Vector3::new(centre.x, centre.y, bottom_z.max(pan_h.min(soil_h)));
+            let v_contact = from_rapier(body.velocity_at_point(to_rapier(&contact)));
+            let v_long = v_contact.dot(&long_dir);
+            let v_lat = v_contact.dot(&lat_dir);
+            let drive = match wheel {
+                WheelId::Front => Drive::Free,
+                // An ideal differential: each rear wheel's rim follows its own track.
+                WheelId::RearLeft => Drive::Speed {
+                    rim_speed_mps: rim_speed_mps + 0.5 * self.vehicle.rear_track_m * yaw_rate,
+                },
+                WheelId::RearRight => Drive::Speed {
+                    rim_speed_mps: rim_speed_mps - 0.5 * self.vehicle.rear_track_m * yaw_rate,
+                },
+            };
+            let state = WheelContactState {
+                sinkage_m: if matches!(ground, vehicle_model::soil::Ground::Firm { .. }) {
+                    pen
+                } else {
+                    sinkage
+                },
+                sinkage_rate_mps: if matches!(ground, vehicle_model::soil::Ground::Firm { .. }) {
+                    pen_rate
+                } else {
+                    sink_rate
+                },
+                hardpan_penetration_m: pen,
+                hardpan_penetration_rate_mps: pen_rate,
+                v_long_mps: v_long,
+                v_lat_mps: v_lat,
+                drive,
+            };
+            let mut f = tyre.forces(ground, &state);
+            let g_long = gravity.dot(&long_dir) * dt;
+            let g_lat = gravity.dot(&lat_dir) * dt;
+            let (slide_long, rim) = match drive {
+                Drive::Free => (v_long + g_long, None),
+                Drive::Speed { rim_speed_mps } => (v_long + g_long - rim_speed_mps, Some(rim_speed_mps)),
+            };
+            let slide_lat = v_lat + g_lat;
+            let v_stick = tyre.model.low_speed_regularisation_mps;
+            let standing = v_long.hypot(v_lat) < v_stick && rim.is_none_or(|r| r.abs() < v_stick);
+            if standing {
+                // Static friction: a wheel at rest holds with whatever force stops it within
+                // the step, up to the soil's strength (the force law alone has no memory and
+                // would let a parked machine creep at the regularisation speed).
+                let stop = |slide: f64| -mass_share_kg * slide / dt;
+                let long_limit = match drive {
+                    Drive::Free => f.rolling_resistance_n,
+                    Drive::Speed { .. } => f.shear_limit_n + f.rolling_resistance_n,
+                };
+                f.long_n = stop(slide_long).clamp(-long_limit, long_limit);
+                f.lat_n = stop(slide_lat).clamp(-f.shear_limit_n, f.shear_limit_n);
+            } else {
+                // Stiff tangential forces may not reverse the contact's sliding within the
+                // step (gravity's pull over the step included).
+                f.long_n = cap_force_to_stop(f.long_n, slide_long, mass_share_kg, dt);
+                f.lat_n = cap_force_to_stop(f.lat_n, slide_lat, mass_share_kg, dt);
+            }
+            let force = normal * f.normal_n + long_dir * f.long_n + lat_dir * f.lat_n;
+            applied[k] = (force, contact);
+            self.wheels[k] = WheelReport {
+                sinkage_m: sinkage,
+                hardpan_penetration_m: pen,
+                forces: f,
+            };
+        }
+
+        if let Some(body) = self.bodies.get_mut(self.chassis) {
+            body.reset_forces(false);
+            body.reset_torques(false);
+            for (force, point) in applied {
+                body.add_force_at_point(to_rapier(&force), to_rapier(&point), true);
+            }
+        }
+        self.pipeline.step(
+            self.gravity,
+            &self.params,
+            &mut self.islands,
+            &mut self.broad_phase,
+            &mut self.narrow_phase,
+            &mut self.bodies,
+            &mut self.colliders,
+            &mut self.impulse_joints,
+            &mut self.multibody_joints,
+            &mut self.soft_bodies,
+            &mut self.ccd,
+            &(),
+            &(),
+        );
+    }
+}
+
+/// The hardpan of the terrain's area as a rapier height field.
+fn hardpan_collider(terrain: &Terrain) -> Collider {
+    let spec = terrain.spec();
+    let a = spec.area;
+    let ncols = (((a.x1_m - a.x0_m) / spec.grid_m).round() as usize).max(1) + 1;
+    let nrows = (((a.y1_m - a.y0_m) / spec.grid_m).round() as usize).max(1) + 1;
+    let (sx, sy) = (a.x1_m - a.x0_m, a.y1_m - a.y0_m);
+    let mut heights = Vec::with_capacity(nrows * ncols);
+    // Column-major: row i runs along rapier z (field y from y1 down to y0), column j along x.
+    for j in 0..ncols {
+        let x = a.x0_m + sx * j as f64 / (ncols - 1) as f64;
+        for i in 0..nrows {
+            let y = a.y1_m - sy * i as f64 / (nrows - 1) as f64;
+            heights.push(terrain.hardpan_height_m(x, y) as f32);
+        }
+    }
+    let centre = Vector3::new(0.5 * (a.x0_m + a.x1_m), 0.5 * (a.y0_m + a.y1_m), 0.0);
+    ColliderBuilder::heightfield(
+        Array2::new(nrows, ncols, heights),
+        Vector::new(sx as f32, 1.0, sy as f32),
+    )
+    .translation(to_rapier(&centre))
+    .build()
+}
