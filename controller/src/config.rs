@@ -401,8 +401,10 @@ impl Default for ServoConfig {
             pot_zero_counts: 512.0,
             deadband_deg: 0.3,
             gain_per_s: 8.0,
-            // 16,000 microsteps/s is 10 motor turns a second: 24°/s at the wheel.
-            max_rate_hz: 16_000.0,
+            // 10,000 microsteps/s: 15°/s at the wheel, kept well below the motor's
+            // 16,000 (where its torque falls to zero) so that 0.45 N·m remain against the
+            // steering load and steps are not lost.
+            max_rate_hz: 10_000.0,
             max_accel_hz_per_s: 40_000.0,
         }
     }

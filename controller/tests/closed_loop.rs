@@ -46,9 +46,22 @@ fn gga(ctl: &Controller, p: Vector3<f64>, t_s: f64) -> Vec<u8> {
     .into_bytes()
 }
 
-/// Run the go-turn-back plan; returns the modes seen in order, the worst offset on each
-/// row after acquisition, and the final mode.
-fn go_turn_back(speed_mps: f64, initial_offset_m: f64) -> (Vec<Mode>, Vec<f64>, Mode) {
+/// What a go-turn-back run showed.
+struct Trace {
+    /// Modes seen, in order.
+    modes: Vec<Mode>,
+    /// Worst true offset on each row after the first 5 s.
+    worst: Vec<f64>,
+    /// The last mode.
+    last: Mode,
+    /// When the true offset on the first row first came within 5 cm.
+    first_within_limit_s: Option<f64>,
+    /// The stationary steering angle was active at the first tick with an estimate.
+    stationary_at_start: bool,
+}
+
+/// Run the go-turn-back plan.
+fn go_turn_back(speed_mps: f64, initial_offset_m: f64) -> Trace {
     let mut cfg = ControllerConfig::default();
     cfg.field.row_length_m = 10.0;
     cfg.field.passes = 2;
@@ -66,6 +79,8 @@ fn go_turn_back(speed_mps: f64, initial_offset_m: f64) -> (Vec<Mode>, Vec<f64>, 
     let mut pending: Option<(f64, Vec<u8>)> = None;
     let mut modes = vec![Mode::WaitingForFix];
     let mut worst = [0.0f64; 2];
+    let mut first_within_limit_s = None;
+    let mut stationary_at_start = None;
     for k in 0..20_000u32 {
         let t = f64::from(k) * dt;
         // Ideal kinematics: rear-axle bicycle; the reference point is on the rear axle.
@@ -108,24 +123,37 @@ fn go_turn_back(speed_mps: f64, initial_offset_m: f64) -> (Vec<Mode>, Vec<f64>, 
             if modes.last() != Some(&s.mode) {
                 modes.push(s.mode);
             }
-            if s.mode == Mode::RowFollowing && t > 5.0 {
+            if s.mode == Mode::RowFollowing {
                 let line = ctl.supervisor().line();
                 let e = line.offset_m(&nalgebra::Vector2::new(m.x_m, m.y_m));
-                let w = &mut worst[s.pass as usize];
-                *w = w.max(e.abs());
+                if t > 5.0 {
+                    let w = &mut worst[s.pass as usize];
+                    *w = w.max(e.abs());
+                }
+                if s.pass == 0 && e.abs() < 0.05 && first_within_limit_s.is_none() {
+                    first_within_limit_s = Some(t);
+                }
+                stationary_at_start.get_or_insert(s.stationary_active);
             }
             if s.mode == Mode::Finished {
-                return (modes, worst.to_vec(), s.mode);
+                break;
             }
         }
     }
-    let last = *modes.last().unwrap();
-    (modes, worst.to_vec(), last)
+    Trace {
+        last: *modes.last().unwrap(),
+        modes,
+        worst: worst.to_vec(),
+        first_within_limit_s,
+        stationary_at_start: stationary_at_start.unwrap_or(false),
+    }
 }
 
 #[test]
 fn go_turn_back_turns_acquires_and_finishes() {
-    let (modes, worst, last) = go_turn_back(0.3, 0.0);
+    let Trace {
+        modes, worst, last, ..
+    } = go_turn_back(0.3, 0.0);
     assert_eq!(
         modes,
         vec![
@@ -145,12 +173,15 @@ fn go_turn_back_turns_acquires_and_finishes() {
 
 #[test]
 fn an_initial_offset_is_pulled_in_by_the_stationary_angle() {
-    let (modes, worst, _) = go_turn_back(0.3, 0.3);
-    assert!(modes.contains(&Mode::Finished), "{modes:?}");
-    // Starting 30 cm off, by the end of the first row (after 5 s) it is back within 20 cm.
+    let trace = go_turn_back(0.3, 0.3);
+    assert!(trace.modes.contains(&Mode::Finished), "{:?}", trace.modes);
     assert!(
-        worst[0] < 0.3,
-        "row 1 worst offset {} m after 5 s",
-        worst[0]
+        trace.stationary_at_start,
+        "30 cm off: the stationary angle acts first"
     );
+    // At 7° the machine turns on a circle of L / tan 7° = 9 m: the 25 cm to the 5 cm limit
+    // take an arc of acos(1 − 0.25/9) = 13.5°, 2.1 m, 7 s at 0.3 m/s (plus the steering's
+    // own travel time).
+    let t = trace.first_within_limit_s.expect("reaches the line");
+    assert!(t > 5.0 && t < 11.0, "within 5 cm after {t} s");
 }

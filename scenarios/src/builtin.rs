@@ -7,9 +7,18 @@ use crate::validate::{parse, ScenarioError};
 
 /// The built-in scenarios: name and JSON text.
 pub const BUILTIN: &[(&str, &str)] = &[
-    ("paper-row-0.3", include_str!("../builtin/paper-row-0.3.json")),
-    ("paper-row-0.7", include_str!("../builtin/paper-row-0.7.json")),
-    ("paper-row-1.2", include_str!("../builtin/paper-row-1.2.json")),
+    (
+        "paper-row-0.3",
+        include_str!("../builtin/paper-row-0.3.json"),
+    ),
+    (
+        "paper-row-0.7",
+        include_str!("../builtin/paper-row-0.7.json"),
+    ),
+    (
+        "paper-row-1.2",
+        include_str!("../builtin/paper-row-1.2.json"),
+    ),
     ("go-turn-back", include_str!("../builtin/go-turn-back.json")),
 ];
 
@@ -43,10 +52,16 @@ mod tests {
     #[test]
     fn paper_rows_use_the_papers_gains() {
         let slow = get("paper-row-0.3").unwrap().unwrap();
-        assert_eq!((slow.controller.guidance.kp, slow.controller.guidance.kd), (0.5, 0.5));
+        assert_eq!(
+            (slow.controller.guidance.kp, slow.controller.guidance.kd),
+            (0.5, 0.5)
+        );
         assert_eq!(slow.run.speed_mps, 0.3);
         let fast = get("paper-row-1.2").unwrap().unwrap();
-        assert_eq!((fast.controller.guidance.kp, fast.controller.guidance.kd), (0.2, 0.2));
+        assert_eq!(
+            (fast.controller.guidance.kp, fast.controller.guidance.kd),
+            (0.2, 0.2)
+        );
         assert_eq!(fast.controller.guidance.ki, 0.0);
     }
 }

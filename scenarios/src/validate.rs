@@ -61,12 +61,21 @@ fn check_range(path: &str, value: f64, lo: f64, hi: f64) -> Result<(), ScenarioE
     if value.is_finite() && value >= lo && value <= hi {
         Ok(())
     } else {
-        Err(invalid(path, value, &format!("must be a number in [{lo}, {hi}]")))
+        Err(invalid(
+            path,
+            value,
+            &format!("must be a number in [{lo}, {hi}]"),
+        ))
     }
 }
 
 fn check_rect(path: &str, r: &Rect) -> Result<(), ScenarioError> {
-    for (name, v) in [("x0_m", r.x0_m), ("y0_m", r.y0_m), ("x1_m", r.x1_m), ("y1_m", r.y1_m)] {
+    for (name, v) in [
+        ("x0_m", r.x0_m),
+        ("y0_m", r.y0_m),
+        ("x1_m", r.x1_m),
+        ("y1_m", r.y1_m),
+    ] {
         check_range(&format!("{path}.{name}"), v, -1e5, 1e5)?;
     }
     if r.x1_m <= r.x0_m {
@@ -103,7 +112,12 @@ pub fn validate(s: &Scenario) -> Result<(), ScenarioError> {
     }
     for (i, d) in t.ditches.iter().enumerate() {
         let p = format!("terrain.ditches[{i}]");
-        for (name, v) in [("x0_m", d.x0_m), ("y0_m", d.y0_m), ("x1_m", d.x1_m), ("y1_m", d.y1_m)] {
+        for (name, v) in [
+            ("x0_m", d.x0_m),
+            ("y0_m", d.y0_m),
+            ("x1_m", d.x1_m),
+            ("y1_m", d.y1_m),
+        ] {
             check_range(&format!("{p}.{name}"), v, -1e5, 1e5)?;
         }
         check_range(&format!("{p}.depth_m"), d.depth_m, 1e-4, 2.0)?;
@@ -111,9 +125,18 @@ pub fn validate(s: &Scenario) -> Result<(), ScenarioError> {
     }
     let r = &t.roughness;
     check_range("terrain.roughness.sigma_m", r.sigma_m, 0.0, 0.5)?;
-    check_range("terrain.roughness.wavelength_m", r.wavelength_m, 0.1, 1000.0)?;
+    check_range(
+        "terrain.roughness.wavelength_m",
+        r.wavelength_m,
+        0.1,
+        1000.0,
+    )?;
     if r.waves > 64 {
-        return Err(invalid("terrain.roughness.waves", r.waves, "must be at most 64"));
+        return Err(invalid(
+            "terrain.roughness.waves",
+            r.waves,
+            "must be at most 64",
+        ));
     }
     t.ground
         .validate()
@@ -127,9 +150,7 @@ pub fn validate(s: &Scenario) -> Result<(), ScenarioError> {
     }
     check_range("terrain.water_depth_m", t.water_depth_m, 0.0, 1.0)?;
 
-    s.vehicle
-        .validate()
-        .map_err(|e| param("vehicle", e))?;
+    s.vehicle.validate().map_err(|e| param("vehicle", e))?;
     s.actuator
         .stepper
         .validate()
@@ -153,11 +174,26 @@ pub fn validate(s: &Scenario) -> Result<(), ScenarioError> {
     check_range("run.duration_s", run.duration_s, 0.1, 86_400.0)?;
     check_range("run.physics_hz", run.physics_hz, 20.0, 5000.0)?;
     check_range("run.control_hz", run.control_hz, 0.5, run.physics_hz)?;
-    check_range("run.control_phase_s", run.control_phase_s, 0.0, 1.0 / run.control_hz)?;
+    check_range(
+        "run.control_phase_s",
+        run.control_phase_s,
+        0.0,
+        1.0 / run.control_hz,
+    )?;
     check_range("run.pot_rate_hz", run.pot_rate_hz, 1.0, run.physics_hz)?;
     check_range("run.start.offset_m", run.start.offset_m, -50.0, 50.0)?;
     check_range("run.start.along_m", run.start.along_m, -1e4, 1e4)?;
-    check_range("run.start.heading_error_deg", run.start.heading_error_deg, -180.0, 180.0)?;
-    check_range("run.metrics.skip_row_start_m", run.metrics.skip_row_start_m, 0.0, 1e4)?;
+    check_range(
+        "run.start.heading_error_deg",
+        run.start.heading_error_deg,
+        -180.0,
+        180.0,
+    )?;
+    check_range(
+        "run.metrics.skip_row_start_m",
+        run.metrics.skip_row_start_m,
+        0.0,
+        1e4,
+    )?;
     Ok(())
 }

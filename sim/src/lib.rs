@@ -4,8 +4,10 @@
 //! The simulator drives the real [`controller`] crate through its public event API only,
 //! exactly as the machine's sensors would.
 
+pub mod metrics;
 pub mod replay;
 pub mod rng;
+pub mod run;
 pub mod sensors;
 pub mod synthetic;
 pub mod terrain;

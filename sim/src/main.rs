@@ -28,6 +28,25 @@ enum Command {
         #[arg(long)]
         out: Option<PathBuf>,
     },
+    /// Run a scenario (a built-in name or a JSON file) through the simulated paddy.
+    Run {
+        /// Built-in scenario name (see `paddysim scenarios`) or a scenario file.
+        scenario: String,
+        /// Seed of the noise streams.
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        /// Write the log (log.csv) and the summary (summary.json) into this directory.
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Print the summary as JSON on stdout (no wall-clock figure in it).
+        #[arg(long)]
+        json: bool,
+    },
+    /// List the built-in scenarios, or print one as JSON.
+    Scenarios {
+        #[command(subcommand)]
+        action: Option<ScenariosAction>,
+    },
     /// Print the default controller configuration as JSON, or check and print one read
     /// from a file.
     Config {
@@ -35,6 +54,61 @@ enum Command {
         #[arg(long)]
         config: Option<PathBuf>,
     },
+}
+
+#[derive(Subcommand)]
+enum ScenariosAction {
+    /// Print a built-in scenario in full, as JSON to copy and edit.
+    Show {
+        /// Its name.
+        name: String,
+    },
+}
+
+/// A built-in scenario by name, or a scenario file.
+fn load_scenario(name_or_path: &str) -> Result<scenarios::Scenario> {
+    if let Some(found) = scenarios::builtin::get(name_or_path) {
+        return found.with_context(|| format!("built-in scenario {name_or_path}"));
+    }
+    let path = Path::new(name_or_path);
+    if !path.exists() {
+        let names: Vec<&str> = scenarios::builtin::names().collect();
+        anyhow::bail!(
+            "no built-in scenario and no file named {name_or_path:?} (built-ins: {})",
+            names.join(", ")
+        );
+    }
+    let text = std::fs::read_to_string(path)
+        .with_context(|| format!("cannot read scenario {}", path.display()))?;
+    scenarios::parse(&text).with_context(|| format!("scenario {}", path.display()))
+}
+
+fn print_summary(summary: &sim::run::Summary) {
+    let m = &summary.metrics;
+    println!(
+        "{}  seed {}  {:.1} s simulated, {:.1} m driven, {}",
+        summary.scenario,
+        summary.seed,
+        summary.sim_time_s,
+        summary.distance_m,
+        if summary.finished {
+            "finished"
+        } else {
+            "not finished"
+        }
+    );
+    println!(
+        "  XTE (GPS, paper's metric): RMS {:.2} cm, max-min {:.2} cm over {} fixes",
+        m.xte_gps.rms_m * 100.0,
+        m.xte_gps.max_min_m * 100.0,
+        m.xte_gps.n
+    );
+    println!(
+        "  true offset:               RMS {:.2} cm, max-min {:.2} cm over {} ticks",
+        m.true_offset.rms_m * 100.0,
+        m.true_offset.max_min_m * 100.0,
+        m.true_offset.n
+    );
 }
 
 fn read_config(path: Option<&Path>) -> Result<ControllerConfig> {
@@ -77,6 +151,59 @@ fn run(cli: Cli) -> Result<()> {
                     );
                 }
                 None => print!("{csv}"),
+            }
+            Ok(())
+        }
+        Command::Run {
+            scenario,
+            seed,
+            out,
+            json,
+        } => {
+            let s = load_scenario(&scenario)?;
+            let started = std::time::Instant::now();
+            let output = sim::run::run(&s, seed, out.is_some())?;
+            let wall_s = started.elapsed().as_secs_f64();
+            eprintln!(
+                "{:.1} s simulated in {:.3} s of wall time ({:.0}x real time)",
+                output.summary.sim_time_s,
+                wall_s,
+                output.summary.sim_time_s / wall_s.max(1e-9)
+            );
+            let summary_json = serde_json::to_string_pretty(&output.summary)?;
+            if let Some(dir) = out {
+                std::fs::create_dir_all(&dir)
+                    .with_context(|| format!("cannot create {}", dir.display()))?;
+                let ticks = output.ticks.as_deref().unwrap_or_default();
+                std::fs::write(dir.join("log.csv"), sim::run::ticks_csv(ticks))
+                    .with_context(|| format!("cannot write {}", dir.join("log.csv").display()))?;
+                std::fs::write(dir.join("summary.json"), format!("{summary_json}\n"))
+                    .with_context(|| {
+                        format!("cannot write {}", dir.join("summary.json").display())
+                    })?;
+                eprintln!("log and summary written to {}", dir.display());
+            }
+            if json {
+                println!("{summary_json}");
+            } else {
+                print_summary(&output.summary);
+            }
+            Ok(())
+        }
+        Command::Scenarios { action } => {
+            match action {
+                None => {
+                    for name in scenarios::builtin::names() {
+                        let s = load_scenario(name)?;
+                        println!("{name:16} {}", s.description);
+                    }
+                }
+                Some(ScenariosAction::Show { name }) => {
+                    let s = scenarios::builtin::get(&name)
+                        .with_context(|| format!("no built-in scenario {name:?}"))?
+                        .with_context(|| format!("built-in scenario {name}"))?;
+                    println!("{}", serde_json::to_string_pretty(&s)?);
+                }
             }
             Ok(())
         }

@@ -34,8 +34,10 @@ fn smoothstep(edge0: f64, edge1: f64, x: f64) -> f64 {
 
 /// Weight of a slope patch at a point: 1 inside, fading to 0 over `blend_m` outside.
 fn patch_weight(r: &Rect, blend_m: f64, x: f64, y: f64) -> f64 {
-    let wx = smoothstep(r.x0_m - blend_m, r.x0_m, x) * (1.0 - smoothstep(r.x1_m, r.x1_m + blend_m, x));
-    let wy = smoothstep(r.y0_m - blend_m, r.y0_m, y) * (1.0 - smoothstep(r.y1_m, r.y1_m + blend_m, y));
+    let wx =
+        smoothstep(r.x0_m - blend_m, r.x0_m, x) * (1.0 - smoothstep(r.x1_m, r.x1_m + blend_m, x));
+    let wy =
+        smoothstep(r.y0_m - blend_m, r.y0_m, y) * (1.0 - smoothstep(r.y1_m, r.y1_m + blend_m, y));
     wx * wy
 }
 
@@ -136,9 +138,7 @@ impl Terrain {
     /// Height of the hardpan (the firm floor under the soft layer), metres. On firm ground
     /// it is the surface itself.
     pub fn hardpan_height_m(&self, x_m: f64, y_m: f64) -> f64 {
-        self.soil_height_m(x_m, y_m)
-            - self.soft_depth_m(x_m, y_m)
-            - self.ditch_depth_m(x_m, y_m)
+        self.soil_height_m(x_m, y_m) - self.soft_depth_m(x_m, y_m) - self.ditch_depth_m(x_m, y_m)
             + self.roughness_m(x_m, y_m)
     }
 
@@ -238,6 +238,9 @@ mod tests {
         assert!((sd - 0.02).abs() < 0.004, "sigma {sd}");
         assert_eq!(Terrain::new(&spec), t);
         spec.roughness.seed = 6;
-        assert_ne!(Terrain::new(&spec).hardpan_height_m(1.0, 1.0), t.hardpan_height_m(1.0, 1.0));
+        assert_ne!(
+            Terrain::new(&spec).hardpan_height_m(1.0, 1.0),
+            t.hardpan_height_m(1.0, 1.0)
+        );
     }
 }

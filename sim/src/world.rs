@@ -157,6 +157,11 @@ impl World {
             .build();
         let mut bodies = RigidBodySet::new();
         let chassis = bodies.insert(body);
+        // The world-space centre of mass is only computed at the first step; forces added
+        // before it would take their torque about the origin. Compute it now.
+        if let Some(b) = bodies.get_mut(chassis) {
+            b.recompute_mass_properties_from_colliders(&colliders);
+        }
         let params = IntegrationParameters {
             dt: dt_s as f32,
             ..IntegrationParameters::default()
@@ -249,8 +254,14 @@ impl World {
     pub fn hardpan_below(&self, p: &Vector3<f64>) -> (f64, Vector3<f64>) {
         let top = 2.0;
         if let Some(c) = self.colliders.get(self.hardpan) {
-            let ray = Ray::new(to_rapier(&(p + Vector3::new(0.0, 0.0, top))), Vector::new(0.0, -1.0, 0.0));
-            if let Some(hit) = c.shape().cast_ray_and_get_normal(c.position(), &ray, 2.0 * top as f32 + 2.0, true) {
+            let ray = Ray::new(
+                to_rapier(&(p + Vector3::new(0.0, 0.0, top))),
+                Vector::new(0.0, -1.0, 0.0),
+            );
+            if let Some(hit) =
+                c.shape()
+                    .cast_ray_and_get_normal(c.position(), &ray, 2.0 * top as f32 + 2.0, true)
+            {
                 let n = from_rapier(hit.normal);
                 if n.z > 0.05 {
                     return (p.z + top - f64::from(hit.time_of_impact), n.normalize());
@@ -268,13 +279,16 @@ impl World {
             return;
         };
         let pose = *body.position();
-        let yaw_rate = -f64::from(body.angvel().y);
+        let kinematic_yaw = self
+            .vehicle
+            .kinematic_yaw_rate_radps(rim_speed_mps, steer_rad);
         let rot = pose.rotation;
         let forward_body = from_rapier(rot * Vector::new(0.0, 0.0, -1.0));
         let up_body = from_rapier(rot * Vector::new(0.0, 1.0, 0.0));
         let mass_share_kg = self.vehicle.mass_kg / 3.0;
         let gravity = Vector3::new(0.0, 0.0, -STANDARD_GRAVITY_MPS2);
-        let mut applied: [(Vector3<f64>, Vector3<f64>); 3] = [(Vector3::zeros(), Vector3::zeros()); 3];
+        let mut applied: [(Vector3<f64>, Vector3<f64>); 3] =
+            [(Vector3::zeros(), Vector3::zeros()); 3];
 
         for (k, wheel) in WheelId::ALL.into_iter().enumerate() {
             let tyre = &self.tyres[k];
@@ -314,12 +328,15 @@ impl World {
             let v_lat = v_contact.dot(&lat_dir);
             let drive = match wheel {
                 WheelId::Front => Drive::Free,
-                // An ideal differential: each rear wheel's rim follows its own track.
+                // The rear wheels' rims follow the tracks of the kinematic turn the steering
+                // asks for (outer wheel faster). Taken from the steering angle, not from the
+                // measured yaw rate: driving the outer wheel faster whenever the machine
+                // yaws would be a positive feedback a real differential does not have.
                 WheelId::RearLeft => Drive::Speed {
-                    rim_speed_mps: rim_speed_mps + 0.5 * self.vehicle.rear_track_m * yaw_rate,
+                    rim_speed_mps: rim_speed_mps + 0.5 * self.vehicle.rear_track_m * kinematic_yaw,
                 },
                 WheelId::RearRight => Drive::Speed {
-                    rim_speed_mps: rim_speed_mps - 0.5 * self.vehicle.rear_track_m * yaw_rate,
+                    rim_speed_mps: rim_speed_mps - 0.5 * self.vehicle.rear_track_m * kinematic_yaw,
                 },
             };
             let state = WheelContactState {
@@ -344,7 +361,9 @@ impl World {
             let g_lat = gravity.dot(&lat_dir) * dt;
             let (slide_long, rim) = match drive {
                 Drive::Free => (v_long + g_long, None),
-                Drive::Speed { rim_speed_mps } => (v_long + g_long - rim_speed_mps, Some(rim_speed_mps)),
+                Drive::Speed { rim_speed_mps } => {
+                    (v_long + g_long - rim_speed_mps, Some(rim_speed_mps))
+                }
             };
             let slide_lat = v_lat + g_lat;
             let v_stick = tyre.model.low_speed_regularisation_mps;

@@ -29,7 +29,15 @@ fn terrain(ground: Ground) -> TerrainSpec {
 }
 
 fn world(spec: &TerrainSpec, x: f64, y: f64, heading: f64) -> World {
-    World::new(Terrain::new(spec), VehicleParams::default(), x, y, heading, DT).unwrap()
+    World::new(
+        Terrain::new(spec),
+        VehicleParams::default(),
+        x,
+        y,
+        heading,
+        DT,
+    )
+    .unwrap()
 }
 
 fn run(w: &mut World, seconds: f64, steer: f64, speed: f64) {
@@ -48,7 +56,9 @@ fn start(w: &mut World, steer: f64, speed: f64) {
 /// Least-squares circle (Kåsa) through points: returns the radius.
 fn fit_radius(points: &[(f64, f64)]) -> f64 {
     let n = points.len() as f64;
-    let (mx, my) = points.iter().fold((0.0, 0.0), |a, p| (a.0 + p.0 / n, a.1 + p.1 / n));
+    let (mx, my) = points
+        .iter()
+        .fold((0.0, 0.0), |a, p| (a.0 + p.0 / n, a.1 + p.1 / n));
     let (mut suu, mut svv, mut suv, mut suuu, mut svvv, mut suvv, mut svuu) =
         (0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0);
     for &(x, y) in points {
@@ -88,7 +98,10 @@ fn on_firm_ground_a_fixed_steering_angle_drives_the_kinematic_circle() {
     let r = circle_radius(Ground::asphalt(), 20.0, 0.3);
     let kinematic = v.kinematic_turn_radius_m(20f64.to_radians());
     eprintln!("firm ground, 20°: radius {r:.3} m, kinematic {kinematic:.3} m");
-    assert!((r / kinematic - 1.0).abs() < 0.03, "radius {r} vs {kinematic}");
+    assert!(
+        (r / kinematic - 1.0).abs() < 0.03,
+        "radius {r} vs {kinematic}"
+    );
 }
 
 #[test]
@@ -154,7 +167,11 @@ fn sinkage_on_flat_soil_matches_bekkers_closed_form() {
         let z0 = (3.0 * load / ((3.0 - soil.n) * (soil.k_c + b * soil.k_phi) * d.sqrt()))
             .powf(2.0 / (2.0 * soil.n + 1.0));
         let z = w.wheels()[k].sinkage_m;
-        eprintln!("{wheel:?}: sinkage {:.2} mm, Bekker {:.2} mm", z * 1e3, z0 * 1e3);
+        eprintln!(
+            "{wheel:?}: sinkage {:.2} mm, Bekker {:.2} mm",
+            z * 1e3,
+            z0 * 1e3
+        );
         assert!((z / z0 - 1.0).abs() < 0.03, "{wheel:?}: {z} vs {z0}");
     }
 }
@@ -169,7 +186,10 @@ fn a_straight_run_on_flat_ground_stays_on_its_line() {
         run(&mut w, 0.5, 0.0, 0.7);
         worst = worst.max(w.chassis_state().origin_m.x.abs());
     }
-    eprintln!("straight: y {:.3} m, worst x {worst:e}", w.chassis_state().origin_m.y);
+    eprintln!(
+        "straight: y {:.3} m, worst x {worst:e}",
+        w.chassis_state().origin_m.y
+    );
     assert!(worst < 1e-3, "drifted {worst} m sideways");
     assert!(w.chassis_state().origin_m.y > 10.0, "it drove");
 }
@@ -195,10 +215,17 @@ fn driving_along_a_ditch_rolls_the_chassis_and_pushes_it_sideways() {
         max_roll = max_roll.max(w.chassis_state().roll_rad);
     }
     let x = w.chassis_state().origin_m.x;
-    eprintln!("ditch: max roll {:.2}°, sideways {:.3} m", max_roll.to_degrees(), x);
+    eprintln!(
+        "ditch: max roll {:.2}°, sideways {:.3} m",
+        max_roll.to_degrees(),
+        x
+    );
     // The bank under the wheel lies cos²(0.3π) · 8 cm = 2.8 cm lower than the hardpan under
     // the left wheel: atan(0.028 / 1.2) = 1.3° of roll, if the wheel stays where it was.
-    assert!(max_roll > 1f64.to_radians(), "roll {max_roll} rad towards the ditch");
+    assert!(
+        max_roll > 1f64.to_radians(),
+        "roll {max_roll} rad towards the ditch"
+    );
     assert!(x > 0.01, "pushed towards the ditch by {x} m");
 }
 
@@ -217,7 +244,6 @@ fn a_cross_slope_rolls_the_chassis() {
     let roll = w.chassis_state().roll_rad;
     assert!((roll - 0.05f64.atan()).abs() < 0.005, "roll {roll}");
 }
-
 
 #[test]
 fn the_height_field_is_the_terrains_hardpan() {

@@ -300,8 +300,8 @@ impl Tyre {
                 let normal = (n_soil + n_hardpan).min(f64::MAX);
 
                 let l = contact_length_m(s, d);
-                let limit = soil.max_thrust_n(b * l, n_soil)
-                    + hardpan_friction_coeff.max(0.0) * n_hardpan;
+                let limit =
+                    soil.max_thrust_n(b * l, n_soil) + hardpan_friction_coeff.max(0.0) * n_hardpan;
                 let (fx, fy) = paddy_shear(soil, limit, l, slip, tan_alpha);
                 let rr = soil.compaction_resistance_n(z, b);
                 out.normal_n = normal;

@@ -37,7 +37,10 @@ fn table_values_are_converted_to_si() {
     let (p, c) = (BekkerSoil::default(), BekkerSoil::clayey_thailand_55pct());
     assert_eq!(p, BekkerSoil::puddled_paddy());
     assert!(close(p.k_c, c.k_c / 10.0, 1e-12) && close(p.k_phi, c.k_phi / 10.0, 1e-12));
-    assert_eq!((p.n, p.cohesion_pa, p.friction_angle_rad), (c.n, c.cohesion_pa, c.friction_angle_rad));
+    assert_eq!(
+        (p.n, p.cohesion_pa, p.friction_angle_rad),
+        (c.n, c.cohesion_pa, c.friction_angle_rad)
+    );
 }
 
 #[test]

@@ -25,95 +25,14 @@
 //! is given (the ARW is scaled by `√dt`, so its variance is right whatever the step);
 //! samples are emitted at the epochs `k / rate_hz`, the first at `t = 0`.
 
-use super::{normal, Checker, EpochClock, GaussMarkov, ParamError};
+use super::{normal, EpochClock, GaussMarkov};
 use crate::rng::{self, Stream};
 use controller::controller::AttitudeSample;
 use controller::estimator::wrap_angle_rad;
-use serde::{Deserialize, Serialize};
+use scenarios::sensors::{AttitudeParams, ParamError};
 
 /// Seconds in an hour, for the gyro figures that datasheets give per hour.
 const SECONDS_PER_HOUR: f64 = 3600.0;
-
-/// The attitude sensor's parameters, with their sources.
-///
-/// **Calibration.** Calibrated so that a stationary 10-minute run stays within the paper's
-/// ±2° for most runs while still drifting visibly (Zhang et al. 2013: the gyro heading
-/// "waved between −2° and 2° when lasting for 10 minutes"; one run, no statistics given).
-/// The gyro figures are gnss-ins-sim's low-grade profile (ARW 0.75°/√h, bias instability
-/// 10°/h, τ = 100 s), which alone gives a median max drift of 0.83° and P(within ±2°) =
-/// 0.98 over 10 minutes; a turn-on bias residual of 5°/h (an assumption: what a start-up
-/// zeroing leaves) is added so that the paper's ±2° is about the 90th percentile of a run
-/// rather than an event one run in fifty reaches.
-/// Measured (the `calibration_*` tests: 200 seeds, stationary, dt = 0.05 s, max over the
-/// 20 Hz samples of |heading − zero| during 10 min): **median max drift 1.00°,
-/// P(within ±2°) = 0.900**.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct AttitudeParams {
-    /// Output rate, Hz. 20 Hz is an assumption (the paper gives no rate; the controller's
-    /// local filter runs at 5 Hz, four times per fix).
-    pub rate_hz: f64,
-    /// Angle random walk of the yaw gyro, degrees per √hour. 0.75: gnss-ins-sim low grade.
-    /// Sets the short-term wander of the heading (σ = 0.31° after 10 min).
-    pub arw_deg_per_sqrt_h: f64,
-    /// Stationary standard deviation of the Gauss–Markov bias (bias instability), degrees
-    /// per hour. 10: gnss-ins-sim low grade. The main cause of the 10-minute drift.
-    pub bias_sigma_dph: f64,
-    /// Correlation time of that bias, seconds. 100: gnss-ins-sim.
-    pub bias_tau_s: f64,
-    /// Standard deviation of the turn-on bias, degrees per hour, drawn once per run.
-    /// 5°/h is an assumption, calibrated (see [`AttitudeParams`]); increase it for a
-    /// steadier, one-sided drift.
-    pub turn_on_bias_dph: f64,
-    /// The sensor's own heading zero: the heading output at `t = 0`, radians.
-    pub heading_zero_rad: f64,
-    /// White noise on the yaw-rate output, degrees per second (1σ, per sample). 0.056 is
-    /// the ARW seen through one 20 Hz sample, `ARW / √(1/20 s)`.
-    pub rate_noise_dps: f64,
-    /// White noise on roll and pitch, degrees (1σ, per sample). 0.1°: a typical
-    /// accelerometer-levelled tilt (assumption; the RAH150 datasheet was not found).
-    pub roll_pitch_sigma_deg: f64,
-    /// `false` makes the sensor exact: no gyro error, no rate or tilt noise.
-    pub noise_enabled: bool,
-}
-
-impl Default for AttitudeParams {
-    fn default() -> Self {
-        AttitudeParams {
-            rate_hz: 20.0,
-            arw_deg_per_sqrt_h: 0.75,
-            bias_sigma_dph: 10.0,
-            bias_tau_s: 100.0,
-            turn_on_bias_dph: 5.0,
-            heading_zero_rad: 0.0,
-            rate_noise_dps: 0.056,
-            roll_pitch_sigma_deg: 0.1,
-            noise_enabled: true,
-        }
-    }
-}
-
-impl AttitudeParams {
-    /// Checks every field; the first bad one is reported with its name and value.
-    ///
-    /// # Errors
-    /// A [`ParamError`] naming the field (`attitude.<field>`) for a non-finite or
-    /// out-of-range value.
-    pub fn validate(&self) -> Result<(), ParamError> {
-        let c = Checker { prefix: "attitude" };
-        c.positive("rate_hz", self.rate_hz)?;
-        c.non_negative("arw_deg_per_sqrt_h", self.arw_deg_per_sqrt_h)?;
-        c.non_negative("bias_sigma_dph", self.bias_sigma_dph)?;
-        c.positive("bias_tau_s", self.bias_tau_s)?;
-        c.non_negative("turn_on_bias_dph", self.turn_on_bias_dph)?;
-        if !self.heading_zero_rad.is_finite() {
-            return Err(c.err("heading_zero_rad", self.heading_zero_rad, "must be finite"));
-        }
-        c.non_negative("rate_noise_dps", self.rate_noise_dps)?;
-        c.non_negative("roll_pitch_sigma_deg", self.roll_pitch_sigma_deg)?;
-        Ok(())
-    }
-}
 
 /// The simulated attitude sensor. Build it with [`AttitudeSensor::new`], call
 /// [`AttitudeSensor::step`] every physics step.
@@ -150,11 +69,11 @@ impl AttitudeSensor {
     ) -> Result<Self, ParamError> {
         params.validate()?;
         if !initial_true_heading_rad.is_finite() {
-            return Err(Checker { prefix: "attitude" }.err(
-                "initial_true_heading_rad",
-                initial_true_heading_rad,
-                "must be finite",
-            ));
+            return Err(ParamError {
+                field: "attitude.initial_true_heading_rad".into(),
+                value: initial_true_heading_rad.to_string(),
+                reason: "must be finite".into(),
+            });
         }
         let dph = |v: f64| v.to_radians() / SECONDS_PER_HOUR;
         let mut bias_rng = rng::stream(seed, "attitude.bias");

@@ -23,65 +23,12 @@
 pub mod attitude;
 pub mod gps;
 
-pub use attitude::{AttitudeParams, AttitudeSensor};
-pub use gps::{GpsFix, GpsParams, GpsReceiver, TimeWindow};
+pub use attitude::AttitudeSensor;
+pub use gps::{GpsFix, GpsReceiver};
+pub use scenarios::sensors::{AttitudeParams, GpsParams, ParamError, TimeWindow};
 
 use crate::rng::Stream;
 use rand_distr::{Distribution, StandardNormal};
-
-/// A sensor parameter that is out of range: which field, its value and why it is refused.
-#[derive(Debug, Clone, PartialEq, thiserror::Error)]
-#[error("invalid sensor parameter: {field} = {value}: {reason}")]
-pub struct ParamError {
-    /// Path of the field, for example `gps.float_periods[1].end_s`.
-    pub field: String,
-    /// The refused value, as text.
-    pub value: String,
-    /// What the value must be.
-    pub reason: String,
-}
-
-/// Builds [`ParamError`]s with the sensor's name in front of the field, so a scenario author
-/// sees `gps.rate_hz` rather than a bare `rate_hz`.
-#[derive(Debug, Clone, Copy)]
-pub(crate) struct Checker {
-    /// `"gps"` or `"attitude"`.
-    pub(crate) prefix: &'static str,
-}
-
-impl Checker {
-    /// The error for `field` holding `value`.
-    pub(crate) fn err(
-        self,
-        field: &str,
-        value: impl std::fmt::Display,
-        reason: &str,
-    ) -> ParamError {
-        ParamError {
-            field: format!("{}.{}", self.prefix, field),
-            value: value.to_string(),
-            reason: reason.to_owned(),
-        }
-    }
-
-    /// `value` must be finite and `≥ 0` (a standard deviation, a delay).
-    pub(crate) fn non_negative(self, field: &str, value: f64) -> Result<(), ParamError> {
-        if value.is_finite() && value >= 0.0 {
-            Ok(())
-        } else {
-            Err(self.err(field, value, "must be finite and >= 0"))
-        }
-    }
-
-    /// `value` must be finite and `> 0` (a rate, a correlation time).
-    pub(crate) fn positive(self, field: &str, value: f64) -> Result<(), ParamError> {
-        if value.is_finite() && value > 0.0 {
-            Ok(())
-        } else {
-            Err(self.err(field, value, "must be finite and > 0"))
-        }
-    }
-}
 
 /// One standard normal draw.
 pub(crate) fn normal(rng: &mut Stream) -> f64 {

@@ -1,0 +1,432 @@
+//! The closed loop: the world, its sensors, the real controller and the steering actuator,
+//! stepped together, with the log and the metrics.
+//!
+//! # The order of one physics step (written down here, and only here)
+//! At step `k`, time `t = k · dt`:
+//! 1. **Sense.** The true state at `t`: the GPS receiver takes a fix at its epochs (the
+//!    antenna's true position, so roll and pitch move it) and queues the sentence for its
+//!    arrival one frame-transmission time later; the attitude sensor integrates its gyro and
+//!    samples at its rate; the potentiometer is read at its rate.
+//! 2. **Deliver** to the controller, in time order: every queued sentence whose arrival is
+//!    at or before `t` (stamped with its arrival time), the attitude sample, the
+//!    potentiometer reading (which returns a stepper command).
+//! 3. **Control.** At the controller's 5 Hz ticks (`control_phase_s` after each whole
+//!    second and every 200 ms from there): `Controller::tick(t)`, which returns the
+//!    stepper command and the status; the tick is logged and the metrics updated.
+//! 4. **Actuate.** The stepper runs the last command for `dt` against the steering load;
+//!    the linkage gives the front-wheel angle.
+//! 5. **Step the world** with that front-wheel angle and the rim speed of the rear wheels.
+
+use crate::metrics::{Accumulator, OffsetStat};
+use crate::rng;
+use crate::sensors::{AttitudeSensor, GpsReceiver, ParamError};
+use crate::terrain::Terrain;
+use crate::world::{World, WorldError};
+use controller::config::ConfigError;
+use controller::controller::{PotentiometerReading, Status};
+use controller::geodesy::FieldFrame;
+use controller::guidance::GuidanceLine;
+use controller::uturn::{Mode, PassPlan};
+use controller::Controller;
+use nalgebra::Vector2;
+use rand_distr::{Distribution, StandardNormal};
+use scenarios::Scenario;
+use serde::{Deserialize, Serialize};
+use std::collections::VecDeque;
+use vehicle_model::steering::SteeringActuator;
+use vehicle_model::vehicle::BodyPoint;
+
+/// Why a run could not start.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum RunError {
+    /// The scenario is not valid.
+    #[error("scenario: {0}")]
+    Scenario(#[from] scenarios::ScenarioError),
+    /// The controller refused its configuration.
+    #[error("controller: {0}")]
+    Config(#[from] ConfigError),
+    /// A sensor refused its parameters.
+    #[error("{0}")]
+    Sensor(#[from] ParamError),
+    /// The world could not be built.
+    #[error("world: {0}")]
+    World(#[from] WorldError),
+}
+
+/// One controller tick of the log: the truth, what the sensors said, what the controller
+/// did.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct TickRecord {
+    /// Time, s.
+    pub t_s: f64,
+    /// True reference point (ground point under a level antenna), field x, m.
+    pub true_x_m: f64,
+    /// True reference point, field y, m.
+    pub true_y_m: f64,
+    /// True heading, rad.
+    pub true_heading_rad: f64,
+    /// True roll, rad.
+    pub true_roll_rad: f64,
+    /// True pitch, rad.
+    pub true_pitch_rad: f64,
+    /// True ground speed, m/s.
+    pub true_speed_mps: f64,
+    /// True front-wheel angle, rad.
+    pub true_steer_rad: f64,
+    /// Sinkage of the front, rear-left and rear-right wheels, m.
+    pub sinkage_m: [f64; 3],
+    /// Longitudinal slip of the three wheels.
+    pub slip: [f64; 3],
+    /// The last GPS measurement of the antenna, field x, m (empty without a fix).
+    pub gps_x_m: Option<f64>,
+    /// The last GPS measurement of the antenna, field y, m.
+    pub gps_y_m: Option<f64>,
+    /// Heading the attitude sensor reports, rad.
+    pub gyro_heading_rad: Option<f64>,
+    /// Controller mode.
+    pub mode: Mode,
+    /// Pass.
+    pub pass: u32,
+    /// Estimated x, m.
+    pub est_x_m: Option<f64>,
+    /// Estimated y, m.
+    pub est_y_m: Option<f64>,
+    /// Estimated heading, rad.
+    pub est_heading_rad: Option<f64>,
+    /// The controller's offset, m.
+    pub est_offset_m: Option<f64>,
+    /// Target angle, rad.
+    pub target_angle_rad: Option<f64>,
+    /// Front-wheel angle commanded, rad.
+    pub steer_target_rad: f64,
+    /// Stepper command, signed steps/s.
+    pub step_rate_hz: f64,
+    /// True offset of the reference point from the current pass, m.
+    pub true_offset_m: f64,
+}
+
+/// Counters of a run.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+pub struct Counts {
+    /// Physics steps.
+    pub physics_steps: u64,
+    /// Controller ticks.
+    pub controller_ticks: u64,
+    /// GPS fixes taken.
+    pub gps_fixes: u64,
+    /// Sentences delivered to the controller.
+    pub sentences_delivered: u64,
+    /// Inputs the controller refused.
+    pub inputs_refused: u64,
+    /// Stepper steps lost.
+    pub steps_lost: u64,
+}
+
+/// The metrics of a run, over the row-following parts (turns and acquisition left out,
+/// and the first `run.metrics.skip_row_start_m` of each row).
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+pub struct Metrics {
+    /// Cross-track error as the paper defines it: the GPS-measured antenna position to the
+    /// desired track, at each fix.
+    pub xte_gps: OffsetStat,
+    /// The true offset of the reference point, at each controller tick.
+    pub true_offset: OffsetStat,
+}
+
+/// The summary of a run: no wall-clock figure, so one seed gives one byte string.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Summary {
+    /// Scenario name.
+    pub scenario: String,
+    /// Seed of the noise streams.
+    pub seed: u64,
+    /// Simulated time, s.
+    pub sim_time_s: f64,
+    /// The controller reported the last row finished.
+    pub finished: bool,
+    /// Distance driven, m.
+    pub distance_m: f64,
+    /// The metrics.
+    pub metrics: Metrics,
+    /// Counters.
+    pub counts: Counts,
+}
+
+/// A run's results: the summary and, when asked, every tick.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RunOutput {
+    /// The summary.
+    pub summary: Summary,
+    /// Every controller tick, if `keep_ticks` was asked.
+    pub ticks: Option<Vec<TickRecord>>,
+}
+
+/// The pass plan of a controller configuration, as the controller builds it.
+fn pass_plan(s: &Scenario) -> PassPlan {
+    let f = &s.controller.field;
+    PassPlan {
+        first: GuidanceLine {
+            origin_m: Vector2::new(f.first_line_x_m, f.first_line_y_m),
+            heading_rad: controller::estimator::wrap_angle_rad(
+                f.first_line_heading_deg.to_radians(),
+            ),
+        },
+        row_length_m: f.row_length_m,
+        spacing_m: f.pass_spacing_m,
+        passes: f.passes,
+        first_side_sign: f.first_turn.sign(),
+    }
+}
+
+/// Run a scenario with a seed.
+pub fn run(s: &Scenario, seed: u64, keep_ticks: bool) -> Result<RunOutput, RunError> {
+    scenarios::validate(s)?;
+    let dt = 1.0 / s.run.physics_hz;
+    let plan = pass_plan(s);
+    let first = plan.line(0);
+    let start = first.origin_m
+        + first.direction() * s.run.start.along_m
+        + first.right_normal() * s.run.start.offset_m;
+    let heading = first.heading_rad + s.run.start.heading_error_deg.to_radians();
+    let terrain = Terrain::new(&s.terrain);
+    let mut world = World::new(terrain, s.vehicle.clone(), start.x, start.y, heading, dt)?;
+    let f = &s.controller.field;
+    let frame =
+        FieldFrame::from_corners(f.sw.to_llh(), f.se.to_llh(), f.nw.to_llh()).map_err(|e| {
+            ConfigError {
+                field: "field.sw/se/nw".into(),
+                value: "corners".into(),
+                reason: e.to_string(),
+            }
+        })?;
+    let mut gps = GpsReceiver::new(s.sensors.gps.clone(), frame, seed)?;
+    let mut attitude = AttitudeSensor::new(s.sensors.attitude.clone(), seed, heading)?;
+    let mut ctl = Controller::new(s.controller.clone())?;
+    let mut actuator =
+        SteeringActuator::new(s.actuator.stepper.clone(), s.actuator.linkage.clone());
+    let pot = s.actuator.potentiometer.clone();
+    let mut pot_noise = rng::stream(seed, "potentiometer.noise");
+
+    let antenna = s.vehicle.antenna();
+    let reference = BodyPoint {
+        above_ground_m: 0.0,
+        ..antenna
+    };
+    let steps_total = (s.run.duration_s * s.run.physics_hz).round() as u64;
+    let pot_every = (s.run.physics_hz / s.run.pot_rate_hz).round().max(1.0) as u64;
+    let tick_every = (s.run.physics_hz / s.run.control_hz).round().max(1.0) as u64;
+    let tick_phase = (s.run.control_phase_s * s.run.physics_hz).round() as u64 % tick_every;
+
+    let mut queue: VecDeque<(f64, Vec<u8>)> = VecDeque::new();
+    let mut command_hz = 0.0;
+    let mut counts = Counts::default();
+    let mut xte = Accumulator::default();
+    let mut true_offset = Accumulator::default();
+    let mut ticks = keep_ticks.then(Vec::new);
+    let mut last_gps: Option<(f64, f64)> = None;
+    let mut last_gyro: Option<f64> = None;
+    let mut last_status: Option<Status> = None;
+    let mut distance_m = 0.0;
+    let mut finished = false;
+    let mut prev_origin = world.chassis_state().origin_m;
+
+    let in_metrics = |status: &Option<Status>, p: &Vector2<f64>| -> Option<GuidanceLine> {
+        let st = status.as_ref()?;
+        if st.mode != Mode::RowFollowing {
+            return None;
+        }
+        let line = plan.line(st.pass);
+        (line.along_m(p) >= s.run.metrics.skip_row_start_m).then_some(line)
+    };
+
+    let mut k: u64 = 0;
+    while k <= steps_total {
+        let t = k as f64 * dt;
+        let state = world.chassis_state();
+        let antenna_m = world.point_m(&antenna);
+
+        // 1. Sense.
+        if let Some(fix) = gps.step(t, antenna_m) {
+            counts.gps_fixes += 1;
+            if let Some(m) = fix.measured_field_m {
+                last_gps = Some((m.x, m.y));
+                let p = Vector2::new(m.x, m.y);
+                if let Some(line) = in_metrics(&last_status, &p) {
+                    xte.push(line.offset_m(&p));
+                }
+            }
+            if fix.delivered {
+                queue.push_back((fix.arrival_s, fix.sentence));
+            }
+        }
+        let dt_since = if k == 0 { 0.0 } else { dt };
+        let sample = attitude.step(
+            t,
+            dt_since,
+            state.heading_rad,
+            state.yaw_rate_radps,
+            state.roll_rad,
+            state.pitch_rad,
+        );
+
+        // 2. Deliver, in time order.
+        while queue.front().is_some_and(|(arrival, _)| *arrival <= t) {
+            if let Some((arrival, line)) = queue.pop_front() {
+                counts.sentences_delivered += 1;
+                if ctl.on_nmea(arrival, &line).is_err() {
+                    counts.inputs_refused += 1;
+                }
+            }
+        }
+        if let Some(a) = sample {
+            last_gyro = Some(a.heading_rad);
+            if ctl.on_attitude(t, a).is_err() {
+                counts.inputs_refused += 1;
+            }
+        }
+        if k % pot_every == 0 {
+            let noise: f64 = StandardNormal.sample(&mut pot_noise);
+            let counts_adc = pot.reading_counts(actuator.wheel_angle_rad(), noise);
+            match ctl.on_potentiometer(t, PotentiometerReading { counts: counts_adc }) {
+                Ok(cmd) => command_hz = cmd.signed_rate_hz(),
+                Err(_) => counts.inputs_refused += 1,
+            }
+        }
+
+        // 3. Control.
+        if k % tick_every == tick_phase {
+            match ctl.tick(t) {
+                Ok(status) => {
+                    counts.controller_ticks += 1;
+                    command_hz = status.command.signed_rate_hz();
+                    let ref_m = world.point_m(&reference);
+                    let p = Vector2::new(ref_m.x, ref_m.y);
+                    let line = plan.line(status.pass);
+                    let offset = line.offset_m(&p);
+                    if in_metrics(&Some(status.clone()), &p).is_some() {
+                        true_offset.push(offset);
+                    }
+                    if let Some(ticks) = ticks.as_mut() {
+                        let wheels = world.wheels();
+                        ticks.push(TickRecord {
+                            t_s: t,
+                            true_x_m: ref_m.x,
+                            true_y_m: ref_m.y,
+                            true_heading_rad: state.heading_rad,
+                            true_roll_rad: state.roll_rad,
+                            true_pitch_rad: state.pitch_rad,
+                            true_speed_mps: state.velocity_mps.xy().norm(),
+                            true_steer_rad: actuator.wheel_angle_rad(),
+                            sinkage_m: std::array::from_fn(|i| wheels[i].sinkage_m),
+                            slip: std::array::from_fn(|i| wheels[i].forces.slip),
+                            gps_x_m: last_gps.map(|g| g.0),
+                            gps_y_m: last_gps.map(|g| g.1),
+                            gyro_heading_rad: last_gyro,
+                            mode: status.mode,
+                            pass: status.pass,
+                            est_x_m: status.estimate.map(|e| e[0]),
+                            est_y_m: status.estimate.map(|e| e[1]),
+                            est_heading_rad: status.estimate.map(|e| e[2]),
+                            est_offset_m: status.offset_m,
+                            target_angle_rad: status.target_angle_rad,
+                            steer_target_rad: status.steer_target_rad,
+                            step_rate_hz: command_hz,
+                            true_offset_m: offset,
+                        });
+                    }
+                    if status.mode == Mode::Finished {
+                        finished = true;
+                    }
+                    last_status = Some(status);
+                }
+                Err(_) => counts.inputs_refused += 1,
+            }
+            if finished && s.run.stop_when_finished {
+                break;
+            }
+        }
+
+        // 4. Actuate.
+        let report = actuator.step(command_hz, world.steering_torque_nm(), dt);
+        counts.steps_lost += report.steps_lost;
+
+        // 5. Step the world.
+        let ramp = if s.run.speed_ramp_s > 0.0 {
+            (t / s.run.speed_ramp_s).min(1.0)
+        } else {
+            1.0
+        };
+        let rim = if finished {
+            0.0
+        } else {
+            s.run.speed_mps * ramp
+        };
+        world.step(actuator.wheel_angle_rad(), rim);
+        counts.physics_steps += 1;
+        let origin = world.chassis_state().origin_m;
+        distance_m += (origin - prev_origin).xy().norm();
+        prev_origin = origin;
+        k += 1;
+    }
+    Ok(RunOutput {
+        summary: Summary {
+            scenario: s.name.clone(),
+            seed,
+            sim_time_s: k as f64 * dt,
+            finished,
+            distance_m,
+            metrics: Metrics {
+                xte_gps: xte.stat(),
+                true_offset: true_offset.stat(),
+            },
+            counts,
+        },
+        ticks,
+    })
+}
+
+/// The CSV header of [`ticks_csv`].
+pub const TICKS_CSV_HEADER: &str = "t_s,true_x_m,true_y_m,true_heading_rad,true_roll_rad,true_pitch_rad,true_speed_mps,true_steer_rad,sinkage_front_m,sinkage_rear_left_m,sinkage_rear_right_m,slip_front,slip_rear_left,slip_rear_right,gps_x_m,gps_y_m,gyro_heading_rad,mode,pass,est_x_m,est_y_m,est_heading_rad,est_offset_m,target_angle_rad,steer_target_rad,step_rate_hz,true_offset_m";
+
+/// The log as CSV, one row per controller tick; empty cells where there is no value.
+pub fn ticks_csv(ticks: &[TickRecord]) -> String {
+    use std::fmt::Write as _;
+    let o = |v: Option<f64>| v.map_or_else(String::new, |v| format!("{v:.6}"));
+    let mut s = String::with_capacity(260 * (ticks.len() + 1));
+    s.push_str(TICKS_CSV_HEADER);
+    s.push('\n');
+    for r in ticks {
+        let _ = writeln!(
+            s,
+            "{:.3},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.5},{:.5},{:.5},{},{},{},{},{},{},{},{},{},{},{:.6},{:.1},{:.6}",
+            r.t_s,
+            r.true_x_m,
+            r.true_y_m,
+            r.true_heading_rad,
+            r.true_roll_rad,
+            r.true_pitch_rad,
+            r.true_speed_mps,
+            r.true_steer_rad,
+            r.sinkage_m[0],
+            r.sinkage_m[1],
+            r.sinkage_m[2],
+            r.slip[0],
+            r.slip[1],
+            r.slip[2],
+            o(r.gps_x_m),
+            o(r.gps_y_m),
+            o(r.gyro_heading_rad),
+            r.mode.as_str(),
+            r.pass,
+            o(r.est_x_m),
+            o(r.est_y_m),
+            o(r.est_heading_rad),
+            o(r.est_offset_m),
+            o(r.target_angle_rad),
+            r.steer_target_rad,
+            r.step_rate_hz,
+            r.true_offset_m
+        );
+    }
+    s
+}
