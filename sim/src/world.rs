@@ -162,8 +162,11 @@ impl World {
         if let Some(b) = bodies.get_mut(chassis) {
             b.recompute_mass_properties_from_colliders(&colliders);
         }
+        // No contacts or joints: the chassis is moved only by the wheel forces, so one
+        // solver iteration does all there is to do (the default four cost time for nothing).
         let params = IntegrationParameters {
             dt: dt_s as f32,
+            num_solver_iterations: 1,
             ..IntegrationParameters::default()
         };
         let tyres = WheelId::ALL.map(|w| vehicle.tyre(w));
