@@ -324,6 +324,16 @@ pub struct UTurnConfig {
     pub acquire_offset_m: f64,
     /// ... and the heading error below this, degrees.
     pub acquire_heading_deg: f64,
+    /// ... both without a break over this much travel along the new line, metres; 0 starts
+    /// the row at the first aligned tick. The row start resets the gyro heading to the
+    /// line's heading (paper), which is right only once the machine runs along the line:
+    /// taken at one instant of the settling after the turn, the tolerances above let a true
+    /// heading error of up to `acquire_heading_deg` (plus any error the estimate already
+    /// carried) be written into the heading for the whole row, where it holds the machine
+    /// `L_T · tan(error)` off the line (6.6 cm for the 3.8° seen in the `paddy-field`
+    /// scenario without a hold, beyond the 5 cm limit of the stationary steering angle).
+    /// 2 m (3.3 s at 0.6 m/s) brought those errors under 1° there.
+    pub acquire_hold_m: f64,
     /// Reset the gyro heading to the line's heading at the start of each row (paper).
     pub heading_reset: bool,
 }
@@ -336,6 +346,7 @@ impl Default for UTurnConfig {
             lead_out_m: 2.0,
             acquire_offset_m: 0.05,
             acquire_heading_deg: 3.0,
+            acquire_hold_m: 2.0,
             heading_reset: true,
         }
     }
@@ -545,6 +556,7 @@ impl ControllerConfig {
         c.range("lead_out_m", u.lead_out_m, 0.0, 100.0)?;
         c.positive("acquire_offset_m", u.acquire_offset_m, 10.0)?;
         c.positive("acquire_heading_deg", u.acquire_heading_deg, 90.0)?;
+        c.range("acquire_hold_m", u.acquire_hold_m, 0.0, 100.0)?;
 
         let c = Checker { prefix: "servo" };
         let s = &self.servo;

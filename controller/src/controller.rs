@@ -200,6 +200,7 @@ impl Controller {
             lead_out_m: u.lead_out_m,
             acquire_offset_m: u.acquire_offset_m,
             acquire_heading_rad: u.acquire_heading_deg.to_radians(),
+            acquire_hold_m: u.acquire_hold_m,
         };
         let max_steer_rad = cfg.vehicle.max_steer_deg.to_radians();
         let g = &cfg.guidance;

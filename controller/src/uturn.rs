@@ -10,7 +10,10 @@
 //!   `α`, towards it by `π + 2α`, away again by `α`, with `cos α = (W + 2R) / 4R`.
 //!
 //! Every turn ends with a short lead-out straight on the new line, then the controller
-//! acquires the line and starts the next row, resetting the gyro heading (paper).
+//! acquires the line and starts the next row, resetting the gyro heading (paper). The line
+//! counts as acquired once offset and heading error have stayed within their tolerances
+//! over a hold distance along it: the reset takes the line's heading for the machine's, so
+//! it must come when the machine runs along the line, not while it swings onto it.
 //!
 //! The turn is tracked by pure pursuit ([`pure_pursuit_steer_rad`]): the machine steers
 //! onto the circle through the point a look-ahead distance further along the path. The arcs'
@@ -24,7 +27,7 @@
 //! RowFollowing(i) --row end, i+1 < passes--> UTurn(i → i+1)  [RowEnded, TurnStarted]
 //! RowFollowing(last) --row end--> Finished                   [RowEnded, Finished]
 //! UTurn --path done--> Acquire(i+1)                          [TurnDone]
-//! Acquire(j) --|e| and |ψ_rel| small--> RowFollowing(j)      [RowStarted, heading reset]
+//! Acquire(j) --|e|, |ψ_rel| small over the hold--> RowFollowing(j) [RowStarted, heading reset]
 //! Acquire(j) --row end--> as RowFollowing(j) at its row end
 //! ```
 
@@ -388,6 +391,9 @@ pub struct TurnParams {
     pub acquire_offset_m: f64,
     /// Acquisition heading tolerance, radians.
     pub acquire_heading_rad: f64,
+    /// Travel along the line over which both tolerances must hold without a break before
+    /// the row starts, metres (0: at the first aligned update).
+    pub acquire_hold_m: f64,
 }
 
 /// The mode state machine over the pass plan.
@@ -398,6 +404,8 @@ pub struct Supervisor {
     mode: Mode,
     pass: u32,
     tracker: Option<PathTracker>,
+    /// In acquisition: where along the line the machine last became aligned.
+    aligned_since_m: Option<f64>,
 }
 
 impl Supervisor {
@@ -409,6 +417,7 @@ impl Supervisor {
             mode: Mode::WaitingForFix,
             pass: 0,
             tracker: None,
+            aligned_since_m: None,
         }
     }
 
@@ -459,7 +468,14 @@ impl Supervisor {
                 let aligned = line.offset_m(p).abs() < self.params.acquire_offset_m
                     && line.relative_heading_rad(heading_rad).abs()
                         < self.params.acquire_heading_rad;
-                if aligned {
+                if !aligned {
+                    self.aligned_since_m = None;
+                    return None;
+                }
+                let along_m = line.along_m(p);
+                let since_m = *self.aligned_since_m.get_or_insert(along_m);
+                if along_m - since_m >= self.params.acquire_hold_m {
+                    self.aligned_since_m = None;
                     self.mode = Mode::RowFollowing;
                     Some(Event::RowStarted { pass: self.pass })
                 } else {
@@ -476,6 +492,7 @@ impl Supervisor {
                 };
                 if done {
                     self.tracker = None;
+                    self.aligned_since_m = None;
                     self.mode = Mode::Acquire;
                     Some(Event::TurnDone { pass: self.pass })
                 } else {
@@ -534,6 +551,7 @@ mod tests {
             lead_out_m: 1.0,
             acquire_offset_m: 0.05,
             acquire_heading_rad: 3f64.to_radians(),
+            acquire_hold_m: 0.0,
         }
     }
 
@@ -694,6 +712,36 @@ mod tests {
         assert_eq!(s.update(&Vector2::new(6.8, 5.0), PI), Some(Event::Finished));
         assert_eq!(s.mode(), Mode::Finished);
         assert_eq!(s.update(&Vector2::new(6.8, 0.0), PI), None);
+    }
+
+    #[test]
+    fn the_row_starts_only_after_the_hold_distance_aligned() {
+        let mut s = Supervisor::new(
+            plan(2),
+            TurnParams {
+                acquire_hold_m: 2.0,
+                ..params()
+            },
+        );
+        s.update(&Vector2::new(5.0, 5.0), 0.0);
+        s.update(&Vector2::new(5.0, 15.0), 0.0);
+        drive_turn(&mut s);
+        assert_eq!(s.mode(), Mode::Acquire);
+        // Pass 1 runs south along x = 6.8 from y = 15: along = 15 − y.
+        let at = |y: f64| Vector2::new(6.8, y);
+        assert_eq!(s.update(&at(13.0), PI), None, "aligned from 2 m along");
+        assert_eq!(s.update(&at(11.5), PI), None, "1.5 m of the 2 m");
+        // A break (10 cm off) restarts the hold.
+        assert_eq!(s.update(&Vector2::new(6.9, 11.2), PI), None);
+        assert_eq!(
+            s.update(&at(11.0), PI),
+            None,
+            "aligned again from 4 m along"
+        );
+        assert_eq!(s.update(&at(9.1), PI), None, "1.9 m");
+        assert_eq!(s.mode(), Mode::Acquire);
+        assert_eq!(s.update(&at(9.0), PI), Some(Event::RowStarted { pass: 1 }));
+        assert_eq!(s.mode(), Mode::RowFollowing);
     }
 
     #[test]

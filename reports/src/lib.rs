@@ -1,1 +1,12 @@
-//! Tables and figures.
+//! Tables and figures of paddysim results.
+//!
+//! - [`paper`]: the paper's Table 1 (Zhang et al. 2013), embedded from `data/table1.csv`.
+//! - [`stats`]: rank correlation.
+//! - [`table`]: the simulated table beside the paper's, with the agreement, as markdown,
+//!   CSV and JSON.
+//!
+//! This crate only formats data it is given; it runs nothing and touches no files.
+
+pub mod paper;
+pub mod stats;
+pub mod table;

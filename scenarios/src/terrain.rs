@@ -84,6 +84,11 @@ pub struct Roughness {
     pub waves: u32,
     /// Seed of the roughness (part of the terrain, not of the run's noise).
     pub seed: u64,
+    /// Draw a new stretch of field for every run seed: the roughness seed is then mixed
+    /// with the run's seed, so run seed `k` still gives every cell of a sweep the same
+    /// ground (common random numbers) while different seeds sample different ground, as
+    /// the paper's trials ran on different parts of its fields.
+    pub per_run: bool,
 }
 
 impl Default for Roughness {
@@ -93,6 +98,7 @@ impl Default for Roughness {
             wavelength_m: 4.0,
             waves: 8,
             seed: 0,
+            per_run: false,
         }
     }
 }

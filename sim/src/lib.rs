@@ -9,6 +9,7 @@ pub mod replay;
 pub mod rng;
 pub mod run;
 pub mod sensors;
+pub mod sweep;
 pub mod synthetic;
 pub mod terrain;
 pub mod world;

@@ -1,5 +1,7 @@
 //! The `paddysim` command: thin glue over the `sim` library.
 
+mod commands;
+
 use anyhow::{Context, Result};
 use clap::{Parser, Subcommand};
 use controller::config::ControllerConfig;
@@ -41,6 +43,44 @@ enum Command {
         /// Print the summary as JSON on stdout (no wall-clock figure in it).
         #[arg(long)]
         json: bool,
+    },
+    /// Run every (cell, seed) of a sweep file in parallel, streaming results to DIR.
+    Sweep {
+        /// The sweep file (JSON; see the README).
+        file: PathBuf,
+        /// Output directory: plan.json, results*.jsonl, summary.json, summary.csv.
+        #[arg(long)]
+        out: PathBuf,
+        /// Run only shard K of N (jobs j with j mod N = K), e.g. 3/16.
+        #[arg(long)]
+        shard: Option<String>,
+        /// Worker threads (default: all cores).
+        #[arg(long)]
+        threads: Option<usize>,
+    },
+    /// Merge the output directories of shards into what one process gives.
+    Merge {
+        /// The shard output directories.
+        #[arg(required = true)]
+        dirs: Vec<PathBuf>,
+        /// Where to write the merged results and summary.
+        #[arg(long)]
+        out: PathBuf,
+    },
+    /// Regenerate the paper's Table 1: offset RMS and max-min over L_T and speed.
+    Table {
+        /// Seeds per cell.
+        #[arg(long, default_value_t = 8)]
+        seeds: u32,
+        /// Write table.csv, table.json, table.md and the sweep's files here.
+        #[arg(long, default_value = "out/table")]
+        out: PathBuf,
+        /// Print the table as JSON on stdout, one record per cell.
+        #[arg(long)]
+        json: bool,
+        /// Worker threads (default: all cores).
+        #[arg(long)]
+        threads: Option<usize>,
     },
     /// List the built-in scenarios, or print one as JSON.
     Scenarios {
@@ -109,6 +149,22 @@ fn print_summary(summary: &sim::run::Summary) {
         m.true_offset.max_min_m * 100.0,
         m.true_offset.n
     );
+}
+
+fn print_cells(cells: &[sim::sweep::CellSummary]) {
+    for c in cells {
+        let values: Vec<String> = c.values.iter().map(|(p, v)| format!("{p}={v}")).collect();
+        println!(
+            "cell {:3} {:40} XTE RMS {:.2} ± {:.2} cm, max-min {:.2} ± {:.2} cm ({} seeds)",
+            c.cell,
+            values.join(" "),
+            c.xte_rms.mean_m * 100.0,
+            c.xte_rms.ci95_m * 100.0,
+            c.xte_max_min.mean_m * 100.0,
+            c.xte_max_min.ci95_m * 100.0,
+            c.seeds.len()
+        );
+    }
 }
 
 fn read_config(path: Option<&Path>) -> Result<ControllerConfig> {
@@ -190,6 +246,48 @@ fn run(cli: Cli) -> Result<()> {
             }
             Ok(())
         }
+        Command::Sweep {
+            file,
+            out,
+            shard,
+            threads,
+        } => {
+            let shard = shard
+                .as_deref()
+                .map(commands::sweep::parse_shard)
+                .transpose()?;
+            let text = std::fs::read_to_string(&file)
+                .with_context(|| format!("cannot read sweep file {}", file.display()))?;
+            let de = &mut serde_json::Deserializer::from_str(&text);
+            let sweep_file: sim::sweep::SweepFile =
+                serde_path_to_error::deserialize(de).map_err(|e| {
+                    anyhow::anyhow!("sweep file {}: {}: {}", file.display(), e.path(), e.inner())
+                })?;
+            let base_dir = file.parent().unwrap_or(Path::new("."));
+            let plan = sim::sweep::plan(&sweep_file, base_dir)
+                .with_context(|| format!("sweep file {}", file.display()))?;
+            let started = std::time::Instant::now();
+            let cells = commands::sweep::run(&plan, &out, shard, threads)?;
+            eprintln!(
+                "{:.1} s of wall time; results in {}",
+                started.elapsed().as_secs_f64(),
+                out.display()
+            );
+            print_cells(&cells);
+            Ok(())
+        }
+        Command::Merge { dirs, out } => {
+            let cells = commands::sweep::merge(&dirs, &out)?;
+            eprintln!("merged {} directories into {}", dirs.len(), out.display());
+            print_cells(&cells);
+            Ok(())
+        }
+        Command::Table {
+            seeds,
+            out,
+            json,
+            threads,
+        } => commands::table::run(seeds, &out, json, threads),
         Command::Scenarios { action } => {
             match action {
                 None => {

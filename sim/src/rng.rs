@@ -24,6 +24,11 @@ fn stream_key(seed: u64, name: &str) -> u64 {
     z ^ (z >> 31)
 }
 
+/// A seed derived from a base seed and a run seed, for a named purpose.
+pub fn derive_seed(base: u64, run_seed: u64, name: &str) -> u64 {
+    stream_key(base ^ stream_key(run_seed, name), name)
+}
+
 /// The stream called `name` of run seed `seed`.
 pub fn stream(seed: u64, name: &str) -> Stream {
     ChaCha8Rng::seed_from_u64(stream_key(seed, name))

@@ -188,7 +188,13 @@ pub fn run(s: &Scenario, seed: u64, keep_ticks: bool) -> Result<RunOutput, RunEr
         + first.direction() * s.run.start.along_m
         + first.right_normal() * s.run.start.offset_m;
     let heading = first.heading_rad + s.run.start.heading_error_deg.to_radians();
-    let terrain = Terrain::new(&s.terrain);
+    let terrain = if s.terrain.roughness.per_run {
+        let mut spec = s.terrain.clone();
+        spec.roughness.seed = rng::derive_seed(spec.roughness.seed, seed, "terrain.roughness");
+        Terrain::new(&spec)
+    } else {
+        Terrain::new(&s.terrain)
+    };
     let mut world = World::new(terrain, s.vehicle.clone(), start.x, start.y, heading, dt)?;
     let f = &s.controller.field;
     let frame =

@@ -222,6 +222,7 @@ mod tests {
             wavelength_m: 3.0,
             waves: 16,
             seed: 5,
+            per_run: false,
         };
         let t = Terrain::new(&spec);
         let depth = spec.ground.hardpan_depth_m().unwrap();

@@ -292,6 +292,13 @@ impl World {
         let gravity = Vector3::new(0.0, 0.0, -STANDARD_GRAVITY_MPS2);
         let mut applied: [(Vector3<f64>, Vector3<f64>); 3] =
             [(Vector3::zeros(), Vector3::zeros()); 3];
+        let mut frames = [(
+            Vector3::zeros(),
+            Vector3::zeros(),
+            Vector3::zeros(),
+            Vector3::zeros(),
+        ); 3];
+        let mut stick: [Option<[(f64, f64); 2]>; 3] = [None; 3];
 
         for (k, wheel) in WheelId::ALL.into_iter().enumerate() {
             let tyre = &self.tyres[k];
@@ -372,29 +379,52 @@ impl World {
             let v_stick = tyre.model.low_speed_regularisation_mps;
             let standing = v_long.hypot(v_lat) < v_stick && rim.is_none_or(|r| r.abs() < v_stick);
             if standing {
-                // Static friction: a wheel at rest holds with whatever force stops it within
-                // the step, up to the soil's strength (the force law alone has no memory and
-                // would let a parked machine creep at the regularisation speed).
-                let stop = |slide: f64| -mass_share_kg * slide / dt;
+                // Static friction, resolved for all wheels together below.
                 let long_limit = match drive {
                     Drive::Free => f.rolling_resistance_n,
                     Drive::Speed { .. } => f.shear_limit_n + f.rolling_resistance_n,
                 };
-                f.long_n = stop(slide_long).clamp(-long_limit, long_limit);
-                f.lat_n = stop(slide_lat).clamp(-f.shear_limit_n, f.shear_limit_n);
+                stick[k] = Some([
+                    (-mass_share_kg * slide_long / dt, long_limit),
+                    (-mass_share_kg * slide_lat / dt, f.side_limit_n),
+                ]);
             } else {
                 // Stiff tangential forces may not reverse the contact's sliding within the
                 // step (gravity's pull over the step included).
                 f.long_n = cap_force_to_stop(f.long_n, slide_long, mass_share_kg, dt);
                 f.lat_n = cap_force_to_stop(f.lat_n, slide_lat, mass_share_kg, dt);
             }
-            let force = normal * f.normal_n + long_dir * f.long_n + lat_dir * f.lat_n;
-            applied[k] = (force, contact);
+            frames[k] = (normal, long_dir, lat_dir, contact);
             self.wheels[k] = WheelReport {
                 sinkage_m: sinkage,
                 hardpan_penetration_m: pen,
                 forces: f,
             };
+        }
+
+        // Static friction: wheels at rest hold with whatever force stops the machine within
+        // the step, each up to its soil's strength; what a saturated wheel cannot hold the
+        // others take (the force law alone has no memory and would let a parked machine
+        // creep at the regularisation speed).
+        for axis in 0..2 {
+            let wants: Vec<Option<(f64, f64)>> = stick.iter().map(|s| s.map(|s| s[axis])).collect();
+            for (k, force) in share_static(&wants).into_iter().enumerate() {
+                if let Some(force) = force {
+                    let f = &mut self.wheels[k].forces;
+                    if axis == 0 {
+                        f.long_n = force;
+                    } else {
+                        f.lat_n = force;
+                    }
+                }
+            }
+        }
+        for (k, (normal, long_dir, lat_dir, contact)) in frames.iter().enumerate() {
+            let f = &self.wheels[k].forces;
+            applied[k] = (
+                normal * f.normal_n + long_dir * f.long_n + lat_dir * f.lat_n,
+                *contact,
+            );
         }
 
         if let Some(body) = self.bodies.get_mut(self.chassis) {
@@ -422,6 +452,33 @@ impl World {
     }
 }
 
+/// Static forces of the wheels that stick: each wants the force that stops its share of
+/// the machine, within its limit; the deficit of saturated wheels goes to the others,
+/// again within their limits. `None` for wheels that slide.
+fn share_static(wants: &[Option<(f64, f64)>]) -> Vec<Option<f64>> {
+    let mut out: Vec<Option<f64>> = wants
+        .iter()
+        .map(|w| w.map(|(want, limit)| want.clamp(-limit, limit)))
+        .collect();
+    let deficit: f64 = wants
+        .iter()
+        .zip(&out)
+        .filter_map(|(w, o)| Some(w.as_ref()?.0 - (*o)?))
+        .sum();
+    let free: Vec<usize> = (0..wants.len())
+        .filter(|&k| matches!((wants[k], out[k]), (Some((_, limit)), Some(f)) if f.abs() < limit))
+        .collect();
+    if deficit != 0.0 && !free.is_empty() {
+        let share = deficit / free.len() as f64;
+        for k in free {
+            if let (Some((_, limit)), Some(f)) = (wants[k], out[k].as_mut()) {
+                *f = (*f + share).clamp(-limit, limit);
+            }
+        }
+    }
+    out
+}
+
 /// The hardpan of the terrain's area as a rapier height field.
 fn hardpan_collider(terrain: &Terrain) -> Collider {
     let spec = terrain.spec();
@@ -445,4 +502,24 @@ fn hardpan_collider(terrain: &Terrain) -> Collider {
     )
     .translation(to_rapier(&centre))
     .build()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::share_static;
+
+    #[test]
+    fn a_saturated_wheels_deficit_goes_to_the_others() {
+        // Each wants 300 N; the first can give 100 N; the two others take 100 N more each.
+        let out = share_static(&[
+            Some((300.0, 100.0)),
+            Some((300.0, 1000.0)),
+            Some((300.0, 1000.0)),
+        ]);
+        assert_eq!(out, vec![Some(100.0), Some(400.0), Some(400.0)]);
+        // Limits still hold; sliding wheels are left alone.
+        let out = share_static(&[Some((300.0, 100.0)), Some((300.0, 350.0)), None]);
+        assert_eq!(out, vec![Some(100.0), Some(350.0), None]);
+        assert_eq!(share_static(&[Some((-50.0, 100.0))]), vec![Some(-50.0)]);
+    }
 }

@@ -45,6 +45,12 @@ pub struct BekkerSoil {
 /// for clays; Wong's table does not list `K` for these soils.
 pub const DEFAULT_SHEAR_MODULUS_K_M: f64 = 0.02;
 
+/// How much softer than Wong's 55 % clayey soil the puddled layer is (`k_c`, `k_φ`
+/// divided by it). Calibrated on Table 1 of Zhang et al. (2013) together with the hardpan
+/// roughness: 15, 20, 30 and 40 were tried with 1.0–1.5 cm of roughness; 40 with 1.0 cm
+/// gave the smallest log error of the per-speed mean RMS (CALIBRATION.md).
+pub const PUDDLING_SOFTENING: f64 = 40.0;
+
 impl Default for BekkerSoil {
     /// [`BekkerSoil::puddled_paddy`]: the table's wettest clay, softened by puddling.
     fn default() -> Self {
@@ -67,14 +73,21 @@ impl BekkerSoil {
         Self::from_table(0.7, 16.03, 1262.53, 2.07, 10.0)
     }
 
-    /// Puddled paddy topsoil: Wong's 55 % clayey soil with `k_c` and `k_φ` divided by ten,
-    /// cohesion and friction angle kept. Assumption: puddling turns the topsoil into a
-    /// slurry far softer than any in-situ soil of the table, so that — as observed in
-    /// transplanting — the wheels sink through it to the hardpan 15–20 cm down; the shear
-    /// strength (2.07 kPa, 10°) is the table's, which matches the 1.9–2.4 kPa, 10–11°
-    /// reported for saturated paddy (domain-notes). The default paddy soil.
+    /// Puddled paddy topsoil: Wong's 55 % clayey soil with `k_c` and `k_φ` divided by
+    /// [`PUDDLING_SOFTENING`] (40), cohesion and friction angle kept. Puddling turns the
+    /// topsoil into a slurry far softer than any in-situ soil of the table, so that — as
+    /// observed in transplanting — the wheels sink through it to the hardpan 15–20 cm
+    /// down; the shear strength (2.07 kPa, 10°) is the table's, which matches the
+    /// 1.9–2.4 kPa, 10–11° reported for saturated paddy (domain-notes). The divisor is
+    /// calibrated against the paper's Table 1 (see CALIBRATION.md). The default paddy soil.
     pub fn puddled_paddy() -> Self {
-        Self::from_table(0.7, 1.603, 126.253, 2.07, 10.0)
+        Self::from_table(
+            0.7,
+            16.03 / PUDDLING_SOFTENING,
+            1262.53 / PUDDLING_SOFTENING,
+            2.07,
+            10.0,
+        )
     }
 
     /// Heavy clay, 40 % moisture. Source: Wong (2008) table via domain-notes:
@@ -332,11 +345,21 @@ pub enum Ground {
         /// traction from the pan, not from the slurry over it.
         #[serde(default = "default_hardpan_friction_coeff")]
         hardpan_friction_coeff: f64,
+        /// The same sideways: the lugs are transverse bars, which bite into the pan when
+        /// the wheel drives but slide over it, lubricated by the slurry, when the wheel is
+        /// pushed sideways. Assumption: 0.25. This weak side support is what makes a
+        /// transplanter turn wide in flooded paddy (Weise, Nagasaka and Taniwaki 2000).
+        #[serde(default = "default_hardpan_lateral_friction_coeff")]
+        hardpan_lateral_friction_coeff: f64,
     },
 }
 
 fn default_hardpan_friction_coeff() -> f64 {
     0.6
+}
+
+fn default_hardpan_lateral_friction_coeff() -> f64 {
+    0.25
 }
 
 impl Default for Ground {
@@ -367,6 +390,7 @@ impl Ground {
             hardpan_stiffness_n_per_m: default_contact_stiffness_n_per_m(),
             hardpan_damping_n_s_per_m: default_contact_damping_n_s_per_m(),
             hardpan_friction_coeff: default_hardpan_friction_coeff(),
+            hardpan_lateral_friction_coeff: default_hardpan_lateral_friction_coeff(),
         }
     }
 
@@ -404,8 +428,13 @@ impl Ground {
                 hardpan_stiffness_n_per_m,
                 hardpan_damping_n_s_per_m,
                 hardpan_friction_coeff,
+                hardpan_lateral_friction_coeff,
             } => {
                 soil.validate()?;
+                check_non_negative(
+                    "hardpan_lateral_friction_coeff",
+                    *hardpan_lateral_friction_coeff,
+                )?;
                 check_non_negative("soft_layer_depth_m", *soft_layer_depth_m)?;
                 check_positive("hardpan_stiffness_n_per_m", *hardpan_stiffness_n_per_m)?;
                 check_non_negative("hardpan_damping_n_s_per_m", *hardpan_damping_n_s_per_m)?;

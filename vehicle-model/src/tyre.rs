@@ -127,8 +127,11 @@ pub struct WheelForces {
     pub slip_angle_rad: f64,
     /// Magnitude of the rolling (compaction) resistance, N; its signed value is in `long_n`.
     pub rolling_resistance_n: f64,
-    /// Shear-force limit used: `A c + N tan φ` on paddy, `μ N` on firm ground, N.
+    /// Shear-force limit used: `A c + N_soil tan φ + μ_h N_hardpan` on paddy, `μ N` on
+    /// firm ground, N.
     pub shear_limit_n: f64,
+    /// Side-force limit: on paddy the pan's share uses its lateral friction instead, N.
+    pub side_limit_n: f64,
     /// Contact length used for the shear law, m (0 on firm ground).
     pub contact_length_m: f64,
     /// Sinkage into the soft layer used for the Bekker terms, m (0 on firm ground).
@@ -272,12 +275,14 @@ impl Tyre {
                 out.lat_n = fy;
                 out.rolling_resistance_n = rr;
                 out.shear_limit_n = limit;
+                out.side_limit_n = limit;
             }
             Ground::Paddy {
                 soil,
                 hardpan_stiffness_n_per_m,
                 hardpan_damping_n_s_per_m,
                 hardpan_friction_coeff,
+                hardpan_lateral_friction_coeff,
                 ..
             } => {
                 let p = sanitize(state.hardpan_penetration_m, -d, d);
@@ -300,15 +305,23 @@ impl Tyre {
                 let normal = (n_soil + n_hardpan).min(f64::MAX);
 
                 let l = contact_length_m(s, d);
-                let limit =
-                    soil.max_thrust_n(b * l, n_soil) + hardpan_friction_coeff.max(0.0) * n_hardpan;
+                let soil_limit = soil.max_thrust_n(b * l, n_soil);
+                let limit = soil_limit + hardpan_friction_coeff.max(0.0) * n_hardpan;
+                let side_limit = soil_limit + hardpan_lateral_friction_coeff.max(0.0) * n_hardpan;
                 let (fx, fy) = paddy_shear(soil, limit, l, slip, tan_alpha);
+                // A friction ellipse: sideways the weaker support of the pan bounds the force.
+                let fy = if limit > 0.0 {
+                    fy * side_limit / limit
+                } else {
+                    0.0
+                };
                 let rr = soil.compaction_resistance_n(z, b);
                 out.normal_n = normal;
                 out.long_n = fx - rr * motion;
                 out.lat_n = fy;
                 out.rolling_resistance_n = rr;
                 out.shear_limit_n = limit;
+                out.side_limit_n = side_limit;
                 out.contact_length_m = l;
                 out.soil_sinkage_m = z;
             }

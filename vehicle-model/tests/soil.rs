@@ -33,10 +33,10 @@ fn table_values_are_converted_to_si() {
     for (_, s) in soils() {
         s.validate().unwrap();
     }
-    // The default is the puddled soil: the 55 % clay with its k_c and k_φ divided by ten.
+    // The default is the puddled soil: the 55 % clay with its k_c and k_φ divided by 40.
     let (p, c) = (BekkerSoil::default(), BekkerSoil::clayey_thailand_55pct());
     assert_eq!(p, BekkerSoil::puddled_paddy());
-    assert!(close(p.k_c, c.k_c / 10.0, 1e-12) && close(p.k_phi, c.k_phi / 10.0, 1e-12));
+    assert!(close(p.k_c, c.k_c / 40.0, 1e-12) && close(p.k_phi, c.k_phi / 40.0, 1e-12));
     assert_eq!(
         (p.n, p.cohesion_pa, p.friction_angle_rad),
         (c.n, c.cohesion_pa, c.friction_angle_rad)

@@ -1,0 +1,586 @@
+//! Batch sweeps: a base scenario, axes over any numeric field by path, seeds per cell.
+//!
+//! # Sweep file
+//! ```json
+//! {
+//!   "base": "paper-row-0.7",
+//!   "set": {"run.duration_s": 60.0},
+//!   "cases": [{"run.speed_mps": 0.3}, {"run.speed_mps": 0.7}],
+//!   "axes": [
+//!     {"path": "controller.guidance.lt_m", "values": [0.6, 1.0, 1.4]},
+//!     {"path": "controller.guidance.kp", "range": {"start": 0.2, "stop": 0.6, "step": 0.2}}
+//!   ],
+//!   "seeds": 5
+//! }
+//! ```
+//! `base` is a built-in scenario or a scenario file (relative to the sweep file). `set`
+//! fixes fields for every cell; each of the optional `cases` is a set of fields that vary
+//! together (a speed with its gains); the cells are every case crossed with every
+//! combination of the axes (first axis slowest). Paths are dotted field names with `[i]`
+//! for list items: `terrain.ditches[0].depth_m`. A range includes `stop` when it falls on a
+//! step.
+//!
+//! # Jobs, seeds and shards
+//! Job `j = cell · seeds + k` runs cell `cell` with seed `first_seed + k`: seed `k` gives
+//! every cell the same noise streams (common random numbers), so the difference between
+//! two cells is the parameters' doing. Shard `K/N` runs the jobs with `j mod N = K`.
+
+use crate::run::{run, Summary};
+use scenarios::Scenario;
+use serde::{Deserialize, Serialize};
+use serde_json::Value;
+use std::collections::BTreeMap;
+use std::path::Path;
+
+/// A range of axis values: `start, start + step, …` up to `stop` (inclusive within 1e-9).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RangeSpec {
+    /// First value.
+    pub start: f64,
+    /// Last value (included if on a step).
+    pub stop: f64,
+    /// Step, > 0.
+    pub step: f64,
+}
+
+/// One axis of the sweep.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct AxisSpec {
+    /// Path of a numeric field of the scenario.
+    pub path: String,
+    /// The values, or …
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub values: Option<Vec<f64>>,
+    /// … a range.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub range: Option<RangeSpec>,
+}
+
+/// A sweep file as written.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SweepFile {
+    /// Built-in scenario name, or a scenario file relative to the sweep file.
+    pub base: String,
+    /// Fields set in every cell.
+    #[serde(default)]
+    pub set: BTreeMap<String, Value>,
+    /// Sets of fields that vary together.
+    #[serde(default)]
+    pub cases: Vec<BTreeMap<String, Value>>,
+    /// The axes.
+    #[serde(default)]
+    pub axes: Vec<AxisSpec>,
+    /// Seeds per cell.
+    #[serde(default = "default_seeds")]
+    pub seeds: u32,
+    /// The first seed.
+    #[serde(default = "default_first_seed")]
+    pub first_seed: u64,
+}
+
+fn default_seeds() -> u32 {
+    5
+}
+
+fn default_first_seed() -> u64 {
+    1
+}
+
+/// A sweep that could not be set up, naming the field and the value.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("{path}: {message}")]
+pub struct SweepError {
+    /// Where in the sweep file (or which scenario path).
+    pub path: String,
+    /// What is wrong.
+    pub message: String,
+}
+
+fn err(path: impl Into<String>, message: impl Into<String>) -> SweepError {
+    SweepError {
+        path: path.into(),
+        message: message.into(),
+    }
+}
+
+/// One cell: the fields it sets, in order (case fields first, then axes).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Cell {
+    /// Index of the cell.
+    pub index: usize,
+    /// Field path and value, for every field the cell sets beyond `set`.
+    pub values: Vec<(String, Value)>,
+}
+
+/// A resolved sweep: the base scenario as JSON, the cells, the seeds.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SweepPlan {
+    /// The base scenario with `set` applied.
+    pub base: Value,
+    /// The cells.
+    pub cells: Vec<Cell>,
+    /// Seeds per cell.
+    pub seeds: u32,
+    /// The first seed.
+    pub first_seed: u64,
+}
+
+/// A dotted path with `[i]` indices as a list of JSON keys and indices.
+fn parse_path(path: &str) -> Result<Vec<PathPart>, String> {
+    let mut parts = Vec::new();
+    for piece in path.split('.') {
+        let (name, mut rest) = match piece.find('[') {
+            Some(i) => (&piece[..i], &piece[i..]),
+            None => (piece, ""),
+        };
+        if name.is_empty() {
+            return Err(format!("empty field name in {path:?}"));
+        }
+        parts.push(PathPart::Key(name.to_string()));
+        while let Some(stripped) = rest.strip_prefix('[') {
+            let close = stripped
+                .find(']')
+                .ok_or_else(|| format!("unclosed '[' in {path:?}"))?;
+            let index: usize = stripped[..close]
+                .parse()
+                .map_err(|_| format!("bad index {:?} in {path:?}", &stripped[..close]))?;
+            parts.push(PathPart::Index(index));
+            rest = &stripped[close + 1..];
+        }
+        if !rest.is_empty() {
+            return Err(format!("unexpected {rest:?} in {path:?}"));
+        }
+    }
+    Ok(parts)
+}
+
+enum PathPart {
+    Key(String),
+    Index(usize),
+}
+
+/// Set the field at `path` of a scenario's JSON; the field must exist (the base is the
+/// full serialised scenario, so a missing key is a misspelt field).
+pub fn set_path(doc: &mut Value, path: &str, value: Value) -> Result<(), String> {
+    let parts = parse_path(path)?;
+    let mut at = doc;
+    for part in &parts {
+        at = match part {
+            PathPart::Key(k) => at
+                .get_mut(k.as_str())
+                .ok_or_else(|| format!("no field {k:?} (in {path:?})"))?,
+            PathPart::Index(i) => at
+                .get_mut(*i)
+                .ok_or_else(|| format!("no item [{i}] (in {path:?})"))?,
+        };
+    }
+    if at.is_object() || at.is_array() {
+        return Err(format!("{path:?} is not a single value"));
+    }
+    *at = value;
+    Ok(())
+}
+
+fn axis_values(i: usize, axis: &AxisSpec) -> Result<Vec<f64>, SweepError> {
+    let p = format!("axes[{i}]");
+    let values = match (&axis.values, &axis.range) {
+        (Some(v), None) => v.clone(),
+        (None, Some(r)) => {
+            if !(r.step.is_finite() && r.step > 0.0) {
+                return Err(err(
+                    format!("{p}.range.step"),
+                    format!("{} must be > 0", r.step),
+                ));
+            }
+            if !(r.start.is_finite() && r.stop.is_finite() && r.stop >= r.start) {
+                return Err(err(
+                    format!("{p}.range"),
+                    format!(
+                        "start {} and stop {} must be finite with stop >= start",
+                        r.start, r.stop
+                    ),
+                ));
+            }
+            let n = ((r.stop - r.start) / r.step + 1e-9).floor() as u64 + 1;
+            if n > 100_000 {
+                return Err(err(format!("{p}.range"), format!("{n} values is too many")));
+            }
+            (0..n).map(|k| r.start + k as f64 * r.step).collect()
+        }
+        _ => {
+            return Err(err(
+                p,
+                "give exactly one of \"values\" and \"range\"".to_string(),
+            ))
+        }
+    };
+    if values.is_empty() {
+        return Err(err(format!("{p}.values"), "is empty"));
+    }
+    if let Some(bad) = values.iter().find(|v| !v.is_finite()) {
+        return Err(err(
+            format!("{p}.values"),
+            format!("{bad} is not a finite number"),
+        ));
+    }
+    Ok(values)
+}
+
+/// Resolve a sweep file: load the base, expand the cells, check every cell's scenario.
+pub fn plan(file: &SweepFile, base_dir: &Path) -> Result<SweepPlan, SweepError> {
+    let base: Scenario = match scenarios::builtin::get(&file.base) {
+        Some(found) => found.map_err(|e| err("base", e.to_string()))?,
+        None => {
+            let path = base_dir.join(&file.base);
+            let text = std::fs::read_to_string(&path).map_err(|e| {
+                err(
+                    "base",
+                    format!(
+                        "{:?} is no built-in scenario and {} cannot be read: {e}",
+                        file.base,
+                        path.display()
+                    ),
+                )
+            })?;
+            scenarios::parse(&text).map_err(|e| err("base", format!("{}: {e}", path.display())))?
+        }
+    };
+    let mut doc = serde_json::to_value(&base).map_err(|e| err("base", e.to_string()))?;
+    for (path, value) in &file.set {
+        set_path(&mut doc, path, value.clone()).map_err(|m| err(format!("set.{path}"), m))?;
+    }
+    if file.seeds == 0 {
+        return Err(err("seeds", "0: must be at least 1"));
+    }
+    let axes: Vec<(String, Vec<f64>)> = file
+        .axes
+        .iter()
+        .enumerate()
+        .map(|(i, a)| axis_values(i, a).map(|v| (a.path.clone(), v)))
+        .collect::<Result<_, _>>()?;
+    let cases: Vec<Vec<(String, Value)>> = if file.cases.is_empty() {
+        vec![Vec::new()]
+    } else {
+        file.cases
+            .iter()
+            .map(|c| c.iter().map(|(k, v)| (k.clone(), v.clone())).collect())
+            .collect()
+    };
+    let combos: usize = axes.iter().map(|(_, v)| v.len()).product();
+    let total = cases.len() * combos;
+    if total > 1_000_000 {
+        return Err(err("axes", format!("{total} cells is too many")));
+    }
+    let mut cells = Vec::with_capacity(total);
+    for case in &cases {
+        for combo in 0..combos {
+            let mut values = case.clone();
+            let mut rest = combo;
+            let mut picks = vec![0usize; axes.len()];
+            for (i, (_, v)) in axes.iter().enumerate().rev() {
+                picks[i] = rest % v.len();
+                rest /= v.len();
+            }
+            for (i, (path, v)) in axes.iter().enumerate() {
+                values.push((path.clone(), Value::from(v[picks[i]])));
+            }
+            cells.push(Cell {
+                index: cells.len(),
+                values,
+            });
+        }
+    }
+    let plan = SweepPlan {
+        base: doc,
+        cells,
+        seeds: file.seeds,
+        first_seed: file.first_seed,
+    };
+    for cell in &plan.cells {
+        plan.scenario(cell.index)?;
+    }
+    Ok(plan)
+}
+
+impl SweepPlan {
+    /// Number of jobs.
+    pub fn jobs(&self) -> usize {
+        self.cells.len() * self.seeds as usize
+    }
+
+    /// The cell and seed of a job.
+    pub fn job(&self, job: usize) -> (usize, u64) {
+        let seeds = self.seeds as usize;
+        (job / seeds, self.first_seed + (job % seeds) as u64)
+    }
+
+    /// The scenario of a cell, checked.
+    pub fn scenario(&self, cell: usize) -> Result<Scenario, SweepError> {
+        let c = self
+            .cells
+            .get(cell)
+            .ok_or_else(|| err("cells", format!("no cell {cell}")))?;
+        let mut doc = self.base.clone();
+        for (path, value) in &c.values {
+            set_path(&mut doc, path, value.clone())
+                .map_err(|m| err(format!("cell {cell}: {path}"), m))?;
+        }
+        let de: Scenario = serde_path_to_error::deserialize(doc)
+            .map_err(|e| err(format!("cell {cell}: {}", e.path()), e.inner().to_string()))?;
+        scenarios::validate(&de).map_err(|e| err(format!("cell {cell}"), e.to_string()))?;
+        Ok(de)
+    }
+}
+
+/// One finished job, as a line of the results file.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct JobResult {
+    /// Job index.
+    pub job: usize,
+    /// Cell index.
+    pub cell: usize,
+    /// Seed.
+    pub seed: u64,
+    /// The run's summary.
+    pub summary: Summary,
+}
+
+/// Run one job of a plan.
+pub fn run_job(plan: &SweepPlan, job: usize) -> Result<JobResult, String> {
+    let (cell, seed) = plan.job(job);
+    let s = plan.scenario(cell).map_err(|e| e.to_string())?;
+    let out = run(&s, seed, false).map_err(|e| e.to_string())?;
+    Ok(JobResult {
+        job,
+        cell,
+        seed,
+        summary: out.summary,
+    })
+}
+
+/// Run `jobs` on a pool of `threads` workers (all cores when `None`), calling `on_done`
+/// with each result as it finishes (in completion order; each result itself does not
+/// depend on the pool). A job that fails reports its index and the error.
+pub fn run_jobs<F>(
+    plan: &SweepPlan,
+    jobs: &[usize],
+    threads: Option<usize>,
+    on_done: F,
+) -> Result<(), String>
+where
+    F: Fn(Result<JobResult, (usize, String)>) + Sync,
+{
+    use rayon::prelude::*;
+    let mut builder = rayon::ThreadPoolBuilder::new();
+    if let Some(n) = threads {
+        builder = builder.num_threads(n.max(1));
+    }
+    let pool = builder.build().map_err(|e| e.to_string())?;
+    pool.install(|| {
+        jobs.par_iter()
+            .for_each(|&j| on_done(run_job(plan, j).map_err(|e| (j, e))));
+    });
+    Ok(())
+}
+
+/// Which jobs a shard `k` of `n` runs.
+pub fn shard_jobs(plan: &SweepPlan, shard: Option<(usize, usize)>) -> Vec<usize> {
+    let (k, n) = shard.unwrap_or((0, 1));
+    (0..plan.jobs()).filter(|j| j % n == k).collect()
+}
+
+/// Mean, standard deviation and 95 % confidence interval of a metric over seeds.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+pub struct SeedStat {
+    /// Number of seeds.
+    pub n: usize,
+    /// Mean, metres.
+    pub mean_m: f64,
+    /// Sample standard deviation, metres (0 for one seed).
+    pub std_m: f64,
+    /// Half-width of the 95 % confidence interval of the mean (Student t), metres.
+    pub ci95_m: f64,
+}
+
+/// Two-sided 97.5 % quantile of Student's t with `dof` degrees of freedom.
+fn t975(dof: usize) -> f64 {
+    const TABLE: [f64; 30] = [
+        12.706, 4.303, 3.182, 2.776, 2.571, 2.447, 2.365, 2.306, 2.262, 2.228, 2.201, 2.179, 2.160,
+        2.145, 2.131, 2.120, 2.110, 2.101, 2.093, 2.086, 2.080, 2.074, 2.069, 2.064, 2.060, 2.056,
+        2.052, 2.048, 2.045, 2.042,
+    ];
+    match dof {
+        0 => f64::NAN,
+        d if d <= 30 => TABLE[d - 1],
+        d if d <= 60 => 2.000 + (2.042 - 2.000) * (60 - d) as f64 / 30.0,
+        _ => 1.960,
+    }
+}
+
+impl SeedStat {
+    /// Statistics of samples.
+    pub fn of(samples: &[f64]) -> SeedStat {
+        let n = samples.len();
+        if n == 0 {
+            return SeedStat::default();
+        }
+        let mean = samples.iter().sum::<f64>() / n as f64;
+        if n == 1 {
+            return SeedStat {
+                n,
+                mean_m: mean,
+                std_m: 0.0,
+                ci95_m: 0.0,
+            };
+        }
+        let var = samples.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / (n - 1) as f64;
+        let std = var.sqrt();
+        SeedStat {
+            n,
+            mean_m: mean,
+            std_m: std,
+            ci95_m: t975(n - 1) * std / (n as f64).sqrt(),
+        }
+    }
+}
+
+/// The summary of one cell over its seeds.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct CellSummary {
+    /// Cell index.
+    pub cell: usize,
+    /// The fields the cell sets.
+    pub values: Vec<(String, Value)>,
+    /// Seeds present.
+    pub seeds: Vec<u64>,
+    /// Runs that finished their plan.
+    pub finished: usize,
+    /// RMS of the cross-track error (GPS, the paper's metric).
+    pub xte_rms: SeedStat,
+    /// Max−min of the cross-track error.
+    pub xte_max_min: SeedStat,
+    /// RMS of the true offset.
+    pub true_rms: SeedStat,
+    /// Max−min of the true offset.
+    pub true_max_min: SeedStat,
+}
+
+/// Per-cell summaries of results, in cell order (results in any order; duplicates of a job
+/// must be identical and count once).
+pub fn summarise(plan: &SweepPlan, results: &[JobResult]) -> Vec<CellSummary> {
+    let mut by_job: BTreeMap<usize, &JobResult> = BTreeMap::new();
+    for r in results {
+        by_job.entry(r.job).or_insert(r);
+    }
+    plan.cells
+        .iter()
+        .filter_map(|cell| {
+            let rs: Vec<&JobResult> = by_job
+                .values()
+                .filter(|r| r.cell == cell.index)
+                .copied()
+                .collect();
+            if rs.is_empty() {
+                return None;
+            }
+            let pick = |f: &dyn Fn(&Summary) -> f64| -> SeedStat {
+                SeedStat::of(&rs.iter().map(|r| f(&r.summary)).collect::<Vec<_>>())
+            };
+            Some(CellSummary {
+                cell: cell.index,
+                values: cell.values.clone(),
+                seeds: rs.iter().map(|r| r.seed).collect(),
+                finished: rs.iter().filter(|r| r.summary.finished).count(),
+                xte_rms: pick(&|s| s.metrics.xte_gps.rms_m),
+                xte_max_min: pick(&|s| s.metrics.xte_gps.max_min_m),
+                true_rms: pick(&|s| s.metrics.true_offset.rms_m),
+                true_max_min: pick(&|s| s.metrics.true_offset.max_min_m),
+            })
+        })
+        .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn file(json: &str) -> SweepFile {
+        serde_json::from_str(json).unwrap()
+    }
+
+    #[test]
+    fn cells_are_cases_times_axes_first_axis_slowest() {
+        let f = file(
+            r#"{"base": "paper-row-0.7",
+                "cases": [{"run.speed_mps": 0.3}, {"run.speed_mps": 1.2}],
+                "axes": [{"path": "controller.guidance.lt_m", "values": [0.6, 1.0]},
+                         {"path": "controller.guidance.kp", "range": {"start": 0.2, "stop": 0.6, "step": 0.2}}],
+                "seeds": 2}"#,
+        );
+        let p = plan(&f, Path::new(".")).unwrap();
+        assert_eq!(p.cells.len(), 2 * 2 * 3);
+        assert_eq!(p.jobs(), 24);
+        let c = &p.cells[4];
+        assert_eq!(c.values[0], ("run.speed_mps".into(), Value::from(0.3)));
+        assert_eq!(c.values[1].1, Value::from(1.0));
+        assert!((c.values[2].1.as_f64().unwrap() - 0.4).abs() < 1e-12);
+        let s = p.scenario(4).unwrap();
+        assert_eq!(s.run.speed_mps, 0.3);
+        assert_eq!(s.controller.guidance.lt_m, 1.0);
+        assert_eq!(p.job(5), (2, 2));
+    }
+
+    #[test]
+    fn bad_paths_and_values_are_named() {
+        let f = file(
+            r#"{"base": "paper-row-0.7", "axes": [{"path": "controller.guidance.lt", "values": [1.0]}]}"#,
+        );
+        let e = plan(&f, Path::new(".")).unwrap_err();
+        assert!(e.to_string().contains("\"lt\""), "{e}");
+        let f = file(
+            r#"{"base": "paper-row-0.7", "axes": [{"path": "controller.guidance.kp", "values": [-1.0]}]}"#,
+        );
+        let e = plan(&f, Path::new(".")).unwrap_err();
+        assert!(e.to_string().contains("guidance.kp = -1"), "{e}");
+        let f = file(
+            r#"{"base": "paper-row-0.7", "axes": [{"path": "run.speed_mps", "range": {"start": 1, "stop": 2, "step": 0}}]}"#,
+        );
+        assert_eq!(
+            plan(&f, Path::new(".")).unwrap_err().path,
+            "axes[0].range.step"
+        );
+        let f = file(r#"{"base": "no-such-thing.json"}"#);
+        assert_eq!(plan(&f, Path::new(".")).unwrap_err().path, "base");
+        let e = set_path(
+            &mut serde_json::json!({"a": [1, 2]}),
+            "a[5]",
+            Value::from(1),
+        )
+        .unwrap_err();
+        assert!(e.contains("[5]"));
+    }
+
+    #[test]
+    fn seed_statistics_closed_form() {
+        let s = SeedStat::of(&[0.03, 0.05, 0.04]);
+        assert!((s.mean_m - 0.04).abs() < 1e-15);
+        assert!((s.std_m - 0.01).abs() < 1e-15);
+        assert!((s.ci95_m - 4.303 * 0.01 / 3f64.sqrt()).abs() < 1e-12);
+        assert_eq!(SeedStat::of(&[0.02]).ci95_m, 0.0);
+    }
+
+    #[test]
+    fn shards_partition_the_jobs() {
+        let f = file(
+            r#"{"base": "paper-row-0.7", "axes": [{"path": "run.speed_mps", "values": [0.3, 0.5, 0.7]}], "seeds": 3}"#,
+        );
+        let p = plan(&f, Path::new(".")).unwrap();
+        let mut all: Vec<usize> = (0..3).flat_map(|k| shard_jobs(&p, Some((k, 3)))).collect();
+        all.sort_unstable();
+        assert_eq!(all, (0..9).collect::<Vec<_>>());
+    }
+}
