@@ -330,9 +330,10 @@ pub struct UTurnConfig {
     /// taken at one instant of the settling after the turn, the tolerances above let a true
     /// heading error of up to `acquire_heading_deg` (plus any error the estimate already
     /// carried) be written into the heading for the whole row, where it holds the machine
-    /// `L_T · tan(error)` off the line (6.6 cm for the 3.8° seen in the `paddy-field`
-    /// scenario without a hold, beyond the 5 cm limit of the stationary steering angle).
-    /// 2 m (3.3 s at 0.6 m/s) brought those errors under 1° there.
+    /// `L_T · tan(error)` off the line, beyond the 5 cm limit of the stationary steering
+    /// angle for errors over 2.9° at `L_T` = 1 m. In the `paddy-field` scenario (seed 1) a
+    /// hold of 2 m (3.3 s at 0.6 m/s) cut the heading error written at the row starts from
+    /// 0.9–1.5° to at most 0.6° (over the soil calibrations tried while it was written).
     pub acquire_hold_m: f64,
     /// Reset the gyro heading to the line's heading at the start of each row (paper).
     pub heading_reset: bool,

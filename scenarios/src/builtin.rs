@@ -140,6 +140,15 @@ mod tests {
         let s = get("paddy-field").unwrap().unwrap();
         let (f, g) = (&s.controller.field, &s.controller.guidance);
         assert_eq!((g.kp, g.ki, g.kd, g.lt_m), (0.5, 0.0, 0.5, 1.0));
+        let row = get("paper-row-0.7").unwrap().unwrap();
+        // The same paddy as the paper rows, to rounding (`{:.9?}` prints every float inside
+        // with 9 decimals: a JSON value and the default it was computed from may differ in
+        // the last bit).
+        assert_eq!(
+            format!("{:.9?}", s.terrain.ground),
+            format!("{:.9?}", row.terrain.ground),
+            "the paper rows' paddy"
+        );
         assert_eq!(s.run.speed_mps, 0.6);
         assert!((4..=6).contains(&f.passes));
         assert!((f.pass_spacing_m - 1.8).abs() < 1e-12);

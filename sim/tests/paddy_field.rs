@@ -108,7 +108,8 @@ fn the_paddy_field_is_finished_and_the_ditch_shows_in_the_track() {
         / n;
     let mean_offset_m = on_slope.iter().map(|t| t.true_offset_m).sum::<f64>() / n;
     eprintln!(
-        "slope: mean roll {mean_roll_deg:.2}° (atan {:.2}°), mean GPS XTE {:.1} cm, mean true offset {:.1} cm",
+        "slope: mean roll {mean_roll_deg:.2}° (atan {:.2}°), mean GPS XTE {:.1} cm, \
+         mean true offset {:.1} cm",
         slope.grade_y.atan().to_degrees(),
         mean_xte_m * 100.0,
         mean_offset_m * 100.0
