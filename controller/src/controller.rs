@@ -550,9 +550,11 @@ impl Controller {
                     offset_m = Some(e);
                     relative_heading_rad = Some(rel);
                     target_angle_rad = Some(guidance::target_angle_rad(e, g.lt_m));
+                    let angle_error = guidance::angle_error_rad(e, rel, g.lt_m);
                     let stationary = if self.supervisor.mode() == Mode::RowFollowing {
                         guidance::stationary_steer_rad(
                             e,
+                            angle_error,
                             g.offset_limit_m,
                             g.stationary_angle_deg.to_radians(),
                         )
@@ -566,9 +568,7 @@ impl Controller {
                             angle
                         }
                         None => {
-                            pid_terms = self
-                                .pid
-                                .update(guidance::angle_error_rad(e, rel, g.lt_m), dt_s);
+                            pid_terms = self.pid.update(angle_error, dt_s);
                             pid_terms.output
                         }
                     }

@@ -179,12 +179,30 @@ impl Pid {
     }
 }
 
-/// The stationary steering rule: beyond `offset_limit_m` a fixed angle towards the line
-/// replaces the PID output (paper). Returns `None` inside the limit.
-pub fn stationary_steer_rad(offset_m: f64, offset_limit_m: f64, angle_rad: f64) -> Option<f64> {
+/// The stationary steering rule: beyond `offset_limit_m` a fixed angle replaces the PID
+/// output (paper), turned the way the target-angle error asks: towards the line while the
+/// machine runs parallel to it or away from it, and back once it already heads towards the
+/// line more steeply than the target point (`angle_error_rad` has changed sign). Returns
+/// `None` inside the limit.
+///
+/// Why the sign of the angle error and not of the offset alone: a fixed angle towards the
+/// line whatever the heading keeps turning the machine until it crosses the line at a steep
+/// angle, and each crossing overshoots further — the offsets grow (seen in simulation:
+/// from 30 cm to 1.2 m over 40 m at 0.6 m/s). Steering by the angle error keeps the
+/// machine on the target-angle course back to the line, which is what the paper's
+/// "target angle-based PID controller plus stationary steering angle controller" does.
+pub fn stationary_steer_rad(
+    offset_m: f64,
+    angle_error_rad: f64,
+    offset_limit_m: f64,
+    angle_rad: f64,
+) -> Option<f64> {
     if offset_m.abs() > offset_limit_m {
-        // Right of the line (e > 0): steer left (negative).
-        Some(-offset_m.signum() * angle_rad)
+        Some(if angle_error_rad < 0.0 {
+            -angle_rad
+        } else {
+            angle_rad
+        })
     } else {
         None
     }
@@ -319,15 +337,33 @@ mod tests {
     }
 
     #[test]
-    fn stationary_threshold() {
+    fn stationary_threshold_and_direction() {
         let a = 7f64.to_radians();
+        let err = |e: f64, psi: f64| angle_error_rad(e, psi, 1.0);
         assert_eq!(
-            stationary_steer_rad(0.05, 0.05, a),
+            stationary_steer_rad(0.05, err(0.05, 0.0), 0.05, a),
             None,
             "at the limit the PID acts"
         );
-        assert_eq!(stationary_steer_rad(0.049, 0.05, a), None);
-        assert_eq!(stationary_steer_rad(0.0501, 0.05, a), Some(-a));
-        assert_eq!(stationary_steer_rad(-0.2, 0.05, a), Some(a));
+        assert_eq!(stationary_steer_rad(0.049, err(0.049, 0.0), 0.05, a), None);
+        // Parallel to the line: towards it.
+        assert_eq!(
+            stationary_steer_rad(0.0501, err(0.0501, 0.0), 0.05, a),
+            Some(-a)
+        );
+        assert_eq!(stationary_steer_rad(-0.2, err(-0.2, 0.0), 0.05, a), Some(a));
+        // 20 cm right, already heading 30° left towards the line, steeper than the target
+        // angle atan(0.2) = 11.3°: steer back right.
+        let heading = -30f64.to_radians();
+        assert_eq!(
+            stationary_steer_rad(0.2, err(0.2, heading), 0.05, a),
+            Some(a)
+        );
+        // Heading 5° left, shallower than the target angle: keep steering left.
+        let heading = -5f64.to_radians();
+        assert_eq!(
+            stationary_steer_rad(0.2, err(0.2, heading), 0.05, a),
+            Some(-a)
+        );
     }
 }

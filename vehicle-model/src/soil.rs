@@ -47,7 +47,7 @@ pub const DEFAULT_SHEAR_MODULUS_K_M: f64 = 0.02;
 
 /// How much softer than Wong's 55 % clayey soil the puddled layer is (`k_c`, `k_φ`
 /// divided by it). Calibrated on Table 1 of Zhang et al. (2013) together with the hardpan
-/// roughness: 15, 20, 30 and 40 were tried with 1.0–1.5 cm of roughness; 40 with 1.0 cm
+/// roughness: 15, 20, 30 and 40 were tried with 1.0–1.5 cm of roughness; 40 with 1.25 cm
 /// gave the smallest log error of the per-speed mean RMS (CALIBRATION.md).
 pub const PUDDLING_SOFTENING: f64 = 40.0;
 
