@@ -247,3 +247,52 @@ fn run_json_is_byte_identical_for_one_seed_and_scenarios_are_listed() {
         "{err}"
     );
 }
+
+#[test]
+fn the_table_prints_one_record_per_cell_beside_the_paper() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = paddysim()
+        .args(["table", "--seeds", "1", "--json", "--out"])
+        .arg(dir.path())
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let rows: Vec<serde_json::Value> = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(rows.len(), 27);
+    let speeds: std::collections::BTreeSet<String> =
+        rows.iter().map(|r| r["speed_mps"].to_string()).collect();
+    assert_eq!(speeds.len(), 3);
+    for r in &rows {
+        for key in [
+            "speed_mps",
+            "lt_m",
+            "kp",
+            "ki",
+            "kd",
+            "rms",
+            "max_min",
+            "paper_rms_m",
+            "ratio_rms",
+        ] {
+            assert!(!r[key].is_null(), "{key} missing in {r}");
+        }
+        assert!(r["rms"]["mean_m"].as_f64().unwrap() > 0.0);
+        let fast = r["speed_mps"].as_f64().unwrap() == 1.2;
+        assert_eq!(r["kp"].as_f64().unwrap(), if fast { 0.2 } else { 0.5 });
+    }
+    for file in [
+        "table.md",
+        "table.csv",
+        "table.json",
+        "summary.json",
+        "results.jsonl",
+    ] {
+        assert!(dir.path().join(file).exists(), "{file}");
+    }
+    let md = std::fs::read_to_string(dir.path().join("table.md")).unwrap();
+    assert!(md.contains("RMS grows with speed"));
+}
