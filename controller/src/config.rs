@@ -135,6 +135,38 @@ impl Default for FieldConfig {
     }
 }
 
+impl FieldConfig {
+    /// The field frame of the corners.
+    pub fn frame(&self) -> Result<crate::geodesy::FieldFrame, ConfigError> {
+        crate::geodesy::FieldFrame::from_corners(
+            self.sw.to_llh(),
+            self.se.to_llh(),
+            self.nw.to_llh(),
+        )
+        .map_err(|e| ConfigError {
+            field: "field.sw/se/nw".into(),
+            value: "corners".into(),
+            reason: e.to_string(),
+        })
+    }
+
+    /// The plan of passes: the first line, shifted and reversed pass by pass.
+    pub fn pass_plan(&self) -> crate::uturn::PassPlan {
+        crate::uturn::PassPlan {
+            first: crate::guidance::GuidanceLine {
+                origin_m: nalgebra::Vector2::new(self.first_line_x_m, self.first_line_y_m),
+                heading_rad: crate::estimator::wrap_angle_rad(
+                    self.first_line_heading_deg.to_radians(),
+                ),
+            },
+            row_length_m: self.row_length_m,
+            spacing_m: self.pass_spacing_m,
+            passes: self.passes,
+            first_side_sign: self.first_turn.sign(),
+        }
+    }
+}
+
 /// Where the GPS antenna sits relative to the vehicle's reference point on the ground.
 #[derive(Debug, Clone, PartialEq)]
 #[cfg_attr(
@@ -597,8 +629,7 @@ impl ControllerConfig {
         if f.passes == 0 || f.passes > 10_000 {
             return Err(c.err("passes", f.passes, "must be in [1, 10000]"));
         }
-        crate::geodesy::FieldFrame::from_corners(f.sw.to_llh(), f.se.to_llh(), f.nw.to_llh())
-            .map_err(|e| c.err("sw/se/nw", "corners", e.to_string()))?;
+        f.frame()?;
         Ok(())
     }
 }

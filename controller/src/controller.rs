@@ -30,10 +30,10 @@ use crate::estimator::{
     StateVector, IOMEGA, IPSI, IV, IX, IY, STATE_DIM,
 };
 use crate::geodesy::{FieldFrame, Llh};
-use crate::guidance::{self, GuidanceLine, Pid, PidGains, PidTerms};
+use crate::guidance::{self, Pid, PidGains, PidTerms};
 use crate::nmea::{self, FixQuality, NmeaError, Sentence};
 use crate::servo::{ServoParams, SteeringServo, StepperCommand};
-use crate::uturn::{self, Event, Mode, PassPlan, Supervisor, TurnParams};
+use crate::uturn::{self, Event, Mode, Supervisor, TurnParams};
 use nalgebra::Vector2;
 
 /// One sample of the attitude sensor.
@@ -175,25 +175,8 @@ impl Controller {
     /// Build a controller; the configuration is validated first.
     pub fn new(cfg: ControllerConfig) -> Result<Self, ConfigError> {
         cfg.validate()?;
-        let f = &cfg.field;
-        let frame =
-            FieldFrame::from_corners(f.sw.to_llh(), f.se.to_llh(), f.nw.to_llh()).map_err(|e| {
-                ConfigError {
-                    field: "field.sw/se/nw".into(),
-                    value: "corners".into(),
-                    reason: e.to_string(),
-                }
-            })?;
-        let plan = PassPlan {
-            first: GuidanceLine {
-                origin_m: Vector2::new(f.first_line_x_m, f.first_line_y_m),
-                heading_rad: wrap_angle_rad(f.first_line_heading_deg.to_radians()),
-            },
-            row_length_m: f.row_length_m,
-            spacing_m: f.pass_spacing_m,
-            passes: f.passes,
-            first_side_sign: f.first_turn.sign(),
-        };
+        let frame = cfg.field.frame()?;
+        let plan = cfg.field.pass_plan();
         let u = &cfg.uturn;
         let turn = TurnParams {
             radius_m: u.turn_radius_m,

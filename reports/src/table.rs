@@ -44,24 +44,9 @@ pub struct SimCell {
 /// A row of the table: the simulated cell, the paper's, their ratios.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct TableRow {
-    /// Ground speed, m/s.
-    pub speed_mps: f64,
-    /// Target point distance, m.
-    pub lt_m: f64,
-    /// Proportional gain.
-    pub kp: f64,
-    /// Integral gain.
-    pub ki: f64,
-    /// Derivative gain.
-    pub kd: f64,
-    /// Simulated RMS (cross-track error, the paper's metric).
-    pub rms: SimStat,
-    /// Simulated max−min.
-    pub max_min: SimStat,
-    /// Simulated RMS of the true offset.
-    pub true_rms: SimStat,
-    /// Simulated max−min of the true offset.
-    pub true_max_min: SimStat,
+    /// The simulated cell (its fields appear at the top level of the JSON record).
+    #[serde(flatten)]
+    pub sim: SimCell,
     /// The paper's offset RMS, m.
     pub paper_rms_m: Option<f64>,
     /// The paper's max−min, m.
@@ -156,15 +141,7 @@ pub fn build(cells: &[SimCell], paper: &[PaperCell]) -> Table {
             let paper_rms_m = p.map(|p| p.offset_rms_m);
             let paper_max_min_m = p.map(|p| p.offset_max_min_m);
             TableRow {
-                speed_mps: c.speed_mps,
-                lt_m: c.lt_m,
-                kp: c.kp,
-                ki: c.ki,
-                kd: c.kd,
-                rms: c.rms,
-                max_min: c.max_min,
-                true_rms: c.true_rms,
-                true_max_min: c.true_max_min,
+                sim: *c,
                 paper_rms_m,
                 paper_max_min_m,
                 ratio_rms: ratio(c.rms.mean_m, paper_rms_m),
@@ -174,8 +151,8 @@ pub fn build(cells: &[SimCell], paper: &[PaperCell]) -> Table {
         .collect();
     let mut speed_values: Vec<f64> = Vec::new();
     for r in &rows {
-        if !speed_values.iter().any(|s| same(*s, r.speed_mps)) {
-            speed_values.push(r.speed_mps);
+        if !speed_values.iter().any(|s| same(*s, r.sim.speed_mps)) {
+            speed_values.push(r.sim.speed_mps);
         }
     }
     speed_values.sort_by(f64::total_cmp);
@@ -184,11 +161,11 @@ pub fn build(cells: &[SimCell], paper: &[PaperCell]) -> Table {
         .map(|&speed| {
             let col: Vec<&TableRow> = rows
                 .iter()
-                .filter(|r| same(r.speed_mps, speed) && r.paper_rms_m.is_some())
+                .filter(|r| same(r.sim.speed_mps, speed) && r.paper_rms_m.is_some())
                 .collect();
-            let sim: Vec<f64> = col.iter().map(|r| r.rms.mean_m).collect();
+            let sim: Vec<f64> = col.iter().map(|r| r.sim.rms.mean_m).collect();
             let pap: Vec<f64> = col.iter().filter_map(|r| r.paper_rms_m).collect();
-            let sim_mm: Vec<f64> = col.iter().map(|r| r.max_min.mean_m).collect();
+            let sim_mm: Vec<f64> = col.iter().map(|r| r.sim.max_min.mean_m).collect();
             let pap_mm: Vec<f64> = col.iter().filter_map(|r| r.paper_max_min_m).collect();
             let ratios: Vec<f64> = col.iter().filter_map(|r| r.ratio_rms).collect();
             SpeedAgreement {
@@ -211,13 +188,13 @@ pub fn build(cells: &[SimCell], paper: &[PaperCell]) -> Table {
     };
     let min_row = rows
         .iter()
-        .min_by(|a, b| a.rms.mean_m.total_cmp(&b.rms.mean_m));
+        .min_by(|a, b| a.sim.rms.mean_m.total_cmp(&b.sim.rms.mean_m));
     let findings = Findings {
         sim_rms_grows_with_speed: grows(&|s| s.sim_mean_rms_m),
         paper_rms_grows_with_speed: grows(&|s| s.paper_mean_rms_m),
-        sim_min_rms_m: min_row.map_or(f64::NAN, |r| r.rms.mean_m),
-        sim_min_speed_mps: min_row.map_or(f64::NAN, |r| r.speed_mps),
-        sim_min_lt_m: min_row.map_or(f64::NAN, |r| r.lt_m),
+        sim_min_rms_m: min_row.map_or(f64::NAN, |r| r.sim.rms.mean_m),
+        sim_min_speed_mps: min_row.map_or(f64::NAN, |r| r.sim.speed_mps),
+        sim_min_lt_m: min_row.map_or(f64::NAN, |r| r.sim.lt_m),
         paper_min_rms_m: paper
             .iter()
             .map(|p| p.offset_rms_m)
@@ -253,20 +230,20 @@ pub fn markdown(t: &Table) -> String {
         let _ = writeln!(
             s,
             "| {} | {} | {} | {} | {} | {} ± {} | {} | {} | {} ± {} | {} | {} | {} |",
-            r.speed_mps,
-            r.lt_m,
-            r.kp,
-            r.ki,
-            r.kd,
-            cm(r.rms.mean_m),
-            cm(r.rms.ci95_m),
+            r.sim.speed_mps,
+            r.sim.lt_m,
+            r.sim.kp,
+            r.sim.ki,
+            r.sim.kd,
+            cm(r.sim.rms.mean_m),
+            cm(r.sim.rms.ci95_m),
             opt_cm(r.paper_rms_m),
             opt2(r.ratio_rms),
-            cm(r.max_min.mean_m),
-            cm(r.max_min.ci95_m),
+            cm(r.sim.max_min.mean_m),
+            cm(r.sim.max_min.ci95_m),
             opt_cm(r.paper_max_min_m),
             opt2(r.ratio_max_min),
-            cm(r.true_rms.mean_m),
+            cm(r.sim.true_rms.mean_m),
         );
     }
     let _ = writeln!(
@@ -324,20 +301,20 @@ pub fn csv(t: &Table) -> String {
         let _ = writeln!(
             s,
             "{},{},{},{},{},{},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{},{},{},{}",
-            r.speed_mps,
-            r.lt_m,
-            r.kp,
-            r.ki,
-            r.kd,
-            r.rms.n,
-            r.rms.mean_m,
-            r.rms.std_m,
-            r.rms.ci95_m,
-            r.max_min.mean_m,
-            r.max_min.std_m,
-            r.max_min.ci95_m,
-            r.true_rms.mean_m,
-            r.true_max_min.mean_m,
+            r.sim.speed_mps,
+            r.sim.lt_m,
+            r.sim.kp,
+            r.sim.ki,
+            r.sim.kd,
+            r.sim.rms.n,
+            r.sim.rms.mean_m,
+            r.sim.rms.std_m,
+            r.sim.rms.ci95_m,
+            r.sim.max_min.mean_m,
+            r.sim.max_min.std_m,
+            r.sim.max_min.ci95_m,
+            r.sim.true_rms.mean_m,
+            r.sim.true_max_min.mean_m,
             o(r.paper_rms_m),
             o(r.paper_max_min_m),
             o(r.ratio_rms),

@@ -24,9 +24,8 @@ use crate::terrain::Terrain;
 use crate::world::{World, WorldError};
 use controller::config::ConfigError;
 use controller::controller::{PotentiometerReading, Status};
-use controller::geodesy::FieldFrame;
 use controller::guidance::GuidanceLine;
-use controller::uturn::{Mode, PassPlan};
+use controller::uturn::Mode;
 use controller::Controller;
 use nalgebra::Vector2;
 use rand_distr::{Distribution, StandardNormal};
@@ -161,28 +160,12 @@ pub struct RunOutput {
     pub ticks: Option<Vec<TickRecord>>,
 }
 
-/// The pass plan of a controller configuration, as the controller builds it.
-fn pass_plan(s: &Scenario) -> PassPlan {
-    let f = &s.controller.field;
-    PassPlan {
-        first: GuidanceLine {
-            origin_m: Vector2::new(f.first_line_x_m, f.first_line_y_m),
-            heading_rad: controller::estimator::wrap_angle_rad(
-                f.first_line_heading_deg.to_radians(),
-            ),
-        },
-        row_length_m: f.row_length_m,
-        spacing_m: f.pass_spacing_m,
-        passes: f.passes,
-        first_side_sign: f.first_turn.sign(),
-    }
-}
-
 /// Run a scenario with a seed.
 pub fn run(s: &Scenario, seed: u64, keep_ticks: bool) -> Result<RunOutput, RunError> {
     scenarios::validate(s)?;
     let dt = 1.0 / s.run.physics_hz;
-    let plan = pass_plan(s);
+    let mut ctl = Controller::new(s.controller.clone())?;
+    let plan = ctl.supervisor().plan().clone();
     let first = plan.line(0);
     let start = first.origin_m
         + first.direction() * s.run.start.along_m
@@ -196,18 +179,9 @@ pub fn run(s: &Scenario, seed: u64, keep_ticks: bool) -> Result<RunOutput, RunEr
         Terrain::new(&s.terrain)
     };
     let mut world = World::new(terrain, s.vehicle.clone(), start.x, start.y, heading, dt)?;
-    let f = &s.controller.field;
-    let frame =
-        FieldFrame::from_corners(f.sw.to_llh(), f.se.to_llh(), f.nw.to_llh()).map_err(|e| {
-            ConfigError {
-                field: "field.sw/se/nw".into(),
-                value: "corners".into(),
-                reason: e.to_string(),
-            }
-        })?;
+    let frame = *ctl.field_frame();
     let mut gps = GpsReceiver::new(s.sensors.gps.clone(), frame, seed)?;
     let mut attitude = AttitudeSensor::new(s.sensors.attitude.clone(), seed, heading)?;
-    let mut ctl = Controller::new(s.controller.clone())?;
     let mut actuator =
         SteeringActuator::new(s.actuator.stepper.clone(), s.actuator.linkage.clone());
     let pot = s.actuator.potentiometer.clone();
