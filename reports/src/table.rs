@@ -338,24 +338,32 @@ mod tests {
         }
     }
 
+    /// Simulated cells at the paper's parameters, with RMS and max−min from `values`.
+    fn cells(paper: &[PaperCell], values: impl Fn(&PaperCell) -> (f64, f64)) -> Vec<SimCell> {
+        paper
+            .iter()
+            .map(|p| {
+                let (rms, max_min) = values(p);
+                SimCell {
+                    speed_mps: p.speed_mps,
+                    lt_m: p.lt_m,
+                    kp: p.kp,
+                    ki: p.ki,
+                    kd: p.kd,
+                    rms: stat(rms),
+                    max_min: stat(max_min),
+                    true_rms: stat(rms),
+                    true_max_min: stat(max_min),
+                }
+            })
+            .collect()
+    }
+
     /// The paper's own numbers fed in as a "simulation" agree with themselves perfectly.
     #[test]
     fn the_paper_against_itself() {
         let paper = table1();
-        let cells: Vec<SimCell> = paper
-            .iter()
-            .map(|p| SimCell {
-                speed_mps: p.speed_mps,
-                lt_m: p.lt_m,
-                kp: p.kp,
-                ki: p.ki,
-                kd: p.kd,
-                rms: stat(p.offset_rms_m),
-                max_min: stat(p.offset_max_min_m),
-                true_rms: stat(p.offset_rms_m),
-                true_max_min: stat(p.offset_max_min_m),
-            })
-            .collect();
+        let cells = cells(&paper, |p| (p.offset_rms_m, p.offset_max_min_m));
         let t = build(&cells, &paper);
         assert_eq!(t.rows.len(), 27);
         assert!(t
@@ -384,20 +392,7 @@ mod tests {
     #[test]
     fn a_flat_simulation_is_found_out() {
         let paper = table1();
-        let cells: Vec<SimCell> = paper
-            .iter()
-            .map(|p| SimCell {
-                speed_mps: p.speed_mps,
-                lt_m: p.lt_m,
-                kp: p.kp,
-                ki: p.ki,
-                kd: p.kd,
-                rms: stat(0.03),
-                max_min: stat(0.12),
-                true_rms: stat(0.01),
-                true_max_min: stat(0.03),
-            })
-            .collect();
+        let cells = cells(&paper, |_| (0.03, 0.12));
         let t = build(&cells, &paper);
         assert!(!t.findings.sim_rms_grows_with_speed);
         assert!(!t.findings.sim_spread_largest_at_top_speed);
