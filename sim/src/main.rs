@@ -72,7 +72,8 @@ enum Command {
         /// Seeds per cell.
         #[arg(long, default_value_t = 8)]
         seeds: u32,
-        /// Write table.csv, table.json, table.md and the sweep's files here.
+        /// Write table.csv, table.json, table.md, the figures (table_rms.svg,
+        /// table_max_min.svg) and the sweep's files here.
         #[arg(long, default_value = "out/table")]
         out: PathBuf,
         /// Print the table as JSON on stdout, one record per cell.

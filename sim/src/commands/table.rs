@@ -56,6 +56,14 @@ pub fn run(seeds: u32, out: &Path, json: bool, threads: Option<usize>) -> Result
         format!("{}\n", serde_json::to_string_pretty(&table)?),
     )
     .with_context(|| format!("cannot write {}", out.display()))?;
+    for (name, metric) in [
+        ("table_rms.svg", reports::figures::Metric::Rms),
+        ("table_max_min.svg", reports::figures::Metric::MaxMin),
+    ] {
+        let svg = reports::figures::table_svg(&table, metric)?;
+        std::fs::write(out.join(name), svg)
+            .with_context(|| format!("cannot write {}", out.join(name).display()))?;
+    }
     eprintln!(
         "table: {} cells × {seeds} seeds in {:.1} s; written to {}",
         cells.len(),
