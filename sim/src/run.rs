@@ -210,8 +210,8 @@ pub fn run(s: &Scenario, seed: u64, keep_ticks: bool) -> Result<RunOutput, RunEr
     let mut finished = false;
     let mut prev_origin = world.chassis_state().origin_m;
 
-    let in_metrics = |status: &Option<Status>, p: &Vector2<f64>| -> Option<GuidanceLine> {
-        let st = status.as_ref()?;
+    let in_metrics = |status: Option<&Status>, p: &Vector2<f64>| -> Option<GuidanceLine> {
+        let st = status?;
         if st.mode != Mode::RowFollowing {
             return None;
         }
@@ -231,7 +231,7 @@ pub fn run(s: &Scenario, seed: u64, keep_ticks: bool) -> Result<RunOutput, RunEr
             if let Some(m) = fix.measured_field_m {
                 last_gps = Some((m.x, m.y));
                 let p = Vector2::new(m.x, m.y);
-                if let Some(line) = in_metrics(&last_status, &p) {
+                if let Some(line) = in_metrics(last_status.as_ref(), &p) {
                     xte.push(line.offset_m(&p));
                 }
             }
@@ -283,7 +283,7 @@ pub fn run(s: &Scenario, seed: u64, keep_ticks: bool) -> Result<RunOutput, RunEr
                     let p = Vector2::new(ref_m.x, ref_m.y);
                     let line = plan.line(status.pass);
                     let offset = line.offset_m(&p);
-                    if in_metrics(&Some(status.clone()), &p).is_some() {
+                    if in_metrics(Some(&status), &p).is_some() {
                         true_offset.push(offset);
                     }
                     if let Some(ticks) = ticks.as_mut() {
