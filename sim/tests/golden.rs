@@ -1,0 +1,43 @@
+//! Golden summaries: every functional change to the controller, the world or the sensors
+//! shows up here as a diff of a pinned run summary, and has to be accepted on purpose.
+//!
+//! Refresh after an intended change with `UPDATE_GOLDEN=1 cargo test -p sim --test golden`
+//! and commit the new files together with the change that explains them. The summaries
+//! depend on the build's feature set (rapier's `enhanced-determinism` is on), not on the
+//! thread count or the optimisation level.
+#![allow(clippy::unwrap_used)]
+
+use std::path::PathBuf;
+
+fn check(name: &str, seed: u64) {
+    let s = scenarios::builtin::get(name).unwrap().unwrap();
+    let out = sim::run::run(&s, seed, false).unwrap();
+    let text = format!("{}\n", serde_json::to_string_pretty(&out.summary).unwrap());
+    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("tests/golden")
+        .join(format!("{name}-seed{seed}.json"));
+    if std::env::var_os("UPDATE_GOLDEN").is_some() {
+        std::fs::write(&path, &text).unwrap();
+        return;
+    }
+    let golden = std::fs::read_to_string(&path).unwrap_or_else(|e| {
+        panic!(
+            "{}: {e}; run with UPDATE_GOLDEN=1 to create it",
+            path.display()
+        )
+    });
+    assert!(
+        golden == text,
+        "{name} seed {seed} changed; if intended, refresh with UPDATE_GOLDEN=1.\n--- golden\n{golden}\n--- now\n{text}"
+    );
+}
+
+#[test]
+fn paper_row_0_7_seed_1() {
+    check("paper-row-0.7", 1);
+}
+
+#[test]
+fn go_turn_back_seed_1() {
+    check("go-turn-back", 1);
+}
