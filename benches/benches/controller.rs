@@ -4,7 +4,7 @@
 
 use controller::config::ControllerConfig;
 use controller::controller::{AttitudeSample, Controller};
-use controller::estimator::{self, Estimate, ProcessNoise, StateCovariance, StateVector};
+use controller::estimator::{self, Estimate, ProcessNoise, PvModel, StateCovariance, StateVector};
 use controller::nmea;
 use criterion::{black_box, criterion_group, criterion_main, Criterion};
 
@@ -14,11 +14,14 @@ fn filter_step(c: &mut Criterion) {
         p: StateCovariance::identity() * 0.01,
         t_s: 0.0,
     };
-    let q = ProcessNoise {
-        pos: 0.003,
-        heading: 0.005,
-        yaw_rate: 0.05,
-        speed: 0.01,
+    let q = PvModel {
+        noise: ProcessNoise {
+            pos: 0.003,
+            heading: 0.005,
+            yaw_rate: 0.05,
+            speed: 0.01,
+        },
+        ahead_of_rear_axle_m: 0.0,
     };
     let z = [
         estimator::Measurement {

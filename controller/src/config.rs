@@ -273,6 +273,11 @@ pub struct EstimatorConfig {
     pub p0_yaw_rate_dps: f64,
     /// Initial standard deviation of speed, m/s.
     pub p0_speed_mps: f64,
+    /// Distance of the GPS point ahead of the rear axle used by the motion model, metres.
+    /// 0 is the paper's PV model (the point moves along the heading); the antenna's real
+    /// distance (0.5 m for vehicle-model's default machine) also models its sideways swing
+    /// in a turn, which removes most of the estimate's lag in U-turns.
+    pub gps_ahead_of_rear_axle_m: f64,
 }
 
 impl Default for EstimatorConfig {
@@ -289,6 +294,7 @@ impl Default for EstimatorConfig {
             p0_heading_deg: 2.0,
             p0_yaw_rate_dps: 2.0,
             p0_speed_mps: 0.5,
+            gps_ahead_of_rear_axle_m: 0.0,
         }
     }
 }
@@ -556,6 +562,12 @@ impl ControllerConfig {
         c.positive("p0_heading_deg", e.p0_heading_deg, 180.0)?;
         c.positive("p0_yaw_rate_dps", e.p0_yaw_rate_dps, 180.0)?;
         c.positive("p0_speed_mps", e.p0_speed_mps, 10.0)?;
+        c.range(
+            "gps_ahead_of_rear_axle_m",
+            e.gps_ahead_of_rear_axle_m,
+            -5.0,
+            5.0,
+        )?;
 
         let c = Checker { prefix: "guidance" };
         let g = &self.guidance;

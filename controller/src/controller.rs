@@ -26,7 +26,7 @@
 
 use crate::config::{ConfigError, ControllerConfig};
 use crate::estimator::{
-    self, wrap_angle_rad, Estimate, LeverArm, Measurement, ProcessNoise, StateCovariance,
+    self, wrap_angle_rad, Estimate, LeverArm, Measurement, ProcessNoise, PvModel, StateCovariance,
     StateVector, IOMEGA, IPSI, IV, IX, IY, STATE_DIM,
 };
 use crate::geodesy::{FieldFrame, Llh};
@@ -145,7 +145,7 @@ struct FixRecord {
 pub struct Controller {
     cfg: ControllerConfig,
     frame: FieldFrame,
-    noise: ProcessNoise,
+    model: PvModel,
     arm: LeverArm,
     supervisor: Supervisor,
     pid: Pid,
@@ -203,11 +203,14 @@ impl Controller {
             max_accel_hz_per_s: s.max_accel_hz_per_s,
         });
         let e = &cfg.estimator;
-        let noise = ProcessNoise {
-            pos: e.q_pos_m_per_sqrt_s,
-            heading: e.q_heading_rad_per_sqrt_s,
-            yaw_rate: e.q_yaw_rate_radps_per_sqrt_s,
-            speed: e.q_speed_mps_per_sqrt_s,
+        let model = PvModel {
+            noise: ProcessNoise {
+                pos: e.q_pos_m_per_sqrt_s,
+                heading: e.q_heading_rad_per_sqrt_s,
+                yaw_rate: e.q_yaw_rate_radps_per_sqrt_s,
+                speed: e.q_speed_mps_per_sqrt_s,
+            },
+            ahead_of_rear_axle_m: e.gps_ahead_of_rear_axle_m,
         };
         let arm = LeverArm {
             forward_m: cfg.antenna.forward_m,
@@ -216,7 +219,7 @@ impl Controller {
         };
         Ok(Controller {
             frame,
-            noise,
+            model,
             arm,
             supervisor: Supervisor::new(plan, turn),
             pid,
@@ -273,9 +276,9 @@ impl Controller {
         self.global.as_ref()
     }
 
-    /// Process-noise densities in use.
-    pub fn process_noise(&self) -> &ProcessNoise {
-        &self.noise
+    /// The PV model in use (process noise and the tracked point's position).
+    pub fn pv_model(&self) -> &PvModel {
+        &self.model
     }
 
     fn accept_time(&mut self, t_s: f64) -> Result<(), InputError> {
@@ -435,7 +438,7 @@ impl Controller {
         let omega_meas = self.attitude.map(|a| a.yaw_rate_radps);
         let speed_meas = self.speed.map(|(_, v)| v);
         let prior = match &self.global {
-            Some(g) => estimator::predict(g, (t_fix_s - g.t_s).max(0.0), &self.noise),
+            Some(g) => estimator::predict(g, (t_fix_s - g.t_s).max(0.0), &self.model),
             None => Estimate {
                 x: StateVector::from([
                     pos.x,
@@ -616,7 +619,7 @@ impl Controller {
             return;
         };
         let dt = (t_s - local.t_s).max(0.0);
-        let predicted = estimator::predict(&local, dt, &self.noise);
+        let predicted = estimator::predict(&local, dt, &self.model);
         if self.fresh_global {
             self.fresh_global = false;
             self.local = Some(predicted);

@@ -109,23 +109,43 @@ pub struct Innovation {
     pub test_ratio: f64,
 }
 
-/// Propagate an estimate by `dt_s` through the PV model.
-pub fn predict(est: &Estimate, dt_s: f64, q: &ProcessNoise) -> Estimate {
-    let dt = dt_s.max(0.0);
-    let s = &est.x;
-    let (sin_psi, cos_psi) = s[IPSI].sin_cos();
-    let v = s[IV];
-    let mut x = *s;
-    x[IX] += dt * v * sin_psi;
-    x[IY] += dt * v * cos_psi;
-    x[IPSI] = wrap_angle_rad(s[IPSI] + dt * s[IOMEGA]);
+/// The PV model: its process noise, and where the tracked point sits on the machine.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PvModel {
+    /// Process-noise densities.
+    pub noise: ProcessNoise,
+    /// Distance of the tracked point (the GPS point) ahead of the rear axle, metres. With 0
+    /// (the paper's model) the point moves along the heading; a point ahead of the rear
+    /// axle also swings sideways by `a·ω` in a turn, which the paper's model misses (its
+    /// estimate lags in U-turns).
+    pub ahead_of_rear_axle_m: f64,
+}
 
+/// The state transition over `dt` and its Jacobian: `x += dt·(v sinψ + a ω cosψ)`,
+/// `y += dt·(v cosψ − a ω sinψ)`, `ψ += dt·ω`.
+fn transition(s: &StateVector, dt: f64, a: f64) -> (StateVector, StateCovariance) {
+    let (sin_psi, cos_psi) = s[IPSI].sin_cos();
+    let (v, omega) = (s[IV], s[IOMEGA]);
+    let mut x = *s;
+    x[IX] += dt * (v * sin_psi + a * omega * cos_psi);
+    x[IY] += dt * (v * cos_psi - a * omega * sin_psi);
+    x[IPSI] = wrap_angle_rad(s[IPSI] + dt * omega);
     let mut f = StateCovariance::identity();
-    f[(IX, IPSI)] = dt * v * cos_psi;
+    f[(IX, IPSI)] = dt * (v * cos_psi - a * omega * sin_psi);
+    f[(IX, IOMEGA)] = dt * a * cos_psi;
     f[(IX, IV)] = dt * sin_psi;
-    f[(IY, IPSI)] = -dt * v * sin_psi;
+    f[(IY, IPSI)] = -dt * (v * sin_psi + a * omega * cos_psi);
+    f[(IY, IOMEGA)] = -dt * a * sin_psi;
     f[(IY, IV)] = dt * cos_psi;
     f[(IPSI, IOMEGA)] = dt;
+    (x, f)
+}
+
+/// Propagate an estimate by `dt_s` through the PV model.
+pub fn predict(est: &Estimate, dt_s: f64, model: &PvModel) -> Estimate {
+    let dt = dt_s.max(0.0);
+    let q = &model.noise;
+    let (x, f) = transition(&est.x, dt, model.ahead_of_rear_axle_m);
 
     let qd = StateCovariance::from_diagonal(&StateVector::from([
         q.pos * q.pos * dt,
@@ -243,12 +263,15 @@ mod tests {
     use super::*;
     use proptest::prelude::*;
 
-    fn noise() -> ProcessNoise {
-        ProcessNoise {
-            pos: 0.01,
-            heading: 0.005,
-            yaw_rate: 0.05,
-            speed: 0.05,
+    fn noise() -> PvModel {
+        PvModel {
+            noise: ProcessNoise {
+                pos: 0.01,
+                heading: 0.005,
+                yaw_rate: 0.05,
+                speed: 0.05,
+            },
+            ahead_of_rear_axle_m: 0.0,
         }
     }
 
@@ -290,27 +313,51 @@ mod tests {
 
     #[test]
     fn jacobian_matches_finite_differences() {
-        let e = est([1.0, 2.0, 0.7, 0.05, 0.8], [0.1; 5]);
-        let dt = 0.2;
-        let base = predict(&e, dt, &noise());
-        // Recover F from P' = F P Fᵀ + Q with P = ε² I: columns by differencing the mean.
-        for j in 0..STATE_DIM {
-            let h = 1e-6;
-            let mut ej = e.clone();
-            ej.x[j] += h;
-            let pj = predict(&ej, dt, &noise());
-            let col = (pj.x - base.x) / h;
-            let mut f = StateCovariance::identity();
-            let (s, c) = e.x[IPSI].sin_cos();
-            f[(IX, IPSI)] = dt * e.x[IV] * c;
-            f[(IX, IV)] = dt * s;
-            f[(IY, IPSI)] = -dt * e.x[IV] * s;
-            f[(IY, IV)] = dt * c;
-            f[(IPSI, IOMEGA)] = dt;
-            for i in 0..STATE_DIM {
-                assert!((col[i] - f[(i, j)]).abs() < 1e-5, "F[{i},{j}]");
+        for a in [0.0, 0.5] {
+            let s = StateVector::from([1.0, 2.0, 0.7, 0.05, 0.8]);
+            let (base, f) = transition(&s, 0.2, a);
+            for j in 0..STATE_DIM {
+                let h = 1e-6;
+                let mut sj = s;
+                sj[j] += h;
+                let col = (transition(&sj, 0.2, a).0 - base) / h;
+                for i in 0..STATE_DIM {
+                    assert!((col[i] - f[(i, j)]).abs() < 1e-5, "a {a}: F[{i},{j}]");
+                }
             }
         }
+    }
+
+    #[test]
+    fn a_point_ahead_of_the_rear_axle_follows_its_own_circle() {
+        // Rear axle on a right-hand circle of radius R at speed v; the point a ahead of it
+        // runs on a circle of radius √(R² + a²) about the same centre.
+        let (r, a, v) = (3.0, 0.5, 0.6);
+        let omega = v / r;
+        let model = PvModel {
+            ahead_of_rear_axle_m: a,
+            ..noise()
+        };
+        // Start: rear axle at the origin heading north, centre at (R, 0); the point ahead
+        // is at (0, a).
+        // 10 s in 1 ms steps: the Euler steps' own outward drift stays under 0.6 mm.
+        let mut e = est([0.0, a, 0.0, omega, v], [0.01; 5]);
+        for _ in 0..10_000 {
+            e = predict(&e, 0.001, &model);
+        }
+        let d = ((e.x[IX] - r).powi(2) + e.x[IY].powi(2)).sqrt();
+        assert!((d - (r * r + a * a).sqrt()).abs() < 1e-3, "radius {d}");
+        // The paper's model (a = 0) drifts outward for the same point: radius R about a
+        // centre that is not the turn's.
+        let mut e0 = est([0.0, a, 0.0, omega, v], [0.01; 5]);
+        for _ in 0..10_000 {
+            e0 = predict(&e0, 0.001, &noise());
+        }
+        let d0 = ((e0.x[IX] - r).powi(2) + e0.x[IY].powi(2)).sqrt();
+        assert!(
+            (d0 - (r * r + a * a).sqrt()).abs() > 0.05,
+            "paper model radius {d0}"
+        );
     }
 
     #[test]

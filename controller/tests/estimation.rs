@@ -203,7 +203,7 @@ fn local_filter_interpolates_and_restarts() {
             let tick_t = arrival + 0.001;
             ctl.tick(tick_t).unwrap();
             // Restart: the local estimate is the global one, brought forward, nothing fused.
-            let expected = estimator::predict(&global, tick_t - global.t_s, ctl.process_noise());
+            let expected = estimator::predict(&global, tick_t - global.t_s, ctl.pv_model());
             let local = ctl.estimate().unwrap();
             assert!((local.x - expected.x).norm() < 1e-12);
             assert!((local.p - expected.p).norm() < 1e-12);
