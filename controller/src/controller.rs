@@ -369,23 +369,25 @@ impl Controller {
             .map(|a| wrap_angle_rad(a.heading_rad + self.heading_offset_rad))
     }
 
-    fn position_sigma_m(&self, gga: &nmea::Gga) -> Option<f64> {
+    /// How much a fix is trusted: its position sigma, and whether it is a fresh RTK fixed
+    /// solution (only those give the speed from consecutive fixes). `None`: not fused.
+    fn position_sigma_m(&self, gga: &nmea::Gga) -> Option<(f64, bool)> {
         let g = &self.cfg.gps;
         let stale = gga
             .age_of_corrections_s
             .is_some_and(|age| age > g.max_correction_age_s);
         match gga.quality {
-            FixQuality::RtkFixed if !stale => Some(g.fixed_sigma_m),
-            FixQuality::RtkFixed | FixQuality::RtkFloat => Some(g.float_sigma_m),
+            FixQuality::RtkFixed if !stale => Some((g.fixed_sigma_m, true)),
+            FixQuality::RtkFixed | FixQuality::RtkFloat => Some((g.float_sigma_m, false)),
             FixQuality::Gps | FixQuality::Dgps | FixQuality::Pps | FixQuality::DeadReckoning => {
-                Some(g.autonomous_sigma_m)
+                Some((g.autonomous_sigma_m, false))
             }
             FixQuality::Invalid | FixQuality::Manual | FixQuality::Simulation => None,
         }
     }
 
     fn fuse_fix(&mut self, t_fix_s: f64, gga: &nmea::Gga) {
-        let (Some(lat), Some(lon), Some(sigma)) =
+        let (Some(lat), Some(lon), Some((sigma, rtk_fixed))) =
             (gga.lat_deg, gga.lon_deg, self.position_sigma_m(gga))
         else {
             return;
@@ -412,7 +414,6 @@ impl Controller {
             _ => antenna - estimator::antenna_offset_field_m(&self.arm, 0.0, 0.0, heading_for_tilt),
         };
         let pos = Vector2::new(reference.x, reference.y);
-        let rtk_fixed = sigma == self.cfg.gps.fixed_sigma_m;
 
         // Speed from the last two fixes, where both are good and close in time.
         if let Some(prev) = self.last_fix {
