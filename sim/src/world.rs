@@ -349,17 +349,14 @@ impl World {
                     rim_speed_mps: rim_speed_mps - 0.5 * self.vehicle.rear_track_m * kinematic_yaw,
                 },
             };
+            // On firm ground the surface the wheel presses into is the hardpan itself.
+            let (sink_m, sink_rate_mps) = match ground {
+                vehicle_model::soil::Ground::Firm { .. } => (pen, pen_rate),
+                vehicle_model::soil::Ground::Paddy { .. } => (sinkage, sink_rate),
+            };
             let state = WheelContactState {
-                sinkage_m: if matches!(ground, vehicle_model::soil::Ground::Firm { .. }) {
-                    pen
-                } else {
-                    sinkage
-                },
-                sinkage_rate_mps: if matches!(ground, vehicle_model::soil::Ground::Firm { .. }) {
-                    pen_rate
-                } else {
-                    sink_rate
-                },
+                sinkage_m: sink_m,
+                sinkage_rate_mps: sink_rate_mps,
                 hardpan_penetration_m: pen,
                 hardpan_penetration_rate_mps: pen_rate,
                 v_long_mps: v_long,
