@@ -356,6 +356,19 @@ impl Mode {
             Mode::Finished => "finished",
         }
     }
+
+    /// The mode of a name [`Mode::as_str`] gives, for reading logs back.
+    pub fn parse(name: &str) -> Option<Mode> {
+        [
+            Mode::WaitingForFix,
+            Mode::RowFollowing,
+            Mode::UTurn,
+            Mode::Acquire,
+            Mode::Finished,
+        ]
+        .into_iter()
+        .find(|m| m.as_str() == name)
+    }
 }
 
 /// A change of mode, for the controller to act on (heading reset, PID reset) and to log.
@@ -531,6 +544,20 @@ impl Supervisor {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn mode_names_read_back() {
+        for m in [
+            Mode::WaitingForFix,
+            Mode::RowFollowing,
+            Mode::UTurn,
+            Mode::Acquire,
+            Mode::Finished,
+        ] {
+            assert_eq!(Mode::parse(m.as_str()), Some(m));
+        }
+        assert_eq!(Mode::parse("Row"), None);
+    }
 
     fn plan(passes: u32) -> PassPlan {
         PassPlan {

@@ -4,6 +4,8 @@
 //! The simulator drives the real [`controller`] crate through its public event API only,
 //! exactly as the machine's sensors would.
 
+pub mod figure_data;
+pub mod log;
 pub mod metrics;
 pub mod replay;
 pub mod rng;

@@ -37,12 +37,17 @@ enum Command {
         /// Seed of the noise streams.
         #[arg(long, default_value_t = 1)]
         seed: u64,
-        /// Write the log (log.csv) and the summary (summary.json) into this directory.
+        /// Write the scenario (scenario.json), the log (log.csv), the summary
+        /// (summary.json) and the figures (track.png, offset.png, field.png) here
+        /// [default: out/run/NAME-seedK].
         #[arg(long)]
         out: Option<PathBuf>,
         /// Print the summary as JSON on stdout (no wall-clock figure in it).
         #[arg(long)]
         json: bool,
+        /// Do not draw the figures.
+        #[arg(long)]
+        no_figures: bool,
     },
     /// Run every (cell, seed) of a sweep file in parallel, streaming results to DIR.
     Sweep {
@@ -57,23 +62,29 @@ enum Command {
         /// Worker threads (default: all cores).
         #[arg(long)]
         threads: Option<usize>,
+        /// Do not draw the heatmaps (a shard never draws them: `merge` does).
+        #[arg(long)]
+        no_figures: bool,
     },
     /// Merge the output directories of shards into what one process gives.
     Merge {
         /// The shard output directories.
         #[arg(required = true)]
         dirs: Vec<PathBuf>,
-        /// Where to write the merged results and summary.
+        /// Where to write the merged results, summary and heatmaps.
         #[arg(long)]
         out: PathBuf,
+        /// Do not draw the heatmaps.
+        #[arg(long)]
+        no_figures: bool,
     },
     /// Regenerate the paper's Table 1: offset RMS and max-min over L_T and speed.
     Table {
         /// Seeds per cell.
         #[arg(long, default_value_t = 8)]
         seeds: u32,
-        /// Write table.csv, table.json, table.md, the figures (table_rms.svg,
-        /// table_max_min.svg) and the sweep's files here.
+        /// Write table.csv, table.json, table.md, the figures (table_rms and
+        /// table_max_min, .png and .svg), report.html and the sweep's files here.
         #[arg(long, default_value = "out/table")]
         out: PathBuf,
         /// Print the table as JSON on stdout, one record per cell.
@@ -82,6 +93,15 @@ enum Command {
         /// Worker threads (default: all cores).
         #[arg(long)]
         threads: Option<usize>,
+        /// Do not draw the figures.
+        #[arg(long)]
+        no_figures: bool,
+    },
+    /// Make a self-contained HTML page (DIR/report.html) from the output directory of a
+    /// run, a sweep or the table: figures, tables and the scenario used.
+    Report {
+        /// The output directory.
+        dir: PathBuf,
     },
     /// List the built-in scenarios, or print one as JSON.
     Scenarios {
@@ -168,6 +188,51 @@ fn print_cells(cells: &[sim::sweep::CellSummary]) {
     }
 }
 
+/// Where `run` writes when no `--out` is given.
+fn default_run_dir(name: &str, seed: u64) -> PathBuf {
+    let safe: String = name
+        .chars()
+        .map(|c| {
+            if c.is_ascii_alphanumeric() || c == '-' || c == '.' {
+                c
+            } else {
+                '_'
+            }
+        })
+        .collect();
+    PathBuf::from("out")
+        .join("run")
+        .join(format!("{safe}-seed{seed}"))
+}
+
+/// The title of a sweep's heatmaps.
+fn sweep_title(file: &sim::sweep::SweepFile) -> String {
+    format!("sweep of {}", file.base)
+}
+
+/// A run's scenario, summary and log.
+fn write_run_files(
+    dir: &Path,
+    s: &scenarios::Scenario,
+    summary_json: &str,
+    ticks: &[sim::run::TickRecord],
+) -> Result<()> {
+    std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
+    let files = [
+        (
+            "scenario.json",
+            format!("{}\n", serde_json::to_string_pretty(s)?),
+        ),
+        ("summary.json", format!("{summary_json}\n")),
+        ("log.csv", sim::log::ticks_csv(ticks)),
+    ];
+    for (name, text) in files {
+        std::fs::write(dir.join(name), text)
+            .with_context(|| format!("cannot write {}", dir.join(name).display()))?;
+    }
+    Ok(())
+}
+
 fn read_config(path: Option<&Path>) -> Result<ControllerConfig> {
     let Some(path) = path else {
         return Ok(ControllerConfig::default());
@@ -216,10 +281,12 @@ fn run(cli: Cli) -> Result<()> {
             seed,
             out,
             json,
+            no_figures,
         } => {
             let s = load_scenario(&scenario)?;
+            let out = out.unwrap_or_else(|| default_run_dir(&s.name, seed));
             let started = std::time::Instant::now();
-            let output = sim::run::run(&s, seed, out.is_some())?;
+            let output = sim::run::run(&s, seed, true)?;
             let wall_s = started.elapsed().as_secs_f64();
             eprintln!(
                 "{:.1} s simulated in {:.3} s of wall time ({:.0}x real time)",
@@ -228,18 +295,21 @@ fn run(cli: Cli) -> Result<()> {
                 output.summary.sim_time_s / wall_s.max(1e-9)
             );
             let summary_json = serde_json::to_string_pretty(&output.summary)?;
-            if let Some(dir) = out {
-                std::fs::create_dir_all(&dir)
-                    .with_context(|| format!("cannot create {}", dir.display()))?;
-                let ticks = output.ticks.as_deref().unwrap_or_default();
-                std::fs::write(dir.join("log.csv"), sim::run::ticks_csv(ticks))
-                    .with_context(|| format!("cannot write {}", dir.join("log.csv").display()))?;
-                std::fs::write(dir.join("summary.json"), format!("{summary_json}\n"))
-                    .with_context(|| {
-                        format!("cannot write {}", dir.join("summary.json").display())
-                    })?;
-                eprintln!("log and summary written to {}", dir.display());
+            let ticks = output.ticks.as_deref().unwrap_or_default();
+            write_run_files(&out, &s, &summary_json, ticks)?;
+            if !no_figures {
+                commands::figures::run_figures(&out, &s, seed, ticks)?;
+                commands::report::run(&out)?;
             }
+            eprintln!(
+                "scenario, log, summary{} written to {}",
+                if no_figures {
+                    ""
+                } else {
+                    ", figures and report.html"
+                },
+                out.display()
+            );
             if json {
                 println!("{summary_json}");
             } else {
@@ -252,6 +322,7 @@ fn run(cli: Cli) -> Result<()> {
             out,
             shard,
             threads,
+            no_figures,
         } => {
             let shard = shard
                 .as_deref()
@@ -269,6 +340,10 @@ fn run(cli: Cli) -> Result<()> {
                 .with_context(|| format!("sweep file {}", file.display()))?;
             let started = std::time::Instant::now();
             let cells = commands::sweep::run(&plan, &out, shard, threads)?;
+            if !no_figures && shard.is_none() {
+                commands::figures::sweep_figures(&out, &sweep_title(&sweep_file), &cells)?;
+                commands::report::run(&out)?;
+            }
             eprintln!(
                 "{:.1} s of wall time; results in {}",
                 started.elapsed().as_secs_f64(),
@@ -277,8 +352,21 @@ fn run(cli: Cli) -> Result<()> {
             print_cells(&cells);
             Ok(())
         }
-        Command::Merge { dirs, out } => {
-            let cells = commands::sweep::merge(&dirs, &out)?;
+        Command::Merge {
+            dirs,
+            out,
+            no_figures,
+        } => {
+            let (plan, cells) = commands::sweep::merge(&dirs, &out)?;
+            if !no_figures {
+                let name = plan
+                    .base
+                    .get("name")
+                    .and_then(|v| v.as_str())
+                    .unwrap_or("sweep");
+                commands::figures::sweep_figures(&out, &format!("sweep of {name}"), &cells)?;
+                commands::report::run(&out)?;
+            }
             eprintln!("merged {} directories into {}", dirs.len(), out.display());
             print_cells(&cells);
             Ok(())
@@ -288,7 +376,13 @@ fn run(cli: Cli) -> Result<()> {
             out,
             json,
             threads,
-        } => commands::table::run(seeds, &out, json, threads),
+            no_figures,
+        } => commands::table::run(seeds, &out, json, threads, !no_figures),
+        Command::Report { dir } => {
+            let path = commands::report::run(&dir)?;
+            eprintln!("report written to {}", path.display());
+            Ok(())
+        }
         Command::Scenarios { action } => {
             match action {
                 None => {

@@ -160,6 +160,18 @@ pub struct RunOutput {
     pub ticks: Option<Vec<TickRecord>>,
 }
 
+/// The terrain a run of `s` with `seed` drives on: the scenario's, with the roughness
+/// drawn afresh for each seed where the scenario asks for it.
+pub fn terrain_of(s: &Scenario, seed: u64) -> Terrain {
+    if s.terrain.roughness.per_run {
+        let mut spec = s.terrain.clone();
+        spec.roughness.seed = rng::derive_seed(spec.roughness.seed, seed, "terrain.roughness");
+        Terrain::new(&spec)
+    } else {
+        Terrain::new(&s.terrain)
+    }
+}
+
 /// Run a scenario with a seed.
 pub fn run(s: &Scenario, seed: u64, keep_ticks: bool) -> Result<RunOutput, RunError> {
     scenarios::validate(s)?;
@@ -171,13 +183,7 @@ pub fn run(s: &Scenario, seed: u64, keep_ticks: bool) -> Result<RunOutput, RunEr
         + first.direction() * s.run.start.along_m
         + first.right_normal() * s.run.start.offset_m;
     let heading = first.heading_rad + s.run.start.heading_error_deg.to_radians();
-    let terrain = if s.terrain.roughness.per_run {
-        let mut spec = s.terrain.clone();
-        spec.roughness.seed = rng::derive_seed(spec.roughness.seed, seed, "terrain.roughness");
-        Terrain::new(&spec)
-    } else {
-        Terrain::new(&s.terrain)
-    };
+    let terrain = terrain_of(s, seed);
     let mut world = World::new(terrain, s.vehicle.clone(), start.x, start.y, heading, dt)?;
     let frame = *ctl.field_frame();
     let mut gps = GpsReceiver::new(s.sensors.gps.clone(), frame, seed)?;
@@ -363,50 +369,4 @@ pub fn run(s: &Scenario, seed: u64, keep_ticks: bool) -> Result<RunOutput, RunEr
         },
         ticks,
     })
-}
-
-/// The CSV header of [`ticks_csv`].
-pub const TICKS_CSV_HEADER: &str = "t_s,true_x_m,true_y_m,true_heading_rad,true_roll_rad,true_pitch_rad,true_speed_mps,true_steer_rad,sinkage_front_m,sinkage_rear_left_m,sinkage_rear_right_m,slip_front,slip_rear_left,slip_rear_right,gps_x_m,gps_y_m,gyro_heading_rad,mode,pass,est_x_m,est_y_m,est_heading_rad,est_offset_m,target_angle_rad,steer_target_rad,step_rate_hz,true_offset_m";
-
-/// The log as CSV, one row per controller tick; empty cells where there is no value.
-pub fn ticks_csv(ticks: &[TickRecord]) -> String {
-    use std::fmt::Write as _;
-    let o = |v: Option<f64>| v.map_or_else(String::new, |v| format!("{v:.6}"));
-    let mut s = String::with_capacity(260 * (ticks.len() + 1));
-    s.push_str(TICKS_CSV_HEADER);
-    s.push('\n');
-    for r in ticks {
-        let _ = writeln!(
-            s,
-            "{:.3},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.5},{:.5},{:.5},{},{},{},{},{},{},{},{},{},{},{:.6},{:.1},{:.6}",
-            r.t_s,
-            r.true_x_m,
-            r.true_y_m,
-            r.true_heading_rad,
-            r.true_roll_rad,
-            r.true_pitch_rad,
-            r.true_speed_mps,
-            r.true_steer_rad,
-            r.sinkage_m[0],
-            r.sinkage_m[1],
-            r.sinkage_m[2],
-            r.slip[0],
-            r.slip[1],
-            r.slip[2],
-            o(r.gps_x_m),
-            o(r.gps_y_m),
-            o(r.gyro_heading_rad),
-            r.mode.as_str(),
-            r.pass,
-            o(r.est_x_m),
-            o(r.est_y_m),
-            o(r.est_heading_rad),
-            o(r.est_offset_m),
-            o(r.target_angle_rad),
-            r.steer_target_rad,
-            r.step_rate_hz,
-            r.true_offset_m
-        );
-    }
-    s
 }

@@ -2,7 +2,8 @@
 #![allow(clippy::unwrap_used)]
 
 use scenarios::builtin;
-use sim::run::{run, ticks_csv};
+use sim::log::ticks_csv;
+use sim::run::run;
 
 fn scenario(name: &str) -> scenarios::Scenario {
     builtin::get(name).unwrap().unwrap()

@@ -185,14 +185,24 @@ fn bad_sweep_files_name_the_field() {
 
 #[test]
 fn run_json_is_byte_identical_for_one_seed_and_scenarios_are_listed() {
-    let a = paddysim()
-        .args(["run", "paper-row-1.2", "--seed", "5", "--json"])
-        .output()
-        .unwrap();
-    let b = paddysim()
-        .args(["run", "paper-row-1.2", "--seed", "5", "--json"])
-        .output()
-        .unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    let run_json = |scenario: &str, out: &str| {
+        paddysim()
+            .args([
+                "run",
+                scenario,
+                "--seed",
+                "5",
+                "--json",
+                "--no-figures",
+                "--out",
+            ])
+            .arg(dir.path().join(out))
+            .output()
+            .unwrap()
+    };
+    let a = run_json("paper-row-1.2", "a");
+    let b = run_json("paper-row-1.2", "b");
     assert!(a.status.success());
     assert_eq!(a.stdout, b.stdout);
     let summary: serde_json::Value = serde_json::from_slice(&a.stdout).unwrap();
@@ -208,17 +218,13 @@ fn run_json_is_byte_identical_for_one_seed_and_scenarios_are_listed() {
         assert!(text.contains(name), "{text}");
     }
     // show prints a full scenario that runs back from a file.
-    let dir = tempfile::tempdir().unwrap();
     let shown = paddysim()
         .args(["scenarios", "show", "paper-row-1.2"])
         .output()
         .unwrap();
     let path = dir.path().join("s.json");
     std::fs::write(&path, &shown.stdout).unwrap();
-    let c = paddysim()
-        .args(["run", path.to_str().unwrap(), "--seed", "5", "--json"])
-        .output()
-        .unwrap();
+    let c = run_json(path.to_str().unwrap(), "c");
     assert_eq!(c.stdout, a.stdout);
     // A malformed scenario names the field's path and the value.
     let mut v: serde_json::Value = serde_json::from_slice(&shown.stdout).unwrap();
@@ -227,20 +233,14 @@ fn run_json_is_byte_identical_for_one_seed_and_scenarios_are_listed() {
         {"x0_m": 0.0, "y0_m": 0.0, "x1_m": 1.0, "y1_m": 1.0, "depth_m": -0.2, "width_m": 0.5}
     ]);
     std::fs::write(&path, v.to_string()).unwrap();
-    let bad = paddysim()
-        .args(["run", path.to_str().unwrap()])
-        .output()
-        .unwrap();
+    let bad = run_json(path.to_str().unwrap(), "bad");
     assert!(!bad.status.success());
     let err = String::from_utf8_lossy(&bad.stderr);
     assert!(err.contains("terrain.ditches[1].depth_m = -0.2"), "{err}");
     v["terrain"]["ditches"] = serde_json::json!([]);
     v["run"]["sped_mps"] = serde_json::json!(1.0);
     std::fs::write(&path, v.to_string()).unwrap();
-    let bad = paddysim()
-        .args(["run", path.to_str().unwrap()])
-        .output()
-        .unwrap();
+    let bad = run_json(path.to_str().unwrap(), "bad");
     let err = String::from_utf8_lossy(&bad.stderr);
     assert!(
         err.contains("run") && err.contains("unknown field `sped_mps`"),

@@ -1,4 +1,6 @@
-//! The subcommands that work with files: the binary's side of sweeps and the table.
+//! The subcommands that are more than a few lines of glue.
 
+pub mod figures;
+pub mod report;
 pub mod sweep;
 pub mod table;

@@ -232,7 +232,8 @@ pub fn run(
 }
 
 /// Merge the results of shard directories into `out`: the files one process would write.
-pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<Vec<CellSummary>> {
+/// Returns the plan and the cells' summaries.
+pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<(SweepPlan, Vec<CellSummary>)> {
     let mut plan: Option<(SweepPlan, PathBuf)> = None;
     let mut all = BTreeMap::new();
     for dir in dirs {
@@ -280,5 +281,6 @@ pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<Vec<CellSummary>> {
         );
     }
     write_sorted(&out.join(results_name(None)), &all)?;
-    write_summary(out, &plan, &all)
+    let cells = write_summary(out, &plan, &all)?;
+    Ok((plan, cells))
 }

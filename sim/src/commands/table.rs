@@ -22,8 +22,15 @@ fn value(c: &CellSummary, path: &str) -> f64 {
         .unwrap_or(f64::NAN)
 }
 
-/// Run the table sweep with `seeds` seeds into `out` and write table.{csv,json,md}.
-pub fn run(seeds: u32, out: &Path, json: bool, threads: Option<usize>) -> Result<()> {
+/// Run the table sweep with `seeds` seeds into `out` and write table.{csv,json,md}, and
+/// with `figures` the figures and report.html.
+pub fn run(
+    seeds: u32,
+    out: &Path,
+    json: bool,
+    threads: Option<usize>,
+    figures: bool,
+) -> Result<()> {
     let mut file: SweepFile =
         serde_json::from_str(scenarios::builtin::TABLE1_SWEEP).context("built-in table sweep")?;
     file.seeds = seeds;
@@ -56,13 +63,9 @@ pub fn run(seeds: u32, out: &Path, json: bool, threads: Option<usize>) -> Result
         format!("{}\n", serde_json::to_string_pretty(&table)?),
     )
     .with_context(|| format!("cannot write {}", out.display()))?;
-    for (name, metric) in [
-        ("table_rms.svg", reports::figures::Metric::Rms),
-        ("table_max_min.svg", reports::figures::Metric::MaxMin),
-    ] {
-        let svg = reports::figures::table_svg(&table, metric)?;
-        std::fs::write(out.join(name), svg)
-            .with_context(|| format!("cannot write {}", out.join(name).display()))?;
+    if figures {
+        super::figures::table_figures(out, &table)?;
+        super::report::run(out)?;
     }
     eprintln!(
         "table: {} cells × {seeds} seeds in {:.1} s; written to {}",

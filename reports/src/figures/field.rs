@@ -1,0 +1,288 @@
+//! A whole-field map, as the paper's Fig. 6(a): the terrain shaded by the depth of the
+//! soft layer over the hardpan (hidden ditches show as dark grooves), the slopes outlined
+//! with their grade, the planned passes and the track driven, U-turns included.
+
+use super::style::{self, fail, Mark};
+use crate::render::{Figure, FigureError};
+use crate::trace::Segment;
+use plotters::coord::Shift;
+use plotters::prelude::*;
+use plotters::style::text_anchor::{HPos, Pos, VPos};
+
+/// Values on a regular grid, cell centres at `x0 + (i + ½)·cell`, row-major from `y0`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Raster {
+    /// West edge, m.
+    pub x0_m: f64,
+    /// South edge, m.
+    pub y0_m: f64,
+    /// Cell size, m.
+    pub cell_m: f64,
+    /// Cells along x.
+    pub nx: usize,
+    /// Cells along y.
+    pub ny: usize,
+    /// `values[iy * nx + ix]`.
+    pub values: Vec<f64>,
+}
+
+/// A tilted patch to outline.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SlopePatch {
+    /// Corners, m.
+    pub outline: Vec<[f64; 2]>,
+    /// Its label, e.g. `slope 3 % (y)`.
+    pub label: String,
+}
+
+/// What the field map draws.
+#[derive(Debug, Clone, PartialEq)]
+pub struct FieldMap {
+    /// Title.
+    pub title: String,
+    /// Depth of the soft layer over the hardpan, cm.
+    pub depth_cm: Raster,
+    /// The hidden ditches' outlines.
+    pub ditches: Vec<Vec<[f64; 2]>>,
+    /// The slopes.
+    pub slopes: Vec<SlopePatch>,
+    /// The planned passes.
+    pub passes: Vec<Segment>,
+    /// The true track.
+    pub track: Vec<[f64; 2]>,
+}
+
+/// Light (shallow) to dark brown (deep).
+fn mud(t: f64) -> RGBColor {
+    let t = t.clamp(0.0, 1.0);
+    let (a, b) = ([245.0, 235.0, 215.0], [110.0, 70.0, 35.0]);
+    let mix = |i: usize| (a[i] + t * (b[i] - a[i])).round() as u8;
+    RGBColor(mix(0), mix(1), mix(2))
+}
+
+/// The figure of a [`FieldMap`].
+pub struct FieldFigure<'a> {
+    map: &'a FieldMap,
+}
+
+impl<'a> FieldFigure<'a> {
+    /// The figure of `map`.
+    pub fn new(map: &'a FieldMap) -> FieldFigure<'a> {
+        FieldFigure { map }
+    }
+
+    /// The depth scale's ends, cm.
+    pub fn depth_range_cm(&self) -> (f64, f64) {
+        let (lo, hi) = self
+            .map
+            .depth_cm
+            .values
+            .iter()
+            .filter(|v| v.is_finite())
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &v| {
+                (lo.min(v), hi.max(v))
+            });
+        if lo.is_finite() {
+            (lo, hi.max(lo + 0.1))
+        } else {
+            (0.0, 1.0)
+        }
+    }
+}
+
+impl Figure for FieldFigure<'_> {
+    fn name(&self) -> &str {
+        "field"
+    }
+
+    /// 1200 pixels wide, and as tall as the field's shape needs (within 520–1400).
+    fn size_px(&self) -> (u32, u32) {
+        let r = &self.map.depth_cm;
+        let aspect = (r.ny as f64 / r.nx.max(1) as f64).clamp(0.05, 20.0);
+        let plot_w = 1200.0 - 204.0;
+        (1200, (plot_w * aspect + 150.0).clamp(520.0, 1400.0) as u32)
+    }
+
+    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), FigureError> {
+        let name = self.name();
+        let m = self.map;
+        root.fill(&WHITE).map_err(fail(name))?;
+        let (head, rest) = root.split_vertically(40);
+        let (body, foot) = rest.split_vertically(rest.dim_in_pixel().1 - 36);
+        style::title(&head, name, &format!("Field: {}", m.title))?;
+        style::legend(
+            &foot,
+            name,
+            &[
+                ("planned pass", Mark::Line(BLACK, 1)),
+                ("track driven", Mark::Line(style::TRUTH, 2)),
+                ("hidden ditch", Mark::Line(RGBColor(60, 30, 10), 2)),
+                ("slope", Mark::Line(style::SECOND, 2)),
+            ],
+        )?;
+        let (plot, bar) = body.split_horizontally(body.dim_in_pixel().0 - 120);
+        let r = &m.depth_cm;
+        let x1 = r.x0_m + r.cell_m * r.nx as f64;
+        let y1 = r.y0_m + r.cell_m * r.ny as f64;
+        let (pw, ph) = plot.dim_in_pixel();
+        let (xr, yr) = style::equal_aspect(
+            (r.x0_m, x1),
+            (r.y0_m, y1),
+            (pw.saturating_sub(84), ph.saturating_sub(70)),
+        );
+        let mut c = ChartBuilder::on(&plot)
+            .margin(12)
+            .x_label_area_size(48)
+            .y_label_area_size(60)
+            .build_cartesian_2d(xr.0..xr.1, yr.0..yr.1)
+            .map_err(fail(name))?;
+        c.configure_mesh()
+            .disable_mesh()
+            .x_desc("field x (m)")
+            .y_desc("field y (m)")
+            .x_label_formatter(&|v| format!("{v:.0}"))
+            .y_label_formatter(&|v| format!("{v:.0}"))
+            .axis_desc_style(style::text(style::AXIS_PX))
+            .label_style(style::text(style::TICK_PX))
+            .draw()
+            .map_err(fail(name))?;
+        let (lo, hi) = self.depth_range_cm();
+        c.draw_series(r.values.iter().enumerate().map(|(k, &v)| {
+            let (ix, iy) = ((k % r.nx) as f64, (k / r.nx) as f64);
+            let (xa, ya) = (r.x0_m + ix * r.cell_m, r.y0_m + iy * r.cell_m);
+            Rectangle::new(
+                [(xa, ya), (xa + r.cell_m, ya + r.cell_m)],
+                mud((v - lo) / (hi - lo)).filled(),
+            )
+        }))
+        .map_err(fail(name))?;
+        for d in &m.ditches {
+            let mut ring: Vec<(f64, f64)> = d.iter().map(|p| (p[0], p[1])).collect();
+            ring.extend(ring.first().copied());
+            c.draw_series(std::iter::once(PathElement::new(
+                ring,
+                RGBColor(60, 30, 10).stroke_width(2),
+            )))
+            .map_err(fail(name))?;
+        }
+        for s in &m.slopes {
+            let mut ring: Vec<(f64, f64)> = s.outline.iter().map(|p| (p[0], p[1])).collect();
+            ring.extend(ring.first().copied());
+            let (cx, cy) = ring
+                .iter()
+                .take(s.outline.len())
+                .fold((0.0, 0.0), |(a, b), p| (a + p.0, b + p.1));
+            let n = s.outline.len().max(1) as f64;
+            c.draw_series(std::iter::once(PathElement::new(
+                ring,
+                style::SECOND.stroke_width(2),
+            )))
+            .map_err(fail(name))?;
+            c.draw_series(std::iter::once(Text::new(
+                s.label.clone(),
+                (cx / n, cy / n),
+                style::text(style::TICK_PX)
+                    .color(&style::SECOND)
+                    .pos(Pos::new(HPos::Center, VPos::Center)),
+            )))
+            .map_err(fail(name))?;
+        }
+        c.draw_series(LineSeries::new(
+            m.track.iter().map(|p| (p[0], p[1])),
+            style::TRUTH.stroke_width(2),
+        ))
+        .map_err(fail(name))?;
+        for p in &m.passes {
+            c.draw_series(DashedLineSeries::new(
+                p.iter().map(|q| (q[0], q[1])),
+                6,
+                4,
+                BLACK.stroke_width(1),
+            ))
+            .map_err(fail(name))?;
+        }
+        let mut cb = ChartBuilder::on(&bar)
+            .margin_top(12)
+            .margin_bottom(60)
+            .margin_right(10)
+            .y_label_area_size(60)
+            .build_cartesian_2d(0.0..1.0, lo..hi)
+            .map_err(fail(name))?;
+        cb.configure_mesh()
+            .disable_mesh()
+            .disable_x_axis()
+            .y_desc("soft layer depth (cm)")
+            .y_labels(6)
+            .y_label_formatter(&|v| format!("{v:.0}"))
+            .axis_desc_style(style::text(style::AXIS_PX))
+            .label_style(style::text(style::TICK_PX))
+            .draw()
+            .map_err(fail(name))?;
+        let steps = 80;
+        cb.draw_series((0..steps).map(|k| {
+            let a = lo + (hi - lo) * k as f64 / steps as f64;
+            let b = lo + (hi - lo) * (k + 1) as f64 / steps as f64;
+            Rectangle::new(
+                [(0.0, a), (1.0, b)],
+                mud(k as f64 / (steps - 1) as f64).filled(),
+            )
+        }))
+        .map_err(fail(name))?;
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::render::{png, png_rgb};
+
+    fn map() -> FieldMap {
+        let (nx, ny) = (20, 40);
+        // 15 cm of soft soil with a 10 cm ditch along x = 5 m.
+        let values = (0..nx * ny)
+            .map(|k| {
+                let x = (k % nx) as f64 * 0.5 + 0.25;
+                15.0 + if (x - 5.0).abs() < 0.5 { 10.0 } else { 0.0 }
+            })
+            .collect();
+        FieldMap {
+            title: "test".into(),
+            depth_cm: Raster {
+                x0_m: 0.0,
+                y0_m: 0.0,
+                cell_m: 0.5,
+                nx,
+                ny,
+                values,
+            },
+            ditches: vec![vec![[4.5, 0.0], [5.5, 0.0], [5.5, 20.0], [4.5, 20.0]]],
+            slopes: vec![SlopePatch {
+                outline: vec![[0.0, 10.0], [10.0, 10.0], [10.0, 15.0], [0.0, 15.0]],
+                label: "slope 3 %".into(),
+            }],
+            passes: vec![[[2.0, 0.0], [2.0, 20.0]], [[7.0, 20.0], [7.0, 0.0]]],
+            track: (0..100)
+                .map(|k| [2.0 + 0.05 * f64::from(k), 0.2 * f64::from(k)])
+                .collect(),
+        }
+    }
+
+    #[test]
+    fn shades_the_depths_it_is_given() {
+        let m = map();
+        let fig = FieldFigure::new(&m);
+        assert_eq!(fig.depth_range_cm(), (15.0, 25.0));
+        let (w, h, rgb) = png_rgb(&png(&fig).unwrap()).unwrap();
+        assert_eq!((w, h), fig.size_px());
+        let count = |c: RGBColor| {
+            rgb.chunks_exact(3)
+                .filter(|p| (p[0], p[1], p[2]) == (c.0, c.1, c.2))
+                .count()
+        };
+        // The shallow soil covers far more of the map than the ditch, and both are drawn.
+        let (shallow, deep) = (count(mud(0.0)), count(mud(1.0)));
+        assert!(deep > 1000, "{deep}");
+        assert!(shallow > 5 * deep, "{shallow} {deep}");
+    }
+}

@@ -1,0 +1,307 @@
+//! A sweep as a heatmap over two of its axes (the others held at one value), each cell
+//! labelled with its value and the best cell marked.
+
+use super::style::{self, fail, Mark};
+use crate::render::{Figure, FigureError};
+use plotters::coord::Shift;
+use plotters::prelude::*;
+use plotters::style::text_anchor::{HPos, Pos, VPos};
+
+/// The data of a heatmap: `z[iy][ix]` over the axis values, lower is better.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Heatmap {
+    /// Title, e.g. the sweep's name.
+    pub title: String,
+    /// What the other axes are held at, e.g. `controller.guidance.lt_m = 1`.
+    pub held: String,
+    /// The x axis's parameter.
+    pub x_label: String,
+    /// The y axis's parameter.
+    pub y_label: String,
+    /// The x values as printed.
+    pub x_values: Vec<String>,
+    /// The y values as printed.
+    pub y_values: Vec<String>,
+    /// What the colour shows, with its unit.
+    pub z_label: String,
+    /// The values, `z[iy][ix]`; `None` where no run finished.
+    pub z: Vec<Vec<Option<f64>>>,
+}
+
+impl Heatmap {
+    /// The (ix, iy) of the lowest value.
+    pub fn best(&self) -> Option<(usize, usize)> {
+        let mut best: Option<(usize, usize, f64)> = None;
+        for (iy, row) in self.z.iter().enumerate() {
+            for (ix, v) in row.iter().enumerate() {
+                if let Some(v) = v.filter(|v| v.is_finite()) {
+                    if best.is_none_or(|(_, _, b)| v < b) {
+                        best = Some((ix, iy, v));
+                    }
+                }
+            }
+        }
+        best.map(|(ix, iy, _)| (ix, iy))
+    }
+
+    fn z_range(&self) -> (f64, f64) {
+        let (lo, hi) = self
+            .z
+            .iter()
+            .flatten()
+            .flatten()
+            .filter(|v| v.is_finite())
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &v| {
+                (lo.min(v), hi.max(v))
+            });
+        if lo.is_finite() {
+            (lo, hi.max(lo + 1e-9))
+        } else {
+            (0.0, 1.0)
+        }
+    }
+}
+
+/// The figure of a [`Heatmap`].
+pub struct HeatmapFigure<'a> {
+    map: &'a Heatmap,
+}
+
+impl<'a> HeatmapFigure<'a> {
+    /// The figure of `map`.
+    pub fn new(map: &'a Heatmap) -> HeatmapFigure<'a> {
+        HeatmapFigure { map }
+    }
+}
+
+/// Low is good: pale yellow to dark purple-blue would read backwards, so the scale runs
+/// from dark (low) to bright (high), viridis-like, by hand to need no colour-map feature.
+fn colour(t: f64) -> RGBColor {
+    const STOPS: [(f64, [f64; 3]); 5] = [
+        (0.0, [68.0, 1.0, 84.0]),
+        (0.25, [59.0, 82.0, 139.0]),
+        (0.5, [33.0, 145.0, 140.0]),
+        (0.75, [94.0, 201.0, 98.0]),
+        (1.0, [253.0, 231.0, 37.0]),
+    ];
+    let t = t.clamp(0.0, 1.0);
+    let k = STOPS
+        .windows(2)
+        .position(|w| t <= w[1].0)
+        .unwrap_or(STOPS.len() - 2);
+    let ((t0, a), (t1, b)) = (STOPS[k], STOPS[k + 1]);
+    let f = (t - t0) / (t1 - t0);
+    let mix = |i: usize| (a[i] + f * (b[i] - a[i])).round() as u8;
+    RGBColor(mix(0), mix(1), mix(2))
+}
+
+impl Figure for HeatmapFigure<'_> {
+    fn name(&self) -> &str {
+        "heatmap"
+    }
+
+    fn size_px(&self) -> (u32, u32) {
+        (1000, 760)
+    }
+
+    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), FigureError> {
+        let name = self.name();
+        let m = self.map;
+        root.fill(&WHITE).map_err(fail(name))?;
+        let (head, rest) = root.split_vertically(64);
+        let (head1, head2) = head.split_vertically(38);
+        style::title(&head1, name, &m.title)?;
+        head2
+            .draw(&Text::new(
+                format!("{} · other axes: {}", m.z_label, m.held),
+                (head2.dim_in_pixel().0 as i32 / 2, 10),
+                style::text(style::TICK_PX).pos(Pos::new(HPos::Center, VPos::Center)),
+            ))
+            .map_err(fail(name))?;
+        let (body, foot) = rest.split_vertically(rest.dim_in_pixel().1 - 36);
+        style::legend(&foot, name, &[("lowest", Mark::Square(RED))])?;
+        let (plot, bar) = body.split_horizontally(body.dim_in_pixel().0 - 130);
+        let (nx, ny) = (m.x_values.len().max(1), m.y_values.len().max(1));
+        let mut c = ChartBuilder::on(&plot)
+            .margin(12)
+            .x_label_area_size(50)
+            .y_label_area_size(80)
+            .build_cartesian_2d(0.0..nx as f64, 0.0..ny as f64)
+            .map_err(fail(name))?;
+        let xv = m.x_values.clone();
+        let yv = m.y_values.clone();
+        let x_fmt = move |v: &f64| {
+            let i = v.floor() as usize;
+            if (v - v.floor() - 0.5).abs() < 1e-6 {
+                xv.get(i).cloned().unwrap_or_default()
+            } else {
+                String::new()
+            }
+        };
+        let y_fmt = move |v: &f64| {
+            let i = v.floor() as usize;
+            if (v - v.floor() - 0.5).abs() < 1e-6 {
+                yv.get(i).cloned().unwrap_or_default()
+            } else {
+                String::new()
+            }
+        };
+        c.configure_mesh()
+            .disable_mesh()
+            .x_desc(m.x_label.as_str())
+            .y_desc(m.y_label.as_str())
+            .x_labels(2 * nx + 1)
+            .y_labels(2 * ny + 1)
+            .x_label_formatter(&x_fmt)
+            .y_label_formatter(&y_fmt)
+            .axis_desc_style(style::text(style::AXIS_PX))
+            .label_style(style::text(style::TICK_PX))
+            .draw()
+            .map_err(fail(name))?;
+        let (lo, hi) = m.z_range();
+        let cell_px =
+            (plot.dim_in_pixel().0 as usize / nx).min(plot.dim_in_pixel().1 as usize / ny);
+        let label_px = (cell_px / 5).clamp(9, 16) as u32;
+        for (iy, row) in m.z.iter().enumerate() {
+            for (ix, v) in row.iter().enumerate() {
+                let (x, y) = (ix as f64, iy as f64);
+                let fill = match v {
+                    Some(v) if v.is_finite() => colour((v - lo) / (hi - lo)),
+                    _ => RGBColor(200, 200, 200),
+                };
+                c.draw_series(std::iter::once(Rectangle::new(
+                    [(x, y), (x + 1.0, y + 1.0)],
+                    fill.filled(),
+                )))
+                .map_err(fail(name))?;
+                let label = v.map_or_else(|| "–".to_string(), |v| format!("{v:.2}"));
+                let ink = if v.is_some_and(|v| (v - lo) / (hi - lo) > 0.6) {
+                    BLACK
+                } else {
+                    WHITE
+                };
+                c.draw_series(std::iter::once(Text::new(
+                    label,
+                    (x + 0.5, y + 0.5),
+                    style::text(label_px)
+                        .color(&ink)
+                        .pos(Pos::new(HPos::Center, VPos::Center)),
+                )))
+                .map_err(fail(name))?;
+            }
+        }
+        if let Some((ix, iy)) = m.best() {
+            let (x, y) = (ix as f64, iy as f64);
+            c.draw_series(std::iter::once(Rectangle::new(
+                [(x + 0.04, y + 0.04), (x + 0.96, y + 0.96)],
+                RED.stroke_width(4),
+            )))
+            .map_err(fail(name))?;
+        }
+
+        // The colour bar.
+        let mut cb = ChartBuilder::on(&bar)
+            .margin_top(12)
+            .margin_bottom(62)
+            .margin_right(12)
+            .y_label_area_size(70)
+            .build_cartesian_2d(0.0..1.0, lo..hi)
+            .map_err(fail(name))?;
+        cb.configure_mesh()
+            .disable_mesh()
+            .disable_x_axis()
+            .y_labels(6)
+            .y_label_formatter(&|v| format!("{v:.1}"))
+            .label_style(style::text(style::TICK_PX))
+            .draw()
+            .map_err(fail(name))?;
+        let steps = 100;
+        cb.draw_series((0..steps).map(|k| {
+            let a = lo + (hi - lo) * k as f64 / steps as f64;
+            let b = lo + (hi - lo) * (k + 1) as f64 / steps as f64;
+            Rectangle::new(
+                [(0.0, a), (1.0, b)],
+                colour(k as f64 / (steps - 1) as f64).filled(),
+            )
+        }))
+        .map_err(fail(name))?;
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::render::{png, png_rgb, svg, svg_texts};
+
+    fn map() -> Heatmap {
+        // A bowl with its minimum at (ix, iy) = (2, 1).
+        let z = (0..3)
+            .map(|iy| {
+                (0..4)
+                    .map(|ix| {
+                        let (dx, dy) = (ix as f64 - 2.0, iy as f64 - 1.0);
+                        (ix != 0 || iy != 2).then_some(4.0 + dx * dx + 2.0 * dy * dy)
+                    })
+                    .collect()
+            })
+            .collect();
+        Heatmap {
+            title: "bowl".into(),
+            held: "lt = 1".into(),
+            x_label: "kp".into(),
+            y_label: "kd".into(),
+            x_values: vec!["0.1".into(), "0.2".into(), "0.3".into(), "0.4".into()],
+            y_values: vec!["0".into(), "0.5".into(), "1".into()],
+            z_label: "XTE RMS (cm)".into(),
+            z,
+        }
+    }
+
+    #[test]
+    fn best_is_the_lowest_cell() {
+        assert_eq!(map().best(), Some((2, 1)));
+        let mut empty = map();
+        empty.z = vec![vec![None; 4]; 3];
+        assert_eq!(empty.best(), None);
+    }
+
+    #[test]
+    fn every_value_is_written_in_its_cell() {
+        let m = map();
+        let texts = svg_texts(&svg(&HeatmapFigure::new(&m)).unwrap());
+        let has = |t: &str| texts.iter().any(|s| s == t);
+        for row in &m.z {
+            for v in row.iter().flatten() {
+                assert!(has(&format!("{v:.2}")), "{v}");
+            }
+        }
+        assert!(has("–"), "the missing cell is marked");
+        for label in m.x_values.iter().chain(&m.y_values) {
+            assert!(has(label), "{label}");
+        }
+    }
+
+    #[test]
+    fn the_png_shows_the_colour_scale_and_the_marker() {
+        let m = map();
+        let fig = HeatmapFigure::new(&m);
+        let (w, h, rgb) = png_rgb(&png(&fig).unwrap()).unwrap();
+        assert_eq!((w, h), fig.size_px());
+        let has = |c: RGBColor| {
+            rgb.chunks_exact(3)
+                .any(|p| (p[0], p[1], p[2]) == (c.0, c.1, c.2))
+        };
+        assert!(has(colour(0.0)), "the lowest colour");
+        assert!(has(colour(1.0)), "the highest colour");
+        assert!(has(RED), "the marker");
+    }
+
+    #[test]
+    fn the_colour_scale_runs_dark_to_bright() {
+        let lum =
+            |c: RGBColor| 0.3 * f64::from(c.0) + 0.59 * f64::from(c.1) + 0.11 * f64::from(c.2);
+        let l: Vec<f64> = (0..=10).map(|k| lum(colour(f64::from(k) / 10.0))).collect();
+        assert!(l.windows(2).all(|w| w[1] > w[0]), "{l:?}");
+    }
+}

@@ -1,0 +1,15 @@
+//! The figures. Each one is a type that implements [`crate::render::Figure`], built from
+//! plain data, and drawn to PNG or SVG by [`crate::render`].
+//!
+//! - [`track`]: a run's track with a zoom (the paper's Figs. 4 and 5);
+//! - [`offset`]: offset and steering along a run;
+//! - [`table`]: Table 1 as a figure;
+//! - [`heatmap`]: a sweep over two axes;
+//! - [`field`]: the whole field with its terrain (the paper's Fig. 6a).
+
+pub mod field;
+pub mod heatmap;
+pub mod offset;
+pub mod style;
+pub mod table;
+pub mod track;

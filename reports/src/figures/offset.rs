@@ -1,0 +1,206 @@
+//! Offset along the run: the true and the estimated offset against distance driven, with
+//! the band beyond which the stationary steering angle takes over, and beneath it the
+//! front-wheel angle commanded and reached. Turns are shaded and left out of the offsets.
+
+use super::style::{self, fail, Mark};
+use crate::render::{Figure, FigureError};
+use crate::trace::RunTrace;
+use plotters::coord::Shift;
+use plotters::prelude::*;
+
+/// The offset figure of a run.
+pub struct OffsetFigure<'a> {
+    trace: &'a RunTrace,
+}
+
+impl<'a> OffsetFigure<'a> {
+    /// The figure of `trace`.
+    pub fn new(trace: &'a RunTrace) -> OffsetFigure<'a> {
+        OffsetFigure { trace }
+    }
+
+    /// The y range of the offset panel, cm: every row-following offset and the band.
+    pub fn offset_range_cm(&self) -> (f64, f64) {
+        let tr = self.trace;
+        let peak = tr
+            .row_stretches()
+            .into_iter()
+            .flat_map(|r| tr.samples[r].iter())
+            .flat_map(|s| [Some(s.true_offset_m), s.est_offset_m])
+            .flatten()
+            .map(f64::abs)
+            .filter(|v| v.is_finite())
+            .fold(tr.stationary_band_m * 1.6, f64::max)
+            * 100.0;
+        (-peak * 1.1, peak * 1.1)
+    }
+}
+
+/// The distance spans where the controller is not following a row.
+fn other_spans(tr: &RunTrace) -> Vec<(f64, f64)> {
+    let d = |i: usize| tr.samples[i].distance_m;
+    let mut spans = Vec::new();
+    let mut at = 0;
+    for r in tr.row_stretches() {
+        if r.start > at {
+            spans.push((d(at), d(r.start)));
+        }
+        at = r.end;
+    }
+    if at < tr.samples.len() {
+        spans.push((d(at), d(tr.samples.len() - 1)));
+    }
+    spans
+}
+
+impl Figure for OffsetFigure<'_> {
+    fn name(&self) -> &str {
+        "offset"
+    }
+
+    fn size_px(&self) -> (u32, u32) {
+        (1300, 760)
+    }
+
+    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), FigureError> {
+        let name = self.name();
+        let tr = self.trace;
+        root.fill(&WHITE).map_err(fail(name))?;
+        let (head, rest) = root.split_vertically(40);
+        let (body, foot) = rest.split_vertically(rest.dim_in_pixel().1 - 36);
+        style::title(&head, name, &format!("Offset and steering: {}", tr.title))?;
+        let band_label = format!(
+            "±{:.0} cm: stationary steering beyond",
+            tr.stationary_band_m * 100.0
+        );
+        style::legend(
+            &foot,
+            name,
+            &[
+                ("true offset", Mark::Line(style::TRUTH, 2)),
+                ("controller's offset", Mark::Line(style::ESTIMATE, 1)),
+                (&band_label, Mark::Band(style::SECOND)),
+                ("turn or acquisition", Mark::Band(style::PLAN)),
+                ("steering commanded", Mark::Line(style::COMMAND, 2)),
+                ("steering reached", Mark::Line(style::REACHED, 1)),
+            ],
+        )?;
+        let (top, bottom) = body.split_vertically(body.dim_in_pixel().1 * 3 / 5);
+        let d_max = tr.samples.last().map_or(1.0, |s| s.distance_m.max(1.0));
+        let (y0, y1) = self.offset_range_cm();
+        let spans = other_spans(tr);
+        let mut c = ChartBuilder::on(&top)
+            .margin(12)
+            .x_label_area_size(36)
+            .y_label_area_size(64)
+            .build_cartesian_2d(0.0..d_max, y0..y1)
+            .map_err(fail(name))?;
+        c.configure_mesh()
+            .y_desc("offset (cm)")
+            .y_label_formatter(&|v| format!("{v:.0}"))
+            .x_label_formatter(&|v| format!("{v:.0}"))
+            .axis_desc_style(style::text(style::AXIS_PX))
+            .label_style(style::text(style::TICK_PX))
+            .light_line_style(WHITE)
+            .draw()
+            .map_err(fail(name))?;
+        let band_cm = tr.stationary_band_m * 100.0;
+        c.draw_series(std::iter::once(Rectangle::new(
+            [(0.0, -band_cm), (d_max, band_cm)],
+            style::SECOND.mix(0.15).filled(),
+        )))
+        .map_err(fail(name))?;
+        c.draw_series(
+            spans
+                .iter()
+                .map(|&(a, b)| Rectangle::new([(a, y0), (b, y1)], style::PLAN.mix(0.2).filled())),
+        )
+        .map_err(fail(name))?;
+        for r in tr.row_stretches() {
+            let rows = &tr.samples[r];
+            c.draw_series(LineSeries::new(
+                rows.iter().map(|s| (s.distance_m, s.true_offset_m * 100.0)),
+                style::TRUTH.stroke_width(2),
+            ))
+            .map_err(fail(name))?;
+            c.draw_series(LineSeries::new(
+                rows.iter()
+                    .filter_map(|s| s.est_offset_m.map(|o| (s.distance_m, o * 100.0))),
+                style::ESTIMATE.stroke_width(1),
+            ))
+            .map_err(fail(name))?;
+        }
+
+        let steer_peak = tr
+            .samples
+            .iter()
+            .flat_map(|s| [s.steer_cmd_rad, s.steer_true_rad])
+            .filter(|v| v.is_finite())
+            .fold(2f64.to_radians(), |m, v| m.max(v.abs()))
+            .to_degrees()
+            * 1.1;
+        let mut s = ChartBuilder::on(&bottom)
+            .margin(12)
+            .x_label_area_size(44)
+            .y_label_area_size(64)
+            .build_cartesian_2d(0.0..d_max, -steer_peak..steer_peak)
+            .map_err(fail(name))?;
+        s.configure_mesh()
+            .x_desc("distance driven (m)")
+            .y_desc("front wheel (°)")
+            .y_label_formatter(&|v| format!("{v:.0}"))
+            .x_label_formatter(&|v| format!("{v:.0}"))
+            .axis_desc_style(style::text(style::AXIS_PX))
+            .label_style(style::text(style::TICK_PX))
+            .light_line_style(WHITE)
+            .draw()
+            .map_err(fail(name))?;
+        s.draw_series(spans.iter().map(|&(a, b)| {
+            Rectangle::new(
+                [(a, -steer_peak), (b, steer_peak)],
+                style::PLAN.mix(0.2).filled(),
+            )
+        }))
+        .map_err(fail(name))?;
+        s.draw_series(LineSeries::new(
+            tr.samples
+                .iter()
+                .map(|p| (p.distance_m, p.steer_cmd_rad.to_degrees())),
+            style::COMMAND.stroke_width(2),
+        ))
+        .map_err(fail(name))?;
+        s.draw_series(LineSeries::new(
+            tr.samples
+                .iter()
+                .map(|p| (p.distance_m, p.steer_true_rad.to_degrees())),
+            style::REACHED.stroke_width(1),
+        ))
+        .map_err(fail(name))?;
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::render::{png, png_size};
+    use crate::trace::tests::synthetic_trace;
+
+    #[test]
+    fn png_of_its_size() {
+        let t = synthetic_trace();
+        let fig = OffsetFigure::new(&t);
+        assert_eq!(png_size(&png(&fig).unwrap()), Some(fig.size_px()));
+    }
+
+    #[test]
+    fn the_range_holds_the_row_offsets_but_not_the_turn() {
+        let t = synthetic_trace();
+        let (lo, hi) = OffsetFigure::new(&t).offset_range_cm();
+        // Row offsets peak at 4.5 cm (estimate 4 + 0.5); the turn's 1 m is left out; the
+        // ±5 cm band is always in view (×1.6 headroom).
+        assert!((8.0..9.0).contains(&hi), "{hi}");
+        assert!((lo + hi).abs() < 1e-12);
+        assert_eq!(other_spans(&t).len(), 1);
+    }
+}

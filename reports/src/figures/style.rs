@@ -1,0 +1,181 @@
+//! What every figure shares: fonts, colours and a legend drawn in its own strip, so that
+//! it never hides the data.
+
+use crate::font::FAMILY;
+use crate::render::FigureError;
+use plotters::coord::Shift;
+use plotters::prelude::*;
+use plotters::style::text_anchor::{HPos, Pos, VPos};
+
+/// Figure titles.
+pub const TITLE_PX: u32 = 22;
+/// Panel captions.
+pub const CAPTION_PX: u32 = 18;
+/// Axis descriptions.
+pub const AXIS_PX: u32 = 16;
+/// Tick labels and legend text.
+pub const TICK_PX: u32 = 14;
+
+/// Ground truth.
+pub const TRUTH: RGBColor = RGBColor(31, 119, 180);
+/// The controller's estimate.
+pub const ESTIMATE: RGBColor = RGBColor(255, 127, 14);
+/// GPS fixes.
+pub const GPS: RGBColor = RGBColor(214, 39, 40);
+/// Planned lines.
+pub const PLAN: RGBColor = RGBColor(110, 110, 110);
+/// The paper's values.
+pub const PAPER: RGBColor = BLACK;
+/// A second simulated quantity.
+pub const SECOND: RGBColor = RGBColor(44, 160, 44);
+/// The steering command.
+pub const COMMAND: RGBColor = RGBColor(148, 103, 189);
+/// The steering angle reached.
+pub const REACHED: RGBColor = RGBColor(40, 40, 40);
+
+/// A text style of the embedded font.
+pub fn text(size_px: u32) -> TextStyle<'static> {
+    (FAMILY, size_px).into_font().color(&BLACK)
+}
+
+/// How one legend entry is drawn.
+#[derive(Debug, Clone, Copy)]
+pub enum Mark {
+    /// A line of this colour and width.
+    Line(RGBColor, u32),
+    /// A filled band.
+    Band(RGBColor),
+    /// A dot.
+    Dot(RGBColor),
+    /// A hollow square (the marker of a chosen cell).
+    Square(RGBColor),
+}
+
+/// Map any plotters error into a figure's error.
+pub fn fail<E: std::fmt::Display>(figure: &str) -> impl Fn(E) -> FigureError + '_ {
+    move |e| FigureError::new(figure, e)
+}
+
+/// The figure's title, centred in `area`.
+pub fn title<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    figure: &str,
+    text_: &str,
+) -> Result<(), FigureError> {
+    let (w, h) = area.dim_in_pixel();
+    area.draw(&Text::new(
+        text_.to_string(),
+        (w as i32 / 2, h as i32 / 2),
+        text(TITLE_PX).pos(Pos::new(HPos::Center, VPos::Center)),
+    ))
+    .map_err(fail(figure))
+}
+
+/// A one-line legend, centred in `area` (a strip of its own above or below the charts).
+pub fn legend<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    figure: &str,
+    entries: &[(&str, Mark)],
+) -> Result<(), FigureError> {
+    let (w, h) = area.dim_in_pixel();
+    let style = text(TICK_PX);
+    let mark_w = 26i32;
+    let gap = 24i32;
+    let widths: Vec<i32> = entries
+        .iter()
+        .map(|(label, _)| {
+            style
+                .font
+                .box_size(label)
+                .map(|(tw, _)| tw as i32)
+                .unwrap_or(8 * label.len() as i32)
+        })
+        .collect();
+    let total: i32 = widths.iter().map(|tw| mark_w + 6 + tw).sum::<i32>()
+        + gap * (entries.len() as i32 - 1).max(0);
+    let mut x = (w as i32 - total).max(0) / 2;
+    let y = h as i32 / 2;
+    for ((label, mark), tw) in entries.iter().zip(widths) {
+        match *mark {
+            Mark::Line(c, width) => area.draw(&PathElement::new(
+                vec![(x, y), (x + mark_w, y)],
+                c.stroke_width(width),
+            )),
+            Mark::Band(c) => area.draw(&Rectangle::new(
+                [(x, y - 6), (x + mark_w, y + 6)],
+                c.mix(0.25).filled(),
+            )),
+            Mark::Dot(c) => area.draw(&Circle::new((x + mark_w / 2, y), 4, c.filled())),
+            Mark::Square(c) => area.draw(&Rectangle::new(
+                [(x + mark_w / 2 - 7, y - 7), (x + mark_w / 2 + 7, y + 7)],
+                c.stroke_width(3),
+            )),
+        }
+        .map_err(fail(figure))?;
+        area.draw(&Text::new(
+            label.to_string(),
+            (x + mark_w + 6, y),
+            style.pos(Pos::new(HPos::Left, VPos::Center)),
+        ))
+        .map_err(fail(figure))?;
+        x += mark_w + 6 + tw + gap;
+    }
+    Ok(())
+}
+
+/// `lo..hi` widened by `pad` of its span on each side, and to at least `min_span`.
+pub fn padded(lo: f64, hi: f64, pad: f64, min_span: f64) -> (f64, f64) {
+    let (lo, hi) = if lo.is_finite() && hi.is_finite() && hi >= lo {
+        (lo, hi)
+    } else {
+        (0.0, 1.0)
+    };
+    let span = (hi - lo).max(min_span);
+    let mid = 0.5 * (lo + hi);
+    (
+        mid - 0.5 * span * (1.0 + 2.0 * pad),
+        mid + 0.5 * span * (1.0 + 2.0 * pad),
+    )
+}
+
+/// Ranges of x and y widened so that one metre is as long on both axes in a plot area of
+/// `w_px × h_px`: a map must not squash a U-turn into an ellipse.
+pub fn equal_aspect(
+    (x0, x1): (f64, f64),
+    (y0, y1): (f64, f64),
+    (w_px, h_px): (u32, u32),
+) -> ((f64, f64), (f64, f64)) {
+    let per_px_x = (x1 - x0) / f64::from(w_px.max(1));
+    let per_px_y = (y1 - y0) / f64::from(h_px.max(1));
+    let per_px = per_px_x.max(per_px_y);
+    let (cx, cy) = (0.5 * (x0 + x1), 0.5 * (y0 + y1));
+    let (hw, hh) = (
+        0.5 * per_px * f64::from(w_px),
+        0.5 * per_px * f64::from(h_px),
+    );
+    ((cx - hw, cx + hw), (cy - hh, cy + hh))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn equal_aspect_gives_one_scale_and_keeps_the_data() {
+        let ((x0, x1), (y0, y1)) = equal_aspect((0.0, 10.0), (0.0, 80.0), (400, 400));
+        assert!((x1 - x0 - 80.0).abs() < 1e-9 && (y1 - y0 - 80.0).abs() < 1e-9);
+        assert!(x0 <= 0.0 && x1 >= 10.0);
+        let ((x0, x1), (y0, y1)) = equal_aspect((0.0, 30.0), (0.0, 10.0), (600, 300));
+        assert!(((x1 - x0) / 600.0 - (y1 - y0) / 300.0).abs() < 1e-12);
+        assert!(y0 <= 0.0 && y1 >= 10.0 && x0 <= 0.0 && x1 >= 30.0);
+    }
+
+    #[test]
+    fn padding_widens_and_survives_empty_data() {
+        assert_eq!(padded(0.0, 10.0, 0.1, 1.0), (-1.0, 11.0));
+        let (lo, hi) = padded(5.0, 5.0, 0.0, 2.0);
+        assert_eq!((lo, hi), (4.0, 6.0));
+        let (lo, hi) = padded(f64::INFINITY, f64::NEG_INFINITY, 0.0, 1.0);
+        assert!(lo < hi);
+    }
+}

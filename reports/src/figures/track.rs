@@ -1,0 +1,255 @@
+//! A run's track, as in the paper's Figs. 4 and 5: the planned passes, the ground truth,
+//! the controller's estimate and the GPS fixes, U-turns included; beside it a zoom where
+//! the 1 Hz fixes and the 5 Hz estimates can be told apart.
+
+use super::style::{self, fail, Mark};
+use crate::render::{Figure, FigureError};
+use crate::trace::RunTrace;
+use plotters::coord::Shift;
+use plotters::prelude::*;
+
+/// The track figure of a run.
+pub struct TrackFigure<'a> {
+    trace: &'a RunTrace,
+    zoom: std::ops::Range<usize>,
+}
+
+/// Seconds of row following the zoom shows.
+const ZOOM_S: f64 = 8.0;
+
+impl<'a> TrackFigure<'a> {
+    /// The figure of `trace`; the zoom shows `ZOOM_S` seconds from the middle of the first
+    /// row it follows.
+    pub fn new(trace: &'a RunTrace) -> TrackFigure<'a> {
+        let s = &trace.samples;
+        let zoom = trace
+            .row_stretches()
+            .into_iter()
+            .max_by_key(|r| r.len())
+            .map(|r| {
+                let mid = r.start + r.len() / 2;
+                let t0 = s[mid].t_s - 0.5 * ZOOM_S;
+                let a = (r.start..mid).find(|&i| s[i].t_s >= t0).unwrap_or(r.start);
+                let b = (mid..r.end)
+                    .find(|&i| s[i].t_s > t0 + ZOOM_S)
+                    .unwrap_or(r.end);
+                a..b
+            })
+            .unwrap_or(0..s.len());
+        TrackFigure { trace, zoom }
+    }
+
+    /// The samples the zoom shows.
+    pub fn zoom(&self) -> std::ops::Range<usize> {
+        self.zoom.clone()
+    }
+}
+
+fn bounds<'p>(points: impl Iterator<Item = &'p [f64; 2]>) -> ((f64, f64), (f64, f64)) {
+    points.fold(
+        (
+            (f64::INFINITY, f64::NEG_INFINITY),
+            (f64::INFINITY, f64::NEG_INFINITY),
+        ),
+        |((x0, x1), (y0, y1)), p| ((x0.min(p[0]), x1.max(p[0])), (y0.min(p[1]), y1.max(p[1]))),
+    )
+}
+
+impl Figure for TrackFigure<'_> {
+    fn name(&self) -> &str {
+        "track"
+    }
+
+    fn size_px(&self) -> (u32, u32) {
+        (1300, 820)
+    }
+
+    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), FigureError> {
+        let name = self.name();
+        let tr = self.trace;
+        root.fill(&WHITE).map_err(fail(name))?;
+        let (head, rest) = root.split_vertically(40);
+        let (body, foot) = rest.split_vertically(rest.dim_in_pixel().1 - 36);
+        style::title(&head, name, &format!("Track: {}", tr.title))?;
+        style::legend(
+            &foot,
+            name,
+            &[
+                ("planned pass", Mark::Line(BLACK, 1)),
+                ("ground truth", Mark::Line(style::TRUTH, 2)),
+                ("estimate (5 Hz)", Mark::Line(style::ESTIMATE, 2)),
+                ("GPS fix (1 Hz)", Mark::Dot(style::GPS)),
+                ("zoomed window", Mark::Square(style::SECOND)),
+            ],
+        )?;
+        let (left, right) = body.split_horizontally(body.dim_in_pixel().0 * 11 / 20);
+        let fixes = tr.fixes();
+        let truth: Vec<(f64, f64)> = tr
+            .samples
+            .iter()
+            .map(|s| (s.true_xy_m[0], s.true_xy_m[1]))
+            .collect();
+        let est: Vec<(f64, f64)> = tr
+            .samples
+            .iter()
+            .filter_map(|s| s.est_xy_m.map(|p| (p[0], p[1])))
+            .collect();
+
+        // The whole track, one metre as long on both axes.
+        let all = bounds(
+            tr.samples
+                .iter()
+                .map(|s| &s.true_xy_m)
+                .chain(tr.passes.iter().flatten()),
+        );
+        let xr = style::padded(all.0 .0, all.0 .1, 0.05, 2.0);
+        let yr = style::padded(all.1 .0, all.1 .1, 0.05, 2.0);
+        let (lw, lh) = left.dim_in_pixel();
+        let (xr, yr) = style::equal_aspect(xr, yr, (lw.saturating_sub(90), lh.saturating_sub(90)));
+        let mut map = ChartBuilder::on(&left)
+            .caption("whole run (1:1)", style::text(style::CAPTION_PX))
+            .margin(12)
+            .x_label_area_size(44)
+            .y_label_area_size(50)
+            .build_cartesian_2d(xr.0..xr.1, yr.0..yr.1)
+            .map_err(fail(name))?;
+        map.configure_mesh()
+            .x_desc("field x (m)")
+            .y_desc("field y (m)")
+            .x_label_formatter(&|v| format!("{v:.0}"))
+            .y_label_formatter(&|v| format!("{v:.0}"))
+            .axis_desc_style(style::text(style::AXIS_PX))
+            .label_style(style::text(style::TICK_PX))
+            .light_line_style(WHITE)
+            .draw()
+            .map_err(fail(name))?;
+        map.draw_series(LineSeries::new(truth.clone(), style::TRUTH.stroke_width(2)))
+            .map_err(fail(name))?;
+        for pass in &tr.passes {
+            map.draw_series(DashedLineSeries::new(
+                pass.iter().map(|p| (p[0], p[1])),
+                6,
+                4,
+                BLACK.stroke_width(1),
+            ))
+            .map_err(fail(name))?;
+        }
+        map.draw_series(LineSeries::new(
+            est.clone(),
+            style::ESTIMATE.stroke_width(1),
+        ))
+        .map_err(fail(name))?;
+        map.draw_series(
+            fixes
+                .iter()
+                .map(|(_, p)| Circle::new((p[0], p[1]), 2, style::GPS.filled())),
+        )
+        .map_err(fail(name))?;
+
+        // The zoom: a few seconds of one row, axes not to scale.
+        let z = &tr.samples[self.zoom.clone()];
+        let (t0, t1) = (
+            z.first().map_or(0.0, |s| s.t_s),
+            z.last().map_or(0.0, |s| s.t_s),
+        );
+        let zfix: Vec<[f64; 2]> = fixes
+            .iter()
+            .filter(|(t, _)| *t >= t0 && *t <= t1)
+            .map(|(_, p)| *p)
+            .collect();
+        let zb = bounds(
+            z.iter()
+                .map(|s| &s.true_xy_m)
+                .chain(z.iter().filter_map(|s| s.est_xy_m.as_ref()))
+                .chain(zfix.iter()),
+        );
+        let zx = style::padded(zb.0 .0, zb.0 .1, 0.12, 0.02);
+        let zy = style::padded(zb.1 .0, zb.1 .1, 0.12, 0.02);
+        map.draw_series(std::iter::once(Rectangle::new(
+            [(zx.0, zy.0), (zx.1, zy.1)],
+            style::SECOND.stroke_width(3),
+        )))
+        .map_err(fail(name))?;
+        let mut zoom = ChartBuilder::on(&right)
+            .caption(
+                format!("zoom: t = {t0:.0}-{t1:.0} s (axes not to scale)"),
+                style::text(style::CAPTION_PX),
+            )
+            .margin(12)
+            .x_label_area_size(44)
+            .y_label_area_size(64)
+            .build_cartesian_2d(zx.0..zx.1, zy.0..zy.1)
+            .map_err(fail(name))?;
+        zoom.configure_mesh()
+            .x_desc("field x (m)")
+            .y_desc("field y (m)")
+            .x_labels(6)
+            .x_label_formatter(&|v| format!("{v:.2}"))
+            .y_label_formatter(&|v| format!("{v:.1}"))
+            .axis_desc_style(style::text(style::AXIS_PX))
+            .label_style(style::text(style::TICK_PX))
+            .light_line_style(WHITE)
+            .draw()
+            .map_err(fail(name))?;
+        zoom.draw_series(LineSeries::new(
+            z.iter().map(|s| (s.true_xy_m[0], s.true_xy_m[1])),
+            style::TRUTH.stroke_width(2),
+        ))
+        .map_err(fail(name))?;
+        let zest: Vec<(f64, f64)> = z
+            .iter()
+            .filter_map(|s| s.est_xy_m.map(|p| (p[0], p[1])))
+            .collect();
+        zoom.draw_series(LineSeries::new(
+            zest.clone(),
+            style::ESTIMATE.stroke_width(1),
+        ))
+        .map_err(fail(name))?;
+        zoom.draw_series(
+            zest.iter()
+                .map(|&p| Cross::new(p, 4, style::ESTIMATE.stroke_width(2))),
+        )
+        .map_err(fail(name))?;
+        zoom.draw_series(
+            zfix.iter()
+                .map(|p| Circle::new((p[0], p[1]), 5, style::GPS.filled())),
+        )
+        .map_err(fail(name))?;
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::render::{png, png_size, svg};
+    use crate::trace::tests::synthetic_trace;
+
+    #[test]
+    fn png_of_its_size() {
+        let t = synthetic_trace();
+        let fig = TrackFigure::new(&t);
+        assert_eq!(png_size(&png(&fig).unwrap()), Some(fig.size_px()));
+    }
+
+    #[test]
+    fn every_fix_is_drawn_once_on_the_map_and_again_in_the_zoom() {
+        let t = synthetic_trace();
+        let fig = TrackFigure::new(&t);
+        let zoom = fig.zoom();
+        assert!(zoom.len() >= 35, "{zoom:?}");
+        // The zoom lies in a row (the longest), not in the turn.
+        assert!(t.samples[zoom.clone()].iter().all(|s| s.following_row));
+        let (t0, t1) = (t.samples[zoom.start].t_s, t.samples[zoom.end - 1].t_s);
+        let fixes = t.fixes();
+        let in_zoom = fixes
+            .iter()
+            .filter(|(ft, _)| *ft >= t0 && *ft <= t1)
+            .count();
+        let doc = svg(&fig).unwrap();
+        // Map dots (r = 2) and zoom dots (r = 5), one per fix.
+        assert_eq!(doc.matches(r#"r="2""#).count(), fixes.len());
+        assert_eq!(doc.matches(r#"r="5""#).count(), in_zoom);
+        assert!(doc.contains("Track: synthetic"));
+    }
+}

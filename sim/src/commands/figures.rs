@@ -1,0 +1,68 @@
+//! Writing figures next to a command's other output files.
+
+use anyhow::{Context, Result};
+use reports::figures::field::FieldFigure;
+use reports::figures::heatmap::HeatmapFigure;
+use reports::figures::offset::OffsetFigure;
+use reports::figures::table::{Metric, TableFigure};
+use reports::figures::track::TrackFigure;
+use reports::render::{self, Figure};
+use reports::table::Table;
+use sim::run::TickRecord;
+use sim::sweep::CellSummary;
+use std::path::{Path, PathBuf};
+
+/// Write `fig` as `dir/stem.png`.
+pub fn write_png<F: Figure>(dir: &Path, stem: &str, fig: &F) -> Result<PathBuf> {
+    let path = dir.join(format!("{stem}.png"));
+    std::fs::write(&path, render::png(fig)?)
+        .with_context(|| format!("cannot write {}", path.display()))?;
+    Ok(path)
+}
+
+/// Write `fig` as `dir/stem.svg`.
+pub fn write_svg<F: Figure>(dir: &Path, stem: &str, fig: &F) -> Result<PathBuf> {
+    let path = dir.join(format!("{stem}.svg"));
+    std::fs::write(&path, render::svg(fig)?)
+        .with_context(|| format!("cannot write {}", path.display()))?;
+    Ok(path)
+}
+
+/// A run's figures: `track.png`, `offset.png`, `field.png`.
+pub fn run_figures(
+    dir: &Path,
+    s: &scenarios::Scenario,
+    seed: u64,
+    ticks: &[TickRecord],
+) -> Result<Vec<PathBuf>> {
+    let title = format!("{}, seed {seed}", s.name);
+    let trace = sim::figure_data::run_trace(s, &title, ticks);
+    let map = sim::figure_data::field_map(s, seed, &title, ticks);
+    Ok(vec![
+        write_png(dir, "track", &TrackFigure::new(&trace))?,
+        write_png(dir, "offset", &OffsetFigure::new(&trace))?,
+        write_png(dir, "field", &FieldFigure::new(&map))?,
+    ])
+}
+
+/// The table's figures, PNG and SVG: `table_rms`, `table_max_min`.
+pub fn table_figures(dir: &Path, table: &Table) -> Result<Vec<PathBuf>> {
+    let mut out = Vec::new();
+    for metric in [Metric::Rms, Metric::MaxMin] {
+        let fig = TableFigure::new(table, metric);
+        out.push(write_png(dir, metric.stem(), &fig)?);
+        out.push(write_svg(dir, metric.stem(), &fig)?);
+    }
+    Ok(out)
+}
+
+/// A sweep's heatmaps, PNG and SVG, one per pair of varying parameters.
+pub fn sweep_figures(dir: &Path, title: &str, cells: &[CellSummary]) -> Result<Vec<PathBuf>> {
+    let mut out = Vec::new();
+    for (stem, map) in sim::figure_data::heatmaps(title, cells) {
+        let fig = HeatmapFigure::new(&map);
+        out.push(write_png(dir, &stem, &fig)?);
+        out.push(write_svg(dir, &stem, &fig)?);
+    }
+    Ok(out)
+}

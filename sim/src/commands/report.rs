@@ -1,0 +1,328 @@
+//! `paddysim report DIR`: one self-contained HTML page (`DIR/report.html`) from the output
+//! directory of `run`, `sweep` or `table`. The figures are drawn again from the data files,
+//! so the page is complete even when the command ran with `--no-figures`.
+
+use anyhow::{bail, Context, Result};
+use reports::figures::field::FieldFigure;
+use reports::figures::heatmap::HeatmapFigure;
+use reports::figures::offset::OffsetFigure;
+use reports::figures::table::{Metric, TableFigure};
+use reports::figures::track::TrackFigure;
+use reports::html::{Block, Page, Section};
+use reports::render;
+use sim::run::Summary;
+use sim::sweep::{CellSummary, SweepPlan};
+use std::path::{Path, PathBuf};
+
+/// What kind of output a directory holds.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Kind {
+    /// `paddysim run --out DIR`.
+    Run,
+    /// `paddysim sweep --out DIR` (or `merge`).
+    Sweep,
+    /// `paddysim table --out DIR`.
+    Table,
+}
+
+/// The kind of `dir`, from the files in it.
+pub fn kind(dir: &Path) -> Result<Kind> {
+    let has = |name: &str| dir.join(name).is_file();
+    if has("table.json") {
+        Ok(Kind::Table)
+    } else if has("plan.json") && has("summary.json") {
+        Ok(Kind::Sweep)
+    } else if has("summary.json") && has("log.csv") && has("scenario.json") {
+        Ok(Kind::Run)
+    } else if !dir.is_dir() {
+        bail!("{} is not a directory", dir.display())
+    } else {
+        bail!(
+            "{} holds no run (summary.json, log.csv, scenario.json), sweep (plan.json, summary.json) or table (table.json)",
+            dir.display()
+        )
+    }
+}
+
+fn read<T: serde::de::DeserializeOwned>(path: &Path) -> Result<T> {
+    let text =
+        std::fs::read_to_string(path).with_context(|| format!("cannot read {}", path.display()))?;
+    serde_json::from_str(&text).with_context(|| format!("{} is not valid", path.display()))
+}
+
+fn figure(caption: &str, png: Vec<u8>) -> Block {
+    Block::Figure {
+        caption: caption.to_string(),
+        png,
+    }
+}
+
+fn cm(v: f64) -> String {
+    format!("{:.2}", v * 100.0)
+}
+
+fn run_page(dir: &Path) -> Result<Page> {
+    let summary: Summary = read(&dir.join("summary.json"))?;
+    let scenario_text = std::fs::read_to_string(dir.join("scenario.json"))
+        .with_context(|| format!("cannot read {}", dir.join("scenario.json").display()))?;
+    let scenario = scenarios::parse(&scenario_text)
+        .with_context(|| format!("{}", dir.join("scenario.json").display()))?;
+    let log_path = dir.join("log.csv");
+    let log_text = std::fs::read_to_string(&log_path)
+        .with_context(|| format!("cannot read {}", log_path.display()))?;
+    let ticks =
+        sim::log::parse_ticks_csv(&log_text).with_context(|| format!("{}", log_path.display()))?;
+    let title = format!("{}, seed {}", summary.scenario, summary.seed);
+    let trace = sim::figure_data::run_trace(&scenario, &title, &ticks);
+    let map = sim::figure_data::field_map(&scenario, summary.seed, &title, &ticks);
+    let m = &summary.metrics;
+    let c = &summary.counts;
+    let rows = vec![
+        vec![
+            "XTE (GPS, the paper's metric): RMS".into(),
+            cm(m.xte_gps.rms_m),
+            "cm".into(),
+        ],
+        vec![
+            "XTE: max − min".into(),
+            cm(m.xte_gps.max_min_m),
+            "cm".into(),
+        ],
+        vec![
+            "XTE: fixes counted".into(),
+            m.xte_gps.n.to_string(),
+            String::new(),
+        ],
+        vec![
+            "true offset: RMS".into(),
+            cm(m.true_offset.rms_m),
+            "cm".into(),
+        ],
+        vec![
+            "true offset: max − min".into(),
+            cm(m.true_offset.max_min_m),
+            "cm".into(),
+        ],
+        vec![
+            "simulated time".into(),
+            format!("{:.1}", summary.sim_time_s),
+            "s".into(),
+        ],
+        vec![
+            "distance driven".into(),
+            format!("{:.1}", summary.distance_m),
+            "m".into(),
+        ],
+        vec![
+            "finished its plan".into(),
+            summary.finished.to_string(),
+            String::new(),
+        ],
+        vec![
+            "GPS fixes / sentences delivered".into(),
+            format!("{} / {}", c.gps_fixes, c.sentences_delivered),
+            String::new(),
+        ],
+        vec![
+            "inputs refused / stepper steps lost".into(),
+            format!("{} / {}", c.inputs_refused, c.steps_lost),
+            String::new(),
+        ],
+    ];
+    Ok(Page {
+        title: format!("paddysim run: {title}"),
+        subtitle: format!("{}: {}", scenario.name, scenario.description),
+        sections: vec![
+            Section {
+                heading: "Metrics".into(),
+                blocks: vec![
+                    Block::Paragraph(format!(
+                        "Over the row-following parts, the first {} m of each row left out.",
+                        scenario.run.metrics.skip_row_start_m
+                    )),
+                    Block::Table {
+                        header: vec!["metric".into(), "value".into(), "unit".into()],
+                        rows,
+                    },
+                ],
+            },
+            Section {
+                heading: "Figures".into(),
+                blocks: vec![
+                    figure(
+                        "Track: planned passes, ground truth, the controller's estimate and the GPS fixes; the zoom shows a few seconds of the longest row.",
+                        render::png(&TrackFigure::new(&trace))?,
+                    ),
+                    figure(
+                        "Offset and steering against distance driven; turns and line acquisition shaded.",
+                        render::png(&OffsetFigure::new(&trace))?,
+                    ),
+                    figure(
+                        "The field: soft-layer depth over the hardpan (hidden ditches dark), slopes, passes and the track.",
+                        render::png(&FieldFigure::new(&map))?,
+                    ),
+                ],
+            },
+            Section {
+                heading: "Scenario".into(),
+                blocks: vec![Block::Code {
+                    caption: "scenario.json (click to open)".into(),
+                    text: scenario_text,
+                }],
+            },
+        ],
+    })
+}
+
+fn cells_table(cells: &[CellSummary]) -> Block {
+    let mut header = vec!["cell".to_string()];
+    if let Some(first) = cells.first() {
+        header.extend(first.values.iter().map(|(p, _)| p.clone()));
+    }
+    header.extend(
+        [
+            "seeds",
+            "finished",
+            "XTE RMS (cm)",
+            "± 95 %",
+            "XTE max−min (cm)",
+            "true RMS (cm)",
+        ]
+        .map(String::from),
+    );
+    let rows = cells
+        .iter()
+        .map(|c| {
+            let mut row = vec![c.cell.to_string()];
+            row.extend(c.values.iter().map(|(_, v)| v.to_string()));
+            row.extend([
+                c.seeds.len().to_string(),
+                c.finished.to_string(),
+                cm(c.xte_rms.mean_m),
+                cm(c.xte_rms.ci95_m),
+                cm(c.xte_max_min.mean_m),
+                cm(c.true_rms.mean_m),
+            ]);
+            row
+        })
+        .collect();
+    Block::Table { header, rows }
+}
+
+fn base_name(plan: &SweepPlan) -> String {
+    plan.base
+        .get("name")
+        .and_then(|v| v.as_str())
+        .unwrap_or("sweep")
+        .to_string()
+}
+
+fn sweep_sections(dir: &Path, plan: &SweepPlan, cells: &[CellSummary]) -> Result<Vec<Section>> {
+    let title = format!("sweep of {}", base_name(plan));
+    let mut figures = Vec::new();
+    for (stem, map) in sim::figure_data::heatmaps(&title, cells) {
+        figures.push(figure(
+            &format!("{stem}: mean XTE RMS; the red square marks the lowest cell."),
+            render::png(&HeatmapFigure::new(&map))?,
+        ));
+    }
+    if figures.is_empty() {
+        figures.push(Block::Paragraph(
+            "No heatmap: no two parameters vary independently over the cells.".into(),
+        ));
+    }
+    Ok(vec![
+        Section {
+            heading: "Cells".into(),
+            blocks: vec![
+                Block::Paragraph(format!(
+                    "{} cells × {} seeds from seed {}; results in {}.",
+                    plan.cells.len(),
+                    plan.seeds,
+                    plan.first_seed,
+                    dir.display()
+                )),
+                cells_table(cells),
+            ],
+        },
+        Section {
+            heading: "Heatmaps".into(),
+            blocks: figures,
+        },
+        Section {
+            heading: "Base scenario".into(),
+            blocks: vec![Block::Code {
+                caption: "the base scenario with the sweep's `set` applied (click to open)".into(),
+                text: serde_json::to_string_pretty(&plan.base)?,
+            }],
+        },
+    ])
+}
+
+fn sweep_page(dir: &Path) -> Result<Page> {
+    let plan: SweepPlan = read(&dir.join("plan.json"))?;
+    let cells: Vec<CellSummary> = read(&dir.join("summary.json"))?;
+    Ok(Page {
+        title: format!("paddysim sweep: {}", base_name(&plan)),
+        subtitle: format!("{} cells, {} seeds each", plan.cells.len(), plan.seeds),
+        sections: sweep_sections(dir, &plan, &cells)?,
+    })
+}
+
+fn table_page(dir: &Path) -> Result<Page> {
+    let table: reports::table::Table = read(&dir.join("table.json"))?;
+    let mut blocks = vec![Block::Paragraph(
+        "The paper's Table 1 (Zhang et al. 2013) beside the simulation: XTE is the GPS-measured antenna position to the track at each fix, the paper's metric; ± is the half-width of the 95 % confidence interval over seeds.".into(),
+    )];
+    blocks.extend(reports::html::blocks_from_markdown(
+        &reports::table::markdown(&table),
+    ));
+    let mut sections = vec![
+        Section {
+            heading: "Table 1".into(),
+            blocks,
+        },
+        Section {
+            heading: "Figures".into(),
+            blocks: vec![
+                figure(
+                    "Offset RMS against L_T: simulated mean with its 95 % band, and the paper's points.",
+                    render::png(&TableFigure::new(&table, Metric::Rms))?,
+                ),
+                figure(
+                    "Max−min offset against L_T.",
+                    render::png(&TableFigure::new(&table, Metric::MaxMin))?,
+                ),
+            ],
+        },
+    ];
+    if dir.join("plan.json").is_file() {
+        let plan: SweepPlan = read(&dir.join("plan.json"))?;
+        sections.push(Section {
+            heading: "Base scenario".into(),
+            blocks: vec![Block::Code {
+                caption: "the base scenario of the table sweep (click to open)".into(),
+                text: serde_json::to_string_pretty(&plan.base)?,
+            }],
+        });
+    }
+    let seeds = table.rows.first().map_or(0, |r| r.sim.rms.n);
+    Ok(Page {
+        title: "paddysim: the paper's Table 1".into(),
+        subtitle: format!("{} cells, {seeds} seeds each", table.rows.len()),
+        sections,
+    })
+}
+
+/// Write `dir/report.html` and return its path.
+pub fn run(dir: &Path) -> Result<PathBuf> {
+    let page = match kind(dir)? {
+        Kind::Run => run_page(dir)?,
+        Kind::Sweep => sweep_page(dir)?,
+        Kind::Table => table_page(dir)?,
+    };
+    let path = dir.join("report.html");
+    std::fs::write(&path, reports::html::render(&page))
+        .with_context(|| format!("cannot write {}", path.display()))?;
+    Ok(path)
+}

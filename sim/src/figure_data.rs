@@ -1,0 +1,245 @@
+//! The figures' data from the simulator's results: a log becomes a [`RunTrace`], a
+//! scenario's terrain a [`FieldMap`], a sweep's cells [`Heatmap`]s. Only plain numbers
+//! cross into the `reports` crate.
+
+use crate::run::TickRecord;
+use crate::sweep::CellSummary;
+use controller::uturn::Mode;
+use reports::figures::field::{FieldMap, Raster, SlopePatch};
+use reports::figures::heatmap::Heatmap;
+use reports::trace::{RunTrace, Segment, TraceSample};
+use scenarios::Scenario;
+use serde_json::Value;
+
+/// The planned passes of a scenario's controller, as segments from row start to row end.
+pub fn passes(s: &Scenario) -> Vec<Segment> {
+    let plan = s.controller.field.pass_plan();
+    (0..plan.passes)
+        .map(|i| {
+            let (a, b) = (plan.line(i).origin_m, plan.row_end_m(i));
+            [[a.x, a.y], [b.x, b.y]]
+        })
+        .collect()
+}
+
+/// A run's log as the track and offset figures need it.
+pub fn run_trace(s: &Scenario, title: &str, ticks: &[TickRecord]) -> RunTrace {
+    let mut distance_m = 0.0;
+    let mut last: Option<[f64; 2]> = None;
+    let samples = ticks
+        .iter()
+        .map(|r| {
+            let p = [r.true_x_m, r.true_y_m];
+            if let Some(q) = last {
+                distance_m += (p[0] - q[0]).hypot(p[1] - q[1]);
+            }
+            last = Some(p);
+            TraceSample {
+                t_s: r.t_s,
+                distance_m,
+                true_xy_m: p,
+                gps_xy_m: r.gps_x_m.zip(r.gps_y_m).map(|(x, y)| [x, y]),
+                est_xy_m: r.est_x_m.zip(r.est_y_m).map(|(x, y)| [x, y]),
+                following_row: r.mode == Mode::RowFollowing,
+                true_offset_m: r.true_offset_m,
+                est_offset_m: r.est_offset_m,
+                steer_cmd_rad: r.steer_target_rad,
+                steer_true_rad: r.true_steer_rad,
+            }
+        })
+        .collect();
+    RunTrace {
+        title: title.to_string(),
+        samples,
+        passes: passes(s),
+        stationary_band_m: s.controller.guidance.offset_limit_m,
+    }
+}
+
+/// Most cells along either side of the field map's raster: fine enough to show a 0.6 m
+/// ditch on a 30 m field, coarse enough for a small SVG.
+const MAP_CELLS: f64 = 160.0;
+
+/// The field map of a run of `s` with `seed` (the seed picks the roughness where the
+/// scenario draws it per run) and the track driven.
+pub fn field_map(s: &Scenario, seed: u64, title: &str, ticks: &[TickRecord]) -> FieldMap {
+    let terrain = crate::run::terrain_of(s, seed);
+    let a = &s.terrain.area;
+    let (w, h) = (a.x1_m - a.x0_m, a.y1_m - a.y0_m);
+    let cell_m = (w.max(h) / MAP_CELLS).max(s.terrain.grid_m.min(0.25));
+    let (nx, ny) = ((w / cell_m).ceil() as usize, (h / cell_m).ceil() as usize);
+    let mut values = Vec::with_capacity(nx * ny);
+    for iy in 0..ny {
+        for ix in 0..nx {
+            let x = a.x0_m + (ix as f64 + 0.5) * cell_m;
+            let y = a.y0_m + (iy as f64 + 0.5) * cell_m;
+            values.push((terrain.soil_height_m(x, y) - terrain.hardpan_height_m(x, y)) * 100.0);
+        }
+    }
+    let ditches = s
+        .terrain
+        .ditches
+        .iter()
+        .map(|d| {
+            let (dx, dy) = (d.x1_m - d.x0_m, d.y1_m - d.y0_m);
+            let len = dx.hypot(dy).max(1e-9);
+            let (nx_, ny_) = (-dy / len * 0.5 * d.width_m, dx / len * 0.5 * d.width_m);
+            vec![
+                [d.x0_m + nx_, d.y0_m + ny_],
+                [d.x1_m + nx_, d.y1_m + ny_],
+                [d.x1_m - nx_, d.y1_m - ny_],
+                [d.x0_m - nx_, d.y0_m - ny_],
+            ]
+        })
+        .collect();
+    let slopes = s
+        .terrain
+        .slopes
+        .iter()
+        .map(|sl| {
+            let r = &sl.region;
+            SlopePatch {
+                outline: vec![
+                    [r.x0_m, r.y0_m],
+                    [r.x1_m, r.y0_m],
+                    [r.x1_m, r.y1_m],
+                    [r.x0_m, r.y1_m],
+                ],
+                label: format!(
+                    "slope {:.1} % x, {:.1} % y",
+                    sl.grade_x * 100.0,
+                    sl.grade_y * 100.0
+                ),
+            }
+        })
+        .collect();
+    FieldMap {
+        title: title.to_string(),
+        depth_cm: Raster {
+            x0_m: a.x0_m,
+            y0_m: a.y0_m,
+            cell_m,
+            nx,
+            ny,
+            values,
+        },
+        ditches,
+        slopes,
+        passes: passes(s),
+        track: ticks.iter().map(|r| [r.true_x_m, r.true_y_m]).collect(),
+    }
+}
+
+/// How a sweep value is printed on an axis.
+fn label(v: &Value) -> String {
+    match v {
+        Value::String(s) => s.clone(),
+        other => other.to_string(),
+    }
+}
+
+/// The parameters that take more than one value over the cells, with their values in
+/// order of first appearance.
+fn varying(cells: &[CellSummary]) -> Vec<(String, Vec<Value>)> {
+    let mut out: Vec<(String, Vec<Value>)> = Vec::new();
+    for c in cells {
+        for (path, v) in &c.values {
+            match out.iter_mut().find(|(p, _)| p == path) {
+                Some((_, vs)) => {
+                    if !vs.contains(v) {
+                        vs.push(v.clone());
+                    }
+                }
+                None => out.push((path.clone(), vec![v.clone()])),
+            }
+        }
+    }
+    out.retain(|(_, vs)| vs.len() > 1);
+    for (_, vs) in &mut out {
+        if vs.iter().all(Value::is_number) {
+            vs.sort_by(|a, b| {
+                a.as_f64()
+                    .unwrap_or(f64::NAN)
+                    .total_cmp(&b.as_f64().unwrap_or(f64::NAN))
+            });
+        }
+    }
+    out
+}
+
+/// Heatmaps of the mean XTE RMS over every pair of varying parameters, the other
+/// parameters held at the best cell's values; pairs where under three quarters of the grid
+/// has a cell (parameters that vary together, as speed and gains in the table) are left
+/// out.
+/// Each comes with a file stem, `heatmap_<x>_<y>`.
+pub fn heatmaps(title: &str, cells: &[CellSummary]) -> Vec<(String, Heatmap)> {
+    let axes = varying(cells);
+    let Some(best) = cells
+        .iter()
+        .filter(|c| c.xte_rms.mean_m.is_finite())
+        .min_by(|a, b| a.xte_rms.mean_m.total_cmp(&b.xte_rms.mean_m))
+    else {
+        return Vec::new();
+    };
+    let short = |p: &str| p.rsplit('.').next().unwrap_or(p).to_string();
+    let mut out = Vec::new();
+    for (i, (xp, xs)) in axes.iter().enumerate() {
+        for (yp, ys) in &axes[i + 1..] {
+            let held: Vec<&(String, Value)> = best
+                .values
+                .iter()
+                .filter(|(p, _)| p != xp && p != yp)
+                .collect();
+            let matches = |c: &CellSummary, x: &Value, y: &Value| {
+                c.values.iter().all(|(p, v)| {
+                    if p == xp {
+                        v == x
+                    } else if p == yp {
+                        v == y
+                    } else {
+                        held.iter().any(|(hp, hv)| hp == p && hv == v)
+                    }
+                })
+            };
+            let z: Vec<Vec<Option<f64>>> = ys
+                .iter()
+                .map(|y| {
+                    xs.iter()
+                        .map(|x| {
+                            cells
+                                .iter()
+                                .find(|c| matches(c, x, y))
+                                .map(|c| c.xte_rms.mean_m * 100.0)
+                        })
+                        .collect()
+                })
+                .collect();
+            let filled = z.iter().flatten().filter(|v| v.is_some()).count();
+            if 4 * filled < 3 * xs.len() * ys.len() {
+                continue;
+            }
+            let held_text = if held.is_empty() {
+                "none".to_string()
+            } else {
+                held.iter()
+                    .map(|(p, v)| format!("{} = {}", short(p), label(v)))
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            };
+            out.push((
+                format!("heatmap_{}_{}", short(xp), short(yp)),
+                Heatmap {
+                    title: title.to_string(),
+                    held: held_text,
+                    x_label: xp.clone(),
+                    y_label: yp.clone(),
+                    x_values: xs.iter().map(label).collect(),
+                    y_values: ys.iter().map(label).collect(),
+                    z_label: "mean XTE RMS over seeds (cm)".into(),
+                    z,
+                },
+            ));
+        }
+    }
+    out
+}

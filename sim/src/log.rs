@@ -1,0 +1,168 @@
+//! The run log as CSV, one row per controller tick, and its reader (so that figures and
+//! reports can be made again from a log without running anything).
+
+use crate::run::TickRecord;
+use controller::uturn::Mode;
+
+/// The CSV header of [`ticks_csv`].
+pub const TICKS_CSV_HEADER: &str = "t_s,true_x_m,true_y_m,true_heading_rad,true_roll_rad,true_pitch_rad,true_speed_mps,true_steer_rad,sinkage_front_m,sinkage_rear_left_m,sinkage_rear_right_m,slip_front,slip_rear_left,slip_rear_right,gps_x_m,gps_y_m,gyro_heading_rad,mode,pass,est_x_m,est_y_m,est_heading_rad,est_offset_m,target_angle_rad,steer_target_rad,step_rate_hz,true_offset_m";
+
+/// The log as CSV, one row per controller tick; empty cells where there is no value.
+pub fn ticks_csv(ticks: &[TickRecord]) -> String {
+    use std::fmt::Write as _;
+    let o = |v: Option<f64>| v.map_or_else(String::new, |v| format!("{v:.6}"));
+    let mut s = String::with_capacity(260 * (ticks.len() + 1));
+    s.push_str(TICKS_CSV_HEADER);
+    s.push('\n');
+    for r in ticks {
+        let _ = writeln!(
+            s,
+            "{:.3},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.5},{:.5},{:.5},{},{},{},{},{},{},{},{},{},{},{:.6},{:.1},{:.6}",
+            r.t_s,
+            r.true_x_m,
+            r.true_y_m,
+            r.true_heading_rad,
+            r.true_roll_rad,
+            r.true_pitch_rad,
+            r.true_speed_mps,
+            r.true_steer_rad,
+            r.sinkage_m[0],
+            r.sinkage_m[1],
+            r.sinkage_m[2],
+            r.slip[0],
+            r.slip[1],
+            r.slip[2],
+            o(r.gps_x_m),
+            o(r.gps_y_m),
+            o(r.gyro_heading_rad),
+            r.mode.as_str(),
+            r.pass,
+            o(r.est_x_m),
+            o(r.est_y_m),
+            o(r.est_heading_rad),
+            o(r.est_offset_m),
+            o(r.target_angle_rad),
+            r.steer_target_rad,
+            r.step_rate_hz,
+            r.true_offset_m
+        );
+    }
+    s
+}
+
+/// A log that could not be read, naming the line and the column.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("log line {line}, column {column}: {message}")]
+pub struct LogError {
+    /// 1-based line.
+    pub line: usize,
+    /// Column name.
+    pub column: String,
+    /// What is wrong.
+    pub message: String,
+}
+
+/// Read a log [`ticks_csv`] wrote. Columns are found by name, so a log with extra columns
+/// (or in another order) reads too; each one [`TICKS_CSV_HEADER`] names must be there.
+pub fn parse_ticks_csv(text: &str) -> Result<Vec<TickRecord>, LogError> {
+    let mut lines = text
+        .lines()
+        .enumerate()
+        .filter(|(_, l)| !l.trim().is_empty());
+    let (_, header) = lines.next().ok_or_else(|| LogError {
+        line: 1,
+        column: String::new(),
+        message: "empty log: no header".into(),
+    })?;
+    let names: Vec<&str> = header.split(',').map(str::trim).collect();
+    let mut index = std::collections::HashMap::new();
+    for wanted in TICKS_CSV_HEADER.split(',') {
+        let at = names
+            .iter()
+            .position(|n| *n == wanted)
+            .ok_or_else(|| LogError {
+                line: 1,
+                column: wanted.into(),
+                message: "missing from the header".into(),
+            })?;
+        index.insert(wanted, at);
+    }
+    let mut out = Vec::new();
+    for (i, line) in lines {
+        let cells: Vec<&str> = line.split(',').collect();
+        let raw = |name: &'static str| -> Result<&str, LogError> {
+            cells
+                .get(index[name])
+                .map(|c| c.trim())
+                .ok_or_else(|| LogError {
+                    line: i + 1,
+                    column: name.into(),
+                    message: format!("the row has {} cells", cells.len()),
+                })
+        };
+        let opt = |name: &'static str| -> Result<Option<f64>, LogError> {
+            let c = raw(name)?;
+            if c.is_empty() {
+                return Ok(None);
+            }
+            c.parse::<f64>().map(Some).map_err(|_| LogError {
+                line: i + 1,
+                column: name.into(),
+                message: format!("{c:?} is not a number"),
+            })
+        };
+        let num = |name: &'static str| -> Result<f64, LogError> {
+            opt(name)?.ok_or_else(|| LogError {
+                line: i + 1,
+                column: name.into(),
+                message: "empty".into(),
+            })
+        };
+        let mode_name = raw("mode")?;
+        let mode = Mode::parse(mode_name).ok_or_else(|| LogError {
+            line: i + 1,
+            column: "mode".into(),
+            message: format!("unknown mode {mode_name:?}"),
+        })?;
+        let pass_text = raw("pass")?;
+        let pass = pass_text.parse().map_err(|_| LogError {
+            line: i + 1,
+            column: "pass".into(),
+            message: format!("{pass_text:?} is not a pass number"),
+        })?;
+        out.push(TickRecord {
+            t_s: num("t_s")?,
+            true_x_m: num("true_x_m")?,
+            true_y_m: num("true_y_m")?,
+            true_heading_rad: num("true_heading_rad")?,
+            true_roll_rad: num("true_roll_rad")?,
+            true_pitch_rad: num("true_pitch_rad")?,
+            true_speed_mps: num("true_speed_mps")?,
+            true_steer_rad: num("true_steer_rad")?,
+            sinkage_m: [
+                num("sinkage_front_m")?,
+                num("sinkage_rear_left_m")?,
+                num("sinkage_rear_right_m")?,
+            ],
+            slip: [
+                num("slip_front")?,
+                num("slip_rear_left")?,
+                num("slip_rear_right")?,
+            ],
+            gps_x_m: opt("gps_x_m")?,
+            gps_y_m: opt("gps_y_m")?,
+            gyro_heading_rad: opt("gyro_heading_rad")?,
+            mode,
+            pass,
+            est_x_m: opt("est_x_m")?,
+            est_y_m: opt("est_y_m")?,
+            est_heading_rad: opt("est_heading_rad")?,
+            est_offset_m: opt("est_offset_m")?,
+            target_angle_rad: opt("target_angle_rad")?,
+            steer_target_rad: num("steer_target_rad")?,
+            step_rate_hz: num("step_rate_hz")?,
+            true_offset_m: num("true_offset_m")?,
+        });
+    }
+    Ok(out)
+}

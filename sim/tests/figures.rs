@@ -1,0 +1,219 @@
+//! Figures and reports from real runs: the files are valid images of the expected size,
+//! their data come from the results, and the report page holds what it should.
+#![allow(clippy::unwrap_used)]
+
+use reports::figures::heatmap::HeatmapFigure;
+use reports::figures::track::TrackFigure;
+use reports::render::{png, png_size, svg};
+use serde_json::json;
+use sim::sweep::{CellSummary, SeedStat};
+use std::path::Path;
+use std::process::Command;
+
+fn paddysim() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_paddysim"))
+}
+
+fn short_row() -> scenarios::Scenario {
+    let mut s = scenarios::builtin::get("paper-row-0.7").unwrap().unwrap();
+    s.controller.field.row_length_m = 8.0;
+    s.run.duration_s = 16.0;
+    s
+}
+
+#[test]
+fn the_log_reads_back_to_the_same_text() {
+    let s = short_row();
+    let out = sim::run::run(&s, 3, true).unwrap();
+    let ticks = out.ticks.unwrap();
+    let text = sim::log::ticks_csv(&ticks);
+    let back = sim::log::parse_ticks_csv(&text).unwrap();
+    assert_eq!(back.len(), ticks.len());
+    assert_eq!(sim::log::ticks_csv(&back), text);
+    // A broken cell names its line and column.
+    let broken = text.replacen("row,", "rowing,", 1);
+    let err = sim::log::parse_ticks_csv(&broken).unwrap_err().to_string();
+    assert!(
+        err.contains("column mode") && err.contains("rowing"),
+        "{err}"
+    );
+    let err = sim::log::parse_ticks_csv("t_s,true_x_m\n0,0\n")
+        .unwrap_err()
+        .to_string();
+    assert!(err.contains("true_y_m"), "{err}");
+}
+
+#[test]
+fn the_track_figure_shows_the_runs_fixes() {
+    let s = short_row();
+    let out = sim::run::run(&s, 3, true).unwrap();
+    let ticks = out.ticks.unwrap();
+    let trace = sim::figure_data::run_trace(&s, "short", &ticks);
+    assert_eq!(trace.samples.len(), ticks.len());
+    let fixes = trace.fixes();
+    // Every fix the receiver took shows once (the last may not have been delivered).
+    let taken = out.summary.counts.gps_fixes as usize;
+    assert!(
+        fixes.len() + 1 >= taken && fixes.len() <= taken,
+        "{} {taken}",
+        fixes.len()
+    );
+    let last = trace.samples.last().unwrap();
+    assert!((last.distance_m - out.summary.distance_m).abs() < 0.3);
+    let fig = TrackFigure::new(&trace);
+    assert_eq!(png_size(&png(&fig).unwrap()), Some((1300, 820)));
+    let doc = svg(&fig).unwrap();
+    assert_eq!(doc.matches(r#"r="2""#).count(), fixes.len());
+}
+
+#[test]
+fn the_field_map_shades_the_ditch_deeper() {
+    let s = scenarios::builtin::get("paddy-field").unwrap().unwrap();
+    let d = s.terrain.ditches[0];
+    let map = sim::figure_data::field_map(&s, 1, "paddy", &[]);
+    let r = &map.depth_cm;
+    let at = |x: f64, y: f64| {
+        let ix = ((x - r.x0_m) / r.cell_m) as usize;
+        let iy = ((y - r.y0_m) / r.cell_m) as usize;
+        r.values[iy * r.nx + ix]
+    };
+    let (mx, my) = (0.5 * (d.x0_m + d.x1_m), 0.5 * (d.y0_m + d.y1_m));
+    let in_ditch = at(mx, my);
+    let beside = at(mx, my + 3.0 * d.width_m);
+    // Sampled at a cell centre near the ditch's axis, within the roughness.
+    assert!(
+        in_ditch - beside > 0.5 * d.depth_m * 100.0,
+        "{in_ditch} vs {beside} cm"
+    );
+    assert_eq!(map.ditches.len(), s.terrain.ditches.len());
+    assert_eq!(map.passes.len(), s.controller.field.passes as usize);
+}
+
+fn cell(index: usize, values: Vec<(&str, serde_json::Value)>, rms_m: f64) -> CellSummary {
+    let stat = SeedStat::of(&[rms_m, rms_m]);
+    CellSummary {
+        cell: index,
+        values: values
+            .into_iter()
+            .map(|(p, v)| (p.to_string(), v))
+            .collect(),
+        seeds: vec![1, 2],
+        finished: 2,
+        xte_rms: stat,
+        xte_max_min: stat,
+        true_rms: stat,
+        true_max_min: stat,
+    }
+}
+
+#[test]
+fn heatmaps_take_the_sweeps_cells() {
+    // lt × kp × kd; the best cell is at lt 1.0, kp 0.4, kd 0.2.
+    let mut cells = Vec::new();
+    for lt in [0.6, 1.0] {
+        for kp in [0.2, 0.4] {
+            for kd in [0.0, 0.2, 0.4] {
+                let rms = 0.05
+                    + (lt - 1.0f64).abs() * 0.02
+                    + (kp - 0.4f64).abs() * 0.1
+                    + (kd - 0.2f64).abs() * 0.03;
+                let values = vec![
+                    ("controller.guidance.lt_m", json!(lt)),
+                    ("controller.guidance.kp", json!(kp)),
+                    ("controller.guidance.kd", json!(kd)),
+                ];
+                cells.push(cell(cells.len(), values, rms));
+            }
+        }
+    }
+    let maps = sim::figure_data::heatmaps("t", &cells);
+    let stems: Vec<&str> = maps.iter().map(|(s, _)| s.as_str()).collect();
+    assert_eq!(
+        stems,
+        ["heatmap_lt_m_kp", "heatmap_lt_m_kd", "heatmap_kp_kd"]
+    );
+    let (_, kp_kd) = &maps[2];
+    assert_eq!(kp_kd.held, "lt_m = 1.0");
+    assert_eq!(kp_kd.x_values, ["0.2", "0.4"]);
+    assert_eq!(kp_kd.y_values, ["0.0", "0.2", "0.4"]);
+    // z[kd][kp] is the cell's mean in cm.
+    assert!((kp_kd.z[1][1].unwrap() - 5.0).abs() < 1e-9);
+    assert!((kp_kd.z[0][0].unwrap() - (5.0 + 2.0 + 0.6)).abs() < 1e-9);
+    assert_eq!(kp_kd.best(), Some((1, 1)));
+    assert_eq!(
+        png_size(&png(&HeatmapFigure::new(kp_kd)).unwrap()),
+        Some((1000, 760))
+    );
+    // Parameters that vary together (as speed and gains in the table) give no heatmap.
+    let together: Vec<CellSummary> = [(0.3, 0.5), (0.7, 0.5), (1.2, 0.2)]
+        .iter()
+        .enumerate()
+        .map(|(i, &(v, kp))| {
+            let values = vec![
+                ("run.speed_mps", json!(v)),
+                ("controller.guidance.kp", json!(kp)),
+            ];
+            cell(i, values, 0.05)
+        })
+        .collect();
+    assert!(sim::figure_data::heatmaps("t", &together).is_empty());
+}
+
+fn png_file_size(path: &Path) -> Option<(u32, u32)> {
+    png_size(&std::fs::read(path).ok()?)
+}
+
+#[test]
+fn run_writes_its_figures_and_a_report_and_no_figures_turns_them_off() {
+    let dir = tempfile::tempdir().unwrap();
+    let scenario = dir.path().join("short.json");
+    std::fs::write(&scenario, serde_json::to_string(&short_row()).unwrap()).unwrap();
+    let with = dir.path().join("with");
+    let out = paddysim()
+        .args(["run", scenario.to_str().unwrap(), "--out"])
+        .arg(&with)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert_eq!(png_file_size(&with.join("track.png")), Some((1300, 820)));
+    assert_eq!(png_file_size(&with.join("offset.png")), Some((1300, 760)));
+    assert!(png_file_size(&with.join("field.png")).is_some());
+    let html = std::fs::read_to_string(with.join("report.html")).unwrap();
+    assert_eq!(html.matches("data:image/png;base64,").count(), 3);
+    assert!(html.contains("XTE (GPS, the paper&#39;s metric): RMS"));
+    assert!(html.contains("scenario.json"));
+
+    let without = dir.path().join("without");
+    let out = paddysim()
+        .args(["run", scenario.to_str().unwrap(), "--no-figures", "--out"])
+        .arg(&without)
+        .output()
+        .unwrap();
+    assert!(out.status.success());
+    assert!(without.join("log.csv").exists());
+    assert!(!without.join("track.png").exists() && !without.join("report.html").exists());
+    // The report is made afterwards from the files alone.
+    let out = paddysim().arg("report").arg(&without).output().unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let again = std::fs::read_to_string(without.join("report.html")).unwrap();
+    assert_eq!(again, html, "the same run gives the same page");
+
+    // A directory with nothing to report says what it looked for.
+    let empty = dir.path().join("empty");
+    std::fs::create_dir_all(&empty).unwrap();
+    let out = paddysim().arg("report").arg(&empty).output().unwrap();
+    assert!(!out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("holds no run") && err.contains("table.json"),
+        "{err}"
+    );
+}
