@@ -123,6 +123,17 @@ pub fn legend<DB: DrawingBackend>(
     Ok(())
 }
 
+/// Decimals enough to tell apart tick labels about `span / 6` apart: a zoom of a few
+/// centimetres needs three, a field of 50 m none.
+pub fn decimals(span: f64) -> usize {
+    let step = (span / 6.0).abs();
+    if !step.is_finite() || step <= 0.0 || step >= 1.0 {
+        0
+    } else {
+        (-step.log10()).ceil().clamp(0.0, 6.0) as usize
+    }
+}
+
 /// `lo..hi` widened by `pad` of its span on each side, and to at least `min_span`.
 pub fn padded(lo: f64, hi: f64, pad: f64, min_span: f64) -> (f64, f64) {
     let (lo, hi) = if lo.is_finite() && hi.is_finite() && hi >= lo {
@@ -168,6 +179,19 @@ mod tests {
         let ((x0, x1), (y0, y1)) = equal_aspect((0.0, 30.0), (0.0, 10.0), (600, 300));
         assert!(((x1 - x0) / 600.0 - (y1 - y0) / 300.0).abs() < 1e-12);
         assert!(y0 <= 0.0 && y1 >= 10.0 && x0 <= 0.0 && x1 >= 30.0);
+    }
+
+    #[test]
+    fn decimals_follow_the_span() {
+        assert_eq!(decimals(50.0), 0);
+        assert_eq!(decimals(2.0), 1);
+        assert_eq!(decimals(0.3), 2);
+        assert_eq!(decimals(0.04), 3);
+        let labels: Vec<String> = (0..6)
+            .map(|k| format!("{:.*}", decimals(0.3), 51.7 + 0.05 * f64::from(k)))
+            .collect();
+        let distinct: std::collections::BTreeSet<&String> = labels.iter().collect();
+        assert_eq!(distinct.len(), labels.len(), "{labels:?}");
     }
 
     #[test]

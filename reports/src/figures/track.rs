@@ -170,6 +170,10 @@ impl Figure for TrackFigure<'_> {
             style::SECOND.stroke_width(3),
         )))
         .map_err(fail(name))?;
+        let (dx, dy) = (
+            style::decimals(zx.1 - zx.0),
+            style::decimals((zy.1 - zy.0) * 6.0 / 8.0),
+        );
         let mut zoom = ChartBuilder::on(&right)
             .caption(
                 format!("zoom: t = {t0:.0}-{t1:.0} s (axes not to scale)"),
@@ -184,8 +188,9 @@ impl Figure for TrackFigure<'_> {
             .x_desc("field x (m)")
             .y_desc("field y (m)")
             .x_labels(6)
-            .x_label_formatter(&|v| format!("{v:.2}"))
-            .y_label_formatter(&|v| format!("{v:.1}"))
+            .y_labels(8)
+            .x_label_formatter(&|v| format!("{v:.*}", dx))
+            .y_label_formatter(&|v| format!("{v:.*}", dy))
             .axis_desc_style(style::text(style::AXIS_PX))
             .label_style(style::text(style::TICK_PX))
             .light_line_style(WHITE)
