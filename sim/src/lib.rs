@@ -4,7 +4,9 @@
 //! The simulator drives the real [`controller`] crate through its public event API only,
 //! exactly as the machine's sensors would.
 
+pub mod events;
 pub mod figure_data;
+pub mod gate;
 pub mod log;
 pub mod metrics;
 pub mod replay;

@@ -97,6 +97,27 @@ enum Command {
         #[arg(long)]
         no_figures: bool,
     },
+    /// The tracking-regression gate: run a fixed suite of scenarios and compare its
+    /// metrics with a baseline. Exit code 1 when a metric is worse than its tolerance
+    /// (or, with --strict, when any run's digest changed); 2 on an error.
+    Check {
+        /// The baseline file (tolerances live in it).
+        #[arg(long, default_value = "gate/baseline.json")]
+        baseline: PathBuf,
+        /// Rewrite the baseline from this run (keeping its tolerances).
+        #[arg(long)]
+        update: bool,
+        /// Fail on any change of behaviour, even within tolerance.
+        #[arg(long)]
+        strict: bool,
+        /// Override a scenario field in every run of the suite, e.g.
+        /// controller.guidance.kp=0.3 (repeatable).
+        #[arg(long, value_name = "PATH=VALUE")]
+        set: Vec<String>,
+        /// Worker threads (default: all cores).
+        #[arg(long)]
+        threads: Option<usize>,
+    },
     /// Make a self-contained HTML page (DIR/report.html) from the output directory of a
     /// run, a sweep or the table: figures, tables and the scenario used.
     Report {
@@ -246,8 +267,33 @@ fn read_config(path: Option<&Path>) -> Result<ControllerConfig> {
     Ok(cfg)
 }
 
+/// The gate found a regression: not an error (nothing went wrong running it), but the
+/// process must exit with 1.
+#[derive(Debug, thiserror::Error)]
+#[error("the gate failed")]
+struct GateFailed;
+
 fn run(cli: Cli) -> Result<()> {
     match cli.command {
+        Command::Check {
+            baseline,
+            update,
+            strict,
+            set,
+            threads,
+        } => {
+            let outcome = commands::check::run(&commands::check::CheckArgs {
+                baseline: &baseline,
+                update,
+                strict,
+                set: &set,
+                threads,
+            })?;
+            match outcome {
+                commands::check::Outcome::Pass => Ok(()),
+                commands::check::Outcome::Fail => Err(GateFailed.into()),
+            }
+        }
         Command::Replay { log, config, out } => {
             let cfg = read_config(config.as_deref())?;
             let text = std::fs::read_to_string(&log)
@@ -411,9 +457,10 @@ fn run(cli: Cli) -> Result<()> {
 fn main() -> ExitCode {
     match run(Cli::parse()) {
         Ok(()) => ExitCode::SUCCESS,
+        Err(e) if e.downcast_ref::<GateFailed>().is_some() => ExitCode::from(1),
         Err(e) => {
             eprintln!("error: {e:#}");
-            ExitCode::FAILURE
+            ExitCode::from(2)
         }
     }
 }

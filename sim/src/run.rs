@@ -17,6 +17,7 @@
 //!    the linkage gives the front-wheel angle.
 //! 5. **Step the world** with that front-wheel angle and the rim speed of the rear wheels.
 
+use crate::events::{EventTracker, Events};
 use crate::metrics::{Accumulator, OffsetStat};
 use crate::rng;
 use crate::sensors::{AttitudeSensor, GpsReceiver, ParamError};
@@ -149,6 +150,9 @@ pub struct Summary {
     pub metrics: Metrics,
     /// Counters.
     pub counts: Counts,
+    /// Rows and turns (absent in results written before it was added).
+    #[serde(default)]
+    pub events: Events,
 }
 
 /// A run's results: the summary and, when asked, every tick.
@@ -208,6 +212,7 @@ pub fn run(s: &Scenario, seed: u64, keep_ticks: bool) -> Result<RunOutput, RunEr
     let mut counts = Counts::default();
     let mut xte = Accumulator::default();
     let mut true_offset = Accumulator::default();
+    let mut events = EventTracker::new(s.controller.guidance.offset_limit_m);
     let mut ticks = keep_ticks.then(Vec::new);
     let mut last_gps: Option<(f64, f64)> = None;
     let mut last_gyro: Option<f64> = None;
@@ -292,6 +297,7 @@ pub fn run(s: &Scenario, seed: u64, keep_ticks: bool) -> Result<RunOutput, RunEr
                     if in_metrics(Some(&status), &p).is_some() {
                         true_offset.push(offset);
                     }
+                    events.tick(t, status.mode, status.pass, offset);
                     if let Some(ticks) = ticks.as_mut() {
                         let wheels = world.wheels();
                         ticks.push(TickRecord {
@@ -366,6 +372,7 @@ pub fn run(s: &Scenario, seed: u64, keep_ticks: bool) -> Result<RunOutput, RunEr
                 true_offset: true_offset.stat(),
             },
             counts,
+            events: events.finish(),
         },
         ticks,
     })

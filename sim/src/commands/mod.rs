@@ -1,5 +1,6 @@
 //! The subcommands that are more than a few lines of glue.
 
+pub mod check;
 pub mod figures;
 pub mod report;
 pub mod sweep;

@@ -1,0 +1,221 @@
+//! `paddysim check`: run the gate's suite, compare with the baseline file, print a
+//! before/after table and the digests; `--update` rewrites the baseline.
+
+use anyhow::{bail, Context, Result};
+use indicatif::{ProgressBar, ProgressStyle};
+use sim::gate::{self, Baseline, Report, SuiteRun, Verdict};
+use std::path::Path;
+use std::sync::Mutex;
+
+/// What `check` was asked to do.
+pub struct CheckArgs<'a> {
+    /// The baseline file.
+    pub baseline: &'a Path,
+    /// Rewrite the baseline instead of comparing.
+    pub update: bool,
+    /// Fail on any digest change too.
+    pub strict: bool,
+    /// Overrides `PATH=VALUE` applied to every scenario of the suite.
+    pub set: &'a [String],
+    /// Worker threads (all cores when `None`).
+    pub threads: Option<usize>,
+}
+
+/// How the gate ended.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Outcome {
+    /// Within tolerance (and, with `--strict`, no digest changed), or the baseline was
+    /// rewritten.
+    Pass,
+    /// A regression (or, with `--strict`, a changed digest).
+    Fail,
+}
+
+fn parse_set(items: &[String]) -> Result<Vec<(String, serde_json::Value)>> {
+    items
+        .iter()
+        .map(|item| {
+            let (path, value) = item
+                .split_once('=')
+                .with_context(|| format!("--set {item:?}: expected PATH=VALUE"))?;
+            let value: serde_json::Value =
+                serde_json::from_str(value.trim()).with_context(|| {
+                    format!(
+                        "--set {item:?}: {value:?} is not a JSON value (a number, true, \"text\")"
+                    )
+                })?;
+            if value.as_f64().is_some_and(|v| !v.is_finite()) {
+                bail!("--set {item:?}: not a finite number");
+            }
+            Ok((path.trim().to_string(), value))
+        })
+        .collect()
+}
+
+/// Run every (scenario, seed) of the suite in parallel; results in suite order.
+fn run_suite(set: &[(String, serde_json::Value)], threads: Option<usize>) -> Result<Vec<SuiteRun>> {
+    use rayon::prelude::*;
+    let mut jobs = Vec::new();
+    for e in gate::SUITE {
+        let s = gate::entry_scenario(e, set)?;
+        for &seed in e.seeds {
+            jobs.push((s.clone(), seed));
+        }
+    }
+    let bar = ProgressBar::new(jobs.len() as u64);
+    bar.set_style(
+        ProgressStyle::with_template("{bar:40} {pos}/{len} runs of the gate's suite, {elapsed}")
+            .unwrap_or_else(|_| ProgressStyle::default_bar()),
+    );
+    let mut builder = rayon::ThreadPoolBuilder::new();
+    if let Some(n) = threads {
+        builder = builder.num_threads(n.max(1));
+    }
+    let pool = builder.build().context("thread pool")?;
+    let errors = Mutex::new(Vec::new());
+    let runs: Vec<Option<SuiteRun>> = pool.install(|| {
+        jobs.par_iter()
+            .map(|(s, seed)| {
+                let r = gate::run_one(s, *seed);
+                bar.inc(1);
+                r.map_err(|e| {
+                    if let Ok(mut errs) = errors.lock() {
+                        errs.push(format!("{} seed {seed}: {e}", s.name));
+                    }
+                })
+                .ok()
+            })
+            .collect()
+    });
+    bar.finish_and_clear();
+    let errors = errors.into_inner().unwrap_or_default();
+    if let Some(first) = errors.first() {
+        bail!("{} runs of the suite failed; first: {first}", errors.len());
+    }
+    Ok(runs.into_iter().flatten().collect())
+}
+
+fn read_baseline(path: &Path) -> Result<Baseline> {
+    let text = std::fs::read_to_string(path).with_context(|| {
+        format!(
+            "cannot read the baseline {} (make one with `paddysim check --update --baseline {}`)",
+            path.display(),
+            path.display()
+        )
+    })?;
+    let de = &mut serde_json::Deserializer::from_str(&text);
+    serde_path_to_error::deserialize(de)
+        .map_err(|e| anyhow::anyhow!("baseline {}: {}: {}", path.display(), e.path(), e.inner()))
+}
+
+/// A value as the table prints it: offsets in cm, times in s, counts as integers.
+fn shown(metric: &str, v: f64) -> String {
+    if metric.ends_with("_m") {
+        format!("{:.2} cm", v * 100.0)
+    } else if metric.ends_with("_s") {
+        format!("{v:.1} s")
+    } else {
+        format!("{v:.0}")
+    }
+}
+
+fn print_report(report: &Report, strict: bool) {
+    println!(
+        "{:16} {:16} {:>11} {:>11} {:>11}  verdict",
+        "scenario", "metric", "baseline", "now", "limit"
+    );
+    for c in &report.comparisons {
+        let verdict = match c.verdict {
+            Verdict::Ok => "ok",
+            Verdict::Better => "better (consider --update)",
+            Verdict::Worse => "WORSE",
+        };
+        println!(
+            "{:16} {:16} {:>11} {:>11} {:>11}  {verdict}",
+            c.scenario,
+            c.metric,
+            shown(&c.metric, c.before),
+            shown(&c.metric, c.after),
+            shown(&c.metric, c.limit)
+        );
+    }
+    if report.digest_changes.is_empty() {
+        println!("digests: all runs identical to the baseline");
+    } else {
+        println!(
+            "digests: {} runs behave differently from the baseline{}",
+            report.digest_changes.len(),
+            if strict { " (--strict: fails)" } else { "" }
+        );
+        for d in &report.digest_changes {
+            println!(
+                "  {:16} seed {:3} {} -> {}",
+                d.scenario, d.seed, d.before, d.after
+            );
+        }
+    }
+}
+
+/// Run the gate.
+pub fn run(args: &CheckArgs<'_>) -> Result<Outcome> {
+    let set = parse_set(args.set)?;
+    // Read the baseline first: a missing file fails before minutes of runs.
+    let old = if args.update {
+        None
+    } else {
+        Some(read_baseline(args.baseline)?)
+    };
+    let started = std::time::Instant::now();
+    let runs = run_suite(&set, args.threads)?;
+    let sim_s: f64 = runs.iter().map(|r| r.summary.sim_time_s).sum();
+    eprintln!(
+        "{} runs, {:.0} s simulated in {:.1} s",
+        runs.len(),
+        sim_s,
+        started.elapsed().as_secs_f64()
+    );
+    for r in &runs {
+        println!("digest {:16} seed {:3} {}", r.scenario, r.seed, r.digest);
+    }
+    let now = gate::results(&runs);
+    let Some(old) = old else {
+        let tolerances = read_baseline(args.baseline)
+            .map(|b| b.tolerances)
+            .unwrap_or_else(|_| gate::default_tolerances());
+        let baseline = Baseline {
+            format: gate::FORMAT.into(),
+            tolerances,
+            scenarios: now,
+        };
+        if let Some(dir) = args.baseline.parent().filter(|d| !d.as_os_str().is_empty()) {
+            std::fs::create_dir_all(dir)
+                .with_context(|| format!("cannot create {}", dir.display()))?;
+        }
+        std::fs::write(
+            args.baseline,
+            format!("{}\n", serde_json::to_string_pretty(&baseline)?),
+        )
+        .with_context(|| format!("cannot write {}", args.baseline.display()))?;
+        eprintln!("baseline written to {}", args.baseline.display());
+        return Ok(Outcome::Pass);
+    };
+    let report = gate::compare(&old, &now)?;
+    print_report(&report, args.strict);
+    let worse = report.worse();
+    let changed = !report.digest_changes.is_empty();
+    if worse {
+        println!(
+            "FAIL: tracking is worse than the baseline ({})",
+            args.baseline.display()
+        );
+    } else if args.strict && changed {
+        println!("FAIL: behaviour changed (--strict)");
+    } else {
+        println!("PASS");
+    }
+    Ok(if worse || (args.strict && changed) {
+        Outcome::Fail
+    } else {
+        Outcome::Pass
+    })
+}

@@ -1,0 +1,165 @@
+//! What happened along a run beyond the offsets: when each row started and how long the
+//! machine took to settle onto it, and whether each U-turn brought it onto the next pass.
+//! The CI gate compares these, and the tuner penalises runs that lose the track.
+
+use controller::uturn::Mode;
+use serde::{Deserialize, Serialize};
+
+/// One row driven.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct RowStat {
+    /// The pass.
+    pub pass: u32,
+    /// When row following started on it, s.
+    pub start_s: f64,
+    /// Time from the row's start until the true offset first came within the stationary
+    /// steering band (5 cm in the paper), s; `None` if it never did.
+    pub settle_s: Option<f64>,
+    /// Largest |true offset| after settling, m (how far it strayed once on the line).
+    pub max_abs_after_settle_m: f64,
+}
+
+/// One U-turn.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct TurnStat {
+    /// The pass it turns onto (the controller counts a pass from the turn that leads to it).
+    pub to_pass: u32,
+    /// When it started, s.
+    pub start_s: f64,
+    /// Time from its start until row following started on the next pass (turn and
+    /// acquisition), s; `None` if the run ended first: the turn did not succeed.
+    pub duration_s: Option<f64>,
+}
+
+/// Rows and turns of a run, in order.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+pub struct Events {
+    /// Rows in the order driven.
+    pub rows: Vec<RowStat>,
+    /// U-turns in the order driven.
+    pub turns: Vec<TurnStat>,
+}
+
+impl Events {
+    /// Turns that brought the machine onto its next pass.
+    pub fn turns_succeeded(&self) -> usize {
+        self.turns.iter().filter(|t| t.duration_s.is_some()).count()
+    }
+
+    /// The longest settling time over the rows, s; infinite if a row never settled.
+    pub fn settle_max_s(&self) -> f64 {
+        self.rows
+            .iter()
+            .map(|r| r.settle_s.unwrap_or(f64::INFINITY))
+            .fold(0.0, f64::max)
+    }
+}
+
+/// Builds [`Events`] from the controller ticks of a run.
+#[derive(Debug, Clone, Default)]
+pub struct EventTracker {
+    events: Events,
+    last_mode: Option<Mode>,
+    band_m: f64,
+}
+
+impl EventTracker {
+    /// A tracker for the stationary steering band `band_m` (settled within it).
+    pub fn new(band_m: f64) -> EventTracker {
+        EventTracker {
+            band_m,
+            ..EventTracker::default()
+        }
+    }
+
+    /// One controller tick: its time, mode, pass and the true offset from that pass.
+    pub fn tick(&mut self, t_s: f64, mode: Mode, pass: u32, true_offset_m: f64) {
+        let entering = self.last_mode != Some(mode);
+        match mode {
+            Mode::RowFollowing if entering => {
+                if let Some(turn) = self
+                    .events
+                    .turns
+                    .last_mut()
+                    .filter(|t| t.duration_s.is_none())
+                {
+                    turn.duration_s = Some(t_s - turn.start_s);
+                }
+                self.events.rows.push(RowStat {
+                    pass,
+                    start_s: t_s,
+                    settle_s: None,
+                    max_abs_after_settle_m: 0.0,
+                });
+            }
+            Mode::UTurn if entering => self.events.turns.push(TurnStat {
+                to_pass: pass,
+                start_s: t_s,
+                duration_s: None,
+            }),
+            _ => {}
+        }
+        if mode == Mode::RowFollowing {
+            if let Some(row) = self.events.rows.last_mut() {
+                match row.settle_s {
+                    None if true_offset_m.abs() <= self.band_m => {
+                        row.settle_s = Some(t_s - row.start_s);
+                    }
+                    Some(_) => {
+                        row.max_abs_after_settle_m =
+                            row.max_abs_after_settle_m.max(true_offset_m.abs());
+                    }
+                    None => {}
+                }
+            }
+        }
+        self.last_mode = Some(mode);
+    }
+
+    /// What was seen.
+    pub fn finish(self) -> Events {
+        self.events
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn rows_settle_and_turns_complete() {
+        let mut e = EventTracker::new(0.05);
+        // Row 0 starts 20 cm off and comes in at 2 s; a turn at 10 s; row 1 at 25 s.
+        for k in 0..=50 {
+            let t = 0.2 * f64::from(k);
+            e.tick(t, Mode::RowFollowing, 0, 0.2 - 0.08 * t);
+        }
+        for k in 51..125 {
+            e.tick(0.2 * f64::from(k), Mode::UTurn, 0, 1.0);
+        }
+        e.tick(25.0, Mode::Acquire, 1, 0.3);
+        e.tick(25.2, Mode::RowFollowing, 1, 0.01);
+        e.tick(25.4, Mode::RowFollowing, 1, -0.03);
+        // A second turn that the run does not finish.
+        e.tick(40.0, Mode::UTurn, 1, 0.5);
+        let ev = e.finish();
+        assert_eq!(ev.rows.len(), 2);
+        let settle0 = ev.rows[0].settle_s.unwrap();
+        assert!((settle0 - 2.0).abs() < 0.21, "{settle0}");
+        assert_eq!(ev.rows[1].settle_s, Some(0.0));
+        assert!((ev.rows[1].max_abs_after_settle_m - 0.03).abs() < 1e-12);
+        assert_eq!(ev.turns.len(), 2);
+        assert!((ev.turns[0].duration_s.unwrap() - 15.0).abs() < 0.21);
+        assert_eq!(ev.turns[1].duration_s, None);
+        assert_eq!(ev.turns_succeeded(), 1);
+        assert!((ev.settle_max_s() - settle0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn a_row_that_never_settles_counts_as_infinite() {
+        let mut e = EventTracker::new(0.05);
+        e.tick(0.0, Mode::RowFollowing, 0, 0.3);
+        e.tick(0.2, Mode::RowFollowing, 0, 0.2);
+        assert_eq!(e.finish().settle_max_s(), f64::INFINITY);
+    }
+}
