@@ -4,6 +4,7 @@
 //! The simulator drives the real [`controller`] crate through its public event API only,
 //! exactly as the machine's sensors would.
 
+pub mod bench;
 pub mod events;
 pub mod figure_data;
 pub mod gate;

@@ -118,6 +118,16 @@ enum Command {
         #[arg(long)]
         threads: Option<usize>,
     },
+    /// Time the simulator: simulated seconds per wall second of a 60-s row at each speed
+    /// on one core, and runs per second of the table sweep on one and on all threads.
+    Bench {
+        /// Repeats per row (the best is reported).
+        #[arg(long, default_value_t = 3)]
+        repeats: usize,
+        /// Print one JSON record instead of the table (for CI logs to compare).
+        #[arg(long)]
+        json: bool,
+    },
     /// Make a self-contained HTML page (DIR/report.html) from the output directory of a
     /// run, a sweep or the table: figures, tables and the scenario used.
     Report {
@@ -424,6 +434,38 @@ fn run(cli: Cli) -> Result<()> {
             threads,
             no_figures,
         } => commands::table::run(seeds, &out, json, threads, !no_figures),
+        Command::Bench { repeats, json } => {
+            let report = sim::bench::measure(&[0.3, 0.7, 1.2], repeats, &|what| {
+                eprintln!("timing {what} ...");
+            })
+            .map_err(|e| anyhow::anyhow!("bench: {e}"))?;
+            if json {
+                println!("{}", serde_json::to_string(&report)?);
+            } else {
+                println!("machine: {} cores, {}", report.cores, report.arch);
+                for r in &report.rows {
+                    println!(
+                        "row at {} m/s, {} Hz, one core: {:.0} s simulated in {:.4} s = {:.0}x real time",
+                        r.speed_mps,
+                        r.physics_hz,
+                        sim::bench::ROW_S,
+                        r.wall_s,
+                        r.realtime_factor
+                    );
+                }
+                for w in [&report.sweep_one_thread, &report.sweep_all_threads] {
+                    println!(
+                        "table sweep, {} runs on {} thread(s): {:.2} s = {:.1} runs/s",
+                        w.runs, w.threads, w.wall_s, w.runs_per_s
+                    );
+                }
+                println!(
+                    "sweep speed-up on {} threads: {:.2}x",
+                    report.sweep_all_threads.threads, report.sweep_speedup
+                );
+            }
+            Ok(())
+        }
         Command::Report { dir } => {
             let path = commands::report::run(&dir)?;
             eprintln!("report written to {}", path.display());

@@ -380,11 +380,38 @@ where
         builder = builder.num_threads(n.max(1));
     }
     let pool = builder.build().map_err(|e| e.to_string())?;
+    // Longest first: a slow 0.3 m/s row started last would leave the other workers idle
+    // at the end (on 2 cores this alone cost 0.1 of the speed-up of the table sweep).
+    let cost: Vec<f64> = (0..plan.cells.len())
+        .map(|c| expected_sim_s(plan, c))
+        .collect();
+    let mut order = jobs.to_vec();
+    order.sort_by(|&a, &b| {
+        cost[plan.job(b).0]
+            .total_cmp(&cost[plan.job(a).0])
+            .then(a.cmp(&b))
+    });
     pool.install(|| {
-        jobs.par_iter()
+        order
+            .par_iter()
+            .with_max_len(1)
             .for_each(|&j| on_done(run_job(plan, j).map_err(|e| (j, e))));
     });
     Ok(())
+}
+
+/// About how long a cell's runs simulate, s: the time limit, or the rows' length at the
+/// cell's speed if that is shorter. Only orders the jobs; a wrong guess costs speed only.
+fn expected_sim_s(plan: &SweepPlan, cell: usize) -> f64 {
+    plan.scenario(cell).map_or(0.0, |s| {
+        let driving_s = s.controller.field.row_length_m * f64::from(s.controller.field.passes)
+            / s.run.speed_mps.max(1e-3);
+        if s.run.stop_when_finished {
+            s.run.duration_s.min(driving_s)
+        } else {
+            s.run.duration_s
+        }
+    })
 }
 
 /// Which jobs a shard `k` of `n` runs.

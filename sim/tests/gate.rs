@@ -92,3 +92,23 @@ fn update_then_strict_and_a_changed_digest() {
         text(&bad)
     );
 }
+
+#[test]
+fn bench_prints_a_record_ci_can_compare() {
+    let out = Command::new(env!("CARGO_BIN_EXE_paddysim"))
+        .args(["bench", "--repeats", "1", "--json"])
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", text(&out));
+    let r: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert!(r["cores"].as_u64().unwrap() >= 1);
+    let rows = r["rows"].as_array().unwrap();
+    assert_eq!(rows.len(), 3);
+    for row in rows {
+        // Far below the 1,000x target on any machine would mean a broken measurement.
+        assert!(row["realtime_factor"].as_f64().unwrap() > 50.0, "{row}");
+    }
+    assert_eq!(r["sweep_one_thread"]["runs"], 27);
+    assert_eq!(r["sweep_one_thread"]["threads"], 1);
+    assert!(r["sweep_speedup"].as_f64().unwrap() > 0.0);
+}

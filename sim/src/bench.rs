@@ -1,0 +1,180 @@
+//! The benchmark workloads, shared by `paddysim bench` and the criterion benches, and the
+//! timing behind `paddysim bench`: simulated seconds per wall second of a row at each
+//! speed on one core, and runs per second of the table sweep on one and on all threads.
+
+use crate::sweep::{self, SweepFile, SweepPlan};
+use scenarios::Scenario;
+use serde::{Deserialize, Serialize};
+use std::time::Instant;
+
+/// Simulated length of the benchmark row, s.
+pub const ROW_S: f64 = 60.0;
+
+/// A 60-second row in the paddy at `speed_mps` with the paper's gains for that speed (from
+/// the nearest `paper-row-*` built-in), at the default 200 Hz, run to the end of the time.
+pub fn sixty_second_row(speed_mps: f64) -> Result<Scenario, String> {
+    let name = if speed_mps < 0.5 {
+        "paper-row-0.3"
+    } else if speed_mps < 0.95 {
+        "paper-row-0.7"
+    } else {
+        "paper-row-1.2"
+    };
+    let mut s = scenarios::builtin::get(name)
+        .ok_or_else(|| format!("no built-in {name}"))?
+        .map_err(|e| e.to_string())?;
+    let length_m = speed_mps * ROW_S + 10.0;
+    s.run.speed_mps = speed_mps;
+    s.controller.field.row_length_m = length_m;
+    s.terrain.area.y1_m = s
+        .terrain
+        .area
+        .y1_m
+        .max(s.controller.field.first_line_y_m + length_m + 10.0);
+    s.run.duration_s = ROW_S;
+    s.run.stop_when_finished = false;
+    scenarios::validate(&s).map_err(|e| e.to_string())?;
+    Ok(s)
+}
+
+/// The table sweep with one seed per cell: 27 runs of 30 m rows.
+pub fn table_sweep_plan() -> Result<SweepPlan, String> {
+    let mut file: SweepFile =
+        serde_json::from_str(scenarios::builtin::TABLE1_SWEEP).map_err(|e| e.to_string())?;
+    file.seeds = 1;
+    sweep::plan(&file, std::path::Path::new(".")).map_err(|e| e.to_string())
+}
+
+/// One row's figure.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct RowSpeed {
+    /// Ground speed, m/s.
+    pub speed_mps: f64,
+    /// Physics rate, Hz.
+    pub physics_hz: f64,
+    /// Best wall time of the repeats, s.
+    pub wall_s: f64,
+    /// Simulated seconds per wall second (best of the repeats).
+    pub realtime_factor: f64,
+}
+
+/// The sweep's figure on some threads.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct SweepSpeed {
+    /// Worker threads.
+    pub threads: usize,
+    /// Runs.
+    pub runs: usize,
+    /// Wall time, s.
+    pub wall_s: f64,
+    /// Runs per wall second.
+    pub runs_per_s: f64,
+}
+
+/// All of `paddysim bench`'s figures.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct BenchReport {
+    /// Cores the machine offers (`available_parallelism`).
+    pub cores: usize,
+    /// `std::env::consts::ARCH`.
+    pub arch: String,
+    /// One 60-s row per speed, one core.
+    pub rows: Vec<RowSpeed>,
+    /// The table sweep on one thread.
+    pub sweep_one_thread: SweepSpeed,
+    /// The table sweep on every core.
+    pub sweep_all_threads: SweepSpeed,
+    /// `runs_per_s` on all threads over on one.
+    pub sweep_speedup: f64,
+}
+
+/// Time a 60-s row at each speed, then the table sweep on one thread and on all, each the
+/// best of `repeats`; `progress` hears what is being timed.
+pub fn measure(
+    speeds_mps: &[f64],
+    repeats: usize,
+    progress: &dyn Fn(&str),
+) -> Result<BenchReport, String> {
+    let mut rows = Vec::new();
+    // One untimed run first: the first run of a process pays for page faults and caches.
+    crate::run::run(&sixty_second_row(0.7)?, 1, false).map_err(|e| e.to_string())?;
+    for &v in speeds_mps {
+        progress(&format!("row at {v} m/s"));
+        let s = sixty_second_row(v)?;
+        let mut best = f64::INFINITY;
+        for _ in 0..repeats.max(1) {
+            let t0 = Instant::now();
+            crate::run::run(&s, 1, false).map_err(|e| e.to_string())?;
+            best = best.min(t0.elapsed().as_secs_f64());
+        }
+        rows.push(RowSpeed {
+            speed_mps: v,
+            physics_hz: s.run.physics_hz,
+            wall_s: best,
+            realtime_factor: ROW_S / best,
+        });
+    }
+    let plan = table_sweep_plan()?;
+    let jobs: Vec<usize> = (0..plan.jobs()).collect();
+    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+    let time_sweep = |threads: usize| -> Result<SweepSpeed, String> {
+        progress(&format!("table sweep on {threads} thread(s)"));
+        let failed = std::sync::atomic::AtomicUsize::new(0);
+        let t0 = Instant::now();
+        sweep::run_jobs(&plan, &jobs, Some(threads), |r| {
+            if r.is_err() {
+                failed.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+            }
+        })?;
+        let wall_s = t0.elapsed().as_secs_f64();
+        if failed.into_inner() > 0 {
+            return Err("a run of the table sweep failed".into());
+        }
+        Ok(SweepSpeed {
+            threads,
+            runs: jobs.len(),
+            wall_s,
+            runs_per_s: jobs.len() as f64 / wall_s,
+        })
+    };
+    // Interleaved and best of `repeats`, so that a slow moment of a shared machine does
+    // not land on one side of the ratio only.
+    let mut one = time_sweep(1)?;
+    let mut all = time_sweep(cores)?;
+    for _ in 1..repeats.max(1) {
+        let a = time_sweep(1)?;
+        if a.wall_s < one.wall_s {
+            one = a;
+        }
+        let b = time_sweep(cores)?;
+        if b.wall_s < all.wall_s {
+            all = b;
+        }
+    }
+    Ok(BenchReport {
+        cores,
+        arch: std::env::consts::ARCH.to_string(),
+        rows,
+        sweep_speedup: all.runs_per_s / one.runs_per_s,
+        sweep_one_thread: one,
+        sweep_all_threads: all,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_rows_are_sixty_seconds_of_driving_at_their_speed() {
+        for v in [0.3, 0.7, 1.2] {
+            let s = sixty_second_row(v).unwrap();
+            assert_eq!(s.run.duration_s, ROW_S);
+            assert_eq!(s.run.speed_mps, v);
+            // The row outlasts the minute, so the machine drives the whole time.
+            assert!(s.controller.field.row_length_m > v * ROW_S);
+        }
+        assert_eq!(sixty_second_row(1.2).unwrap().controller.guidance.kp, 0.2);
+        assert_eq!(table_sweep_plan().unwrap().jobs(), 27);
+    }
+}
