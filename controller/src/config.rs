@@ -324,6 +324,11 @@ pub struct GuidanceConfig {
     /// Offset beyond which the stationary steering angle replaces the PID, metres.
     /// Paper: 5 cm.
     pub offset_limit_m: f64,
+    /// Gains by ground speed (`paddysim tune` writes one). When present, `L_T`, the PID
+    /// gains and the stationary steering angle come from it at the estimated speed, and the
+    /// fixed values above are not used.
+    #[cfg_attr(feature = "serde", serde(skip_serializing_if = "Option::is_none"))]
+    pub schedule: Option<crate::schedule::GainSchedule>,
 }
 
 impl Default for GuidanceConfig {
@@ -336,6 +341,7 @@ impl Default for GuidanceConfig {
             integral_limit_deg: 5.0,
             stationary_angle_deg: 7.0,
             offset_limit_m: 0.05,
+            schedule: None,
         }
     }
 }
@@ -577,6 +583,9 @@ impl ControllerConfig {
         c.range("kd", g.kd, 0.0, 20.0)?;
         c.range("integral_limit_deg", g.integral_limit_deg, 0.0, 90.0)?;
         c.range("stationary_angle_deg", g.stationary_angle_deg, 5.0, 20.0)?;
+        if let Some(schedule) = &g.schedule {
+            schedule.validate()?;
+        }
         c.positive("offset_limit_m", g.offset_limit_m, 10.0)?;
 
         let c = Checker { prefix: "vehicle" };

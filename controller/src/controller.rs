@@ -256,6 +256,11 @@ impl Controller {
         &self.frame
     }
 
+    /// The PID gains in use (the schedule's at the last tick's speed, when there is one).
+    pub fn pid_gains(&self) -> crate::guidance::PidGains {
+        self.pid.gains()
+    }
+
     /// The mode machine and its pass plan.
     pub fn supervisor(&self) -> &Supervisor {
         &self.supervisor
@@ -528,6 +533,15 @@ impl Controller {
             let est = self.local.clone().unwrap_or(est);
             let heading = est.x[IPSI];
             let g = &self.cfg.guidance;
+            // The gains of this tick: fixed, or from the schedule at the estimated speed.
+            let (lt_m, stationary_angle_deg) = match &g.schedule {
+                Some(schedule) => {
+                    let at = schedule.at(est.x[IV].abs());
+                    self.pid.set_gains(at.kp, at.ki, at.kd);
+                    (at.lt_m, at.stationary_angle_deg)
+                }
+                None => (g.lt_m, g.stationary_angle_deg),
+            };
             self.steer_target_rad = match self.supervisor.mode() {
                 Mode::WaitingForFix | Mode::Finished => 0.0,
                 Mode::RowFollowing | Mode::Acquire => {
@@ -536,14 +550,14 @@ impl Controller {
                     let rel = line.relative_heading_rad(heading);
                     offset_m = Some(e);
                     relative_heading_rad = Some(rel);
-                    target_angle_rad = Some(guidance::target_angle_rad(e, g.lt_m));
-                    let angle_error = guidance::angle_error_rad(e, rel, g.lt_m);
+                    target_angle_rad = Some(guidance::target_angle_rad(e, lt_m));
+                    let angle_error = guidance::angle_error_rad(e, rel, lt_m);
                     let stationary = if self.supervisor.mode() == Mode::RowFollowing {
                         guidance::stationary_steer_rad(
                             e,
                             angle_error,
                             g.offset_limit_m,
-                            g.stationary_angle_deg.to_radians(),
+                            stationary_angle_deg.to_radians(),
                         )
                     } else {
                         None

@@ -131,6 +131,19 @@ impl Pid {
         }
     }
 
+    /// Change the proportional, integral and derivative gains, keeping the state and the
+    /// limits (a gain schedule moves them with the speed).
+    pub fn set_gains(&mut self, kp: f64, ki: f64, kd: f64) {
+        self.gains.kp = kp;
+        self.gains.ki = ki;
+        self.gains.kd = kd;
+    }
+
+    /// The gains in use.
+    pub fn gains(&self) -> PidGains {
+        self.gains
+    }
+
     /// Forget the integral and the previous error.
     pub fn reset(&mut self) {
         self.integral = 0.0;

@@ -26,6 +26,7 @@ pub mod estimator;
 pub mod geodesy;
 pub mod guidance;
 pub mod nmea;
+pub mod schedule;
 pub mod servo;
 pub mod uturn;
 

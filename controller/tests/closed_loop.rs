@@ -58,11 +58,17 @@ struct Trace {
     first_within_limit_s: Option<f64>,
     /// The stationary steering angle was active at the first tick with an estimate.
     stationary_at_start: bool,
+    /// The PID's proportional gain at the row-following ticks after 5 s on the first row.
+    kp_in_use: Vec<f64>,
 }
 
 /// Run the go-turn-back plan.
 fn go_turn_back(speed_mps: f64, initial_offset_m: f64) -> Trace {
-    let mut cfg = ControllerConfig::default();
+    go_turn_back_with(ControllerConfig::default(), speed_mps, initial_offset_m)
+}
+
+/// Run the go-turn-back plan with `cfg` (its field shortened to two 10 m rows).
+fn go_turn_back_with(mut cfg: ControllerConfig, speed_mps: f64, initial_offset_m: f64) -> Trace {
     cfg.field.row_length_m = 10.0;
     cfg.field.passes = 2;
     let mut ctl = Controller::new(cfg.clone()).unwrap();
@@ -81,6 +87,7 @@ fn go_turn_back(speed_mps: f64, initial_offset_m: f64) -> Trace {
     let mut worst = [0.0f64; 2];
     let mut first_within_limit_s = None;
     let mut stationary_at_start = None;
+    let mut kp_in_use = Vec::new();
     for k in 0..20_000u32 {
         let t = f64::from(k) * dt;
         // Ideal kinematics: rear-axle bicycle; the reference point is on the rear axle.
@@ -129,6 +136,9 @@ fn go_turn_back(speed_mps: f64, initial_offset_m: f64) -> Trace {
                 if t > 5.0 {
                     let w = &mut worst[s.pass as usize];
                     *w = w.max(e.abs());
+                    if s.pass == 0 {
+                        kp_in_use.push(ctl.pid_gains().kp);
+                    }
                 }
                 if s.pass == 0 && e.abs() < 0.05 && first_within_limit_s.is_none() {
                     first_within_limit_s = Some(t);
@@ -146,6 +156,7 @@ fn go_turn_back(speed_mps: f64, initial_offset_m: f64) -> Trace {
         worst: worst.to_vec(),
         first_within_limit_s,
         stationary_at_start: stationary_at_start.unwrap_or(false),
+        kp_in_use,
     }
 }
 
@@ -184,4 +195,44 @@ fn an_initial_offset_is_pulled_in_by_the_stationary_angle() {
     // own travel time).
     let t = trace.first_within_limit_s.expect("reaches the line");
     assert!(t > 5.0 && t < 11.0, "within 5 cm after {t} s");
+}
+
+#[test]
+fn a_gain_schedule_is_followed_at_the_estimated_speed() {
+    use controller::schedule::{GainPoint, GainSchedule};
+    let point = |v: f64, kp: f64| GainPoint {
+        speed_mps: v,
+        lt_m: 1.0,
+        kp,
+        ki: 0.0,
+        kd: 0.5,
+        stationary_angle_deg: 7.0,
+    };
+    // A schedule that is the fixed gains at every speed changes nothing at all.
+    let mut flat = ControllerConfig::default();
+    flat.guidance.schedule = Some(GainSchedule {
+        points: vec![point(0.2, 0.5), point(1.0, 0.5)],
+    });
+    let fixed = go_turn_back(0.3, 0.1);
+    let scheduled = go_turn_back_with(flat, 0.3, 0.1);
+    assert_eq!(fixed.worst, scheduled.worst);
+    assert_eq!(fixed.first_within_limit_s, scheduled.first_within_limit_s);
+    // Kp 0.2 at 0.2 m/s and 0.6 at 0.4 m/s: at 0.3 m/s the controller uses about 0.4.
+    let mut sloped = ControllerConfig::default();
+    sloped.guidance.schedule = Some(GainSchedule {
+        points: vec![point(0.2, 0.2), point(0.4, 0.6)],
+    });
+    let t = go_turn_back_with(sloped, 0.3, 0.0);
+    assert!(t.modes.contains(&Mode::Finished), "{:?}", t.modes);
+    assert!(!t.kp_in_use.is_empty());
+    for kp in &t.kp_in_use {
+        assert!((kp - 0.4).abs() < 0.02, "kp {kp}");
+    }
+    // And the configuration refuses a schedule out of order, naming the point.
+    let mut bad = ControllerConfig::default();
+    bad.guidance.schedule = Some(GainSchedule {
+        points: vec![point(0.4, 0.2), point(0.2, 0.6)],
+    });
+    let e = Controller::new(bad).err().unwrap();
+    assert_eq!(e.field, "guidance.schedule.points[1].speed_mps");
 }
