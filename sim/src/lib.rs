@@ -10,6 +10,7 @@ pub mod figure_data;
 pub mod gate;
 pub mod log;
 pub mod metrics;
+pub mod optimize;
 pub mod replay;
 pub mod rng;
 pub mod run;
