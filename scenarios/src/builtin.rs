@@ -27,6 +27,10 @@ pub const BUILTIN: &[(&str, &str)] = &[
 /// target point distances (a `sim::sweep::SweepFile`).
 pub const TABLE1_SWEEP: &str = include_str!("../builtin/table1-sweep.json");
 
+/// The default search of `paddysim tune`: L_T, Kp, Ki, Kd and the stationary steering
+/// angle at the paper's three speeds (a `sim::tune::TuneFile`).
+pub const TUNE: &str = include_str!("../builtin/tune.json");
+
 /// Names of the built-in scenarios, in library order.
 pub fn names() -> impl Iterator<Item = &'static str> {
     BUILTIN.iter().map(|(name, _)| *name)

@@ -18,4 +18,5 @@ pub mod sensors;
 pub mod sweep;
 pub mod synthetic;
 pub mod terrain;
+pub mod tune;
 pub mod world;

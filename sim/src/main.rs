@@ -118,6 +118,33 @@ enum Command {
         #[arg(long)]
         threads: Option<usize>,
     },
+    /// Search the gains (L_T, Kp, Ki, Kd, stationary angle) per speed with CMA-ES on the
+    /// sweep engine, write a gain schedule and verify it on held-out seeds.
+    Tune {
+        /// The tune file (default: the built-in search at the paper's three speeds).
+        file: Option<PathBuf>,
+        /// Output directory (resumable; see the README).
+        #[arg(long, default_value = "out/tune")]
+        out: PathBuf,
+        /// Run only the targets i with i mod N = K, e.g. 1/3.
+        #[arg(long)]
+        shard: Option<String>,
+        /// Worker threads (default: all cores).
+        #[arg(long)]
+        threads: Option<usize>,
+        /// Most generations of the search (overrides the file).
+        #[arg(long)]
+        generations: Option<u32>,
+        /// Seeds per candidate (overrides the file).
+        #[arg(long)]
+        seeds: Option<u32>,
+        /// Also run a full grid of this many levels per parameter, for comparison.
+        #[arg(long)]
+        grid: Option<u32>,
+        /// Do not draw the verification figure.
+        #[arg(long)]
+        no_figures: bool,
+    },
     /// Time the simulator: simulated seconds per wall second of a 60-s row at each speed
     /// on one core, and runs per second of the table sweep on one and on all threads.
     Bench {
@@ -434,6 +461,31 @@ fn run(cli: Cli) -> Result<()> {
             threads,
             no_figures,
         } => commands::table::run(seeds, &out, json, threads, !no_figures),
+        Command::Tune {
+            file,
+            out,
+            shard,
+            threads,
+            generations,
+            seeds,
+            grid,
+            no_figures,
+        } => {
+            let shard = shard
+                .as_deref()
+                .map(commands::sweep::parse_shard)
+                .transpose()?;
+            commands::tune::run(&commands::tune::TuneArgs {
+                file: file.as_deref(),
+                out: &out,
+                shard,
+                threads,
+                generations,
+                seeds,
+                grid,
+                figures: !no_figures,
+            })
+        }
         Command::Bench { repeats, json } => {
             let report = sim::bench::measure(&[0.3, 0.7, 1.2], repeats, &|what| {
                 eprintln!("timing {what} ...");

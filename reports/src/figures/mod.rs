@@ -6,7 +6,10 @@
 //! - [`table`]: Table 1 as a figure;
 //! - [`heatmap`]: a sweep over two axes;
 //! - [`field`]: the whole field with its terrain (the paper's Fig. 6a).
+//! - [`compare`]: configurations side by side per speed (a tuned schedule against the
+//!   paper's gains).
 
+pub mod compare;
 pub mod field;
 pub mod heatmap;
 pub mod offset;

@@ -5,3 +5,4 @@ pub mod figures;
 pub mod report;
 pub mod sweep;
 pub mod table;
+pub mod tune;

@@ -1,0 +1,187 @@
+//! Configurations side by side: for each group (a speed), one point per configuration
+//! with its 95 % confidence interval, one panel per metric. Used for the tuned gain
+//! schedule against the paper's gains on held-out seeds.
+
+use super::style::{self, fail, Mark};
+use crate::render::{Figure, FigureError};
+use plotters::coord::Shift;
+use plotters::prelude::*;
+
+/// A mean and the half-width of its 95 % interval.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct MeanCi {
+    /// Mean.
+    pub mean: f64,
+    /// Half-width of the 95 % interval.
+    pub ci95: f64,
+}
+
+/// One configuration: its values per group.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Series {
+    /// Its name in the legend.
+    pub label: String,
+    /// One value per group (`None`: not run).
+    pub values: Vec<Option<MeanCi>>,
+}
+
+/// One metric.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Panel {
+    /// The y axis, with its unit.
+    pub y_label: String,
+    /// The configurations, in legend order.
+    pub series: Vec<Series>,
+}
+
+/// The whole figure.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Comparison {
+    /// Title.
+    pub title: String,
+    /// The x axis's description.
+    pub x_label: String,
+    /// The groups, left to right.
+    pub groups: Vec<String>,
+    /// The panels, left to right.
+    pub panels: Vec<Panel>,
+}
+
+/// The figure of a [`Comparison`].
+pub struct CompareFigure<'a> {
+    data: &'a Comparison,
+}
+
+impl<'a> CompareFigure<'a> {
+    /// The figure of `data`.
+    pub fn new(data: &'a Comparison) -> CompareFigure<'a> {
+        CompareFigure { data }
+    }
+}
+
+const COLOURS: [RGBColor; 4] = [style::PAPER, style::GPS, style::TRUTH, style::SECOND];
+
+impl Figure for CompareFigure<'_> {
+    fn name(&self) -> &str {
+        "compare"
+    }
+
+    fn size_px(&self) -> (u32, u32) {
+        (520 * self.data.panels.len().max(1) as u32, 480)
+    }
+
+    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), FigureError> {
+        let name = self.name();
+        let d = self.data;
+        root.fill(&WHITE).map_err(fail(name))?;
+        let (head, rest) = root.split_vertically(40);
+        let (body, foot) = rest.split_vertically(rest.dim_in_pixel().1 - 36);
+        style::title(&head, name, &d.title)?;
+        let labels: Vec<String> = d
+            .panels
+            .first()
+            .map(|p| p.series.iter().map(|s| s.label.clone()).collect())
+            .unwrap_or_default();
+        let entries: Vec<(&str, Mark)> = labels
+            .iter()
+            .enumerate()
+            .map(|(i, l)| (l.as_str(), Mark::Line(COLOURS[i % COLOURS.len()], 2)))
+            .collect();
+        style::legend(&foot, name, &entries)?;
+        let n_groups = d.groups.len().max(1);
+        let panels = body.split_evenly((1, d.panels.len().max(1)));
+        for (area, panel) in panels.iter().zip(&d.panels) {
+            let top = panel
+                .series
+                .iter()
+                .flat_map(|s| s.values.iter().flatten())
+                .map(|v| v.mean + v.ci95)
+                .filter(|v| v.is_finite())
+                .fold(0.1, f64::max)
+                * 1.15;
+            let groups = d.groups.clone();
+            let fmt = move |v: &f64| {
+                let i = v.round();
+                if (v - i).abs() < 1e-6 && i >= 0.0 {
+                    groups.get(i as usize).cloned().unwrap_or_default()
+                } else {
+                    String::new()
+                }
+            };
+            let mut c = ChartBuilder::on(area)
+                .margin(12)
+                .x_label_area_size(44)
+                .y_label_area_size(56)
+                .build_cartesian_2d(-0.5..(n_groups as f64 - 0.5), 0.0..top)
+                .map_err(fail(name))?;
+            c.configure_mesh()
+                .x_desc(d.x_label.as_str())
+                .y_desc(panel.y_label.as_str())
+                .x_labels(n_groups)
+                .x_label_formatter(&fmt)
+                .y_label_formatter(&|v| format!("{v:.1}"))
+                .disable_x_mesh()
+                .light_line_style(WHITE)
+                .axis_desc_style(style::text(style::AXIS_PX))
+                .label_style(style::text(style::TICK_PX))
+                .draw()
+                .map_err(fail(name))?;
+            let k = panel.series.len().max(1) as f64;
+            for (si, s) in panel.series.iter().enumerate() {
+                let colour = COLOURS[si % COLOURS.len()];
+                let shift = (si as f64 - (k - 1.0) / 2.0) * 0.18;
+                c.draw_series(s.values.iter().enumerate().filter_map(|(g, v)| {
+                    v.map(|v| {
+                        ErrorBar::new_vertical(
+                            g as f64 + shift,
+                            (v.mean - v.ci95).max(0.0),
+                            v.mean,
+                            v.mean + v.ci95,
+                            colour.stroke_width(2),
+                            10,
+                        )
+                    })
+                }))
+                .map_err(fail(name))?;
+            }
+        }
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::render::{png, png_size, svg};
+
+    #[test]
+    fn one_point_per_group_and_series() {
+        let v = |m: f64| Some(MeanCi { mean: m, ci95: 0.2 });
+        let data = Comparison {
+            title: "tuned against the paper".into(),
+            x_label: "speed (m/s)".into(),
+            groups: vec!["0.3".into(), "0.7".into(), "1.2".into()],
+            panels: vec![
+                Panel {
+                    y_label: "XTE RMS (cm)".into(),
+                    series: vec![
+                        Series { label: "paper".into(), values: vec![v(4.5), v(4.6), v(9.0)] },
+                        Series { label: "tuned".into(), values: vec![v(4.0), v(4.1), None] },
+                    ],
+                },
+                Panel {
+                    y_label: "true RMS (cm)".into(),
+                    series: vec![
+                        Series { label: "paper".into(), values: vec![v(1.4), v(1.5), v(7.0)] },
+                        Series { label: "tuned".into(), values: vec![v(1.0), v(1.1), v(2.0)] },
+                    ],
+                },
+            ],
+        };
+        let fig = CompareFigure::new(&data);
+        assert_eq!(png_size(&png(&fig).unwrap()), Some((1040, 480)));
+        let doc = svg(&fig).unwrap();
+        // 11 values drawn, each an error bar with its mean as a dot of radius 5.
+        assert_eq!(doc.matches(r#"r="5""#).count(), 11);
+    }
+}

@@ -1,0 +1,671 @@
+//! `paddysim tune`: a CMA-ES search of the gains per target (speed, soil) on the sweep
+//! engine, its gain schedule, the verification on held-out seeds and, if asked, a full grid
+//! for comparison.
+//!
+//! Files in the output directory:
+//! - `tune.json`: the resolved tune file (a directory belongs to one tune);
+//! - `<label>/evaluations.jsonl`: every run, one JSON line each, flushed as it finishes:
+//!   a stopped tune resumes, and CMA-ES, being seeded, asks for the same candidates again
+//!   and finds them here;
+//! - `<label>/search.json`: the search's history and result;
+//! - `schedule.json` (or `schedule-<soil>.json` per soil): the gain schedule, for
+//!   `controller.guidance.schedule` or `GainSchedule::from_json`;
+//! - `verification.json`, `verification.md`, `verification.png/.svg`: the schedule against
+//!   the targets' own (the paper's) gains on held-out seeds, and the cost.
+//!
+//! `--shard K/N` runs the targets `i mod N = K` only; shards may share the directory (each
+//! target has its own files). The schedule and the verification are made by the run that
+//! finds every target's search done.
+
+use anyhow::{bail, Context, Result};
+use controller::schedule::GainSchedule;
+use reports::figures::compare::{CompareFigure, Comparison, MeanCi, Panel, Series};
+use serde::{Deserialize, Serialize};
+use serde_json::Value;
+use sim::optimize::Cmaes;
+use sim::run::Summary;
+use sim::sweep::{self, SeedStat};
+use sim::tune::{self, Objective, TuneFile};
+use std::collections::{BTreeMap, HashMap};
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::sync::Mutex;
+
+/// What `tune` was asked to do.
+pub struct TuneArgs<'a> {
+    /// The tune file (the built-in when `None`).
+    pub file: Option<&'a Path>,
+    /// Output directory.
+    pub out: &'a Path,
+    /// Run only the targets `i mod N = K`.
+    pub shard: Option<(usize, usize)>,
+    /// Worker threads.
+    pub threads: Option<usize>,
+    /// Override the generations.
+    pub generations: Option<u32>,
+    /// Override the seeds per candidate.
+    pub seeds: Option<u32>,
+    /// Override the grid levels.
+    pub grid: Option<u32>,
+    /// Draw the verification figure.
+    pub figures: bool,
+}
+
+/// One line of `evaluations.jsonl`.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+struct Evaluation {
+    values: Vec<(String, Value)>,
+    seed: u64,
+    summary: Summary,
+}
+
+/// One generation in `search.json`.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+struct Generation {
+    generation: u32,
+    sigma: f64,
+    best_objective_m: f64,
+    best_values: Vec<(String, Value)>,
+    runs_so_far: usize,
+}
+
+/// A candidate and its objective.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+struct Scored {
+    values: Vec<(String, Value)>,
+    objective: Objective,
+}
+
+/// `search.json`.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+struct SearchResult {
+    label: String,
+    soil: String,
+    speed_mps: f64,
+    /// The target's own gains (the paper's for the built-ins), on the search's seeds.
+    start: Scored,
+    best: Scored,
+    generations: Vec<Generation>,
+    /// Distinct runs (candidate, seed) the search needed.
+    runs: usize,
+    converged: bool,
+}
+
+/// The cache of one target's runs, on disk and in memory.
+struct Cache {
+    path: PathBuf,
+    map: HashMap<String, Summary>,
+}
+
+fn key(values: &[(String, Value)], seed: u64) -> String {
+    format!("{}#{seed}", serde_json::to_string(values).unwrap_or_default())
+}
+
+impl Cache {
+    fn open(path: PathBuf) -> Result<Cache> {
+        let mut map = HashMap::new();
+        if path.exists() {
+            let text = std::fs::read_to_string(&path)
+                .with_context(|| format!("cannot read {}", path.display()))?;
+            let lines: Vec<&str> = text.lines().filter(|l| !l.trim().is_empty()).collect();
+            for (i, line) in lines.iter().enumerate() {
+                match serde_json::from_str::<Evaluation>(line) {
+                    Ok(e) => {
+                        map.insert(key(&e.values, e.seed), e.summary);
+                    }
+                    Err(_) if i + 1 == lines.len() && !text.ends_with('\n') => {
+                        eprintln!("{}: dropping a last line cut short", path.display());
+                    }
+                    Err(e) => bail!("{} line {}: {e}", path.display(), i + 1),
+                }
+            }
+            // Rewrite what was kept, so appending starts on a fresh line.
+            let mut kept = String::new();
+            for line in lines.iter().filter(|l| serde_json::from_str::<Evaluation>(l).is_ok()) {
+                kept.push_str(line);
+                kept.push('\n');
+            }
+            std::fs::write(&path, kept).with_context(|| format!("cannot write {}", path.display()))?;
+        }
+        Ok(Cache { path, map })
+    }
+
+    /// The summaries of every candidate on `seeds` seeds from `first_seed`, running (in
+    /// parallel, on the sweep engine) what is not cached; per candidate, in seed order.
+    fn evaluate(
+        &mut self,
+        base: &Value,
+        candidates: &[Vec<(String, Value)>],
+        seeds: u32,
+        first_seed: u64,
+        threads: Option<usize>,
+    ) -> Result<Vec<Vec<Summary>>> {
+        let plan = tune::plan_of(base, candidates, seeds, first_seed);
+        let pending: Vec<usize> = (0..plan.jobs())
+            .filter(|&j| {
+                let (cell, seed) = plan.job(j);
+                !self.map.contains_key(&key(&candidates[cell], seed))
+            })
+            .collect();
+        if !pending.is_empty() {
+            let file = std::fs::OpenOptions::new()
+                .create(true)
+                .append(true)
+                .open(&self.path)
+                .with_context(|| format!("cannot append to {}", self.path.display()))?;
+            let sink = Mutex::new((file, Vec::new(), Vec::new()));
+            sweep::run_jobs(&plan, &pending, threads, |r| {
+                if let Ok(mut guard) = sink.lock() {
+                    let (file, done, errors) = &mut *guard;
+                    match r {
+                        Ok(r) => {
+                            let e = Evaluation {
+                                values: candidates[r.cell].clone(),
+                                seed: r.seed,
+                                summary: r.summary,
+                            };
+                            if let Ok(line) = serde_json::to_string(&e) {
+                                let _ = writeln!(file, "{line}").and_then(|()| file.flush());
+                            }
+                            done.push(e);
+                        }
+                        Err((job, e)) => errors.push(format!("job {job}: {e}")),
+                    }
+                }
+            })
+            .map_err(|e| anyhow::anyhow!("thread pool: {e}"))?;
+            let (_, done, errors) = sink.into_inner().map_err(|_| anyhow::anyhow!("a worker panicked"))?;
+            if let Some(first) = errors.first() {
+                bail!("{} runs failed; first: {first}", errors.len());
+            }
+            for e in done {
+                self.map.insert(key(&e.values, e.seed), e.summary);
+            }
+        }
+        candidates
+            .iter()
+            .map(|values| {
+                (0..seeds)
+                    .map(|k| {
+                        let seed = first_seed + u64::from(k);
+                        self.map
+                            .get(&key(values, seed))
+                            .cloned()
+                            .with_context(|| format!("run of seed {seed} missing"))
+                    })
+                    .collect()
+            })
+            .collect()
+    }
+}
+
+fn load_file(args: &TuneArgs<'_>) -> Result<(TuneFile, PathBuf)> {
+    let (text, dir) = match args.file {
+        Some(path) => (
+            std::fs::read_to_string(path).with_context(|| format!("cannot read tune file {}", path.display()))?,
+            path.parent().unwrap_or(Path::new(".")).to_path_buf(),
+        ),
+        None => (scenarios::builtin::TUNE.to_string(), PathBuf::from(".")),
+    };
+    let de = &mut serde_json::Deserializer::from_str(&text);
+    let mut file: TuneFile = serde_path_to_error::deserialize(de)
+        .map_err(|e| anyhow::anyhow!("tune file: {}: {}", e.path(), e.inner()))?;
+    if let Some(g) = args.generations {
+        file.search.generations = g;
+    }
+    if let Some(s) = args.seeds {
+        file.seeds = s;
+    }
+    if let Some(g) = args.grid {
+        file.grid_levels = g;
+    }
+    file.validate().context("tune file")?;
+    Ok((file, dir))
+}
+
+/// A target's scenario as JSON, with its `set` applied, checked.
+fn target_base(t: &tune::TargetSpec, dir: &Path) -> Result<(Value, scenarios::Scenario)> {
+    let s = match scenarios::builtin::get(&t.base) {
+        Some(found) => found.with_context(|| format!("target {}: built-in {}", t.label, t.base))?,
+        None => {
+            let path = dir.join(&t.base);
+            let text = std::fs::read_to_string(&path)
+                .with_context(|| format!("target {}: no built-in and no file {}", t.label, path.display()))?;
+            scenarios::parse(&text).with_context(|| format!("target {}: {}", t.label, path.display()))?
+        }
+    };
+    let mut doc = serde_json::to_value(&s)?;
+    for (path, v) in &t.set {
+        sweep::set_path(&mut doc, path, v.clone())
+            .map_err(|e| anyhow::anyhow!("target {}: set {path}: {e}", t.label))?;
+    }
+    let s: scenarios::Scenario = serde_json::from_value(doc.clone())
+        .with_context(|| format!("target {}", t.label))?;
+    scenarios::validate(&s).with_context(|| format!("target {}", t.label))?;
+    Ok((doc, s))
+}
+
+fn describe(values: &[(String, Value)]) -> String {
+    values
+        .iter()
+        .map(|(p, v)| format!("{}={v}", p.rsplit('.').next().unwrap_or(p)))
+        .collect::<Vec<_>>()
+        .join(" ")
+}
+
+fn cm(v: f64) -> String {
+    format!("{:.2}", v * 100.0)
+}
+
+fn search_target(
+    file: &TuneFile,
+    index: usize,
+    dir: &Path,
+    out: &Path,
+    threads: Option<usize>,
+) -> Result<SearchResult> {
+    let t = &file.targets[index];
+    let tdir = out.join(&t.label);
+    std::fs::create_dir_all(&tdir).with_context(|| format!("cannot create {}", tdir.display()))?;
+    let (base, scenario) = target_base(t, dir)?;
+    let mut cache = Cache::open(tdir.join("evaluations.jsonl"))?;
+    let score = |cache: &mut Cache, cands: &[Vec<(String, Value)>]| -> Result<Vec<Objective>> {
+        let runs = cache.evaluate(&base, cands, file.seeds, file.first_seed, threads)?;
+        Ok(runs
+            .iter()
+            .map(|r| file.objective_of(&r.iter().collect::<Vec<_>>()))
+            .collect())
+    };
+    let mut touched = std::collections::HashSet::new();
+    let note = |touched: &mut std::collections::HashSet<String>, cands: &[Vec<(String, Value)>]| {
+        for c in cands {
+            for k in 0..file.seeds {
+                touched.insert(key(c, file.first_seed + u64::from(k)));
+            }
+        }
+    };
+    let x0 = file.unit_of(&base);
+    let start_values = file.values_of(&x0);
+    let start_obj = score(&mut cache, std::slice::from_ref(&start_values))?[0];
+    note(&mut touched, std::slice::from_ref(&start_values));
+    let start = Scored {
+        values: start_values,
+        objective: start_obj,
+    };
+    let mut best = start.clone();
+    let seed = sim::rng::derive_seed(file.search.seed, index as u64, "tune.target");
+    let mut es = Cmaes::new(&x0, file.search.sigma0, file.search.population as usize, seed);
+    let mut generations = Vec::new();
+    let mut converged = false;
+    for g in 0..file.search.generations {
+        let cands = es.ask();
+        let values: Vec<Vec<(String, Value)>> = cands.iter().map(|c| file.values_of(&c.x)).collect();
+        let objs = score(&mut cache, &values)?;
+        note(&mut touched, &values);
+        let fitness: Vec<f64> = objs.iter().zip(&cands).map(|(o, c)| o.value_m + c.penalty).collect();
+        for (v, o) in values.iter().zip(&objs) {
+            if o.value_m < best.objective.value_m {
+                best = Scored {
+                    values: v.clone(),
+                    objective: *o,
+                };
+            }
+        }
+        es.tell(&fitness);
+        generations.push(Generation {
+            generation: g + 1,
+            sigma: es.sigma(),
+            best_objective_m: best.objective.value_m,
+            best_values: best.values.clone(),
+            runs_so_far: touched.len(),
+        });
+        eprintln!(
+            "[{}] generation {}/{}: best {} cm (start {} cm) {}; {} runs",
+            t.label,
+            g + 1,
+            file.search.generations,
+            cm(best.objective.value_m),
+            cm(start.objective.value_m),
+            describe(&best.values),
+            touched.len()
+        );
+        if es.sigma() < 2e-3 {
+            converged = true;
+            break;
+        }
+    }
+    let result = SearchResult {
+        label: t.label.clone(),
+        soil: t.soil.clone(),
+        speed_mps: scenario.run.speed_mps,
+        start,
+        best,
+        generations,
+        runs: touched.len(),
+        converged,
+    };
+    std::fs::write(
+        tdir.join("search.json"),
+        format!("{}\n", serde_json::to_string_pretty(&result)?),
+    )
+    .with_context(|| format!("cannot write {}", tdir.join("search.json").display()))?;
+    Ok(result)
+}
+
+/// The tuned scenario of a target: its base with the best values set.
+fn tuned_point(t: &tune::TargetSpec, dir: &Path, r: &SearchResult) -> Result<controller::schedule::GainPoint> {
+    let (mut doc, _) = target_base(t, dir)?;
+    for (p, v) in &r.best.values {
+        sweep::set_path(&mut doc, p, v.clone()).map_err(|e| anyhow::anyhow!("{p}: {e}"))?;
+    }
+    let s: scenarios::Scenario = serde_json::from_value(doc)?;
+    Ok(tune::gain_point(&s))
+}
+
+/// One configuration's figures on the held-out seeds.
+#[derive(Debug, Clone, Copy, Serialize, Deserialize)]
+struct Verified {
+    xte_rms: SeedStat,
+    true_rms: SeedStat,
+    true_max_min: SeedStat,
+    objective: Objective,
+}
+
+#[derive(Debug, Clone, Serialize, Deserialize)]
+struct VerifiedTarget {
+    label: String,
+    soil: String,
+    speed_mps: f64,
+    own_gains: Verified,
+    schedule: Verified,
+    search_runs: usize,
+    grid: Option<GridResult>,
+}
+
+#[derive(Debug, Clone, Serialize, Deserialize)]
+struct GridResult {
+    levels: u32,
+    runs: usize,
+    best: Scored,
+    search_best_objective_m: f64,
+}
+
+fn verify(
+    file: &TuneFile,
+    base: &Value,
+    schedule: Option<&GainSchedule>,
+    threads: Option<usize>,
+) -> Result<Verified> {
+    let mut doc = base.clone();
+    if let Some(s) = schedule {
+        doc["controller"]["guidance"]["schedule"] = serde_json::to_value(s)?;
+    }
+    let plan = tune::plan_of(&doc, &[Vec::new()], file.holdout.seeds, file.holdout.first_seed);
+    let jobs: Vec<usize> = (0..plan.jobs()).collect();
+    let done = Mutex::new(Vec::new());
+    sweep::run_jobs(&plan, &jobs, threads, |r| {
+        if let Ok(mut d) = done.lock() {
+            d.push(r);
+        }
+    })
+    .map_err(|e| anyhow::anyhow!("thread pool: {e}"))?;
+    let mut results = Vec::new();
+    for r in done.into_inner().map_err(|_| anyhow::anyhow!("a worker panicked"))? {
+        results.push(r.map_err(|(j, e)| anyhow::anyhow!("verification job {j}: {e}"))?);
+    }
+    results.sort_by_key(|r| r.job);
+    let s: Vec<&Summary> = results.iter().map(|r| &r.summary).collect();
+    let stat = |f: &dyn Fn(&Summary) -> f64| SeedStat::of(&s.iter().map(|x| f(x)).collect::<Vec<_>>());
+    Ok(Verified {
+        xte_rms: stat(&|x| x.metrics.xte_gps.rms_m),
+        true_rms: stat(&|x| x.metrics.true_offset.rms_m),
+        true_max_min: stat(&|x| x.metrics.true_offset.max_min_m),
+        objective: file.objective_of(&s),
+    })
+}
+
+fn grid(
+    file: &TuneFile,
+    index: usize,
+    dir: &Path,
+    out: &Path,
+    threads: Option<usize>,
+    search_best: f64,
+) -> Result<GridResult> {
+    let t = &file.targets[index];
+    let (base, _) = target_base(t, dir)?;
+    let mut cache = Cache::open(out.join(&t.label).join("evaluations.jsonl"))?;
+    let points = tune::grid_points(file.params.len(), file.grid_levels);
+    let values: Vec<Vec<(String, Value)>> = points.iter().map(|x| file.values_of(x)).collect();
+    eprintln!(
+        "[{}] grid of {} levels: {} cells × {} seeds",
+        t.label,
+        file.grid_levels,
+        values.len(),
+        file.seeds
+    );
+    let mut best: Option<Scored> = None;
+    // In chunks, so progress shows and a stop loses little.
+    for chunk in values.chunks(64) {
+        let runs = cache.evaluate(&base, chunk, file.seeds, file.first_seed, threads)?;
+        for (v, r) in chunk.iter().zip(&runs) {
+            let o = file.objective_of(&r.iter().collect::<Vec<_>>());
+            if best.as_ref().is_none_or(|b| o.value_m < b.objective.value_m) {
+                best = Some(Scored {
+                    values: v.clone(),
+                    objective: o,
+                });
+            }
+        }
+    }
+    let best = best.context("empty grid")?;
+    eprintln!(
+        "[{}] grid best {} cm ({}); the search found {} cm",
+        t.label,
+        cm(best.objective.value_m),
+        describe(&best.values),
+        cm(search_best)
+    );
+    Ok(GridResult {
+        levels: file.grid_levels,
+        runs: values.len() * file.seeds as usize,
+        best,
+        search_best_objective_m: search_best,
+    })
+}
+
+fn markdown(file: &TuneFile, rows: &[VerifiedTarget], searches: &[SearchResult]) -> String {
+    let mut s = String::from("# Tuned gain schedule against the targets' own gains\n\n");
+    s.push_str(&format!(
+        "Held-out seeds {}–{} ({} per configuration); the search used seeds {}–{}. Objective ({} offset): mean RMS + {}·std + {}·max−min + {} m × share of runs off the track (> {} m).\n\n",
+        file.holdout.first_seed,
+        file.holdout.first_seed + u64::from(file.holdout.seeds) - 1,
+        file.holdout.seeds,
+        file.first_seed,
+        file.first_seed + u64::from(file.seeds) - 1,
+        match file.objective.metric {
+            tune::MetricKind::True => "true",
+            tune::MetricKind::Xte => "XTE",
+        },
+        file.objective.k_std,
+        file.objective.w_max_min,
+        file.objective.off_track_penalty_m,
+        file.objective.off_track_m
+    ));
+    s.push_str("| target | soil | v (m/s) | config | XTE RMS (cm) | true RMS (cm) | true max−min (cm) | objective (cm) | off track |\n|---|---|---|---|---|---|---|---|---|\n");
+    for r in rows {
+        for (name, v) in [("own gains", &r.own_gains), ("schedule", &r.schedule)] {
+            s.push_str(&format!(
+                "| {} | {} | {} | {name} | {} ± {} | {} ± {} | {} ± {} | {} | {}/{} |\n",
+                r.label,
+                r.soil,
+                r.speed_mps,
+                cm(v.xte_rms.mean_m),
+                cm(v.xte_rms.ci95_m),
+                cm(v.true_rms.mean_m),
+                cm(v.true_rms.ci95_m),
+                cm(v.true_max_min.mean_m),
+                cm(v.true_max_min.ci95_m),
+                cm(v.objective.value_m),
+                v.objective.off_track_runs,
+                v.objective.runs
+            ));
+        }
+    }
+    s.push_str("\n## The search\n\n| target | start | best found | start objective (cm) | best objective (cm) | runs | converged |\n|---|---|---|---|---|---|---|\n");
+    for r in searches {
+        s.push_str(&format!(
+            "| {} | {} | {} | {} | {} | {} | {} |\n",
+            r.label,
+            describe(&r.start.values),
+            describe(&r.best.values),
+            cm(r.start.objective.value_m),
+            cm(r.best.objective.value_m),
+            r.runs,
+            r.converged
+        ));
+    }
+    if rows.iter().any(|r| r.grid.is_some()) {
+        s.push_str("\n## Against a full grid (same objective, same seeds)\n\n| target | grid | grid runs | grid best (cm) | search best (cm) | search runs |\n|---|---|---|---|---|---|\n");
+        for r in rows {
+            if let Some(g) = &r.grid {
+                s.push_str(&format!(
+                    "| {} | {}^{} | {} | {} ({}) | {} | {} |\n",
+                    r.label,
+                    g.levels,
+                    file.params.len(),
+                    g.runs,
+                    cm(g.best.objective.value_m),
+                    describe(&g.best.values),
+                    cm(g.search_best_objective_m),
+                    r.search_runs
+                ));
+            }
+        }
+    }
+    s
+}
+
+fn comparison_figure(rows: &[VerifiedTarget]) -> Comparison {
+    let mc = |s: &SeedStat| Some(MeanCi { mean: s.mean_m * 100.0, ci95: s.ci95_m * 100.0 });
+    let panel = |label: &str, pick: &dyn Fn(&Verified) -> SeedStat| Panel {
+        y_label: label.to_string(),
+        series: vec![
+            Series {
+                label: "own (paper's) gains".into(),
+                values: rows.iter().map(|r| mc(&pick(&r.own_gains))).collect(),
+            },
+            Series {
+                label: "tuned schedule".into(),
+                values: rows.iter().map(|r| mc(&pick(&r.schedule))).collect(),
+            },
+        ],
+    };
+    Comparison {
+        title: "Tuned gain schedule against the paper's gains, held-out seeds (mean ± 95 % CI)".into(),
+        x_label: "target (speed, m/s)".into(),
+        groups: rows.iter().map(|r| r.label.clone()).collect(),
+        panels: vec![
+            panel("XTE RMS (cm)", &|v| v.xte_rms),
+            panel("true offset RMS (cm)", &|v| v.true_rms),
+        ],
+    }
+}
+
+/// Run the tune.
+pub fn run(args: &TuneArgs<'_>) -> Result<()> {
+    let (file, dir) = load_file(args)?;
+    let out = args.out;
+    std::fs::create_dir_all(out).with_context(|| format!("cannot create {}", out.display()))?;
+    let resolved = format!("{}\n", serde_json::to_string_pretty(&file)?);
+    let tune_path = out.join("tune.json");
+    if tune_path.exists() {
+        let old = std::fs::read_to_string(&tune_path)
+            .with_context(|| format!("cannot read {}", tune_path.display()))?;
+        if old != resolved {
+            bail!(
+                "{} holds another tune: use another --out, or delete it to start over",
+                tune_path.display()
+            );
+        }
+    } else {
+        std::fs::write(&tune_path, &resolved)
+            .with_context(|| format!("cannot write {}", tune_path.display()))?;
+    }
+    let (k, n) = args.shard.unwrap_or((0, 1));
+    for i in (0..file.targets.len()).filter(|i| i % n == k) {
+        let done = out.join(&file.targets[i].label).join("search.json");
+        if done.exists() {
+            eprintln!("[{}] search done before: {}", file.targets[i].label, done.display());
+            continue;
+        }
+        search_target(&file, i, &dir, out, args.threads)?;
+    }
+    // The schedule and the verification need every target.
+    let mut searches = Vec::new();
+    for t in &file.targets {
+        let path = out.join(&t.label).join("search.json");
+        if !path.exists() {
+            eprintln!(
+                "target {} not searched yet: the schedule is made once every shard is done",
+                t.label
+            );
+            return Ok(());
+        }
+        let text = std::fs::read_to_string(&path).with_context(|| format!("cannot read {}", path.display()))?;
+        let r: SearchResult = serde_json::from_str(&text).with_context(|| format!("{}", path.display()))?;
+        searches.push(r);
+    }
+    let mut by_soil: BTreeMap<String, Vec<controller::schedule::GainPoint>> = BTreeMap::new();
+    for (t, r) in file.targets.iter().zip(&searches) {
+        by_soil.entry(t.soil.clone()).or_default().push(tuned_point(t, &dir, r)?);
+    }
+    let mut schedules = BTreeMap::new();
+    for (soil, points) in by_soil {
+        let schedule = tune::schedule_of(points);
+        schedule.validate().with_context(|| format!("the schedule of soil {soil}"))?;
+        let name = if soil == "default" {
+            "schedule.json".to_string()
+        } else {
+            format!("schedule-{soil}.json")
+        };
+        std::fs::write(out.join(&name), format!("{}\n", serde_json::to_string_pretty(&schedule)?))
+            .with_context(|| format!("cannot write {}", out.join(&name).display()))?;
+        eprintln!("{name}: {} points", schedule.points.len());
+        schedules.insert(soil, schedule);
+    }
+    let mut rows = Vec::new();
+    for (i, (t, r)) in file.targets.iter().zip(&searches).enumerate() {
+        eprintln!("[{}] verifying on {} held-out seeds", t.label, file.holdout.seeds);
+        let (base, _) = target_base(t, &dir)?;
+        let own_gains = verify(&file, &base, None, args.threads)?;
+        let schedule = verify(&file, &base, schedules.get(&t.soil), args.threads)?;
+        let grid = if file.grid_levels >= 2 && i % n == k {
+            Some(grid(&file, i, &dir, out, args.threads, r.best.objective.value_m)?)
+        } else {
+            None
+        };
+        rows.push(VerifiedTarget {
+            label: t.label.clone(),
+            soil: t.soil.clone(),
+            speed_mps: r.speed_mps,
+            own_gains,
+            schedule,
+            search_runs: r.runs,
+            grid,
+        });
+    }
+    std::fs::write(out.join("verification.json"), format!("{}\n", serde_json::to_string_pretty(&rows)?))
+        .with_context(|| format!("cannot write {}", out.display()))?;
+    let md = markdown(&file, &rows, &searches);
+    std::fs::write(out.join("verification.md"), &md)
+        .with_context(|| format!("cannot write {}", out.display()))?;
+    if args.figures {
+        let data = comparison_figure(&rows);
+        let fig = CompareFigure::new(&data);
+        super::figures::write_png(out, "verification", &fig)?;
+        super::figures::write_svg(out, "verification", &fig)?;
+    }
+    print!("{md}");
+    Ok(())
+}

@@ -1,0 +1,418 @@
+//! Gain tuning: what `paddysim tune` searches, the robust objective over seeds, the mapping
+//! between CMA-ES's unit box and gains, and the gain schedule it writes. The orchestration
+//! (cache, files, progress) is in the binary's `commands::tune`.
+
+use crate::run::Summary;
+use crate::sweep::{Cell, SeedStat, SweepPlan};
+use controller::schedule::{GainPoint, GainSchedule};
+use serde::{Deserialize, Serialize};
+use serde_json::Value;
+use std::collections::BTreeMap;
+
+/// One search: a scenario (a speed, and optionally a soil condition).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TargetSpec {
+    /// Its name in files and tables, e.g. `0.7`.
+    pub label: String,
+    /// Built-in scenario name or scenario file (relative to the tune file).
+    pub base: String,
+    /// Fields set on it (a soil condition, a row length…).
+    #[serde(default)]
+    pub set: BTreeMap<String, Value>,
+    /// The soil condition it stands for: one schedule is written per soil.
+    #[serde(default = "default_soil")]
+    pub soil: String,
+}
+
+fn default_soil() -> String {
+    "default".into()
+}
+
+/// One searched parameter: a numeric scenario field and its bounds.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ParamSpec {
+    /// Field path, e.g. `controller.guidance.kp`.
+    pub path: String,
+    /// Lower bound.
+    pub lo: f64,
+    /// Upper bound.
+    pub hi: f64,
+}
+
+/// Which offset the objective measures.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum MetricKind {
+    /// The true offset of the reference point: what the planted row shows.
+    True,
+    /// The cross-track error of the GPS fixes (the paper's metric; holds GPS noise no gain
+    /// can remove).
+    Xte,
+}
+
+/// The robust objective over seeds, metres:
+/// `mean(RMS) + k_std·std(RMS) + w_max_min·mean(max−min) + off_track_penalty_m·(share of
+/// runs off the track)`. A run is off the track when its largest |true offset| while
+/// following a row exceeds `off_track_m`, when a turn fails or when it does not finish.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ObjectiveSpec {
+    /// Which offset.
+    pub metric: MetricKind,
+    /// Weight of the spread over seeds.
+    pub k_std: f64,
+    /// Weight of the max−min.
+    pub w_max_min: f64,
+    /// Offset that counts as off the track, m.
+    pub off_track_m: f64,
+    /// Penalty of a run off the track, m.
+    pub off_track_penalty_m: f64,
+}
+
+/// CMA-ES settings.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SearchSpec {
+    /// Most generations.
+    pub generations: u32,
+    /// Candidates per generation.
+    pub population: u32,
+    /// Initial step, a fraction of each parameter's range.
+    pub sigma0: f64,
+    /// Seed of the search's own sampling.
+    pub seed: u64,
+}
+
+/// Seeds kept out of the search, for the verification.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct HoldoutSpec {
+    /// How many.
+    pub seeds: u32,
+    /// The first.
+    pub first_seed: u64,
+}
+
+/// A tune file.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TuneFile {
+    /// The searches.
+    pub targets: Vec<TargetSpec>,
+    /// The parameters searched.
+    pub params: Vec<ParamSpec>,
+    /// Seeds per candidate (the same for every candidate: common random numbers).
+    pub seeds: u32,
+    /// The first seed.
+    pub first_seed: u64,
+    /// The objective.
+    pub objective: ObjectiveSpec,
+    /// The search.
+    pub search: SearchSpec,
+    /// The verification.
+    pub holdout: HoldoutSpec,
+    /// Also run a full grid of this many levels per parameter, for comparison (0: none).
+    #[serde(default)]
+    pub grid_levels: u32,
+}
+
+/// A tune file that does not make sense, naming the field.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("{field} = {value}: {reason}")]
+pub struct TuneError {
+    /// Field path in the tune file.
+    pub field: String,
+    /// The value.
+    pub value: String,
+    /// What it should be.
+    pub reason: String,
+}
+
+fn bad(field: impl Into<String>, value: impl ToString, reason: impl Into<String>) -> TuneError {
+    TuneError {
+        field: field.into(),
+        value: value.to_string(),
+        reason: reason.into(),
+    }
+}
+
+impl TuneFile {
+    /// Check the numbers; paths are checked when the targets' scenarios are built.
+    pub fn validate(&self) -> Result<(), TuneError> {
+        if self.targets.is_empty() {
+            return Err(bad("targets", "[]", "needs at least one target"));
+        }
+        let mut labels = std::collections::BTreeSet::new();
+        for (i, t) in self.targets.iter().enumerate() {
+            if t.label.is_empty() || !t.label.chars().all(|c| c.is_ascii_alphanumeric() || "._-".contains(c)) {
+                return Err(bad(format!("targets[{i}].label"), &t.label, "letters, digits, '.', '_' or '-' only"));
+            }
+            if !labels.insert(&t.label) {
+                return Err(bad(format!("targets[{i}].label"), &t.label, "used twice"));
+            }
+        }
+        if self.params.is_empty() {
+            return Err(bad("params", "[]", "needs at least one parameter"));
+        }
+        for (i, p) in self.params.iter().enumerate() {
+            if !(p.lo.is_finite() && p.hi.is_finite() && p.hi > p.lo) {
+                return Err(bad(format!("params[{i}]"), format!("[{}, {}]", p.lo, p.hi), "need finite lo < hi"));
+            }
+        }
+        let checks = [
+            ("seeds", f64::from(self.seeds), 1.0, 1000.0),
+            ("objective.k_std", self.objective.k_std, 0.0, 100.0),
+            ("objective.w_max_min", self.objective.w_max_min, 0.0, 100.0),
+            ("objective.off_track_m", self.objective.off_track_m, 1e-3, 100.0),
+            ("objective.off_track_penalty_m", self.objective.off_track_penalty_m, 0.0, 100.0),
+            ("search.generations", f64::from(self.search.generations), 1.0, 10_000.0),
+            ("search.population", f64::from(self.search.population), 2.0, 1000.0),
+            ("search.sigma0", self.search.sigma0, 1e-3, 1.0),
+            ("holdout.seeds", f64::from(self.holdout.seeds), 1.0, 1000.0),
+            ("grid_levels", f64::from(self.grid_levels), 0.0, 50.0),
+        ];
+        for (field, v, lo, hi) in checks {
+            if !(v.is_finite() && v >= lo && v <= hi) {
+                return Err(bad(field, v, format!("must be in [{lo}, {hi}]")));
+            }
+        }
+        if self.grid_levels == 1 {
+            return Err(bad("grid_levels", 1, "0 (no grid) or at least 2"));
+        }
+        let train_end = self.first_seed + u64::from(self.seeds);
+        let hold_end = self.holdout.first_seed + u64::from(self.holdout.seeds);
+        if self.holdout.first_seed < train_end && self.first_seed < hold_end {
+            return Err(bad(
+                "holdout.first_seed",
+                self.holdout.first_seed,
+                format!("the held-out seeds overlap the search's ({}..{train_end})", self.first_seed),
+            ));
+        }
+        Ok(())
+    }
+
+    /// Parameter values of a point of the unit box, rounded to 1/10,000 of each range (so
+    /// that they print cleanly and identify a candidate exactly in the cache).
+    pub fn values_of(&self, x: &[f64]) -> Vec<(String, Value)> {
+        self.params
+            .iter()
+            .zip(x)
+            .map(|(p, &u)| {
+                let k = (u.clamp(0.0, 1.0) * 10_000.0).round() / 10_000.0;
+                let v = p.lo + k * (p.hi - p.lo);
+                let v = (v * 1e6).round() / 1e6;
+                (p.path.clone(), Value::from(v))
+            })
+            .collect()
+    }
+
+    /// The point of the unit box of a scenario's current parameter values (the start of the
+    /// search: the base scenario's gains, the paper's for the `paper-row-*` built-ins).
+    pub fn unit_of(&self, scenario: &Value) -> Vec<f64> {
+        self.params
+            .iter()
+            .map(|p| {
+                let v = get_path(scenario, &p.path).and_then(Value::as_f64).unwrap_or(p.lo);
+                ((v - p.lo) / (p.hi - p.lo)).clamp(0.0, 1.0)
+            })
+            .collect()
+    }
+
+    /// The objective of one candidate's runs (one per seed).
+    pub fn objective_of(&self, runs: &[&Summary]) -> Objective {
+        objective(&self.objective, runs)
+    }
+}
+
+/// A value at a dotted path of a JSON document (`a.b[2].c`).
+pub fn get_path<'v>(doc: &'v Value, path: &str) -> Option<&'v Value> {
+    let mut at = doc;
+    for piece in path.split('.') {
+        let (name, mut rest) = match piece.find('[') {
+            Some(i) => (&piece[..i], &piece[i..]),
+            None => (piece, ""),
+        };
+        at = at.get(name)?;
+        while let Some(stripped) = rest.strip_prefix('[') {
+            let close = stripped.find(']')?;
+            at = at.get(stripped[..close].parse::<usize>().ok()?)?;
+            rest = &stripped[close + 1..];
+        }
+    }
+    Some(at)
+}
+
+/// The objective's value and its parts.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Objective {
+    /// The objective, m.
+    pub value_m: f64,
+    /// Mean RMS over seeds, m.
+    pub mean_rms_m: f64,
+    /// Standard deviation of the RMS over seeds, m.
+    pub std_rms_m: f64,
+    /// Mean max−min, m.
+    pub mean_max_min_m: f64,
+    /// Runs off the track.
+    pub off_track_runs: usize,
+    /// Runs.
+    pub runs: usize,
+}
+
+/// Whether a run left the track (see [`ObjectiveSpec`]).
+pub fn off_track(spec: &ObjectiveSpec, s: &Summary) -> bool {
+    !s.finished
+        || s.metrics.true_offset.max_abs_m > spec.off_track_m
+        || s.events.turns_succeeded() < s.events.turns.len()
+}
+
+/// The objective of runs (one per seed).
+pub fn objective(spec: &ObjectiveSpec, runs: &[&Summary]) -> Objective {
+    let pick = |s: &Summary| match spec.metric {
+        MetricKind::True => (s.metrics.true_offset.rms_m, s.metrics.true_offset.max_min_m),
+        MetricKind::Xte => (s.metrics.xte_gps.rms_m, s.metrics.xte_gps.max_min_m),
+    };
+    let rms: Vec<f64> = runs.iter().map(|s| pick(s).0).collect();
+    let mm: Vec<f64> = runs.iter().map(|s| pick(s).1).collect();
+    let r = SeedStat::of(&rms);
+    let m = SeedStat::of(&mm);
+    let off = runs.iter().filter(|s| off_track(spec, s)).count();
+    let n = runs.len().max(1) as f64;
+    let value = r.mean_m + spec.k_std * r.std_m + spec.w_max_min * m.mean_m
+        + spec.off_track_penalty_m * off as f64 / n;
+    Objective {
+        value_m: if value.is_finite() { value } else { f64::INFINITY },
+        mean_rms_m: r.mean_m,
+        std_rms_m: r.std_m,
+        mean_max_min_m: m.mean_m,
+        off_track_runs: off,
+        runs: runs.len(),
+    }
+}
+
+/// A sweep plan of candidates over seeds on a base scenario (the sweep engine runs it).
+pub fn plan_of(base: &Value, candidates: &[Vec<(String, Value)>], seeds: u32, first_seed: u64) -> SweepPlan {
+    SweepPlan {
+        base: base.clone(),
+        cells: candidates
+            .iter()
+            .enumerate()
+            .map(|(index, values)| Cell {
+                index,
+                values: values.clone(),
+            })
+            .collect(),
+        seeds,
+        first_seed,
+    }
+}
+
+/// The gain point of a target: its scenario's guidance with the tuned values set.
+pub fn gain_point(scenario: &scenarios::Scenario) -> GainPoint {
+    let g = &scenario.controller.guidance;
+    GainPoint {
+        speed_mps: scenario.run.speed_mps,
+        lt_m: g.lt_m,
+        kp: g.kp,
+        ki: g.ki,
+        kd: g.kd,
+        stationary_angle_deg: g.stationary_angle_deg,
+    }
+}
+
+/// A schedule from gain points (sorted by speed; of two at one speed the first is kept).
+pub fn schedule_of(mut points: Vec<GainPoint>) -> GainSchedule {
+    points.sort_by(|a, b| a.speed_mps.total_cmp(&b.speed_mps));
+    points.dedup_by(|b, a| (a.speed_mps - b.speed_mps).abs() < 1e-9);
+    GainSchedule { points }
+}
+
+/// Every point of a grid with `levels` values per dimension over the unit box.
+pub fn grid_points(dims: usize, levels: u32) -> Vec<Vec<f64>> {
+    let levels = levels.max(2) as usize;
+    let total = levels.pow(dims as u32);
+    (0..total)
+        .map(|mut k| {
+            (0..dims)
+                .map(|_| {
+                    let i = k % levels;
+                    k /= levels;
+                    i as f64 / (levels - 1) as f64
+                })
+                .collect()
+        })
+        .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn file() -> TuneFile {
+        serde_json::from_str(scenarios::builtin::TUNE).unwrap()
+    }
+
+    #[test]
+    fn the_built_in_tune_file_is_valid_and_starts_from_the_papers_gains() {
+        let f = file();
+        f.validate().unwrap();
+        let s = scenarios::builtin::get("paper-row-1.2").unwrap().unwrap();
+        let doc = serde_json::to_value(&s).unwrap();
+        let x = f.unit_of(&doc);
+        let values = f.values_of(&x);
+        let get = |name: &str| {
+            values
+                .iter()
+                .find(|(p, _)| p.ends_with(name))
+                .and_then(|(_, v)| v.as_f64())
+                .unwrap()
+        };
+        assert_eq!(get(".kp"), 0.2);
+        assert_eq!(get(".kd"), 0.2);
+        assert_eq!(get(".lt_m"), 1.0);
+        assert_eq!(get(".stationary_angle_deg"), 7.0);
+    }
+
+    #[test]
+    fn bad_tune_files_name_the_field() {
+        let mut f = file();
+        f.params[1].hi = f.params[1].lo;
+        assert_eq!(f.validate().unwrap_err().field, "params[1]");
+        let mut f = file();
+        f.holdout.first_seed = 3;
+        assert_eq!(f.validate().unwrap_err().field, "holdout.first_seed");
+        let mut f = file();
+        f.targets[1].label = "0.3".into();
+        assert_eq!(f.validate().unwrap_err().field, "targets[1].label");
+        let mut f = file();
+        f.search.sigma0 = f64::NAN;
+        assert_eq!(f.validate().unwrap_err().field, "search.sigma0");
+    }
+
+    #[test]
+    fn grids_cover_the_box() {
+        let g = grid_points(3, 3);
+        assert_eq!(g.len(), 27);
+        assert!(g.contains(&vec![0.0, 0.5, 1.0]));
+        let distinct: std::collections::BTreeSet<String> = g.iter().map(|p| format!("{p:?}")).collect();
+        assert_eq!(distinct.len(), 27);
+    }
+
+    #[test]
+    fn schedules_sort_by_speed() {
+        let p = |v: f64| GainPoint {
+            speed_mps: v,
+            lt_m: 1.0,
+            kp: v,
+            ki: 0.0,
+            kd: 0.5,
+            stationary_angle_deg: 7.0,
+        };
+        let s = schedule_of(vec![p(1.2), p(0.3), p(0.7)]);
+        s.validate().unwrap();
+        assert_eq!(s.points[0].speed_mps, 0.3);
+        assert!((s.at(0.5).kp - 0.5).abs() < 1e-12);
+    }
+}
