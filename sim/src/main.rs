@@ -48,6 +48,10 @@ enum Command {
         /// Do not draw the figures.
         #[arg(long)]
         no_figures: bool,
+        /// Drive with a gain schedule (the schedule.json `paddysim tune` writes) instead
+        /// of the scenario's fixed gains.
+        #[arg(long)]
+        schedule: Option<PathBuf>,
     },
     /// Run every (cell, seed) of a sweep file in parallel, streaming results to DIR.
     Sweep {
@@ -365,8 +369,16 @@ fn run(cli: Cli) -> Result<()> {
             out,
             json,
             no_figures,
+            schedule,
         } => {
-            let s = load_scenario(&scenario)?;
+            let mut s = load_scenario(&scenario)?;
+            if let Some(path) = schedule {
+                let text = std::fs::read_to_string(&path)
+                    .with_context(|| format!("cannot read schedule {}", path.display()))?;
+                let sched = controller::schedule::GainSchedule::from_json(&text)
+                    .with_context(|| format!("schedule {}", path.display()))?;
+                s.controller.guidance.schedule = Some(sched);
+            }
             let out = out.unwrap_or_else(|| default_run_dir(&s.name, seed));
             let started = std::time::Instant::now();
             let output = sim::run::run(&s, seed, true)?;

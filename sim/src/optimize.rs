@@ -75,7 +75,8 @@ impl Cmaes {
         let d_sigma = 1.0 + 2.0 * (((mu_eff - 1.0) / (nf + 1.0)).sqrt() - 1.0).max(0.0) + c_sigma;
         let c_c = (4.0 + mu_eff / nf) / (nf + 4.0 + 2.0 * mu_eff / nf);
         let c_1 = 2.0 / ((nf + 1.3).powi(2) + mu_eff);
-        let c_mu = (1.0 - c_1).min(2.0 * (mu_eff - 2.0 + 1.0 / mu_eff) / ((nf + 2.0).powi(2) + mu_eff));
+        let c_mu =
+            (1.0 - c_1).min(2.0 * (mu_eff - 2.0 + 1.0 / mu_eff) / ((nf + 2.0).powi(2) + mu_eff));
         Cmaes {
             n,
             lambda,
@@ -87,7 +88,10 @@ impl Cmaes {
             c_1,
             c_mu,
             chi_n: nf.sqrt() * (1.0 - 1.0 / (4.0 * nf) + 1.0 / (21.0 * nf * nf)),
-            mean: DVector::from_iterator(n, x0.iter().copied().chain(std::iter::repeat(0.5)).take(n)),
+            mean: DVector::from_iterator(
+                n,
+                x0.iter().copied().chain(std::iter::repeat(0.5)).take(n),
+            ),
             sigma: sigma0,
             cov: DMatrix::identity(n, n),
             p_sigma: DVector::zeros(n),
@@ -243,7 +247,10 @@ mod tests {
         let f = |x: &[f64]| (x[0] + 0.2).powi(2) + (x[1] - 0.6).powi(2) + (x[2] - 0.4).powi(2);
         let (x, _, _) = minimise(f, 3, 80);
         assert!(x[0] < 1e-3, "{x:?}");
-        assert!((x[1] - 0.6).abs() < 1e-3 && (x[2] - 0.4).abs() < 1e-3, "{x:?}");
+        assert!(
+            (x[1] - 0.6).abs() < 1e-3 && (x[2] - 0.4).abs() < 1e-3,
+            "{x:?}"
+        );
     }
 
     #[test]
@@ -253,7 +260,11 @@ mod tests {
         for _ in 0..5 {
             let (ca, cb) = (a.ask(), b.ask());
             assert_eq!(ca, cb);
-            assert_eq!(a.ask(), ca, "ask twice without tell gives the same generation");
+            assert_eq!(
+                a.ask(),
+                ca,
+                "ask twice without tell gives the same generation"
+            );
             let fit: Vec<f64> = ca.iter().map(|c| c.x[0] * c.x[0] + c.x[1]).collect();
             a.tell(&fit);
             b.tell(&fit);

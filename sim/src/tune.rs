@@ -146,8 +146,17 @@ impl TuneFile {
         }
         let mut labels = std::collections::BTreeSet::new();
         for (i, t) in self.targets.iter().enumerate() {
-            if t.label.is_empty() || !t.label.chars().all(|c| c.is_ascii_alphanumeric() || "._-".contains(c)) {
-                return Err(bad(format!("targets[{i}].label"), &t.label, "letters, digits, '.', '_' or '-' only"));
+            if t.label.is_empty()
+                || !t
+                    .label
+                    .chars()
+                    .all(|c| c.is_ascii_alphanumeric() || "._-".contains(c))
+            {
+                return Err(bad(
+                    format!("targets[{i}].label"),
+                    &t.label,
+                    "letters, digits, '.', '_' or '-' only",
+                ));
             }
             if !labels.insert(&t.label) {
                 return Err(bad(format!("targets[{i}].label"), &t.label, "used twice"));
@@ -158,17 +167,41 @@ impl TuneFile {
         }
         for (i, p) in self.params.iter().enumerate() {
             if !(p.lo.is_finite() && p.hi.is_finite() && p.hi > p.lo) {
-                return Err(bad(format!("params[{i}]"), format!("[{}, {}]", p.lo, p.hi), "need finite lo < hi"));
+                return Err(bad(
+                    format!("params[{i}]"),
+                    format!("[{}, {}]", p.lo, p.hi),
+                    "need finite lo < hi",
+                ));
             }
         }
         let checks = [
             ("seeds", f64::from(self.seeds), 1.0, 1000.0),
             ("objective.k_std", self.objective.k_std, 0.0, 100.0),
             ("objective.w_max_min", self.objective.w_max_min, 0.0, 100.0),
-            ("objective.off_track_m", self.objective.off_track_m, 1e-3, 100.0),
-            ("objective.off_track_penalty_m", self.objective.off_track_penalty_m, 0.0, 100.0),
-            ("search.generations", f64::from(self.search.generations), 1.0, 10_000.0),
-            ("search.population", f64::from(self.search.population), 2.0, 1000.0),
+            (
+                "objective.off_track_m",
+                self.objective.off_track_m,
+                1e-3,
+                100.0,
+            ),
+            (
+                "objective.off_track_penalty_m",
+                self.objective.off_track_penalty_m,
+                0.0,
+                100.0,
+            ),
+            (
+                "search.generations",
+                f64::from(self.search.generations),
+                1.0,
+                10_000.0,
+            ),
+            (
+                "search.population",
+                f64::from(self.search.population),
+                2.0,
+                1000.0,
+            ),
             ("search.sigma0", self.search.sigma0, 1e-3, 1.0),
             ("holdout.seeds", f64::from(self.holdout.seeds), 1.0, 1000.0),
             ("grid_levels", f64::from(self.grid_levels), 0.0, 50.0),
@@ -187,7 +220,10 @@ impl TuneFile {
             return Err(bad(
                 "holdout.first_seed",
                 self.holdout.first_seed,
-                format!("the held-out seeds overlap the search's ({}..{train_end})", self.first_seed),
+                format!(
+                    "the held-out seeds overlap the search's ({}..{train_end})",
+                    self.first_seed
+                ),
             ));
         }
         Ok(())
@@ -214,7 +250,9 @@ impl TuneFile {
         self.params
             .iter()
             .map(|p| {
-                let v = get_path(scenario, &p.path).and_then(Value::as_f64).unwrap_or(p.lo);
+                let v = get_path(scenario, &p.path)
+                    .and_then(Value::as_f64)
+                    .unwrap_or(p.lo);
                 ((v - p.lo) / (p.hi - p.lo)).clamp(0.0, 1.0)
             })
             .collect()
@@ -280,10 +318,16 @@ pub fn objective(spec: &ObjectiveSpec, runs: &[&Summary]) -> Objective {
     let m = SeedStat::of(&mm);
     let off = runs.iter().filter(|s| off_track(spec, s)).count();
     let n = runs.len().max(1) as f64;
-    let value = r.mean_m + spec.k_std * r.std_m + spec.w_max_min * m.mean_m
+    let value = r.mean_m
+        + spec.k_std * r.std_m
+        + spec.w_max_min * m.mean_m
         + spec.off_track_penalty_m * off as f64 / n;
     Objective {
-        value_m: if value.is_finite() { value } else { f64::INFINITY },
+        value_m: if value.is_finite() {
+            value
+        } else {
+            f64::INFINITY
+        },
         mean_rms_m: r.mean_m,
         std_rms_m: r.std_m,
         mean_max_min_m: m.mean_m,
@@ -292,8 +336,37 @@ pub fn objective(spec: &ObjectiveSpec, runs: &[&Summary]) -> Objective {
     }
 }
 
+/// Whether `best` beats `start` by more than the noise of the seeds: with common random
+/// numbers, seed k of both ran on the same noise, so the per-seed differences of the RMS
+/// are paired; the improvement of the objective must exceed twice their standard error.
+/// Returns the verdict, the improvement and the standard error, m. A search that only
+/// found a lucky draw keeps the start (at 0.7 m/s the paper's gains were kept so).
+pub fn significant_improvement(
+    spec: &ObjectiveSpec,
+    start: &[&Summary],
+    best: &[&Summary],
+) -> (bool, f64, f64) {
+    let pick = |s: &Summary| match spec.metric {
+        MetricKind::True => s.metrics.true_offset.rms_m,
+        MetricKind::Xte => s.metrics.xte_gps.rms_m,
+    };
+    let d: Vec<f64> = start
+        .iter()
+        .zip(best)
+        .map(|(a, b)| pick(a) - pick(b))
+        .collect();
+    let se = SeedStat::of(&d).std_m / (d.len().max(1) as f64).sqrt();
+    let gain = objective(spec, start).value_m - objective(spec, best).value_m;
+    (gain > 2.0 * se && gain > 0.0, gain, se)
+}
+
 /// A sweep plan of candidates over seeds on a base scenario (the sweep engine runs it).
-pub fn plan_of(base: &Value, candidates: &[Vec<(String, Value)>], seeds: u32, first_seed: u64) -> SweepPlan {
+pub fn plan_of(
+    base: &Value,
+    candidates: &[Vec<(String, Value)>],
+    seeds: u32,
+    first_seed: u64,
+) -> SweepPlan {
     SweepPlan {
         base: base.clone(),
         cells: candidates
@@ -391,12 +464,57 @@ mod tests {
         assert_eq!(f.validate().unwrap_err().field, "search.sigma0");
     }
 
+    fn summary(rms_m: f64) -> Summary {
+        let stat = crate::metrics::OffsetStat {
+            n: 100,
+            rms_m,
+            mean_m: 0.0,
+            max_min_m: 4.0 * rms_m,
+            max_abs_m: 2.0 * rms_m,
+        };
+        Summary {
+            scenario: "t".into(),
+            seed: 1,
+            sim_time_s: 60.0,
+            finished: true,
+            distance_m: 40.0,
+            metrics: crate::run::Metrics {
+                xte_gps: stat,
+                true_offset: stat,
+            },
+            counts: crate::run::Counts::default(),
+            events: crate::events::Events::default(),
+        }
+    }
+
+    fn refs(v: &[Summary]) -> Vec<&Summary> {
+        v.iter().collect()
+    }
+
+    #[test]
+    fn an_improvement_within_the_seeds_noise_is_not_taken() {
+        let spec = file().objective;
+        let runs = |v: &[f64]| v.iter().map(|&r| summary(r)).collect::<Vec<_>>();
+        let start = runs(&[0.020, 0.015, 0.030, 0.018]);
+        // Better by 1 mm on every seed: a clear gain.
+        let better = runs(&[0.019, 0.014, 0.029, 0.017]);
+        // Better on average by 0.25 mm, but worse on half of the seeds.
+        let noisy = runs(&[0.015, 0.019, 0.026, 0.022]);
+        let (taken, gain, se) = significant_improvement(&spec, &refs(&start), &refs(&better));
+        assert!(taken && gain > 0.0 && se < 1e-9, "{gain} {se}");
+        let (taken, _, _) = significant_improvement(&spec, &refs(&start), &refs(&noisy));
+        assert!(!taken);
+        let (taken, gain, _) = significant_improvement(&spec, &refs(&better), &refs(&start));
+        assert!(!taken && gain < 0.0);
+    }
+
     #[test]
     fn grids_cover_the_box() {
         let g = grid_points(3, 3);
         assert_eq!(g.len(), 27);
         assert!(g.contains(&vec![0.0, 0.5, 1.0]));
-        let distinct: std::collections::BTreeSet<String> = g.iter().map(|p| format!("{p:?}")).collect();
+        let distinct: std::collections::BTreeSet<String> =
+            g.iter().map(|p| format!("{p:?}")).collect();
         assert_eq!(distinct.len(), 27);
     }
 

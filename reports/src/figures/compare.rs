@@ -165,15 +165,27 @@ mod tests {
                 Panel {
                     y_label: "XTE RMS (cm)".into(),
                     series: vec![
-                        Series { label: "paper".into(), values: vec![v(4.5), v(4.6), v(9.0)] },
-                        Series { label: "tuned".into(), values: vec![v(4.0), v(4.1), None] },
+                        Series {
+                            label: "paper".into(),
+                            values: vec![v(4.5), v(4.6), v(9.0)],
+                        },
+                        Series {
+                            label: "tuned".into(),
+                            values: vec![v(4.0), v(4.1), None],
+                        },
                     ],
                 },
                 Panel {
                     y_label: "true RMS (cm)".into(),
                     series: vec![
-                        Series { label: "paper".into(), values: vec![v(1.4), v(1.5), v(7.0)] },
-                        Series { label: "tuned".into(), values: vec![v(1.0), v(1.1), v(2.0)] },
+                        Series {
+                            label: "paper".into(),
+                            values: vec![v(1.4), v(1.5), v(7.0)],
+                        },
+                        Series {
+                            label: "tuned".into(),
+                            values: vec![v(1.0), v(1.1), v(2.0)],
+                        },
                     ],
                 },
             ],

@@ -84,7 +84,15 @@ struct SearchResult {
     speed_mps: f64,
     /// The target's own gains (the paper's for the built-ins), on the search's seeds.
     start: Scored,
+    /// The lowest objective found.
     best: Scored,
+    /// What the schedule takes: `best` if it beats `start` beyond the seeds' noise, else
+    /// `start`.
+    chosen: Scored,
+    /// Objective of `start` minus that of `best`, m.
+    improvement_m: f64,
+    /// Standard error of the paired per-seed RMS differences, m.
+    improvement_se_m: f64,
     generations: Vec<Generation>,
     /// Distinct runs (candidate, seed) the search needed.
     runs: usize,
@@ -98,7 +106,10 @@ struct Cache {
 }
 
 fn key(values: &[(String, Value)], seed: u64) -> String {
-    format!("{}#{seed}", serde_json::to_string(values).unwrap_or_default())
+    format!(
+        "{}#{seed}",
+        serde_json::to_string(values).unwrap_or_default()
+    )
 }
 
 impl Cache {
@@ -121,11 +132,15 @@ impl Cache {
             }
             // Rewrite what was kept, so appending starts on a fresh line.
             let mut kept = String::new();
-            for line in lines.iter().filter(|l| serde_json::from_str::<Evaluation>(l).is_ok()) {
+            for line in lines
+                .iter()
+                .filter(|l| serde_json::from_str::<Evaluation>(l).is_ok())
+            {
                 kept.push_str(line);
                 kept.push('\n');
             }
-            std::fs::write(&path, kept).with_context(|| format!("cannot write {}", path.display()))?;
+            std::fs::write(&path, kept)
+                .with_context(|| format!("cannot write {}", path.display()))?;
         }
         Ok(Cache { path, map })
     }
@@ -174,7 +189,9 @@ impl Cache {
                 }
             })
             .map_err(|e| anyhow::anyhow!("thread pool: {e}"))?;
-            let (_, done, errors) = sink.into_inner().map_err(|_| anyhow::anyhow!("a worker panicked"))?;
+            let (_, done, errors) = sink
+                .into_inner()
+                .map_err(|_| anyhow::anyhow!("a worker panicked"))?;
             if let Some(first) = errors.first() {
                 bail!("{} runs failed; first: {first}", errors.len());
             }
@@ -202,7 +219,8 @@ impl Cache {
 fn load_file(args: &TuneArgs<'_>) -> Result<(TuneFile, PathBuf)> {
     let (text, dir) = match args.file {
         Some(path) => (
-            std::fs::read_to_string(path).with_context(|| format!("cannot read tune file {}", path.display()))?,
+            std::fs::read_to_string(path)
+                .with_context(|| format!("cannot read tune file {}", path.display()))?,
             path.parent().unwrap_or(Path::new(".")).to_path_buf(),
         ),
         None => (scenarios::builtin::TUNE.to_string(), PathBuf::from(".")),
@@ -229,9 +247,15 @@ fn target_base(t: &tune::TargetSpec, dir: &Path) -> Result<(Value, scenarios::Sc
         Some(found) => found.with_context(|| format!("target {}: built-in {}", t.label, t.base))?,
         None => {
             let path = dir.join(&t.base);
-            let text = std::fs::read_to_string(&path)
-                .with_context(|| format!("target {}: no built-in and no file {}", t.label, path.display()))?;
-            scenarios::parse(&text).with_context(|| format!("target {}: {}", t.label, path.display()))?
+            let text = std::fs::read_to_string(&path).with_context(|| {
+                format!(
+                    "target {}: no built-in and no file {}",
+                    t.label,
+                    path.display()
+                )
+            })?;
+            scenarios::parse(&text)
+                .with_context(|| format!("target {}: {}", t.label, path.display()))?
         }
     };
     let mut doc = serde_json::to_value(&s)?;
@@ -239,8 +263,8 @@ fn target_base(t: &tune::TargetSpec, dir: &Path) -> Result<(Value, scenarios::Sc
         sweep::set_path(&mut doc, path, v.clone())
             .map_err(|e| anyhow::anyhow!("target {}: set {path}: {e}", t.label))?;
     }
-    let s: scenarios::Scenario = serde_json::from_value(doc.clone())
-        .with_context(|| format!("target {}", t.label))?;
+    let s: scenarios::Scenario =
+        serde_json::from_value(doc.clone()).with_context(|| format!("target {}", t.label))?;
     scenarios::validate(&s).with_context(|| format!("target {}", t.label))?;
     Ok((doc, s))
 }
@@ -294,15 +318,25 @@ fn search_target(
     };
     let mut best = start.clone();
     let seed = sim::rng::derive_seed(file.search.seed, index as u64, "tune.target");
-    let mut es = Cmaes::new(&x0, file.search.sigma0, file.search.population as usize, seed);
+    let mut es = Cmaes::new(
+        &x0,
+        file.search.sigma0,
+        file.search.population as usize,
+        seed,
+    );
     let mut generations = Vec::new();
     let mut converged = false;
     for g in 0..file.search.generations {
         let cands = es.ask();
-        let values: Vec<Vec<(String, Value)>> = cands.iter().map(|c| file.values_of(&c.x)).collect();
+        let values: Vec<Vec<(String, Value)>> =
+            cands.iter().map(|c| file.values_of(&c.x)).collect();
         let objs = score(&mut cache, &values)?;
         note(&mut touched, &values);
-        let fitness: Vec<f64> = objs.iter().zip(&cands).map(|(o, c)| o.value_m + c.penalty).collect();
+        let fitness: Vec<f64> = objs
+            .iter()
+            .zip(&cands)
+            .map(|(o, c)| o.value_m + c.penalty)
+            .collect();
         for (v, o) in values.iter().zip(&objs) {
             if o.value_m < best.objective.value_m {
                 best = Scored {
@@ -334,12 +368,48 @@ fn search_target(
             break;
         }
     }
+    // Keep the start unless the best is better by more than the seeds' noise.
+    let runs_of = |cache: &mut Cache, v: &Vec<(String, Value)>| {
+        cache.evaluate(
+            &base,
+            std::slice::from_ref(v),
+            file.seeds,
+            file.first_seed,
+            threads,
+        )
+    };
+    let start_runs = runs_of(&mut cache, &start.values)?.remove(0);
+    let best_runs = runs_of(&mut cache, &best.values)?.remove(0);
+    let (significant, gain_m, se_m) = tune::significant_improvement(
+        &file.objective,
+        &start_runs.iter().collect::<Vec<_>>(),
+        &best_runs.iter().collect::<Vec<_>>(),
+    );
+    eprintln!(
+        "[{}] best beats the start by {} cm (paired standard error {} cm): {}",
+        t.label,
+        cm(gain_m),
+        cm(se_m),
+        if significant {
+            "taken"
+        } else {
+            "within the noise, the start is kept"
+        }
+    );
+    let chosen = if significant {
+        best.clone()
+    } else {
+        start.clone()
+    };
     let result = SearchResult {
         label: t.label.clone(),
         soil: t.soil.clone(),
         speed_mps: scenario.run.speed_mps,
         start,
         best,
+        chosen,
+        improvement_m: gain_m,
+        improvement_se_m: se_m,
         generations,
         runs: touched.len(),
         converged,
@@ -353,9 +423,13 @@ fn search_target(
 }
 
 /// The tuned scenario of a target: its base with the best values set.
-fn tuned_point(t: &tune::TargetSpec, dir: &Path, r: &SearchResult) -> Result<controller::schedule::GainPoint> {
+fn tuned_point(
+    t: &tune::TargetSpec,
+    dir: &Path,
+    r: &SearchResult,
+) -> Result<controller::schedule::GainPoint> {
     let (mut doc, _) = target_base(t, dir)?;
-    for (p, v) in &r.best.values {
+    for (p, v) in &r.chosen.values {
         sweep::set_path(&mut doc, p, v.clone()).map_err(|e| anyhow::anyhow!("{p}: {e}"))?;
     }
     let s: scenarios::Scenario = serde_json::from_value(doc)?;
@@ -400,7 +474,12 @@ fn verify(
     if let Some(s) = schedule {
         doc["controller"]["guidance"]["schedule"] = serde_json::to_value(s)?;
     }
-    let plan = tune::plan_of(&doc, &[Vec::new()], file.holdout.seeds, file.holdout.first_seed);
+    let plan = tune::plan_of(
+        &doc,
+        &[Vec::new()],
+        file.holdout.seeds,
+        file.holdout.first_seed,
+    );
     let jobs: Vec<usize> = (0..plan.jobs()).collect();
     let done = Mutex::new(Vec::new());
     sweep::run_jobs(&plan, &jobs, threads, |r| {
@@ -410,12 +489,16 @@ fn verify(
     })
     .map_err(|e| anyhow::anyhow!("thread pool: {e}"))?;
     let mut results = Vec::new();
-    for r in done.into_inner().map_err(|_| anyhow::anyhow!("a worker panicked"))? {
+    for r in done
+        .into_inner()
+        .map_err(|_| anyhow::anyhow!("a worker panicked"))?
+    {
         results.push(r.map_err(|(j, e)| anyhow::anyhow!("verification job {j}: {e}"))?);
     }
     results.sort_by_key(|r| r.job);
     let s: Vec<&Summary> = results.iter().map(|r| &r.summary).collect();
-    let stat = |f: &dyn Fn(&Summary) -> f64| SeedStat::of(&s.iter().map(|x| f(x)).collect::<Vec<_>>());
+    let stat =
+        |f: &dyn Fn(&Summary) -> f64| SeedStat::of(&s.iter().map(|x| f(x)).collect::<Vec<_>>());
     Ok(Verified {
         xte_rms: stat(&|x| x.metrics.xte_gps.rms_m),
         true_rms: stat(&|x| x.metrics.true_offset.rms_m),
@@ -450,7 +533,10 @@ fn grid(
         let runs = cache.evaluate(&base, chunk, file.seeds, file.first_seed, threads)?;
         for (v, r) in chunk.iter().zip(&runs) {
             let o = file.objective_of(&r.iter().collect::<Vec<_>>());
-            if best.as_ref().is_none_or(|b| o.value_m < b.objective.value_m) {
+            if best
+                .as_ref()
+                .is_none_or(|b| o.value_m < b.objective.value_m)
+            {
                 best = Some(Scored {
                     values: v.clone(),
                     objective: o,
@@ -512,17 +598,23 @@ fn markdown(file: &TuneFile, rows: &[VerifiedTarget], searches: &[SearchResult])
             ));
         }
     }
-    s.push_str("\n## The search\n\n| target | start | best found | start objective (cm) | best objective (cm) | runs | converged |\n|---|---|---|---|---|---|---|\n");
+    s.push_str("\n## The search\n\n| target | start | best found | start objective (cm) | best objective (cm) | improvement ± paired SE (cm) | schedule takes | runs |\n|---|---|---|---|---|---|---|---|\n");
     for r in searches {
         s.push_str(&format!(
-            "| {} | {} | {} | {} | {} | {} | {} |\n",
+            "| {} | {} | {} | {} | {} | {} ± {} | {} | {} |\n",
             r.label,
             describe(&r.start.values),
             describe(&r.best.values),
             cm(r.start.objective.value_m),
             cm(r.best.objective.value_m),
-            r.runs,
-            r.converged
+            cm(r.improvement_m),
+            cm(r.improvement_se_m),
+            if r.chosen.values == r.best.values {
+                "best"
+            } else {
+                "start"
+            },
+            r.runs
         ));
     }
     if rows.iter().any(|r| r.grid.is_some()) {
@@ -547,7 +639,12 @@ fn markdown(file: &TuneFile, rows: &[VerifiedTarget], searches: &[SearchResult])
 }
 
 fn comparison_figure(rows: &[VerifiedTarget]) -> Comparison {
-    let mc = |s: &SeedStat| Some(MeanCi { mean: s.mean_m * 100.0, ci95: s.ci95_m * 100.0 });
+    let mc = |s: &SeedStat| {
+        Some(MeanCi {
+            mean: s.mean_m * 100.0,
+            ci95: s.ci95_m * 100.0,
+        })
+    };
     let panel = |label: &str, pick: &dyn Fn(&Verified) -> SeedStat| Panel {
         y_label: label.to_string(),
         series: vec![
@@ -562,7 +659,8 @@ fn comparison_figure(rows: &[VerifiedTarget]) -> Comparison {
         ],
     };
     Comparison {
-        title: "Tuned gain schedule against the paper's gains, held-out seeds (mean ± 95 % CI)".into(),
+        title: "Tuned gain schedule against the paper's gains, held-out seeds (mean ± 95 % CI)"
+            .into(),
         x_label: "target (speed, m/s)".into(),
         groups: rows.iter().map(|r| r.label.clone()).collect(),
         panels: vec![
@@ -577,7 +675,13 @@ pub fn run(args: &TuneArgs<'_>) -> Result<()> {
     let (file, dir) = load_file(args)?;
     let out = args.out;
     std::fs::create_dir_all(out).with_context(|| format!("cannot create {}", out.display()))?;
-    let resolved = format!("{}\n", serde_json::to_string_pretty(&file)?);
+    // The grid is a comparison beside the search, not part of it: a directory may get one
+    // later without starting over.
+    let identity = TuneFile {
+        grid_levels: 0,
+        ..file.clone()
+    };
+    let resolved = format!("{}\n", serde_json::to_string_pretty(&identity)?);
     let tune_path = out.join("tune.json");
     if tune_path.exists() {
         let old = std::fs::read_to_string(&tune_path)
@@ -596,7 +700,11 @@ pub fn run(args: &TuneArgs<'_>) -> Result<()> {
     for i in (0..file.targets.len()).filter(|i| i % n == k) {
         let done = out.join(&file.targets[i].label).join("search.json");
         if done.exists() {
-            eprintln!("[{}] search done before: {}", file.targets[i].label, done.display());
+            eprintln!(
+                "[{}] search done before: {}",
+                file.targets[i].label,
+                done.display()
+            );
             continue;
         }
         search_target(&file, i, &dir, out, args.threads)?;
@@ -612,36 +720,56 @@ pub fn run(args: &TuneArgs<'_>) -> Result<()> {
             );
             return Ok(());
         }
-        let text = std::fs::read_to_string(&path).with_context(|| format!("cannot read {}", path.display()))?;
-        let r: SearchResult = serde_json::from_str(&text).with_context(|| format!("{}", path.display()))?;
+        let text = std::fs::read_to_string(&path)
+            .with_context(|| format!("cannot read {}", path.display()))?;
+        let r: SearchResult =
+            serde_json::from_str(&text).with_context(|| format!("{}", path.display()))?;
         searches.push(r);
     }
     let mut by_soil: BTreeMap<String, Vec<controller::schedule::GainPoint>> = BTreeMap::new();
     for (t, r) in file.targets.iter().zip(&searches) {
-        by_soil.entry(t.soil.clone()).or_default().push(tuned_point(t, &dir, r)?);
+        by_soil
+            .entry(t.soil.clone())
+            .or_default()
+            .push(tuned_point(t, &dir, r)?);
     }
     let mut schedules = BTreeMap::new();
     for (soil, points) in by_soil {
         let schedule = tune::schedule_of(points);
-        schedule.validate().with_context(|| format!("the schedule of soil {soil}"))?;
+        schedule
+            .validate()
+            .with_context(|| format!("the schedule of soil {soil}"))?;
         let name = if soil == "default" {
             "schedule.json".to_string()
         } else {
             format!("schedule-{soil}.json")
         };
-        std::fs::write(out.join(&name), format!("{}\n", serde_json::to_string_pretty(&schedule)?))
-            .with_context(|| format!("cannot write {}", out.join(&name).display()))?;
+        std::fs::write(
+            out.join(&name),
+            format!("{}\n", serde_json::to_string_pretty(&schedule)?),
+        )
+        .with_context(|| format!("cannot write {}", out.join(&name).display()))?;
         eprintln!("{name}: {} points", schedule.points.len());
         schedules.insert(soil, schedule);
     }
     let mut rows = Vec::new();
     for (i, (t, r)) in file.targets.iter().zip(&searches).enumerate() {
-        eprintln!("[{}] verifying on {} held-out seeds", t.label, file.holdout.seeds);
+        eprintln!(
+            "[{}] verifying on {} held-out seeds",
+            t.label, file.holdout.seeds
+        );
         let (base, _) = target_base(t, &dir)?;
         let own_gains = verify(&file, &base, None, args.threads)?;
         let schedule = verify(&file, &base, schedules.get(&t.soil), args.threads)?;
         let grid = if file.grid_levels >= 2 && i % n == k {
-            Some(grid(&file, i, &dir, out, args.threads, r.best.objective.value_m)?)
+            Some(grid(
+                &file,
+                i,
+                &dir,
+                out,
+                args.threads,
+                r.best.objective.value_m,
+            )?)
         } else {
             None
         };
@@ -655,8 +783,11 @@ pub fn run(args: &TuneArgs<'_>) -> Result<()> {
             grid,
         });
     }
-    std::fs::write(out.join("verification.json"), format!("{}\n", serde_json::to_string_pretty(&rows)?))
-        .with_context(|| format!("cannot write {}", out.display()))?;
+    std::fs::write(
+        out.join("verification.json"),
+        format!("{}\n", serde_json::to_string_pretty(&rows)?),
+    )
+    .with_context(|| format!("cannot write {}", out.display()))?;
     let md = markdown(&file, &rows, &searches);
     std::fs::write(out.join("verification.md"), &md)
         .with_context(|| format!("cannot write {}", out.display()))?;

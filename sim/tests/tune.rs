@@ -1,0 +1,171 @@
+//! `paddysim tune` through the real binary, on a small budget: it writes a schedule the
+//! controller loads, the verification, and it is deterministic, resumable and shardable.
+#![allow(clippy::unwrap_used)]
+
+use controller::schedule::GainSchedule;
+use std::path::Path;
+use std::process::{Command, Output};
+
+fn paddysim(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_paddysim"))
+        .args(args)
+        .output()
+        .unwrap()
+}
+
+fn ok(o: &Output) {
+    assert!(
+        o.status.success(),
+        "{}{}",
+        String::from_utf8_lossy(&o.stdout),
+        String::from_utf8_lossy(&o.stderr)
+    );
+}
+
+const TUNE: &str = r#"{
+  "targets": [
+    {"label": "0.7", "base": "paper-row-0.7",
+     "set": {"controller.field.row_length_m": 8.0, "run.duration_s": 16.0}},
+    {"label": "1.2", "base": "paper-row-1.2",
+     "set": {"controller.field.row_length_m": 10.0, "run.duration_s": 12.0}}
+  ],
+  "params": [
+    {"path": "controller.guidance.lt_m", "lo": 0.4, "hi": 1.6},
+    {"path": "controller.guidance.kp", "lo": 0.0, "hi": 2.0}
+  ],
+  "seeds": 2,
+  "first_seed": 1,
+  "objective": {"metric": "true", "k_std": 1.0, "w_max_min": 0.1, "off_track_m": 0.25, "off_track_penalty_m": 0.5},
+  "search": {"generations": 2, "population": 4, "sigma0": 0.3, "seed": 1},
+  "holdout": {"seeds": 2, "first_seed": 101}
+}"#;
+
+fn lines(p: &Path) -> usize {
+    std::fs::read_to_string(p).unwrap().lines().count()
+}
+
+#[test]
+fn tune_writes_a_schedule_the_controller_loads_and_resumes_from_its_cache() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = dir.path().join("tune.json");
+    std::fs::write(&file, TUNE).unwrap();
+    let out = dir.path().join("out");
+    let o = paddysim(&[
+        "tune",
+        file.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "--threads",
+        "2",
+    ]);
+    ok(&o);
+    let schedule =
+        GainSchedule::from_json(&std::fs::read_to_string(out.join("schedule.json")).unwrap())
+            .unwrap();
+    let speeds: Vec<f64> = schedule.points.iter().map(|p| p.speed_mps).collect();
+    assert_eq!(speeds, [0.7, 1.2]);
+    // The schedule holds what each search chose: its best, or its start when the best was
+    // not better beyond the seeds' noise.
+    let search: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("1.2/search.json")).unwrap())
+            .unwrap();
+    let chosen = &search["chosen"]["values"];
+    assert!(chosen == &search["best"]["values"] || chosen == &search["start"]["values"]);
+    assert_eq!(schedule.points[1].kp, chosen[1][1].as_f64().unwrap());
+    assert_eq!(schedule.points[1].lt_m, chosen[0][1].as_f64().unwrap());
+    // Start (the paper's gains), 2 generations of 4, 2 seeds each: at most 18 runs.
+    let runs = search["runs"].as_u64().unwrap();
+    assert!((2..=18).contains(&runs), "{runs}");
+    assert!(
+        search["best"]["objective"]["value_m"].as_f64().unwrap()
+            <= search["start"]["objective"]["value_m"].as_f64().unwrap()
+    );
+    let md = std::fs::read_to_string(out.join("verification.md")).unwrap();
+    assert!(md.contains("| 0.7 | default | 0.7 | schedule |"), "{md}");
+    assert!(out.join("verification.png").exists());
+
+    // Everything again from the cache: no new run, the same files.
+    let cached = lines(&out.join("0.7/evaluations.jsonl"));
+    std::fs::remove_file(out.join("0.7/search.json")).unwrap();
+    let before = std::fs::read_to_string(out.join("schedule.json")).unwrap();
+    ok(&paddysim(&[
+        "tune",
+        file.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "--threads",
+        "1",
+    ]));
+    assert_eq!(lines(&out.join("0.7/evaluations.jsonl")), cached);
+    assert_eq!(
+        std::fs::read_to_string(out.join("schedule.json")).unwrap(),
+        before
+    );
+
+    // A directory holds one tune.
+    let other = TUNE.replace(
+        "\"seeds\": 2,\n  \"first_seed\": 1",
+        "\"seeds\": 3,\n  \"first_seed\": 1",
+    );
+    std::fs::write(&file, other).unwrap();
+    let o = paddysim(&[
+        "tune",
+        file.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(!o.status.success());
+    assert!(String::from_utf8_lossy(&o.stderr).contains("holds another tune"));
+}
+
+#[test]
+fn shards_share_a_directory_and_the_last_makes_the_schedule() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = dir.path().join("tune.json");
+    std::fs::write(&file, TUNE).unwrap();
+    let out = dir.path().join("out");
+    let (f, o) = (file.to_str().unwrap(), out.to_str().unwrap());
+    let first = paddysim(&["tune", f, "--out", o, "--shard", "0/2"]);
+    ok(&first);
+    assert!(out.join("0.7/search.json").exists() && !out.join("1.2/search.json").exists());
+    assert!(String::from_utf8_lossy(&first.stderr).contains("not searched yet"));
+    assert!(!out.join("schedule.json").exists());
+    ok(&paddysim(&["tune", f, "--out", o, "--shard", "1/2"]));
+    assert!(out.join("schedule.json").exists());
+    // One process gives the same schedule.
+    let single = dir.path().join("single");
+    ok(&paddysim(&["tune", f, "--out", single.to_str().unwrap()]));
+    assert_eq!(
+        std::fs::read_to_string(single.join("schedule.json")).unwrap(),
+        std::fs::read_to_string(out.join("schedule.json")).unwrap()
+    );
+}
+
+#[test]
+fn a_bad_tune_file_names_the_field() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = dir.path().join("tune.json");
+    std::fs::write(
+        &file,
+        TUNE.replace("\"lo\": 0.0, \"hi\": 2.0", "\"lo\": 2.0, \"hi\": 0.0"),
+    )
+    .unwrap();
+    let o = paddysim(&[
+        "tune",
+        file.to_str().unwrap(),
+        "--out",
+        dir.path().join("o").to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains("params[1]"), "{err}");
+    std::fs::write(&file, TUNE.replace("\"k_std\"", "\"kstd\"")).unwrap();
+    let o = paddysim(&[
+        "tune",
+        file.to_str().unwrap(),
+        "--out",
+        dir.path().join("o2").to_str().unwrap(),
+    ]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains("objective") && err.contains("kstd"), "{err}");
+}
