@@ -73,10 +73,6 @@ impl Figure for CompareFigure<'_> {
     fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), FigureError> {
         let name = self.name();
         let d = self.data;
-        root.fill(&WHITE).map_err(fail(name))?;
-        let (head, rest) = root.split_vertically(40);
-        let (body, foot) = rest.split_vertically(rest.dim_in_pixel().1 - 36);
-        style::title(&head, name, &d.title)?;
         let labels: Vec<String> = d
             .panels
             .first()
@@ -87,7 +83,7 @@ impl Figure for CompareFigure<'_> {
             .enumerate()
             .map(|(i, l)| (l.as_str(), Mark::Line(COLOURS[i % COLOURS.len()], 2)))
             .collect();
-        style::legend(&foot, name, &entries)?;
+        let body = style::frame(root, name, &d.title, &entries)?;
         let n_groups = d.groups.len().max(1);
         let panels = body.split_evenly((1, d.panels.len().max(1)));
         for (area, panel) in panels.iter().zip(&d.panels) {

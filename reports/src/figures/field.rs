@@ -106,13 +106,10 @@ impl Figure for FieldFigure<'_> {
     fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), FigureError> {
         let name = self.name();
         let m = self.map;
-        root.fill(&WHITE).map_err(fail(name))?;
-        let (head, rest) = root.split_vertically(40);
-        let (body, foot) = rest.split_vertically(rest.dim_in_pixel().1 - 36);
-        style::title(&head, name, &format!("Field: {}", m.title))?;
-        style::legend(
-            &foot,
+        let body = style::frame(
+            root,
             name,
+            &format!("Field: {}", m.title),
             &[
                 ("planned pass", Mark::Line(BLACK, 1)),
                 ("track driven", Mark::Line(style::TRUTH, 2)),

@@ -65,17 +65,14 @@ impl Figure for OffsetFigure<'_> {
     fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), FigureError> {
         let name = self.name();
         let tr = self.trace;
-        root.fill(&WHITE).map_err(fail(name))?;
-        let (head, rest) = root.split_vertically(40);
-        let (body, foot) = rest.split_vertically(rest.dim_in_pixel().1 - 36);
-        style::title(&head, name, &format!("Offset and steering: {}", tr.title))?;
         let band_label = format!(
             "±{:.0} cm: stationary steering beyond",
             tr.stationary_band_m * 100.0
         );
-        style::legend(
-            &foot,
+        let body = style::frame(
+            root,
             name,
+            &format!("Offset and steering: {}", tr.title),
             &[
                 ("true offset", Mark::Line(style::TRUTH, 2)),
                 ("controller's offset", Mark::Line(style::ESTIMATE, 1)),

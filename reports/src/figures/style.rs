@@ -134,6 +134,22 @@ pub fn decimals(span: f64) -> usize {
     }
 }
 
+/// The frame every figure shares: a white page, the title in a 40-pixel strip at the top,
+/// the legend in a 36-pixel strip at the bottom; returns the body between them.
+pub fn frame<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
+    figure: &str,
+    title_text: &str,
+    entries: &[(&str, Mark)],
+) -> Result<DrawingArea<DB, Shift>, FigureError> {
+    root.fill(&WHITE).map_err(fail(figure))?;
+    let (head, rest) = root.split_vertically(40);
+    let (body, foot) = rest.split_vertically(rest.dim_in_pixel().1.saturating_sub(36));
+    title(&head, figure, title_text)?;
+    legend(&foot, figure, entries)?;
+    Ok(body)
+}
+
 /// `lo..hi` widened by `pad` of its span on each side, and to at least `min_span`.
 pub fn padded(lo: f64, hi: f64, pad: f64, min_span: f64) -> (f64, f64) {
     let (lo, hi) = if lo.is_finite() && hi.is_finite() && hi >= lo {

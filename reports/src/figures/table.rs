@@ -107,20 +107,13 @@ impl Figure for TableFigure<'_> {
 
     fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), FigureError> {
         let name = self.name();
-        root.fill(&WHITE).map_err(fail(name))?;
-        let (head, rest) = root.split_vertically(40);
-        let (body, foot) = rest.split_vertically(rest.dim_in_pixel().1 - 36);
-        style::title(
-            &head,
+        let body = style::frame(
+            root,
             name,
             &format!(
                 "Table 1: {} against target distance L_T (simulation: mean ± 95 % CI over seeds)",
                 self.metric.label()
             ),
-        )?;
-        style::legend(
-            &foot,
-            name,
             &[
                 ("paper (Zhang et al. 2013)", Mark::Line(style::PAPER, 2)),
                 (

@@ -67,13 +67,10 @@ impl Figure for TrackFigure<'_> {
     fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), FigureError> {
         let name = self.name();
         let tr = self.trace;
-        root.fill(&WHITE).map_err(fail(name))?;
-        let (head, rest) = root.split_vertically(40);
-        let (body, foot) = rest.split_vertically(rest.dim_in_pixel().1 - 36);
-        style::title(&head, name, &format!("Track: {}", tr.title))?;
-        style::legend(
-            &foot,
+        let body = style::frame(
+            root,
             name,
+            &format!("Track: {}", tr.title),
             &[
                 ("planned pass", Mark::Line(BLACK, 1)),
                 ("ground truth", Mark::Line(style::TRUTH, 2)),
