@@ -83,6 +83,8 @@ fn tune_writes_a_schedule_the_controller_loads_and_resumes_from_its_cache() {
     let md = std::fs::read_to_string(out.join("verification.md")).unwrap();
     assert!(md.contains("| 0.7 | default | 0.7 | schedule |"), "{md}");
     assert!(out.join("verification.png").exists());
+    let html = std::fs::read_to_string(out.join("report.html")).unwrap();
+    assert!(html.contains("data:image/png;base64,") && html.contains("schedule.json"));
 
     // Everything again from the cache: no new run, the same files.
     let cached = lines(&out.join("0.7/evaluations.jsonl"));

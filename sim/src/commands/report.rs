@@ -23,6 +23,8 @@ pub enum Kind {
     Sweep,
     /// `paddysim table --out DIR`.
     Table,
+    /// `paddysim tune --out DIR`, once its verification is written.
+    Tune,
 }
 
 /// The kind of `dir`, from the files in it.
@@ -30,6 +32,8 @@ pub fn kind(dir: &Path) -> Result<Kind> {
     let has = |name: &str| dir.join(name).is_file();
     if has("table.json") {
         Ok(Kind::Table)
+    } else if has("tune.json") && has("verification.json") {
+        Ok(Kind::Tune)
     } else if has("plan.json") && has("summary.json") {
         Ok(Kind::Sweep)
     } else if has("summary.json") && has("log.csv") && has("scenario.json") {
@@ -38,7 +42,7 @@ pub fn kind(dir: &Path) -> Result<Kind> {
         bail!("{} is not a directory", dir.display())
     } else {
         bail!(
-            "{} holds no run (summary.json, log.csv, scenario.json), sweep (plan.json, summary.json) or table (table.json)",
+            "{} holds no run (summary.json, log.csv, scenario.json), sweep (plan.json, summary.json), table (table.json) or finished tune (tune.json, verification.json)",
             dir.display()
         )
     }
@@ -314,12 +318,50 @@ fn table_page(dir: &Path) -> Result<Page> {
     })
 }
 
+fn tune_page(dir: &Path) -> Result<Page> {
+    let rows: Vec<super::tune::VerifiedTarget> = read(&dir.join("verification.json"))?;
+    let md = std::fs::read_to_string(dir.join("verification.md"))
+        .with_context(|| format!("cannot read {}", dir.join("verification.md").display()))?;
+    let data = super::tune::comparison_figure(&rows);
+    let mut code = Vec::new();
+    for name in ["schedule.json", "tune.json"] {
+        if let Ok(text) = std::fs::read_to_string(dir.join(name)) {
+            code.push(Block::Code {
+                caption: format!("{name} (click to open)"),
+                text,
+            });
+        }
+    }
+    Ok(Page {
+        title: "paddysim tune: gain schedule".into(),
+        subtitle: format!("{} targets", rows.len()),
+        sections: vec![
+            Section {
+                heading: "Verification".into(),
+                blocks: vec![figure(
+                    "The tuned schedule against the targets' own gains on held-out seeds.",
+                    render::png(&reports::figures::compare::CompareFigure::new(&data))?,
+                )],
+            },
+            Section {
+                heading: "Tables".into(),
+                blocks: reports::html::blocks_from_markdown(&md),
+            },
+            Section {
+                heading: "Files".into(),
+                blocks: code,
+            },
+        ],
+    })
+}
+
 /// Write `dir/report.html` and return its path.
 pub fn run(dir: &Path) -> Result<PathBuf> {
     let page = match kind(dir)? {
         Kind::Run => run_page(dir)?,
         Kind::Sweep => sweep_page(dir)?,
         Kind::Table => table_page(dir)?,
+        Kind::Tune => tune_page(dir)?,
     };
     let path = dir.join("report.html");
     std::fs::write(&path, reports::html::render(&page))

@@ -71,7 +71,7 @@ struct Generation {
 
 /// A candidate and its objective.
 #[derive(Debug, Clone, Serialize, Deserialize)]
-struct Scored {
+pub struct Scored {
     values: Vec<(String, Value)>,
     objective: Objective,
 }
@@ -438,7 +438,7 @@ fn tuned_point(
 
 /// One configuration's figures on the held-out seeds.
 #[derive(Debug, Clone, Copy, Serialize, Deserialize)]
-struct Verified {
+pub struct Verified {
     xte_rms: SeedStat,
     true_rms: SeedStat,
     true_max_min: SeedStat,
@@ -446,7 +446,7 @@ struct Verified {
 }
 
 #[derive(Debug, Clone, Serialize, Deserialize)]
-struct VerifiedTarget {
+pub struct VerifiedTarget {
     label: String,
     soil: String,
     speed_mps: f64,
@@ -457,7 +457,7 @@ struct VerifiedTarget {
 }
 
 #[derive(Debug, Clone, Serialize, Deserialize)]
-struct GridResult {
+pub struct GridResult {
     levels: u32,
     runs: usize,
     best: Scored,
@@ -638,7 +638,8 @@ fn markdown(file: &TuneFile, rows: &[VerifiedTarget], searches: &[SearchResult])
     s
 }
 
-fn comparison_figure(rows: &[VerifiedTarget]) -> Comparison {
+/// The verification figure's data.
+pub fn comparison_figure(rows: &[VerifiedTarget]) -> Comparison {
     let mc = |s: &SeedStat| {
         Some(MeanCi {
             mean: s.mean_m * 100.0,
@@ -796,6 +797,7 @@ pub fn run(args: &TuneArgs<'_>) -> Result<()> {
         let fig = CompareFigure::new(&data);
         super::figures::write_png(out, "verification", &fig)?;
         super::figures::write_svg(out, "verification", &fig)?;
+        super::report::run(out)?;
     }
     print!("{md}");
     Ok(())
