@@ -85,6 +85,16 @@ fn shards_merge_into_what_one_process_gives() {
         read(&merged.join("summary.csv")),
         read(&single.join("summary.csv"))
     );
+
+    // The two axes give one heatmap and a page; a shard draws none, the merge does, and
+    // the same results give the same picture.
+    let png = |d: &std::path::Path| std::fs::read(d.join("heatmap_lt_m_kp.png")).ok();
+    let heat = png(&single).expect("the sweep draws its heatmap");
+    assert_eq!(reports::render::png_size(&heat), Some((1000, 760)));
+    assert!(single.join("heatmap_lt_m_kp.svg").exists());
+    assert!(read(&single.join("report.html")).contains("data:image/png;base64,"));
+    assert!(png(&shards[0]).is_none() && !shards[0].join("report.html").exists());
+    assert_eq!(png(&merged), Some(heat));
 }
 
 #[test]
@@ -295,4 +305,14 @@ fn the_table_prints_one_record_per_cell_beside_the_paper() {
     }
     let md = std::fs::read_to_string(dir.path().join("table.md")).unwrap();
     assert!(md.contains("RMS grows with speed"));
+    for stem in ["table_rms", "table_max_min"] {
+        let png = std::fs::read(dir.path().join(format!("{stem}.png"))).unwrap();
+        assert_eq!(reports::render::png_size(&png), Some((1200, 460)), "{stem}");
+        assert!(dir.path().join(format!("{stem}.svg")).exists());
+    }
+    let page = std::fs::read_to_string(dir.path().join("report.html")).unwrap();
+    assert!(
+        page.contains("<th>paper RMS (cm)</th>"),
+        "the table is in the page"
+    );
 }
