@@ -171,3 +171,56 @@ fn a_bad_tune_file_names_the_field() {
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(err.contains("objective") && err.contains("kstd"), "{err}");
 }
+
+#[test]
+fn run_drives_with_a_schedule_and_refuses_a_bad_one() {
+    let dir = tempfile::tempdir().unwrap();
+    let good = dir.path().join("good.json");
+    // The paper's fixed gains for 0.7 m/s, as a schedule: the same run, bit for bit.
+    std::fs::write(
+        &good,
+        r#"{"points": [{"speed_mps": 0.7, "lt_m": 1.0, "kp": 0.5, "ki": 0.0, "kd": 0.5, "stationary_angle_deg": 7.0}]}"#,
+    )
+    .unwrap();
+    let json = |extra: &[&str], out: &str| {
+        let mut args = vec!["run", "paper-row-0.7", "--json", "--no-figures", "--out"];
+        let out = dir.path().join(out);
+        let out = out.to_str().unwrap().to_string();
+        args.push(&out);
+        args.extend_from_slice(extra);
+        paddysim(&args)
+    };
+    let fixed = json(&[], "fixed");
+    let scheduled = json(&["--schedule", good.to_str().unwrap()], "scheduled");
+    ok(&fixed);
+    ok(&scheduled);
+    assert_eq!(fixed.stdout, scheduled.stdout);
+    // A different gain through the schedule changes the run.
+    let other = dir.path().join("other.json");
+    std::fs::write(
+        &other,
+        std::fs::read_to_string(&good)
+            .unwrap()
+            .replace("\"kp\": 0.5", "\"kp\": 1.5"),
+    )
+    .unwrap();
+    let changed = json(&["--schedule", other.to_str().unwrap()], "changed");
+    ok(&changed);
+    assert_ne!(changed.stdout, fixed.stdout);
+    // Out of order: refused, naming the point.
+    let bad = dir.path().join("bad.json");
+    std::fs::write(
+        &bad,
+        r#"{"points": [
+            {"speed_mps": 1.2, "lt_m": 1.0, "kp": 0.5, "ki": 0.0, "kd": 0.5, "stationary_angle_deg": 7.0},
+            {"speed_mps": 0.3, "lt_m": 1.0, "kp": 0.5, "ki": 0.0, "kd": 0.5, "stationary_angle_deg": 7.0}]}"#,
+    )
+    .unwrap();
+    let o = json(&["--schedule", bad.to_str().unwrap()], "bad");
+    assert_eq!(o.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.contains("guidance.schedule.points[1].speed_mps"),
+        "{err}"
+    );
+}
