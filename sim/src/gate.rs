@@ -169,15 +169,15 @@ pub fn scenario_with(
     if set.is_empty() {
         return Ok(base);
     }
-    let mut doc = serde_json::to_value(&base).map_err(|e| run_err(e.to_string()))?;
-    for (path, value) in set {
-        crate::sweep::set_path(&mut doc, path, value.clone())
-            .map_err(|e| GateError::Set(format!("{path}={value}: {e}")))?;
-    }
-    let s: scenarios::Scenario =
-        serde_json::from_value(doc).map_err(|e| GateError::Set(format!("{name}: {e}")))?;
-    scenarios::validate(&s).map_err(|e| GateError::Set(format!("{name}: {e}")))?;
-    Ok(s)
+    let doc = serde_json::to_value(&base).map_err(|e| run_err(e.to_string()))?;
+    crate::sweep::scenario_with_values(&doc, set).map_err(|e| {
+        // Name an override by what was given (`PATH=VALUE`), anything else by its error.
+        let what = match set.iter().find(|(p, _)| *p == e.path) {
+            Some((p, v)) => format!("{p}={v}: {}", e.message),
+            None => e.to_string(),
+        };
+        GateError::Set(format!("{name}: {what}"))
+    })
 }
 
 /// One run of the suite: its summary and digest.

@@ -91,9 +91,9 @@ fn default_first_seed() -> u64 {
 
 /// A sweep that could not be set up, naming the field and the value.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
-#[error("{path}: {message}")]
+#[error("{}{message}", if path.is_empty() { String::new() } else { format!("{path}: ") })]
 pub struct SweepError {
-    /// Where in the sweep file (or which scenario path).
+    /// Where in the sweep file (or which scenario path); empty for the whole scenario.
     pub path: String,
     /// What is wrong.
     pub message: String,
@@ -229,25 +229,40 @@ fn axis_values(i: usize, axis: &AxisSpec) -> Result<Vec<f64>, SweepError> {
     Ok(values)
 }
 
+/// A built-in scenario by name, or else a scenario file relative to `base_dir`.
+pub fn load_base(name: &str, base_dir: &Path) -> Result<Scenario, String> {
+    if let Some(found) = scenarios::builtin::get(name) {
+        return found.map_err(|e| e.to_string());
+    }
+    let path = base_dir.join(name);
+    let text = std::fs::read_to_string(&path).map_err(|e| {
+        format!(
+            "{name:?} is no built-in scenario and {} cannot be read: {e}",
+            path.display()
+        )
+    })?;
+    scenarios::parse(&text).map_err(|e| format!("{}: {e}", path.display()))
+}
+
+/// A scenario's JSON with `values` (field path, value) set, read back and checked. An
+/// error's path is the field's (empty when the whole scenario fails validation).
+pub fn scenario_with_values(
+    base: &Value,
+    values: &[(String, Value)],
+) -> Result<Scenario, SweepError> {
+    let mut doc = base.clone();
+    for (path, value) in values {
+        set_path(&mut doc, path, value.clone()).map_err(|m| err(path.clone(), m))?;
+    }
+    let de: Scenario = serde_path_to_error::deserialize(doc)
+        .map_err(|e| err(e.path().to_string(), e.inner().to_string()))?;
+    scenarios::validate(&de).map_err(|e| err("", e.to_string()))?;
+    Ok(de)
+}
+
 /// Resolve a sweep file: load the base, expand the cells, check every cell's scenario.
 pub fn plan(file: &SweepFile, base_dir: &Path) -> Result<SweepPlan, SweepError> {
-    let base: Scenario = match scenarios::builtin::get(&file.base) {
-        Some(found) => found.map_err(|e| err("base", e.to_string()))?,
-        None => {
-            let path = base_dir.join(&file.base);
-            let text = std::fs::read_to_string(&path).map_err(|e| {
-                err(
-                    "base",
-                    format!(
-                        "{:?} is no built-in scenario and {} cannot be read: {e}",
-                        file.base,
-                        path.display()
-                    ),
-                )
-            })?;
-            scenarios::parse(&text).map_err(|e| err("base", format!("{}: {e}", path.display())))?
-        }
-    };
+    let base = load_base(&file.base, base_dir).map_err(|m| err("base", m))?;
     let mut doc = serde_json::to_value(&base).map_err(|e| err("base", e.to_string()))?;
     for (path, value) in &file.set {
         set_path(&mut doc, path, value.clone()).map_err(|m| err(format!("set.{path}"), m))?;
@@ -323,15 +338,14 @@ impl SweepPlan {
             .cells
             .get(cell)
             .ok_or_else(|| err("cells", format!("no cell {cell}")))?;
-        let mut doc = self.base.clone();
-        for (path, value) in &c.values {
-            set_path(&mut doc, path, value.clone())
-                .map_err(|m| err(format!("cell {cell}: {path}"), m))?;
-        }
-        let de: Scenario = serde_path_to_error::deserialize(doc)
-            .map_err(|e| err(format!("cell {cell}: {}", e.path()), e.inner().to_string()))?;
-        scenarios::validate(&de).map_err(|e| err(format!("cell {cell}"), e.to_string()))?;
-        Ok(de)
+        scenario_with_values(&self.base, &c.values).map_err(|e| {
+            let path = if e.path.is_empty() {
+                format!("cell {cell}")
+            } else {
+                format!("cell {cell}: {}", e.path)
+            };
+            err(path, e.message)
+        })
     }
 }
 

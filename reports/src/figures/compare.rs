@@ -110,18 +110,17 @@ impl Figure for CompareFigure<'_> {
                 .y_label_area_size(56)
                 .build_cartesian_2d(-0.5..(n_groups as f64 - 0.5), 0.0..top)
                 .map_err(fail(name))?;
-            c.configure_mesh()
-                .x_desc(d.x_label.as_str())
-                .y_desc(panel.y_label.as_str())
-                .x_labels(n_groups)
-                .x_label_formatter(&fmt)
-                .y_label_formatter(&|v| format!("{v:.1}"))
-                .disable_x_mesh()
-                .light_line_style(WHITE)
-                .axis_desc_style(style::text(style::AXIS_PX))
-                .label_style(style::text(style::TICK_PX))
-                .draw()
-                .map_err(fail(name))?;
+            style::mesh(
+                c.configure_mesh()
+                    .x_desc(d.x_label.as_str())
+                    .y_desc(panel.y_label.as_str())
+                    .x_labels(n_groups)
+                    .x_label_formatter(&fmt)
+                    .y_label_formatter(&|v| format!("{v:.1}"))
+                    .disable_x_mesh(),
+            )
+            .draw()
+            .map_err(fail(name))?;
             let k = panel.series.len().max(1) as f64;
             for (si, s) in panel.series.iter().enumerate() {
                 let colour = COLOURS[si % COLOURS.len()];

@@ -133,16 +133,16 @@ impl Figure for FieldFigure<'_> {
             .y_label_area_size(60)
             .build_cartesian_2d(xr.0..xr.1, yr.0..yr.1)
             .map_err(fail(name))?;
-        c.configure_mesh()
-            .disable_mesh()
-            .x_desc("field x (m)")
-            .y_desc("field y (m)")
-            .x_label_formatter(&|v| format!("{v:.0}"))
-            .y_label_formatter(&|v| format!("{v:.0}"))
-            .axis_desc_style(style::text(style::AXIS_PX))
-            .label_style(style::text(style::TICK_PX))
-            .draw()
-            .map_err(fail(name))?;
+        style::mesh(
+            c.configure_mesh()
+                .disable_mesh()
+                .x_desc("field x (m)")
+                .y_desc("field y (m)")
+                .x_label_formatter(&|v| format!("{v:.0}"))
+                .y_label_formatter(&|v| format!("{v:.0}")),
+        )
+        .draw()
+        .map_err(fail(name))?;
         let (lo, hi) = self.depth_range_cm();
         c.draw_series(r.values.iter().enumerate().map(|(k, &v)| {
             let (ix, iy) = ((k % r.nx) as f64, (k / r.nx) as f64);
@@ -205,16 +205,16 @@ impl Figure for FieldFigure<'_> {
             .y_label_area_size(60)
             .build_cartesian_2d(0.0..1.0, lo..hi)
             .map_err(fail(name))?;
-        cb.configure_mesh()
-            .disable_mesh()
-            .disable_x_axis()
-            .y_desc("soft layer depth (cm)")
-            .y_labels(6)
-            .y_label_formatter(&|v| format!("{v:.0}"))
-            .axis_desc_style(style::text(style::AXIS_PX))
-            .label_style(style::text(style::TICK_PX))
-            .draw()
-            .map_err(fail(name))?;
+        style::mesh(
+            cb.configure_mesh()
+                .disable_mesh()
+                .disable_x_axis()
+                .y_desc("soft layer depth (cm)")
+                .y_labels(6)
+                .y_label_formatter(&|v| format!("{v:.0}")),
+        )
+        .draw()
+        .map_err(fail(name))?;
         let steps = 80;
         cb.draw_series((0..steps).map(|k| {
             let a = lo + (hi - lo) * k as f64 / steps as f64;

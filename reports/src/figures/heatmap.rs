@@ -146,18 +146,18 @@ impl Figure for HeatmapFigure<'_> {
                 String::new()
             }
         };
-        c.configure_mesh()
-            .disable_mesh()
-            .x_desc(m.x_label.as_str())
-            .y_desc(m.y_label.as_str())
-            .x_labels(2 * nx + 1)
-            .y_labels(2 * ny + 1)
-            .x_label_formatter(&x_fmt)
-            .y_label_formatter(&y_fmt)
-            .axis_desc_style(style::text(style::AXIS_PX))
-            .label_style(style::text(style::TICK_PX))
-            .draw()
-            .map_err(fail(name))?;
+        style::mesh(
+            c.configure_mesh()
+                .disable_mesh()
+                .x_desc(m.x_label.as_str())
+                .y_desc(m.y_label.as_str())
+                .x_labels(2 * nx + 1)
+                .y_labels(2 * ny + 1)
+                .x_label_formatter(&x_fmt)
+                .y_label_formatter(&y_fmt),
+        )
+        .draw()
+        .map_err(fail(name))?;
         let (lo, hi) = m.z_range();
         let cell_px =
             (plot.dim_in_pixel().0 as usize / nx).min(plot.dim_in_pixel().1 as usize / ny);

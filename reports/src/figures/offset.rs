@@ -92,15 +92,14 @@ impl Figure for OffsetFigure<'_> {
             .y_label_area_size(64)
             .build_cartesian_2d(0.0..d_max, y0..y1)
             .map_err(fail(name))?;
-        c.configure_mesh()
-            .y_desc("offset (cm)")
-            .y_label_formatter(&|v| format!("{v:.0}"))
-            .x_label_formatter(&|v| format!("{v:.0}"))
-            .axis_desc_style(style::text(style::AXIS_PX))
-            .label_style(style::text(style::TICK_PX))
-            .light_line_style(WHITE)
-            .draw()
-            .map_err(fail(name))?;
+        style::mesh(
+            c.configure_mesh()
+                .y_desc("offset (cm)")
+                .y_label_formatter(&|v| format!("{v:.0}"))
+                .x_label_formatter(&|v| format!("{v:.0}")),
+        )
+        .draw()
+        .map_err(fail(name))?;
         let band_cm = tr.stationary_band_m * 100.0;
         c.draw_series(std::iter::once(Rectangle::new(
             [(0.0, -band_cm), (d_max, band_cm)],
@@ -142,16 +141,15 @@ impl Figure for OffsetFigure<'_> {
             .y_label_area_size(64)
             .build_cartesian_2d(0.0..d_max, -steer_peak..steer_peak)
             .map_err(fail(name))?;
-        s.configure_mesh()
-            .x_desc("distance driven (m)")
-            .y_desc("front wheel (°)")
-            .y_label_formatter(&|v| format!("{v:.0}"))
-            .x_label_formatter(&|v| format!("{v:.0}"))
-            .axis_desc_style(style::text(style::AXIS_PX))
-            .label_style(style::text(style::TICK_PX))
-            .light_line_style(WHITE)
-            .draw()
-            .map_err(fail(name))?;
+        style::mesh(
+            s.configure_mesh()
+                .x_desc("distance driven (m)")
+                .y_desc("front wheel (°)")
+                .y_label_formatter(&|v| format!("{v:.0}"))
+                .x_label_formatter(&|v| format!("{v:.0}")),
+        )
+        .draw()
+        .map_err(fail(name))?;
         s.draw_series(spans.iter().map(|&(a, b)| {
             Rectangle::new(
                 [(a, -steer_peak), (b, steer_peak)],

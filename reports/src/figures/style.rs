@@ -150,6 +150,21 @@ pub fn frame<DB: DrawingBackend>(
     Ok(body)
 }
 
+/// The text styles every chart's axes share, and no minor grid lines (they crowded the
+/// figures).
+pub fn mesh<'m, 'a, 'b, X, Y, DB>(
+    m: &'m mut plotters::chart::MeshStyle<'a, 'b, X, Y, DB>,
+) -> &'m mut plotters::chart::MeshStyle<'a, 'b, X, Y, DB>
+where
+    X: plotters::coord::ranged1d::Ranged,
+    Y: plotters::coord::ranged1d::Ranged,
+    DB: DrawingBackend,
+{
+    m.axis_desc_style(text(AXIS_PX))
+        .label_style(text(TICK_PX))
+        .light_line_style(WHITE)
+}
+
 /// `lo..hi` widened by `pad` of its span on each side, and to at least `min_span`.
 pub fn padded(lo: f64, hi: f64, pad: f64, min_span: f64) -> (f64, f64) {
     let (lo, hi) = if lo.is_finite() && hi.is_finite() && hi >= lo {

@@ -151,16 +151,15 @@ impl Figure for TableFigure<'_> {
                 .y_label_area_size(56)
                 .build_cartesian_2d(x0..x1, 0.0f64..top_cm)
                 .map_err(fail(name))?;
-            chart
-                .configure_mesh()
-                .x_desc("L_T (m)")
-                .y_desc(self.metric.label())
-                .y_label_formatter(&|v| format!("{v:.0}"))
-                .axis_desc_style(style::text(style::AXIS_PX))
-                .label_style(style::text(style::TICK_PX))
-                .light_line_style(WHITE)
-                .draw()
-                .map_err(fail(name))?;
+            style::mesh(
+                chart
+                    .configure_mesh()
+                    .x_desc("L_T (m)")
+                    .y_desc(self.metric.label())
+                    .y_label_formatter(&|v| format!("{v:.0}")),
+            )
+            .draw()
+            .map_err(fail(name))?;
             for (pick, color) in [(0usize, style::GPS), (1usize, style::TRUTH)] {
                 let bl = band_and_line(&rows, |r| {
                     let (xte, truth, _) = self.metric.of(r);

@@ -110,16 +110,15 @@ impl Figure for TrackFigure<'_> {
             .y_label_area_size(50)
             .build_cartesian_2d(xr.0..xr.1, yr.0..yr.1)
             .map_err(fail(name))?;
-        map.configure_mesh()
-            .x_desc("field x (m)")
-            .y_desc("field y (m)")
-            .x_label_formatter(&|v| format!("{v:.0}"))
-            .y_label_formatter(&|v| format!("{v:.0}"))
-            .axis_desc_style(style::text(style::AXIS_PX))
-            .label_style(style::text(style::TICK_PX))
-            .light_line_style(WHITE)
-            .draw()
-            .map_err(fail(name))?;
+        style::mesh(
+            map.configure_mesh()
+                .x_desc("field x (m)")
+                .y_desc("field y (m)")
+                .x_label_formatter(&|v| format!("{v:.0}"))
+                .y_label_formatter(&|v| format!("{v:.0}")),
+        )
+        .draw()
+        .map_err(fail(name))?;
         map.draw_series(LineSeries::new(truth.clone(), style::TRUTH.stroke_width(2)))
             .map_err(fail(name))?;
         for pass in &tr.passes {
@@ -181,18 +180,17 @@ impl Figure for TrackFigure<'_> {
             .y_label_area_size(64)
             .build_cartesian_2d(zx.0..zx.1, zy.0..zy.1)
             .map_err(fail(name))?;
-        zoom.configure_mesh()
-            .x_desc("field x (m)")
-            .y_desc("field y (m)")
-            .x_labels(6)
-            .y_labels(8)
-            .x_label_formatter(&|v| format!("{v:.*}", dx))
-            .y_label_formatter(&|v| format!("{v:.*}", dy))
-            .axis_desc_style(style::text(style::AXIS_PX))
-            .label_style(style::text(style::TICK_PX))
-            .light_line_style(WHITE)
-            .draw()
-            .map_err(fail(name))?;
+        style::mesh(
+            zoom.configure_mesh()
+                .x_desc("field x (m)")
+                .y_desc("field y (m)")
+                .x_labels(6)
+                .y_labels(8)
+                .x_label_formatter(&|v| format!("{v:.*}", dx))
+                .y_label_formatter(&|v| format!("{v:.*}", dy)),
+        )
+        .draw()
+        .map_err(fail(name))?;
         zoom.draw_series(LineSeries::new(
             z.iter().map(|s| (s.true_xy_m[0], s.true_xy_m[1])),
             style::TRUTH.stroke_width(2),

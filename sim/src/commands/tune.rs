@@ -119,25 +119,20 @@ impl Cache {
             let text = std::fs::read_to_string(&path)
                 .with_context(|| format!("cannot read {}", path.display()))?;
             let lines: Vec<&str> = text.lines().filter(|l| !l.trim().is_empty()).collect();
+            // What was kept is written back, so appending starts on a fresh line.
+            let mut kept = String::new();
             for (i, line) in lines.iter().enumerate() {
                 match serde_json::from_str::<Evaluation>(line) {
                     Ok(e) => {
                         map.insert(key(&e.values, e.seed), e.summary);
+                        kept.push_str(line);
+                        kept.push('\n');
                     }
                     Err(_) if i + 1 == lines.len() && !text.ends_with('\n') => {
                         eprintln!("{}: dropping a last line cut short", path.display());
                     }
                     Err(e) => bail!("{} line {}: {e}", path.display(), i + 1),
                 }
-            }
-            // Rewrite what was kept, so appending starts on a fresh line.
-            let mut kept = String::new();
-            for line in lines
-                .iter()
-                .filter(|l| serde_json::from_str::<Evaluation>(l).is_ok())
-            {
-                kept.push_str(line);
-                kept.push('\n');
             }
             std::fs::write(&path, kept)
                 .with_context(|| format!("cannot write {}", path.display()))?;
@@ -243,30 +238,12 @@ fn load_file(args: &TuneArgs<'_>) -> Result<(TuneFile, PathBuf)> {
 
 /// A target's scenario as JSON, with its `set` applied, checked.
 fn target_base(t: &tune::TargetSpec, dir: &Path) -> Result<(Value, scenarios::Scenario)> {
-    let s = match scenarios::builtin::get(&t.base) {
-        Some(found) => found.with_context(|| format!("target {}: built-in {}", t.label, t.base))?,
-        None => {
-            let path = dir.join(&t.base);
-            let text = std::fs::read_to_string(&path).with_context(|| {
-                format!(
-                    "target {}: no built-in and no file {}",
-                    t.label,
-                    path.display()
-                )
-            })?;
-            scenarios::parse(&text)
-                .with_context(|| format!("target {}: {}", t.label, path.display()))?
-        }
-    };
-    let mut doc = serde_json::to_value(&s)?;
-    for (path, v) in &t.set {
-        sweep::set_path(&mut doc, path, v.clone())
-            .map_err(|e| anyhow::anyhow!("target {}: set {path}: {e}", t.label))?;
-    }
-    let s: scenarios::Scenario =
-        serde_json::from_value(doc.clone()).with_context(|| format!("target {}", t.label))?;
-    scenarios::validate(&s).with_context(|| format!("target {}", t.label))?;
-    Ok((doc, s))
+    let base =
+        sweep::load_base(&t.base, dir).map_err(|e| anyhow::anyhow!("target {}: {e}", t.label))?;
+    let set: Vec<(String, Value)> = t.set.iter().map(|(p, v)| (p.clone(), v.clone())).collect();
+    let s = sweep::scenario_with_values(&serde_json::to_value(&base)?, &set)
+        .map_err(|e| anyhow::anyhow!("target {}: {e}", t.label))?;
+    Ok((serde_json::to_value(&s)?, s))
 }
 
 fn describe(values: &[(String, Value)]) -> String {
