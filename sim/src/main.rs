@@ -190,20 +190,14 @@ enum ScenariosAction {
 
 /// A built-in scenario by name, or a scenario file.
 fn load_scenario(name_or_path: &str) -> Result<scenarios::Scenario> {
-    if let Some(found) = scenarios::builtin::get(name_or_path) {
-        return found.with_context(|| format!("built-in scenario {name_or_path}"));
-    }
-    let path = Path::new(name_or_path);
-    if !path.exists() {
-        let names: Vec<&str> = scenarios::builtin::names().collect();
-        anyhow::bail!(
-            "no built-in scenario and no file named {name_or_path:?} (built-ins: {})",
-            names.join(", ")
-        );
-    }
-    let text = std::fs::read_to_string(path)
-        .with_context(|| format!("cannot read scenario {}", path.display()))?;
-    scenarios::parse(&text).with_context(|| format!("scenario {}", path.display()))
+    sim::sweep::load_base(name_or_path, Path::new(".")).map_err(|e| {
+        if Path::new(name_or_path).exists() {
+            anyhow::anyhow!("scenario {e}")
+        } else {
+            let names: Vec<&str> = scenarios::builtin::names().collect();
+            anyhow::anyhow!("{e} (built-ins: {})", names.join(", "))
+        }
+    })
 }
 
 fn print_summary(summary: &sim::run::Summary) {
