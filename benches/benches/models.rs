@@ -3,8 +3,8 @@
 #![allow(missing_docs)] // criterion_group! generates undocumented items
 
 use criterion::{black_box, criterion_group, criterion_main, Criterion};
-use sim::terrain::Terrain;
-use sim::world::World;
+use sim::world::physics::World;
+use sim::world::terrain::Terrain;
 use vehicle_model::soil::{BekkerSoil, Ground};
 use vehicle_model::tyre::Drive;
 use vehicle_model::vehicle::{VehicleParams, WheelId};
@@ -29,7 +29,7 @@ fn soil_tyre_force(c: &mut Criterion) {
 }
 
 fn physics_step(c: &mut Criterion) {
-    let s = sim::bench::sixty_second_row(0.7).expect("bench row");
+    let s = sim::lab::bench::sixty_second_row(0.7).expect("bench row");
     let plan = s.controller.field.pass_plan();
     let line = plan.line(0);
     let start = line.origin_m + line.direction() * 2.0;

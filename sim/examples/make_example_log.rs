@@ -2,7 +2,7 @@
 //! `cargo run -p sim --example make_example_log -- examples/logs/straight-row.log`.
 
 use controller::config::ControllerConfig;
-use sim::synthetic::{drive, log_text, DriveSpec};
+use sim::replay::synthetic::{drive, log_text, DriveSpec};
 
 fn main() -> std::io::Result<()> {
     let path = std::env::args()

@@ -3,20 +3,13 @@
 //!
 //! The simulator drives the real [`controller`] crate through its public event API only,
 //! exactly as the machine's sensors would.
+//!
+//! - [`world`]: the simulated machine and field: terrain, physics, sensors, the closed
+//!   loop and what it records;
+//! - [`lab`]: the work done on top of runs: sweeps, tuning, the regression gate, the
+//!   benchmarks and the figures' data;
+//! - [`replay`]: the controller alone over a recorded log.
 
-pub mod bench;
-pub mod events;
-pub mod figure_data;
-pub mod gate;
-pub mod log;
-pub mod metrics;
-pub mod optimize;
+pub mod lab;
 pub mod replay;
-pub mod rng;
-pub mod run;
-pub mod sensors;
-pub mod sweep;
-pub mod synthetic;
-pub mod terrain;
-pub mod tune;
 pub mod world;

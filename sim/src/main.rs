@@ -190,7 +190,7 @@ enum ScenariosAction {
 
 /// A built-in scenario by name, or a scenario file.
 fn load_scenario(name_or_path: &str) -> Result<scenarios::Scenario> {
-    sim::sweep::load_base(name_or_path, Path::new(".")).map_err(|e| {
+    sim::lab::sweep::load_base(name_or_path, Path::new(".")).map_err(|e| {
         if Path::new(name_or_path).exists() {
             anyhow::anyhow!("scenario {e}")
         } else {
@@ -200,7 +200,7 @@ fn load_scenario(name_or_path: &str) -> Result<scenarios::Scenario> {
     })
 }
 
-fn print_summary(summary: &sim::run::Summary) {
+fn print_summary(summary: &sim::world::run::Summary) {
     let m = &summary.metrics;
     println!(
         "{}  seed {}  {:.1} s simulated, {:.1} m driven, {}",
@@ -228,7 +228,7 @@ fn print_summary(summary: &sim::run::Summary) {
     );
 }
 
-fn print_cells(cells: &[sim::sweep::CellSummary]) {
+fn print_cells(cells: &[sim::lab::sweep::CellSummary]) {
     for c in cells {
         let values: Vec<String> = c.values.iter().map(|(p, v)| format!("{p}={v}")).collect();
         println!(
@@ -262,7 +262,7 @@ fn default_run_dir(name: &str, seed: u64) -> PathBuf {
 }
 
 /// The title of a sweep's heatmaps.
-fn sweep_title(file: &sim::sweep::SweepFile) -> String {
+fn sweep_title(file: &sim::lab::sweep::SweepFile) -> String {
     format!("sweep of {}", file.base)
 }
 
@@ -271,7 +271,7 @@ fn write_run_files(
     dir: &Path,
     s: &scenarios::Scenario,
     summary_json: &str,
-    ticks: &[sim::run::TickRecord],
+    ticks: &[sim::world::run::TickRecord],
 ) -> Result<()> {
     std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
     let files = [
@@ -280,7 +280,7 @@ fn write_run_files(
             format!("{}\n", serde_json::to_string_pretty(s)?),
         ),
         ("summary.json", format!("{summary_json}\n")),
-        ("log.csv", sim::log::ticks_csv(ticks)),
+        ("log.csv", sim::world::log::ticks_csv(ticks)),
     ];
     for (name, text) in files {
         std::fs::write(dir.join(name), text)
@@ -375,7 +375,7 @@ fn run(cli: Cli) -> Result<()> {
             }
             let out = out.unwrap_or_else(|| default_run_dir(&s.name, seed));
             let started = std::time::Instant::now();
-            let output = sim::run::run(&s, seed, true)?;
+            let output = sim::world::run::run(&s, seed, true)?;
             let wall_s = started.elapsed().as_secs_f64();
             eprintln!(
                 "{:.1} s simulated in {:.3} s of wall time ({:.0}x real time)",
@@ -420,12 +420,12 @@ fn run(cli: Cli) -> Result<()> {
             let text = std::fs::read_to_string(&file)
                 .with_context(|| format!("cannot read sweep file {}", file.display()))?;
             let de = &mut serde_json::Deserializer::from_str(&text);
-            let sweep_file: sim::sweep::SweepFile =
-                serde_path_to_error::deserialize(de).map_err(|e| {
+            let sweep_file: sim::lab::sweep::SweepFile = serde_path_to_error::deserialize(de)
+                .map_err(|e| {
                     anyhow::anyhow!("sweep file {}: {}: {}", file.display(), e.path(), e.inner())
                 })?;
             let base_dir = file.parent().unwrap_or(Path::new("."));
-            let plan = sim::sweep::plan(&sweep_file, base_dir)
+            let plan = sim::lab::sweep::plan(&sweep_file, base_dir)
                 .with_context(|| format!("sweep file {}", file.display()))?;
             let started = std::time::Instant::now();
             let cells = commands::sweep::run(&plan, &out, shard, threads)?;
@@ -493,7 +493,7 @@ fn run(cli: Cli) -> Result<()> {
             })
         }
         Command::Bench { repeats, json } => {
-            let report = sim::bench::measure(&[0.3, 0.7, 1.2], repeats, &|what| {
+            let report = sim::lab::bench::measure(&[0.3, 0.7, 1.2], repeats, &|what| {
                 eprintln!("timing {what} ...");
             })
             .map_err(|e| anyhow::anyhow!("bench: {e}"))?;
@@ -506,7 +506,7 @@ fn run(cli: Cli) -> Result<()> {
                         "row at {} m/s, {} Hz, one core: {:.0} s simulated in {:.4} s = {:.0}x real time",
                         r.speed_mps,
                         r.physics_hz,
-                        sim::bench::ROW_S,
+                        sim::lab::bench::ROW_S,
                         r.wall_s,
                         r.realtime_factor
                     );

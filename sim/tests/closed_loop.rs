@@ -2,8 +2,8 @@
 #![allow(clippy::unwrap_used)]
 
 use scenarios::builtin;
-use sim::log::ticks_csv;
-use sim::run::run;
+use sim::world::log::ticks_csv;
+use sim::world::run::run;
 
 fn scenario(name: &str) -> scenarios::Scenario {
     builtin::get(name).unwrap().unwrap()
@@ -16,7 +16,7 @@ fn same_scenario_and_seed_give_bit_identical_logs_on_any_thread() {
     let b = run(&s, 3, true).unwrap();
     let csv_a = ticks_csv(a.ticks.as_deref().unwrap());
     assert_eq!(csv_a, ticks_csv(b.ticks.as_deref().unwrap()));
-    let bits = |o: &sim::run::RunOutput| {
+    let bits = |o: &sim::world::run::RunOutput| {
         o.ticks
             .as_ref()
             .unwrap()

@@ -6,7 +6,7 @@ use reports::figures::heatmap::HeatmapFigure;
 use reports::figures::track::TrackFigure;
 use reports::render::{png, png_size, svg};
 use serde_json::json;
-use sim::sweep::{CellSummary, SeedStat};
+use sim::lab::sweep::{CellSummary, SeedStat};
 use std::path::Path;
 use std::process::Command;
 
@@ -24,20 +24,22 @@ fn short_row() -> scenarios::Scenario {
 #[test]
 fn the_log_reads_back_to_the_same_text() {
     let s = short_row();
-    let out = sim::run::run(&s, 3, true).unwrap();
+    let out = sim::world::run::run(&s, 3, true).unwrap();
     let ticks = out.ticks.unwrap();
-    let text = sim::log::ticks_csv(&ticks);
-    let back = sim::log::parse_ticks_csv(&text).unwrap();
+    let text = sim::world::log::ticks_csv(&ticks);
+    let back = sim::world::log::parse_ticks_csv(&text).unwrap();
     assert_eq!(back.len(), ticks.len());
-    assert_eq!(sim::log::ticks_csv(&back), text);
+    assert_eq!(sim::world::log::ticks_csv(&back), text);
     // A broken cell names its line and column.
     let broken = text.replacen("row,", "rowing,", 1);
-    let err = sim::log::parse_ticks_csv(&broken).unwrap_err().to_string();
+    let err = sim::world::log::parse_ticks_csv(&broken)
+        .unwrap_err()
+        .to_string();
     assert!(
         err.contains("column mode") && err.contains("rowing"),
         "{err}"
     );
-    let err = sim::log::parse_ticks_csv("t_s,true_x_m\n0,0\n")
+    let err = sim::world::log::parse_ticks_csv("t_s,true_x_m\n0,0\n")
         .unwrap_err()
         .to_string();
     assert!(err.contains("true_y_m"), "{err}");
@@ -46,9 +48,9 @@ fn the_log_reads_back_to_the_same_text() {
 #[test]
 fn the_track_figure_shows_the_runs_fixes() {
     let s = short_row();
-    let out = sim::run::run(&s, 3, true).unwrap();
+    let out = sim::world::run::run(&s, 3, true).unwrap();
     let ticks = out.ticks.unwrap();
-    let trace = sim::figure_data::run_trace(&s, "short", &ticks);
+    let trace = sim::lab::figure_data::run_trace(&s, "short", &ticks);
     assert_eq!(trace.samples.len(), ticks.len());
     let fixes = trace.fixes();
     // Every fix the receiver took shows once (the last may not have been delivered).
@@ -70,7 +72,7 @@ fn the_track_figure_shows_the_runs_fixes() {
 fn the_field_map_shades_the_ditch_deeper() {
     let s = scenarios::builtin::get("paddy-field").unwrap().unwrap();
     let d = s.terrain.ditches[0];
-    let map = sim::figure_data::field_map(&s, 1, "paddy", &[]);
+    let map = sim::lab::figure_data::field_map(&s, 1, "paddy", &[]);
     let r = &map.depth_cm;
     let at = |x: f64, y: f64| {
         let ix = ((x - r.x0_m) / r.cell_m) as usize;
@@ -126,7 +128,7 @@ fn heatmaps_take_the_sweeps_cells() {
             }
         }
     }
-    let maps = sim::figure_data::heatmaps("t", &cells);
+    let maps = sim::lab::figure_data::heatmaps("t", &cells);
     let stems: Vec<&str> = maps.iter().map(|(s, _)| s.as_str()).collect();
     assert_eq!(
         stems,
@@ -156,7 +158,7 @@ fn heatmaps_take_the_sweeps_cells() {
             cell(i, values, 0.05)
         })
         .collect();
-    assert!(sim::figure_data::heatmaps("t", &together).is_empty());
+    assert!(sim::lab::figure_data::heatmaps("t", &together).is_empty());
 }
 
 fn png_file_size(path: &Path) -> Option<(u32, u32)> {

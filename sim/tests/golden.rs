@@ -11,7 +11,7 @@ use std::path::PathBuf;
 
 fn check(name: &str, seed: u64) {
     let s = scenarios::builtin::get(name).unwrap().unwrap();
-    let out = sim::run::run(&s, seed, false).unwrap();
+    let out = sim::world::run::run(&s, seed, false).unwrap();
     let text = format!("{}\n", serde_json::to_string_pretty(&out.summary).unwrap());
     let path = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
         .join("tests/golden")

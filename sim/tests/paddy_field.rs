@@ -2,7 +2,7 @@
 #![allow(clippy::unwrap_used)]
 
 use controller::uturn::Mode;
-use sim::run::{run, TickRecord};
+use sim::world::run::{run, TickRecord};
 
 /// Pass of the ditch (0-based, as in the log), the slope's pass, the undisturbed passes.
 const DITCH_PASS: u32 = 2;

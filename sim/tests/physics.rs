@@ -2,8 +2,8 @@
 #![allow(clippy::unwrap_used)]
 
 use scenarios::terrain::{Ditch, Rect, Slope, TerrainSpec};
-use sim::terrain::Terrain;
-use sim::world::World;
+use sim::world::physics::World;
+use sim::world::terrain::Terrain;
 use vehicle_model::soil::{BekkerSoil, Ground};
 use vehicle_model::vehicle::{VehicleParams, WheelId};
 use vehicle_model::STANDARD_GRAVITY_MPS2;

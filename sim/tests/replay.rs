@@ -2,7 +2,7 @@
 #![allow(clippy::unwrap_used)]
 
 use controller::config::ControllerConfig;
-use sim::synthetic::{drive, log_text, DriveSpec};
+use sim::replay::synthetic::{drive, log_text, DriveSpec};
 use std::process::Command;
 
 fn paddysim() -> Command {

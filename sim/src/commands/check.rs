@@ -3,7 +3,7 @@
 
 use anyhow::{bail, Context, Result};
 use indicatif::{ProgressBar, ProgressStyle};
-use sim::gate::{self, Baseline, Report, SuiteRun, Verdict};
+use sim::lab::gate::{self, Baseline, Report, SuiteRun, Verdict};
 use std::path::Path;
 use std::sync::Mutex;
 

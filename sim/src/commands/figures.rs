@@ -8,8 +8,8 @@ use reports::figures::table::{Metric, TableFigure};
 use reports::figures::track::TrackFigure;
 use reports::render::{self, Figure};
 use reports::table::Table;
-use sim::run::TickRecord;
-use sim::sweep::CellSummary;
+use sim::lab::sweep::CellSummary;
+use sim::world::run::TickRecord;
 use std::path::{Path, PathBuf};
 
 /// Write `fig` as `dir/stem.png`.
@@ -36,8 +36,8 @@ pub fn run_figures(
     ticks: &[TickRecord],
 ) -> Result<Vec<PathBuf>> {
     let title = format!("{}, seed {seed}", s.name);
-    let trace = sim::figure_data::run_trace(s, &title, ticks);
-    let map = sim::figure_data::field_map(s, seed, &title, ticks);
+    let trace = sim::lab::figure_data::run_trace(s, &title, ticks);
+    let map = sim::lab::figure_data::field_map(s, seed, &title, ticks);
     Ok(vec![
         write_png(dir, "track", &TrackFigure::new(&trace))?,
         write_png(dir, "offset", &OffsetFigure::new(&trace))?,
@@ -59,7 +59,7 @@ pub fn table_figures(dir: &Path, table: &Table) -> Result<Vec<PathBuf>> {
 /// A sweep's heatmaps, PNG and SVG, one per pair of varying parameters.
 pub fn sweep_figures(dir: &Path, title: &str, cells: &[CellSummary]) -> Result<Vec<PathBuf>> {
     let mut out = Vec::new();
-    for (stem, map) in sim::figure_data::heatmaps(title, cells) {
+    for (stem, map) in sim::lab::figure_data::heatmaps(title, cells) {
         let fig = HeatmapFigure::new(&map);
         out.push(write_png(dir, &stem, &fig)?);
         out.push(write_svg(dir, &stem, &fig)?);

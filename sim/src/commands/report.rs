@@ -10,8 +10,8 @@ use reports::figures::table::{Metric, TableFigure};
 use reports::figures::track::TrackFigure;
 use reports::html::{Block, Page, Section};
 use reports::render;
-use sim::run::Summary;
-use sim::sweep::{CellSummary, SweepPlan};
+use sim::lab::sweep::{CellSummary, SweepPlan};
+use sim::world::run::Summary;
 use std::path::{Path, PathBuf};
 
 /// What kind of output a directory holds.
@@ -74,11 +74,11 @@ fn run_page(dir: &Path) -> Result<Page> {
     let log_path = dir.join("log.csv");
     let log_text = std::fs::read_to_string(&log_path)
         .with_context(|| format!("cannot read {}", log_path.display()))?;
-    let ticks =
-        sim::log::parse_ticks_csv(&log_text).with_context(|| format!("{}", log_path.display()))?;
+    let ticks = sim::world::log::parse_ticks_csv(&log_text)
+        .with_context(|| format!("{}", log_path.display()))?;
     let title = format!("{}, seed {}", summary.scenario, summary.seed);
-    let trace = sim::figure_data::run_trace(&scenario, &title, &ticks);
-    let map = sim::figure_data::field_map(&scenario, summary.seed, &title, &ticks);
+    let trace = sim::lab::figure_data::run_trace(&scenario, &title, &ticks);
+    let map = sim::lab::figure_data::field_map(&scenario, summary.seed, &title, &ticks);
     let m = &summary.metrics;
     let c = &summary.counts;
     let rows = vec![
@@ -224,7 +224,7 @@ fn base_name(plan: &SweepPlan) -> String {
 fn sweep_sections(dir: &Path, plan: &SweepPlan, cells: &[CellSummary]) -> Result<Vec<Section>> {
     let title = format!("sweep of {}", base_name(plan));
     let mut figures = Vec::new();
-    for (stem, map) in sim::figure_data::heatmaps(&title, cells) {
+    for (stem, map) in sim::lab::figure_data::heatmaps(&title, cells) {
         figures.push(figure(
             &format!("{stem}: mean XTE RMS; the red square marks the lowest cell."),
             render::png(&HeatmapFigure::new(&map))?,

@@ -9,7 +9,7 @@
 
 use anyhow::{bail, Context, Result};
 use indicatif::{ProgressBar, ProgressStyle};
-use sim::sweep::{self, CellSummary, JobResult, SweepPlan};
+use sim::lab::sweep::{self, CellSummary, JobResult, SweepPlan};
 use std::collections::BTreeMap;
 use std::io::Write;
 use std::path::{Path, PathBuf};

@@ -2,7 +2,7 @@
 
 use anyhow::{Context, Result};
 use reports::table::{SimCell, SimStat};
-use sim::sweep::{CellSummary, SeedStat, SweepFile};
+use sim::lab::sweep::{CellSummary, SeedStat, SweepFile};
 use std::path::Path;
 
 fn stat(s: &SeedStat) -> SimStat {
@@ -34,7 +34,7 @@ pub fn run(
     let mut file: SweepFile =
         serde_json::from_str(scenarios::builtin::TABLE1_SWEEP).context("built-in table sweep")?;
     file.seeds = seeds;
-    let plan = sim::sweep::plan(&file, Path::new(".")).context("built-in table sweep")?;
+    let plan = sim::lab::sweep::plan(&file, Path::new(".")).context("built-in table sweep")?;
     let started = std::time::Instant::now();
     let cells = super::sweep::run(&plan, out, None, threads)?;
     let sim_cells: Vec<SimCell> = cells

@@ -22,10 +22,10 @@ use controller::schedule::GainSchedule;
 use reports::figures::compare::{CompareFigure, Comparison, MeanCi, Panel, Series};
 use serde::{Deserialize, Serialize};
 use serde_json::Value;
-use sim::optimize::Cmaes;
-use sim::run::Summary;
-use sim::sweep::{self, SeedStat};
-use sim::tune::{self, Objective, TuneFile};
+use sim::lab::optimize::Cmaes;
+use sim::lab::sweep::{self, SeedStat};
+use sim::lab::tune::{self, Objective, TuneFile};
+use sim::world::run::Summary;
 use std::collections::{BTreeMap, HashMap};
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -294,7 +294,7 @@ fn search_target(
         objective: start_obj,
     };
     let mut best = start.clone();
-    let seed = sim::rng::derive_seed(file.search.seed, index as u64, "tune.target");
+    let seed = sim::world::rng::derive_seed(file.search.seed, index as u64, "tune.target");
     let mut es = Cmaes::new(
         &x0,
         file.search.sigma0,

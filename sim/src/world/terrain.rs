@@ -1,8 +1,8 @@
 //! The terrain as a query interface: soil-surface and hardpan heights, their gradients, and
 //! the ground at a point. Built once from a [`TerrainSpec`]; the hardpan is also sampled
-//! into the rapier height field the wheels' rays are cast against (see `world`).
+//! into the rapier height field the wheels' rays are cast against (see `physics`).
 
-use crate::rng;
+use crate::world::rng;
 use rand::Rng;
 use scenarios::terrain::{Rect, Slope, TerrainSpec};
 use vehicle_model::soil::Ground;

@@ -2,7 +2,7 @@
 //! timing behind `paddysim bench`: simulated seconds per wall second of a row at each
 //! speed on one core, and runs per second of the table sweep on one and on all threads.
 
-use crate::sweep::{self, SweepFile, SweepPlan};
+use crate::lab::sweep::{self, SweepFile, SweepPlan};
 use scenarios::Scenario;
 use serde::{Deserialize, Serialize};
 use std::time::Instant;
@@ -97,14 +97,14 @@ pub fn measure(
 ) -> Result<BenchReport, String> {
     let mut rows = Vec::new();
     // One untimed run first: the first run of a process pays for page faults and caches.
-    crate::run::run(&sixty_second_row(0.7)?, 1, false).map_err(|e| e.to_string())?;
+    crate::world::run::run(&sixty_second_row(0.7)?, 1, false).map_err(|e| e.to_string())?;
     for &v in speeds_mps {
         progress(&format!("row at {v} m/s"));
         let s = sixty_second_row(v)?;
         let mut best = f64::INFINITY;
         for _ in 0..repeats.max(1) {
             let t0 = Instant::now();
-            crate::run::run(&s, 1, false).map_err(|e| e.to_string())?;
+            crate::world::run::run(&s, 1, false).map_err(|e| e.to_string())?;
             best = best.min(t0.elapsed().as_secs_f64());
         }
         rows.push(RowSpeed {

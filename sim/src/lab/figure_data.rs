@@ -2,8 +2,8 @@
 //! scenario's terrain a [`FieldMap`], a sweep's cells [`Heatmap`]s. Only plain numbers
 //! cross into the `reports` crate.
 
-use crate::run::TickRecord;
-use crate::sweep::CellSummary;
+use crate::lab::sweep::CellSummary;
+use crate::world::run::TickRecord;
 use controller::uturn::Mode;
 use reports::figures::field::{FieldMap, Raster, SlopePatch};
 use reports::figures::heatmap::Heatmap;
@@ -63,7 +63,7 @@ const MAP_CELLS: f64 = 160.0;
 /// The field map of a run of `s` with `seed` (the seed picks the roughness where the
 /// scenario draws it per run) and the track driven.
 pub fn field_map(s: &Scenario, seed: u64, title: &str, ticks: &[TickRecord]) -> FieldMap {
-    let terrain = crate::run::terrain_of(s, seed);
+    let terrain = crate::world::run::terrain_of(s, seed);
     let a = &s.terrain.area;
     let (w, h) = (a.x1_m - a.x0_m, a.y1_m - a.y0_m);
     let cell_m = (w.max(h) / MAP_CELLS).max(s.terrain.grid_m.min(0.25));

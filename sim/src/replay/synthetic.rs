@@ -6,7 +6,7 @@
 //! whose truth is known. The physical simulator writes logs in the same format.
 
 use crate::replay::Record;
-use crate::rng;
+use crate::world::rng;
 use controller::config::ControllerConfig;
 use controller::controller::{AttitudeSample, PotentiometerReading};
 use controller::geodesy::FieldFrame;
@@ -132,7 +132,7 @@ pub fn drive(cfg: &ControllerConfig, spec: &DriveSpec) -> (Vec<Record>, Vec<(f64
 /// The drive as the text of a replay log.
 pub fn log_text(records: &[Record]) -> String {
     let mut s = String::from(
-        "# paddysim replay log v1\n# synthetic hand-driven pass of the default field (see sim::synthetic)\n",
+        "# paddysim replay log v1\n# synthetic hand-driven pass of the default field (see sim::replay::synthetic)\n",
     );
     for r in records {
         s.push_str(&r.to_line());

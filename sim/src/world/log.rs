@@ -1,7 +1,7 @@
 //! The run log as CSV, one row per controller tick, and its reader (so that figures and
 //! reports can be made again from a log without running anything).
 
-use crate::run::TickRecord;
+use crate::world::run::TickRecord;
 use controller::uturn::Mode;
 
 /// The CSV header of [`ticks_csv`].

@@ -12,7 +12,7 @@
 //! Both sensors are called every physics step with the time and the truth, and decide
 //! themselves when they have something to send: at their own epochs `k / rate_hz`
 //! (`k = 0, 1, …`), so the number of outputs does not depend on the physics step. Every
-//! random number comes from [`crate::rng::stream`] with a stream per noise source
+//! random number comes from [`crate::world::rng::stream`] with a stream per noise source
 //! (`"gps.white"`, `"gps.bias"`, `"attitude.gyro"`, …), so switching one source off or
 //! changing its parameters leaves the draws of every other source unchanged.
 //!
@@ -27,7 +27,7 @@ pub use attitude::AttitudeSensor;
 pub use gps::{GpsFix, GpsReceiver};
 pub use scenarios::sensors::{AttitudeParams, GpsParams, ParamError, TimeWindow};
 
-use crate::rng::Stream;
+use crate::world::rng::Stream;
 use rand_distr::{Distribution, StandardNormal};
 
 /// One standard normal draw.
@@ -124,7 +124,7 @@ impl EpochClock {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::rng;
+    use crate::world::rng;
 
     #[test]
     fn gauss_markov_keeps_its_variance_and_correlation() {

@@ -25,7 +25,7 @@
 //! every cell the same noise streams (common random numbers), so the difference between
 //! two cells is the parameters' doing. Shard `K/N` runs the jobs with `j mod N = K`.
 
-use crate::run::{run, Summary};
+use crate::world::run::{run, Summary};
 use scenarios::Scenario;
 use serde::{Deserialize, Serialize};
 use serde_json::Value;

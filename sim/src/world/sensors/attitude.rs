@@ -26,7 +26,7 @@
 //! samples are emitted at the epochs `k / rate_hz`, the first at `t = 0`.
 
 use super::{normal, EpochClock, GaussMarkov};
-use crate::rng::{self, Stream};
+use crate::world::rng::{self, Stream};
 use controller::controller::AttitudeSample;
 use controller::estimator::wrap_angle_rad;
 use scenarios::sensors::{AttitudeParams, ParamError};

@@ -9,7 +9,7 @@
 //! point inside plus a penalty on its distance (the usual repair), so the search can sit on
 //! a bound. Follows the "purecma" reference formulation (Hansen 2016, arXiv:1604.00772).
 
-use crate::rng;
+use crate::world::rng;
 use nalgebra::{DMatrix, DVector, SymmetricEigen};
 use rand_distr::{Distribution, StandardNormal};
 

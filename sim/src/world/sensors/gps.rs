@@ -16,7 +16,7 @@
 //! # What a fix is
 //! Fix epochs are at `k / rate_hz`, the first at `t = 0`. [`GpsReceiver::step`] is called
 //! every physics step with the true antenna position; on the first call at or after an epoch
-//! (within a microsecond, see [`crate::sensors`]) it samples that position, stamps it with
+//! (within a microsecond, see [`crate::world::sensors`]) it samples that position, stamps it with
 //! the epoch time and returns a [`GpsFix`]. A physics step that divides the fix period
 //! therefore samples the truth exactly at the epoch; a step that does not samples it up to
 //! one step late. Over the half-open interval `[0, T)` a 1 Hz receiver gives exactly
@@ -28,7 +28,7 @@
 //! and `k`, not on the physics step, the windows or the dropout probability.
 
 use super::{normal, EpochClock, GaussMarkov};
-use crate::rng::{self, Stream};
+use crate::world::rng::{self, Stream};
 use controller::geodesy::FieldFrame;
 use controller::nmea::{format_gga, FixQuality, Gga, GgaFormat, UtcTime};
 use nalgebra::Vector3;

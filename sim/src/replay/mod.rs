@@ -15,6 +15,8 @@
 //! the first record's time; all records stamped at or before a tick are fed to the
 //! controller before that tick runs.
 
+pub mod synthetic;
+
 use controller::controller::{AttitudeSample, Controller, PotentiometerReading, Status};
 use std::fmt::Write as _;
 

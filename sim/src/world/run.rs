@@ -17,12 +17,12 @@
 //!    the linkage gives the front-wheel angle.
 //! 5. **Step the world** with that front-wheel angle and the rim speed of the rear wheels.
 
-use crate::events::{EventTracker, Events};
-use crate::metrics::{Accumulator, OffsetStat};
-use crate::rng;
-use crate::sensors::{AttitudeSensor, GpsReceiver, ParamError};
-use crate::terrain::Terrain;
-use crate::world::{World, WorldError};
+use crate::world::events::{EventTracker, Events};
+use crate::world::metrics::{Accumulator, OffsetStat};
+use crate::world::physics::{World, WorldError};
+use crate::world::rng;
+use crate::world::sensors::{AttitudeSensor, GpsReceiver, ParamError};
+use crate::world::terrain::Terrain;
 use controller::config::ConfigError;
 use controller::controller::{PotentiometerReading, Status};
 use controller::guidance::GuidanceLine;

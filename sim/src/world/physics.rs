@@ -16,7 +16,7 @@
 //!    reverse the contact's sliding velocity within the step.
 //! 3. The forces act on the chassis at the contact points; rapier integrates it with gravity.
 
-use crate::terrain::Terrain;
+use crate::world::terrain::Terrain;
 use nalgebra::Vector3;
 use rapier3d::parry::query::Ray;
 use rapier3d::parry::utils::Array2;

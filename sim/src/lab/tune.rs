@@ -2,8 +2,8 @@
 //! between CMA-ES's unit box and gains, and the gain schedule it writes. The orchestration
 //! (cache, files, progress) is in the binary's `commands::tune`.
 
-use crate::run::Summary;
-use crate::sweep::{Cell, SeedStat, SweepPlan};
+use crate::lab::sweep::{Cell, SeedStat, SweepPlan};
+use crate::world::run::Summary;
 use controller::schedule::{GainPoint, GainSchedule};
 use serde::{Deserialize, Serialize};
 use serde_json::Value;
@@ -465,7 +465,7 @@ mod tests {
     }
 
     fn summary(rms_m: f64) -> Summary {
-        let stat = crate::metrics::OffsetStat {
+        let stat = crate::world::metrics::OffsetStat {
             n: 100,
             rms_m,
             mean_m: 0.0,
@@ -478,12 +478,12 @@ mod tests {
             sim_time_s: 60.0,
             finished: true,
             distance_m: 40.0,
-            metrics: crate::run::Metrics {
+            metrics: crate::world::run::Metrics {
                 xte_gps: stat,
                 true_offset: stat,
             },
-            counts: crate::run::Counts::default(),
-            events: crate::events::Events::default(),
+            counts: crate::world::run::Counts::default(),
+            events: crate::world::events::Events::default(),
         }
     }
 

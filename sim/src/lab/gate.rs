@@ -5,7 +5,7 @@
 //! Runs are deterministic, so the digests say whether anything changed at all; the
 //! tolerances say whether a change made tracking worse. Every metric is "lower is better".
 
-use crate::run::{run, RunError};
+use crate::world::run::{run, RunError};
 use serde::{Deserialize, Serialize};
 use serde_json::Value;
 use sha2::{Digest, Sha256};
@@ -170,7 +170,7 @@ pub fn scenario_with(
         return Ok(base);
     }
     let doc = serde_json::to_value(&base).map_err(|e| run_err(e.to_string()))?;
-    crate::sweep::scenario_with_values(&doc, set).map_err(|e| {
+    crate::lab::sweep::scenario_with_values(&doc, set).map_err(|e| {
         // Name an override by what was given (`PATH=VALUE`), anything else by its error.
         let what = match set.iter().find(|(p, _)| *p == e.path) {
             Some((p, v)) => format!("{p}={v}: {}", e.message),
@@ -188,7 +188,7 @@ pub struct SuiteRun {
     /// Seed.
     pub seed: u64,
     /// The run's summary.
-    pub summary: crate::run::Summary,
+    pub summary: crate::world::run::Summary,
     /// SHA-256 (first 16 hex digits) of the log CSV and the summary JSON.
     pub digest: String,
 }
@@ -197,7 +197,7 @@ pub struct SuiteRun {
 pub fn run_one(s: &scenarios::Scenario, seed: u64) -> Result<SuiteRun, RunError> {
     let out = run(s, seed, true)?;
     let mut hash = Sha256::new();
-    hash.update(crate::log::ticks_csv(
+    hash.update(crate::world::log::ticks_csv(
         out.ticks.as_deref().unwrap_or_default(),
     ));
     hash.update(serde_json::to_string(&out.summary).unwrap_or_default());

@@ -1,0 +1,15 @@
+//! The lab on top of the world: batches of runs and what is made of them.
+//!
+//! - [`sweep`]: sweep files, plans, jobs, shards, the parallel runner, per-cell statistics;
+//! - [`tune`]: the tune file, the robust objective, the box ↔ gains mapping, the schedule;
+//! - [`optimize`]: CMA-ES on the unit box, ask/tell;
+//! - [`gate`]: the regression gate's suite, metrics, baseline and comparison;
+//! - [`bench`]: the benchmark workloads and `paddysim bench`'s timing;
+//! - [`figure_data`]: the figures' inputs from a log, a terrain and a sweep's cells.
+
+pub mod bench;
+pub mod figure_data;
+pub mod gate;
+pub mod optimize;
+pub mod sweep;
+pub mod tune;

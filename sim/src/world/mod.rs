@@ -1,0 +1,20 @@
+//! The simulated world: the terrain and the rapier physics of the machine on it, its
+//! sensors, the closed loop that drives the real controller, and what a run records.
+//!
+//! - [`terrain`]: the terrain as a query interface;
+//! - [`physics`]: the rapier world (hardpan height field, chassis, three soil–tyre wheels);
+//! - [`sensors`]: the RTK-GPS receiver and the attitude sensor;
+//! - [`run`]: the closed loop (the order of one step is written there);
+//! - [`events`]: rows and U-turns of a run;
+//! - [`metrics`]: RMS and max−min accumulated as the run goes;
+//! - [`log`]: the run log as CSV and its reader;
+//! - [`rng`]: random streams derived from (seed, stream name).
+
+pub mod events;
+pub mod log;
+pub mod metrics;
+pub mod physics;
+pub mod rng;
+pub mod run;
+pub mod sensors;
+pub mod terrain;
