@@ -2,17 +2,15 @@
 //! their data come from the results, and the report page holds what it should.
 #![allow(clippy::unwrap_used)]
 
+mod common;
+use common::paddysim;
+
 use reports::figures::heatmap::HeatmapFigure;
 use reports::figures::track::TrackFigure;
 use reports::render::{png, png_size, svg};
 use serde_json::json;
 use sim::lab::sweep::{CellSummary, SeedStat};
 use std::path::Path;
-use std::process::Command;
-
-fn paddysim() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_paddysim"))
-}
 
 fn short_row() -> scenarios::Scenario {
     let mut s = scenarios::builtin::get("paper-row-0.7").unwrap().unwrap();

@@ -3,15 +3,14 @@
 //! table, `--strict` catches a changed digest, and a bad baseline is an error (exit 2).
 #![allow(clippy::unwrap_used)]
 
+mod common;
+use common::{paddysim, text};
+
 use std::path::PathBuf;
-use std::process::{Command, Output};
+use std::process::Output;
 
 fn check(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_paddysim"))
-        .arg("check")
-        .args(args)
-        .output()
-        .unwrap()
+    paddysim().arg("check").args(args).output().unwrap()
 }
 
 fn committed_baseline() -> String {
@@ -20,14 +19,6 @@ fn committed_baseline() -> String {
         .to_str()
         .unwrap()
         .to_string()
-}
-
-fn text(o: &Output) -> String {
-    format!(
-        "{}{}",
-        String::from_utf8_lossy(&o.stdout),
-        String::from_utf8_lossy(&o.stderr)
-    )
 }
 
 #[test]
@@ -95,7 +86,7 @@ fn update_then_strict_and_a_changed_digest() {
 
 #[test]
 fn bench_prints_a_record_ci_can_compare() {
-    let out = Command::new(env!("CARGO_BIN_EXE_paddysim"))
+    let out = paddysim()
         .args(["bench", "--repeats", "1", "--json"])
         .output()
         .unwrap();

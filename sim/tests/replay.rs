@@ -1,13 +1,11 @@
 //! `paddysim replay` end to end, on a log this test writes, through the real binary.
 #![allow(clippy::unwrap_used)]
 
+mod common;
+use common::paddysim;
+
 use controller::config::ControllerConfig;
 use sim::replay::synthetic::{drive, log_text, DriveSpec};
-use std::process::Command;
-
-fn paddysim() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_paddysim"))
-}
 
 #[test]
 fn replay_writes_one_row_per_tick_and_tracks_the_truth() {

@@ -2,12 +2,10 @@
 //! exactly what one process gives, whatever the thread count, and a stopped sweep resumes.
 #![allow(clippy::unwrap_used)]
 
-use std::path::Path;
-use std::process::Command;
+mod common;
+use common::paddysim;
 
-fn paddysim() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_paddysim"))
-}
+use std::path::Path;
 
 const SWEEP: &str = r#"{
   "base": "paper-row-1.2",

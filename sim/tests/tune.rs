@@ -2,25 +2,11 @@
 //! controller loads, the verification, and it is deterministic, resumable and shardable.
 #![allow(clippy::unwrap_used)]
 
+mod common;
+use common::{ok, run as paddysim};
+
 use controller::schedule::GainSchedule;
 use std::path::Path;
-use std::process::{Command, Output};
-
-fn paddysim(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_paddysim"))
-        .args(args)
-        .output()
-        .unwrap()
-}
-
-fn ok(o: &Output) {
-    assert!(
-        o.status.success(),
-        "{}{}",
-        String::from_utf8_lossy(&o.stdout),
-        String::from_utf8_lossy(&o.stderr)
-    );
-}
 
 const TUNE: &str = r#"{
   "targets": [

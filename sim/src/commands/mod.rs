@@ -1,8 +1,15 @@
-//! The subcommands that are more than a few lines of glue.
+//! The subcommands, one module each (the binary's glue: files, terminal, exit codes), and
+//! what they share: the figures written beside results (`figures`) and the HTML page
+//! (`report`).
 
+pub mod bench;
 pub mod check;
+pub mod config;
 pub mod figures;
+pub mod replay;
 pub mod report;
+pub mod run;
+pub mod scenarios;
 pub mod sweep;
 pub mod table;
 pub mod tune;

@@ -319,10 +319,10 @@ fn table_page(dir: &Path) -> Result<Page> {
 }
 
 fn tune_page(dir: &Path) -> Result<Page> {
-    let rows: Vec<super::tune::VerifiedTarget> = read(&dir.join("verification.json"))?;
+    let rows: Vec<sim::lab::verification::VerifiedTarget> = read(&dir.join("verification.json"))?;
     let md = std::fs::read_to_string(dir.join("verification.md"))
         .with_context(|| format!("cannot read {}", dir.join("verification.md").display()))?;
-    let data = super::tune::comparison_figure(&rows);
+    let data = sim::lab::verification::comparison_figure(&rows);
     let mut code = Vec::new();
     for name in ["schedule.json", "tune.json"] {
         if let Ok(text) = std::fs::read_to_string(dir.join(name)) {

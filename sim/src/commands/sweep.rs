@@ -284,3 +284,71 @@ pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<(SweepPlan, Vec<CellSummary
     let cells = write_summary(out, &plan, &all)?;
     Ok((plan, cells))
 }
+
+/// Print one line per cell.
+fn print_cells(cells: &[CellSummary]) {
+    for c in cells {
+        let values: Vec<String> = c.values.iter().map(|(p, v)| format!("{p}={v}")).collect();
+        println!(
+            "cell {:3} {:40} XTE RMS {:.2} ± {:.2} cm, max-min {:.2} ± {:.2} cm ({} seeds)",
+            c.cell,
+            values.join(" "),
+            c.xte_rms.mean_m * 100.0,
+            c.xte_rms.ci95_m * 100.0,
+            c.xte_max_min.mean_m * 100.0,
+            c.xte_max_min.ci95_m * 100.0,
+            c.seeds.len()
+        );
+    }
+}
+
+/// Run `paddysim sweep FILE`: plan it, run it (or one shard), draw its figures.
+pub fn run_file(
+    file: &Path,
+    out: &Path,
+    shard: Option<&str>,
+    threads: Option<usize>,
+    figures: bool,
+) -> Result<()> {
+    let shard = shard.map(parse_shard).transpose()?;
+    let text = std::fs::read_to_string(file)
+        .with_context(|| format!("cannot read sweep file {}", file.display()))?;
+    let de = &mut serde_json::Deserializer::from_str(&text);
+    let sweep_file: sweep::SweepFile = serde_path_to_error::deserialize(de).map_err(|e| {
+        anyhow::anyhow!("sweep file {}: {}: {}", file.display(), e.path(), e.inner())
+    })?;
+    let base_dir = file.parent().unwrap_or(Path::new("."));
+    let plan = sweep::plan(&sweep_file, base_dir)
+        .with_context(|| format!("sweep file {}", file.display()))?;
+    let started = std::time::Instant::now();
+    let cells = run(&plan, out, shard, threads)?;
+    if figures && shard.is_none() {
+        let title = format!("sweep of {}", sweep_file.base);
+        super::figures::sweep_figures(out, &title, &cells)?;
+        super::report::run(out)?;
+    }
+    eprintln!(
+        "{:.1} s of wall time; results in {}",
+        started.elapsed().as_secs_f64(),
+        out.display()
+    );
+    print_cells(&cells);
+    Ok(())
+}
+
+/// Run `paddysim merge DIR... --out DIR`, with the figures.
+pub fn merge_dirs(dirs: &[PathBuf], out: &Path, figures: bool) -> Result<()> {
+    let (plan, cells) = merge(dirs, out)?;
+    if figures {
+        let name = plan
+            .base
+            .get("name")
+            .and_then(|v| v.as_str())
+            .unwrap_or("sweep");
+        super::figures::sweep_figures(out, &format!("sweep of {name}"), &cells)?;
+        super::report::run(out)?;
+    }
+    eprintln!("merged {} directories into {}", dirs.len(), out.display());
+    print_cells(&cells);
+    Ok(())
+}

@@ -19,12 +19,13 @@
 
 use anyhow::{bail, Context, Result};
 use controller::schedule::GainSchedule;
-use reports::figures::compare::{CompareFigure, Comparison, MeanCi, Panel, Series};
+use reports::figures::compare::CompareFigure;
 use serde::{Deserialize, Serialize};
 use serde_json::Value;
 use sim::lab::optimize::Cmaes;
 use sim::lab::sweep::{self, SeedStat};
 use sim::lab::tune::{self, Objective, TuneFile};
+use sim::lab::verification::{comparison_figure, GridResult, Scored, Verified, VerifiedTarget};
 use sim::world::run::Summary;
 use std::collections::{BTreeMap, HashMap};
 use std::io::Write;
@@ -67,13 +68,6 @@ struct Generation {
     best_objective_m: f64,
     best_values: Vec<(String, Value)>,
     runs_so_far: usize,
-}
-
-/// A candidate and its objective.
-#[derive(Debug, Clone, Serialize, Deserialize)]
-pub struct Scored {
-    values: Vec<(String, Value)>,
-    objective: Objective,
 }
 
 /// `search.json`.
@@ -413,34 +407,6 @@ fn tuned_point(
     Ok(tune::gain_point(&s))
 }
 
-/// One configuration's figures on the held-out seeds.
-#[derive(Debug, Clone, Copy, Serialize, Deserialize)]
-pub struct Verified {
-    xte_rms: SeedStat,
-    true_rms: SeedStat,
-    true_max_min: SeedStat,
-    objective: Objective,
-}
-
-#[derive(Debug, Clone, Serialize, Deserialize)]
-pub struct VerifiedTarget {
-    label: String,
-    soil: String,
-    speed_mps: f64,
-    own_gains: Verified,
-    schedule: Verified,
-    search_runs: usize,
-    grid: Option<GridResult>,
-}
-
-#[derive(Debug, Clone, Serialize, Deserialize)]
-pub struct GridResult {
-    levels: u32,
-    runs: usize,
-    best: Scored,
-    search_best_objective_m: f64,
-}
-
 fn verify(
     file: &TuneFile,
     base: &Value,
@@ -613,39 +579,6 @@ fn markdown(file: &TuneFile, rows: &[VerifiedTarget], searches: &[SearchResult])
         }
     }
     s
-}
-
-/// The verification figure's data.
-pub fn comparison_figure(rows: &[VerifiedTarget]) -> Comparison {
-    let mc = |s: &SeedStat| {
-        Some(MeanCi {
-            mean: s.mean_m * 100.0,
-            ci95: s.ci95_m * 100.0,
-        })
-    };
-    let panel = |label: &str, pick: &dyn Fn(&Verified) -> SeedStat| Panel {
-        y_label: label.to_string(),
-        series: vec![
-            Series {
-                label: "own (paper's) gains".into(),
-                values: rows.iter().map(|r| mc(&pick(&r.own_gains))).collect(),
-            },
-            Series {
-                label: "tuned schedule".into(),
-                values: rows.iter().map(|r| mc(&pick(&r.schedule))).collect(),
-            },
-        ],
-    };
-    Comparison {
-        title: "Tuned gain schedule against the paper's gains, held-out seeds (mean ± 95 % CI)"
-            .into(),
-        x_label: "target (speed, m/s)".into(),
-        groups: rows.iter().map(|r| r.label.clone()).collect(),
-        panels: vec![
-            panel("XTE RMS (cm)", &|v| v.xte_rms),
-            panel("true offset RMS (cm)", &|v| v.true_rms),
-        ],
-    }
 }
 
 /// Run the tune.

@@ -1,0 +1,21 @@
+//! `paddysim scenarios`: the built-in library, listed or printed in full.
+
+use anyhow::{Context, Result};
+
+/// List the built-ins with their descriptions.
+pub fn list() -> Result<()> {
+    for name in scenarios::builtin::names() {
+        let s = super::run::load_scenario(name)?;
+        println!("{name:16} {}", s.description);
+    }
+    Ok(())
+}
+
+/// Print one built-in in full, as JSON to copy and edit.
+pub fn show(name: &str) -> Result<()> {
+    let s = scenarios::builtin::get(name)
+        .with_context(|| format!("no built-in scenario {name:?}"))?
+        .with_context(|| format!("built-in scenario {name}"))?;
+    println!("{}", serde_json::to_string_pretty(&s)?);
+    Ok(())
+}

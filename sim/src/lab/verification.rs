@@ -1,0 +1,97 @@
+//! A tuned gain schedule's verification on held-out seeds, as `paddysim tune` writes it
+//! to `verification.json` and the report page reads it back, and the figure's data made
+//! from it. Here rather than in the binary's tuner so that the report needs only the
+//! library (the tuner writes the page, the page does not call the tuner).
+
+use crate::lab::sweep::SeedStat;
+use crate::lab::tune::Objective;
+use reports::figures::compare::{Comparison, MeanCi, Panel, Series};
+use serde::{Deserialize, Serialize};
+use serde_json::Value;
+
+/// A candidate (field path, value pairs) and its objective.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct Scored {
+    /// The candidate's values by field path.
+    pub values: Vec<(String, Value)>,
+    /// Its objective over the search's seeds.
+    pub objective: Objective,
+}
+
+/// One configuration's figures on the held-out seeds.
+#[derive(Debug, Clone, Copy, Serialize, Deserialize)]
+pub struct Verified {
+    /// XTE RMS over the seeds.
+    pub xte_rms: SeedStat,
+    /// True-offset RMS over the seeds.
+    pub true_rms: SeedStat,
+    /// True-offset max−min over the seeds.
+    pub true_max_min: SeedStat,
+    /// The tuner's objective on these seeds.
+    pub objective: Objective,
+}
+
+/// One target's verification: its own gains against the tuned schedule.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct VerifiedTarget {
+    /// The target's label.
+    pub label: String,
+    /// The soil it was tuned on.
+    pub soil: String,
+    /// Its speed, m/s.
+    pub speed_mps: f64,
+    /// The target's own (for the built-ins, the paper's) gains.
+    pub own_gains: Verified,
+    /// The tuned schedule.
+    pub schedule: Verified,
+    /// Distinct runs the search needed.
+    pub search_runs: usize,
+    /// The optional full grid, for comparison.
+    pub grid: Option<GridResult>,
+}
+
+/// The full grid's best point, beside the search's.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct GridResult {
+    /// Levels per parameter.
+    pub levels: u32,
+    /// Runs the grid took.
+    pub runs: usize,
+    /// Its best point.
+    pub best: Scored,
+    /// The search's best objective on the same seeds, m.
+    pub search_best_objective_m: f64,
+}
+
+/// The verification figure's data.
+pub fn comparison_figure(rows: &[VerifiedTarget]) -> Comparison {
+    let mc = |s: &SeedStat| {
+        Some(MeanCi {
+            mean: s.mean_m * 100.0,
+            ci95: s.ci95_m * 100.0,
+        })
+    };
+    let panel = |label: &str, pick: &dyn Fn(&Verified) -> SeedStat| Panel {
+        y_label: label.to_string(),
+        series: vec![
+            Series {
+                label: "own (paper's) gains".into(),
+                values: rows.iter().map(|r| mc(&pick(&r.own_gains))).collect(),
+            },
+            Series {
+                label: "tuned schedule".into(),
+                values: rows.iter().map(|r| mc(&pick(&r.schedule))).collect(),
+            },
+        ],
+    };
+    Comparison {
+        title: "Tuned gain schedule against the paper's gains, held-out seeds (mean ± 95 % CI)"
+            .into(),
+        x_label: "target (speed, m/s)".into(),
+        groups: rows.iter().map(|r| r.label.clone()).collect(),
+        panels: vec![
+            panel("XTE RMS (cm)", &|v| v.xte_rms),
+            panel("true offset RMS (cm)", &|v| v.true_rms),
+        ],
+    }
+}

@@ -1,0 +1,32 @@
+//! What the integration tests share: the `paddysim` binary the tests built, run as a user
+//! runs it.
+#![allow(dead_code)] // each test file uses its own part of this module
+
+use std::process::{Command, Output};
+
+/// The `paddysim` binary, ready for arguments.
+pub fn paddysim() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_paddysim"))
+}
+
+/// Run `paddysim ARGS` to the end.
+pub fn run(args: &[&str]) -> Output {
+    paddysim()
+        .args(args)
+        .output()
+        .expect("the paddysim binary runs")
+}
+
+/// What a run printed, stdout then stderr.
+pub fn text(o: &Output) -> String {
+    format!(
+        "{}{}",
+        String::from_utf8_lossy(&o.stdout),
+        String::from_utf8_lossy(&o.stderr)
+    )
+}
+
+/// Assert the run succeeded, showing what it printed when not.
+pub fn ok(o: &Output) {
+    assert!(o.status.success(), "{}", text(o));
+}
