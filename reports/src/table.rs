@@ -10,12 +10,13 @@ use std::fmt::Write as _;
 pub struct SimStat {
     /// Seeds.
     pub n: usize,
-    /// Mean over seeds, m.
-    pub mean_m: f64,
-    /// Standard deviation over seeds, m.
-    pub std_m: f64,
-    /// Half-width of the 95 % confidence interval of the mean, m.
-    pub ci95_m: f64,
+    /// Mean over the seeds with the metric, m (`None` without one).
+    pub mean_m: Option<f64>,
+    /// Standard deviation over seeds, m (`None` below two seeds).
+    pub std_m: Option<f64>,
+    /// Half-width of the 95 % confidence interval of the mean, m (`None` below two seeds:
+    /// one trial has no interval).
+    pub ci95_m: Option<f64>,
 }
 
 /// One simulated cell: its parameters and statistics over seeds.
@@ -137,7 +138,8 @@ pub fn build(cells: &[SimCell], paper: &[PaperCell]) -> Table {
             let p = paper
                 .iter()
                 .find(|p| same(p.speed_mps, c.speed_mps) && same(p.lt_m, c.lt_m));
-            let ratio = |sim: f64, paper: Option<f64>| paper.filter(|v| *v > 0.0).map(|v| sim / v);
+            let ratio =
+                |sim: Option<f64>, paper: Option<f64>| Some(sim? / paper.filter(|v| *v > 0.0)?);
             let paper_rms_m = p.map(|p| p.offset_rms_m);
             let paper_max_min_m = p.map(|p| p.offset_max_min_m);
             TableRow {
@@ -163,9 +165,9 @@ pub fn build(cells: &[SimCell], paper: &[PaperCell]) -> Table {
                 .iter()
                 .filter(|r| same(r.sim.speed_mps, speed) && r.paper_rms_m.is_some())
                 .collect();
-            let sim: Vec<f64> = col.iter().map(|r| r.sim.rms.mean_m).collect();
+            let sim: Vec<f64> = col.iter().filter_map(|r| r.sim.rms.mean_m).collect();
             let pap: Vec<f64> = col.iter().filter_map(|r| r.paper_rms_m).collect();
-            let sim_mm: Vec<f64> = col.iter().map(|r| r.sim.max_min.mean_m).collect();
+            let sim_mm: Vec<f64> = col.iter().filter_map(|r| r.sim.max_min.mean_m).collect();
             let pap_mm: Vec<f64> = col.iter().filter_map(|r| r.paper_max_min_m).collect();
             let ratios: Vec<f64> = col.iter().filter_map(|r| r.ratio_rms).collect();
             SpeedAgreement {
@@ -186,13 +188,19 @@ pub fn build(cells: &[SimCell], paper: &[PaperCell]) -> Table {
         Some((top, rest)) if !rest.is_empty() => rest.iter().all(|s| f(top) > f(s)),
         _ => false,
     };
+    // A cell is ranked only when every seed gave the metric (every cell runs the same
+    // seeds, so a cell with fewer than the most has runs without samples).
+    let seeds = rows.iter().map(|r| r.sim.rms.n).max().unwrap_or(0);
+    let ranked = |r: &TableRow| r.sim.rms.mean_m.filter(|_| r.sim.rms.n == seeds);
     let min_row = rows
         .iter()
-        .min_by(|a, b| a.sim.rms.mean_m.total_cmp(&b.sim.rms.mean_m));
+        .filter_map(|r| Some((r, ranked(r)?)))
+        .min_by(|a, b| a.1.total_cmp(&b.1))
+        .map(|(r, _)| r);
     let findings = Findings {
         sim_rms_grows_with_speed: grows(&|s| s.sim_mean_rms_m),
         paper_rms_grows_with_speed: grows(&|s| s.paper_mean_rms_m),
-        sim_min_rms_m: min_row.map_or(f64::NAN, |r| r.sim.rms.mean_m),
+        sim_min_rms_m: min_row.and_then(|r| r.sim.rms.mean_m).unwrap_or(f64::NAN),
         sim_min_speed_mps: min_row.map_or(f64::NAN, |r| r.sim.speed_mps),
         sim_min_lt_m: min_row.map_or(f64::NAN, |r| r.sim.lt_m),
         paper_min_rms_m: paper
@@ -217,6 +225,15 @@ fn opt_cm(v: Option<f64>) -> String {
     v.map_or_else(|| "–".into(), cm)
 }
 
+/// Mean ± interval, or the mean with its seed count where one seed gives no interval.
+fn cm_ci(s: &SimStat) -> String {
+    match (s.mean_m, s.ci95_m) {
+        (Some(m), Some(ci)) => format!("{} ± {}", cm(m), cm(ci)),
+        (Some(m), None) => format!("{} (n = {})", cm(m), s.n),
+        (None, _) => format!("– (n = {})", s.n),
+    }
+}
+
 fn opt2(v: Option<f64>) -> String {
     v.map_or_else(|| "–".into(), |v| format!("{v:.2}"))
 }
@@ -229,21 +246,19 @@ pub fn markdown(t: &Table) -> String {
     for r in &t.rows {
         let _ = writeln!(
             s,
-            "| {} | {} | {} | {} | {} | {} ± {} | {} | {} | {} ± {} | {} | {} | {} |",
+            "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |",
             r.sim.speed_mps,
             r.sim.lt_m,
             r.sim.kp,
             r.sim.ki,
             r.sim.kd,
-            cm(r.sim.rms.mean_m),
-            cm(r.sim.rms.ci95_m),
+            cm_ci(&r.sim.rms),
             opt_cm(r.paper_rms_m),
             opt2(r.ratio_rms),
-            cm(r.sim.max_min.mean_m),
-            cm(r.sim.max_min.ci95_m),
+            cm_ci(&r.sim.max_min),
             opt_cm(r.paper_max_min_m),
             opt2(r.ratio_max_min),
-            cm(r.sim.true_rms.mean_m),
+            opt_cm(r.sim.true_rms.mean_m),
         );
     }
     let _ = writeln!(
@@ -300,21 +315,21 @@ pub fn csv(t: &Table) -> String {
     for r in &t.rows {
         let _ = writeln!(
             s,
-            "{},{},{},{},{},{},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{},{},{},{}",
+            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
             r.sim.speed_mps,
             r.sim.lt_m,
             r.sim.kp,
             r.sim.ki,
             r.sim.kd,
             r.sim.rms.n,
-            r.sim.rms.mean_m,
-            r.sim.rms.std_m,
-            r.sim.rms.ci95_m,
-            r.sim.max_min.mean_m,
-            r.sim.max_min.std_m,
-            r.sim.max_min.ci95_m,
-            r.sim.true_rms.mean_m,
-            r.sim.true_max_min.mean_m,
+            o(r.sim.rms.mean_m),
+            o(r.sim.rms.std_m),
+            o(r.sim.rms.ci95_m),
+            o(r.sim.max_min.mean_m),
+            o(r.sim.max_min.std_m),
+            o(r.sim.max_min.ci95_m),
+            o(r.sim.true_rms.mean_m),
+            o(r.sim.true_max_min.mean_m),
             o(r.paper_rms_m),
             o(r.paper_max_min_m),
             o(r.ratio_rms),
@@ -332,9 +347,9 @@ mod tests {
     fn stat(m: f64) -> SimStat {
         SimStat {
             n: 4,
-            mean_m: m,
-            std_m: 0.001,
-            ci95_m: 0.0016,
+            mean_m: Some(m),
+            std_m: Some(0.001),
+            ci95_m: Some(0.0016),
         }
     }
 

@@ -63,13 +63,17 @@ fn a_straight_run_with_all_noise_off_stays_within_a_millimetre_of_the_line() {
     let m = out.summary.metrics;
     eprintln!(
         "noise off: true offset max {:.3} mm, XTE max {:.3} mm",
-        m.true_offset.max_abs_m * 1e3,
-        m.xte_gps.max_abs_m * 1e3
+        m.true_offset.max_abs_m.unwrap() * 1e3,
+        m.xte_gps.max_abs_m.unwrap() * 1e3
     );
     assert!(out.summary.finished);
     assert!(m.true_offset.n > 100);
-    assert!(m.true_offset.max_abs_m < 1e-3, "{:?}", m.true_offset);
-    assert!(m.xte_gps.max_abs_m < 1e-3, "{:?}", m.xte_gps);
+    assert!(
+        m.true_offset.max_abs_m.unwrap() < 1e-3,
+        "{:?}",
+        m.true_offset
+    );
+    assert!(m.xte_gps.max_abs_m.unwrap() < 1e-3, "{:?}", m.xte_gps);
 }
 
 #[test]
@@ -102,10 +106,14 @@ fn the_paper_rows_run_and_track() {
         let m = out.summary.metrics;
         eprintln!(
             "{name}: XTE RMS {:.2} cm, true RMS {:.2} cm",
-            m.xte_gps.rms_m * 100.0,
-            m.true_offset.rms_m * 100.0
+            m.xte_gps.rms_m.unwrap() * 100.0,
+            m.true_offset.rms_m.unwrap() * 100.0
         );
         assert!(out.summary.finished, "{name}");
-        assert!(m.true_offset.rms_m < 0.10, "{name}: {:?}", m.true_offset);
+        assert!(
+            m.true_offset.rms_m.unwrap() < 0.10,
+            "{name}: {:?}",
+            m.true_offset
+        );
     }
 }

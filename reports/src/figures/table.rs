@@ -61,10 +61,8 @@ impl<'a> TableFigure<'a> {
             .iter()
             .map(|r| {
                 let (xte, truth, paper) = self.metric.of(r);
-                (xte.mean_m + xte.ci95_m)
-                    .max(truth.mean_m + truth.ci95_m)
-                    .max(paper.unwrap_or(0.0))
-                    * 100.0
+                let top = |s: SimStat| s.mean_m.unwrap_or(0.0) + s.ci95_m.unwrap_or(0.0);
+                top(xte).max(top(truth)).max(paper.unwrap_or(0.0)) * 100.0
             })
             .filter(|v| v.is_finite())
             .fold(1.0, f64::max)
@@ -79,12 +77,14 @@ fn band_and_line(rows: &[&TableRow], pick: impl Fn(&TableRow) -> SimStat) -> Ban
     let mut lower = Vec::new();
     for r in rows {
         let s = pick(r);
-        if !s.mean_m.is_finite() {
+        let Some(mean) = s.mean_m.filter(|m| m.is_finite()) else {
             continue;
-        }
-        line.push((r.sim.lt_m, s.mean_m * 100.0));
-        upper.push((r.sim.lt_m, (s.mean_m + s.ci95_m) * 100.0));
-        lower.push((r.sim.lt_m, (s.mean_m - s.ci95_m).max(0.0) * 100.0));
+        };
+        // One seed has no interval: the band closes onto the mean there.
+        let ci = s.ci95_m.unwrap_or(0.0);
+        line.push((r.sim.lt_m, mean * 100.0));
+        upper.push((r.sim.lt_m, (mean + ci) * 100.0));
+        lower.push((r.sim.lt_m, (mean - ci).max(0.0) * 100.0));
     }
     lower.reverse();
     upper.extend(lower);
@@ -212,9 +212,9 @@ mod tests {
         let paper = table1();
         let stat = |m: f64| SimStat {
             n: 4,
-            mean_m: m,
-            std_m: 0.01,
-            ci95_m: 0.005,
+            mean_m: Some(m),
+            std_m: Some(0.01),
+            ci95_m: Some(0.005),
         };
         let cells: Vec<SimCell> = paper
             .iter()

@@ -179,6 +179,14 @@ pub fn run(args: &CheckArgs<'_>) -> Result<Outcome> {
     }
     let now = gate::results(&runs);
     let Some(old) = old else {
+        for r in &now {
+            if let Some((metric, _)) = r.metrics.iter().find(|(_, v)| !v.is_finite()) {
+                bail!(
+                    "cannot write a baseline: {} has no {metric} (a run gave no samples)",
+                    r.scenario
+                );
+            }
+        }
         let tolerances = read_baseline(args.baseline)
             .map(|b| b.tolerances)
             .unwrap_or_else(|_| gate::default_tolerances());

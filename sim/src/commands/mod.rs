@@ -6,6 +6,7 @@ pub mod bench;
 pub mod check;
 pub mod config;
 pub mod figures;
+pub mod format;
 pub mod replay;
 pub mod report;
 pub mod run;

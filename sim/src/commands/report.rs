@@ -2,6 +2,7 @@
 //! directory of `run`, `sweep` or `table`. The figures are drawn again from the data files,
 //! so the page is complete even when the command ran with `--no-figures`.
 
+use super::format::cm;
 use anyhow::{bail, Context, Result};
 use reports::figures::field::FieldFigure;
 use reports::figures::heatmap::HeatmapFigure;
@@ -59,10 +60,6 @@ fn figure(caption: &str, png: Vec<u8>) -> Block {
         caption: caption.to_string(),
         png,
     }
-}
-
-fn cm(v: f64) -> String {
-    format!("{:.2}", v * 100.0)
 }
 
 fn run_page(dir: &Path) -> Result<Page> {

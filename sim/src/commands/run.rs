@@ -1,5 +1,6 @@
 //! `paddysim run`: one run of a scenario, with its files, figures and page.
 
+use super::format::cm;
 use anyhow::{Context, Result};
 use sim::world::run::{Summary, TickRecord};
 use std::path::{Path, PathBuf};
@@ -47,15 +48,15 @@ fn print_summary(summary: &Summary) {
         }
     );
     println!(
-        "  XTE (GPS, paper's metric): RMS {:.2} cm, max-min {:.2} cm over {} fixes",
-        m.xte_gps.rms_m * 100.0,
-        m.xte_gps.max_min_m * 100.0,
+        "  XTE (GPS, paper's metric): RMS {} cm, max-min {} cm over {} fixes",
+        cm(m.xte_gps.rms_m),
+        cm(m.xte_gps.max_min_m),
         m.xte_gps.n
     );
     println!(
-        "  true offset:               RMS {:.2} cm, max-min {:.2} cm over {} ticks",
-        m.true_offset.rms_m * 100.0,
-        m.true_offset.max_min_m * 100.0,
+        "  true offset:               RMS {} cm, max-min {} cm over {} ticks",
+        cm(m.true_offset.rms_m),
+        cm(m.true_offset.max_min_m),
         m.true_offset.n
     );
 }

@@ -7,6 +7,7 @@
 //! rewritten in job order at the end, so one sweep gives the same bytes whatever the
 //! thread count or the sharding.
 
+use super::format::{cm_ci, csv_m};
 use anyhow::{bail, Context, Result};
 use indicatif::{ProgressBar, ProgressStyle};
 use sim::lab::sweep::{self, CellSummary, JobResult, SweepPlan};
@@ -124,10 +125,7 @@ fn write_summary(
             csv.push(',');
             csv.push_str(&v.to_string());
         }
-        csv.push_str(&format!(
-            ",{},{},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6}\n",
-            c.seeds.len(),
-            c.finished,
+        let figures = [
             c.xte_rms.mean_m,
             c.xte_rms.std_m,
             c.xte_rms.ci95_m,
@@ -136,8 +134,14 @@ fn write_summary(
             c.true_rms.mean_m,
             c.true_rms.ci95_m,
             c.true_max_min.mean_m,
-            c.true_max_min.ci95_m
-        ));
+            c.true_max_min.ci95_m,
+        ];
+        csv.push_str(&format!(",{},{}", c.seeds.len(), c.finished));
+        for v in figures {
+            csv.push(',');
+            csv.push_str(&csv_m(v));
+        }
+        csv.push('\n');
     }
     std::fs::write(dir.join("summary.csv"), csv)
         .with_context(|| format!("cannot write {}", dir.join("summary.csv").display()))?;
@@ -290,13 +294,11 @@ fn print_cells(cells: &[CellSummary]) {
     for c in cells {
         let values: Vec<String> = c.values.iter().map(|(p, v)| format!("{p}={v}")).collect();
         println!(
-            "cell {:3} {:40} XTE RMS {:.2} ± {:.2} cm, max-min {:.2} ± {:.2} cm ({} seeds)",
+            "cell {:3} {:40} XTE RMS {} cm, max-min {} cm ({} seeds)",
             c.cell,
             values.join(" "),
-            c.xte_rms.mean_m * 100.0,
-            c.xte_rms.ci95_m * 100.0,
-            c.xte_max_min.mean_m * 100.0,
-            c.xte_max_min.ci95_m * 100.0,
+            cm_ci(&c.xte_rms),
+            cm_ci(&c.xte_max_min),
             c.seeds.len()
         );
     }

@@ -17,6 +17,7 @@
 //! target has its own files). The schedule and the verification are made by the run that
 //! finds every target's search done.
 
+use super::format::{cm, cm_ci};
 use anyhow::{bail, Context, Result};
 use controller::schedule::GainSchedule;
 use reports::figures::compare::CompareFigure;
@@ -65,7 +66,7 @@ struct Evaluation {
 struct Generation {
     generation: u32,
     sigma: f64,
-    best_objective_m: f64,
+    best_objective_m: Option<f64>,
     best_values: Vec<(String, Value)>,
     runs_so_far: usize,
 }
@@ -248,10 +249,6 @@ fn describe(values: &[(String, Value)]) -> String {
         .join(" ")
 }
 
-fn cm(v: f64) -> String {
-    format!("{:.2}", v * 100.0)
-}
-
 fn search_target(
     file: &TuneFile,
     index: usize,
@@ -306,10 +303,10 @@ fn search_target(
         let fitness: Vec<f64> = objs
             .iter()
             .zip(&cands)
-            .map(|(o, c)| o.value_m + c.penalty)
+            .map(|(o, c)| o.rank_m() + c.penalty)
             .collect();
         for (v, o) in values.iter().zip(&objs) {
-            if o.value_m < best.objective.value_m {
+            if o.rank_m() < best.objective.rank_m() {
                 best = Scored {
                     values: v.clone(),
                     objective: *o,
@@ -359,8 +356,8 @@ fn search_target(
     eprintln!(
         "[{}] best beats the start by {} cm (paired standard error {} cm): {}",
         t.label,
-        cm(gain_m),
-        cm(se_m),
+        cm(Some(gain_m)),
+        cm(Some(se_m)),
         if significant {
             "taken"
         } else {
@@ -440,8 +437,9 @@ fn verify(
     }
     results.sort_by_key(|r| r.job);
     let s: Vec<&Summary> = results.iter().map(|r| &r.summary).collect();
-    let stat =
-        |f: &dyn Fn(&Summary) -> f64| SeedStat::of(&s.iter().map(|x| f(x)).collect::<Vec<_>>());
+    let stat = |f: &dyn Fn(&Summary) -> Option<f64>| {
+        SeedStat::of_present(&s.iter().map(|x| f(x)).collect::<Vec<_>>())
+    };
     Ok(Verified {
         xte_rms: stat(&|x| x.metrics.xte_gps.rms_m),
         true_rms: stat(&|x| x.metrics.true_offset.rms_m),
@@ -456,7 +454,7 @@ fn grid(
     dir: &Path,
     out: &Path,
     threads: Option<usize>,
-    search_best: f64,
+    search_best: Option<f64>,
 ) -> Result<GridResult> {
     let t = &file.targets[index];
     let (base, _) = target_base(t, dir)?;
@@ -478,7 +476,7 @@ fn grid(
             let o = file.objective_of(&r.iter().collect::<Vec<_>>());
             if best
                 .as_ref()
-                .is_none_or(|b| o.value_m < b.objective.value_m)
+                .is_none_or(|b| o.rank_m() < b.objective.rank_m())
             {
                 best = Some(Scored {
                     values: v.clone(),
@@ -525,16 +523,13 @@ fn markdown(file: &TuneFile, rows: &[VerifiedTarget], searches: &[SearchResult])
     for r in rows {
         for (name, v) in [("own gains", &r.own_gains), ("schedule", &r.schedule)] {
             s.push_str(&format!(
-                "| {} | {} | {} | {name} | {} ± {} | {} ± {} | {} ± {} | {} | {}/{} |\n",
+                "| {} | {} | {} | {name} | {} | {} | {} | {} | {}/{} |\n",
                 r.label,
                 r.soil,
                 r.speed_mps,
-                cm(v.xte_rms.mean_m),
-                cm(v.xte_rms.ci95_m),
-                cm(v.true_rms.mean_m),
-                cm(v.true_rms.ci95_m),
-                cm(v.true_max_min.mean_m),
-                cm(v.true_max_min.ci95_m),
+                cm_ci(&v.xte_rms),
+                cm_ci(&v.true_rms),
+                cm_ci(&v.true_max_min),
                 cm(v.objective.value_m),
                 v.objective.off_track_runs,
                 v.objective.runs
@@ -550,8 +545,8 @@ fn markdown(file: &TuneFile, rows: &[VerifiedTarget], searches: &[SearchResult])
             describe(&r.best.values),
             cm(r.start.objective.value_m),
             cm(r.best.objective.value_m),
-            cm(r.improvement_m),
-            cm(r.improvement_se_m),
+            cm(Some(r.improvement_m)),
+            cm(Some(r.improvement_se_m)),
             if r.chosen.values == r.best.values {
                 "best"
             } else {

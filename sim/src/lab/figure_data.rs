@@ -167,17 +167,18 @@ fn varying(cells: &[CellSummary]) -> Vec<(String, Vec<Value>)> {
     out
 }
 
-/// Heatmaps of the mean XTE RMS over every pair of varying parameters, the other
+/// Heatmaps of the mean XTE RMS over every pair of varying parameters (a cell where a
+/// seed has no XTE sample is left blank, never ranked), the other
 /// parameters held at the best cell's values; pairs where under three quarters of the grid
 /// has a cell (parameters that vary together, as speed and gains in the table) are left
 /// out.
 /// Each comes with a file stem, `heatmap_<x>_<y>`.
 pub fn heatmaps(title: &str, cells: &[CellSummary]) -> Vec<(String, Heatmap)> {
     let axes = varying(cells);
-    let Some(best) = cells
+    let Some((best, _)) = cells
         .iter()
-        .filter(|c| c.xte_rms.mean_m.is_finite())
-        .min_by(|a, b| a.xte_rms.mean_m.total_cmp(&b.xte_rms.mean_m))
+        .filter_map(|c| Some((c, c.rank_xte_rms_m()?)))
+        .min_by(|a, b| a.1.total_cmp(&b.1))
     else {
         return Vec::new();
     };
@@ -209,7 +210,8 @@ pub fn heatmaps(title: &str, cells: &[CellSummary]) -> Vec<(String, Heatmap)> {
                             cells
                                 .iter()
                                 .find(|c| matches(c, x, y))
-                                .map(|c| c.xte_rms.mean_m * 100.0)
+                                .and_then(CellSummary::rank_xte_rms_m)
+                                .map(|m| m * 100.0)
                         })
                         .collect()
                 })

@@ -201,12 +201,7 @@ pub fn run_one(s: &scenarios::Scenario, seed: u64) -> Result<SuiteRun, RunError>
         out.ticks.as_deref().unwrap_or_default(),
     ));
     hash.update(serde_json::to_string(&out.summary).unwrap_or_default());
-    let digest: String = hash
-        .finalize()
-        .iter()
-        .take(8)
-        .map(|b| format!("{b:02x}"))
-        .collect();
+    let digest: String = hash.finalize().iter().map(|b| format!("{b:02x}")).collect();
     Ok(SuiteRun {
         scenario: s.name.clone(),
         seed,
@@ -218,7 +213,15 @@ pub fn run_one(s: &scenarios::Scenario, seed: u64) -> Result<SuiteRun, RunError>
 /// The gate's metrics of one scenario's runs.
 pub fn metrics(runs: &[&SuiteRun]) -> BTreeMap<String, f64> {
     let n = runs.len().max(1) as f64;
-    let mean = |f: &dyn Fn(&SuiteRun) -> f64| runs.iter().map(|r| f(r)).sum::<f64>() / n;
+    // A metric that a run could not give (no samples: every fix lost, a machine that
+    // never reached its row) is infinitely bad, so the gate fails rather than reading
+    // it as 0, a perfect score.
+    let mean = |f: &dyn Fn(&SuiteRun) -> Option<f64>| {
+        runs.iter()
+            .map(|r| f(r).unwrap_or(f64::INFINITY))
+            .sum::<f64>()
+            / n
+    };
     let count = |f: &dyn Fn(&SuiteRun) -> usize| runs.iter().map(|r| f(r)).sum::<usize>() as f64;
     let settle_max_s = runs
         .iter()

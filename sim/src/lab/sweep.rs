@@ -434,17 +434,20 @@ pub fn shard_jobs(plan: &SweepPlan, shard: Option<(usize, usize)>) -> Vec<usize>
     (0..plan.jobs()).filter(|j| j % n == k).collect()
 }
 
-/// Mean, standard deviation and 95 % confidence interval of a metric over seeds.
+/// Mean, standard deviation and 95 % confidence interval of a metric over the seeds that
+/// have it. A figure that the data cannot give is `None` (`null` in JSON), never 0: no
+/// mean without a seed, no spread or interval from one seed.
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
 pub struct SeedStat {
-    /// Number of seeds.
+    /// Number of seeds with the metric (a run without samples has none).
     pub n: usize,
     /// Mean, metres.
-    pub mean_m: f64,
-    /// Sample standard deviation, metres (0 for one seed).
-    pub std_m: f64,
-    /// Half-width of the 95 % confidence interval of the mean (Student t), metres.
-    pub ci95_m: f64,
+    pub mean_m: Option<f64>,
+    /// Sample standard deviation, metres (`None` below two seeds).
+    pub std_m: Option<f64>,
+    /// Half-width of the 95 % confidence interval of the mean (Student t), metres (`None`
+    /// below two seeds).
+    pub ci95_m: Option<f64>,
 }
 
 /// Two-sided 97.5 % quantile of Student's t with `dof` degrees of freedom.
@@ -473,19 +476,24 @@ impl SeedStat {
         if n == 1 {
             return SeedStat {
                 n,
-                mean_m: mean,
-                std_m: 0.0,
-                ci95_m: 0.0,
+                mean_m: Some(mean),
+                std_m: None,
+                ci95_m: None,
             };
         }
         let var = samples.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / (n - 1) as f64;
         let std = var.sqrt();
         SeedStat {
             n,
-            mean_m: mean,
-            std_m: std,
-            ci95_m: t975(n - 1) * std / (n as f64).sqrt(),
+            mean_m: Some(mean),
+            std_m: Some(std),
+            ci95_m: Some(t975(n - 1) * std / (n as f64).sqrt()),
         }
+    }
+
+    /// Statistics of the samples that exist (a run without samples gives `None`).
+    pub fn of_present(samples: &[Option<f64>]) -> SeedStat {
+        SeedStat::of(&samples.iter().flatten().copied().collect::<Vec<_>>())
     }
 }
 
@@ -510,6 +518,18 @@ pub struct CellSummary {
     pub true_max_min: SeedStat,
 }
 
+impl CellSummary {
+    /// The cell's mean XTE RMS for ranking cells: `None` unless every seed of the cell has
+    /// the metric, so a cell whose runs gave no samples (all fixes lost, a machine that
+    /// never reached its row), or only some of them, is never "best".
+    pub fn rank_xte_rms_m(&self) -> Option<f64> {
+        (self.xte_rms.n == self.seeds.len())
+            .then_some(self.xte_rms.mean_m)
+            .flatten()
+            .filter(|v| v.is_finite())
+    }
+}
+
 /// Per-cell summaries of results, in cell order (results in any order; duplicates of a job
 /// must be identical and count once).
 pub fn summarise(plan: &SweepPlan, results: &[JobResult]) -> Vec<CellSummary> {
@@ -528,8 +548,8 @@ pub fn summarise(plan: &SweepPlan, results: &[JobResult]) -> Vec<CellSummary> {
             if rs.is_empty() {
                 return None;
             }
-            let pick = |f: &dyn Fn(&Summary) -> f64| -> SeedStat {
-                SeedStat::of(&rs.iter().map(|r| f(&r.summary)).collect::<Vec<_>>())
+            let pick = |f: &dyn Fn(&Summary) -> Option<f64>| -> SeedStat {
+                SeedStat::of_present(&rs.iter().map(|r| f(&r.summary)).collect::<Vec<_>>())
             };
             Some(CellSummary {
                 cell: cell.index,
@@ -608,10 +628,17 @@ mod tests {
     #[test]
     fn seed_statistics_closed_form() {
         let s = SeedStat::of(&[0.03, 0.05, 0.04]);
-        assert!((s.mean_m - 0.04).abs() < 1e-15);
-        assert!((s.std_m - 0.01).abs() < 1e-15);
-        assert!((s.ci95_m - 4.303 * 0.01 / 3f64.sqrt()).abs() < 1e-12);
-        assert_eq!(SeedStat::of(&[0.02]).ci95_m, 0.0);
+        assert!((s.mean_m.unwrap() - 0.04).abs() < 1e-15);
+        assert!((s.std_m.unwrap() - 0.01).abs() < 1e-15);
+        assert!((s.ci95_m.unwrap() - 4.303 * 0.01 / 3f64.sqrt()).abs() < 1e-12);
+        let one = SeedStat::of(&[0.02]);
+        assert_eq!(
+            (one.n, one.std_m, one.ci95_m),
+            (1, None, None),
+            "caught: ± 0.00 at n = 1"
+        );
+        let some = SeedStat::of_present(&[Some(0.02), None, Some(0.04)]);
+        assert_eq!((some.n, some.mean_m), (2, Some(0.03)));
     }
 
     #[test]

@@ -282,27 +282,40 @@ pub fn get_path<'v>(doc: &'v Value, path: &str) -> Option<&'v Value> {
     Some(at)
 }
 
-/// The objective's value and its parts.
+/// The objective's value and its parts. A figure the runs cannot give is `None`: a
+/// candidate with a run that gave no samples has no value and ranks after every other.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct Objective {
-    /// The objective, m.
-    pub value_m: f64,
-    /// Mean RMS over seeds, m.
-    pub mean_rms_m: f64,
-    /// Standard deviation of the RMS over seeds, m.
-    pub std_rms_m: f64,
+    /// The objective, m (`None` when a run gave no samples).
+    pub value_m: Option<f64>,
+    /// Mean RMS over the seeds that have it, m.
+    pub mean_rms_m: Option<f64>,
+    /// Standard deviation of the RMS over seeds, m (`None` below two seeds).
+    pub std_rms_m: Option<f64>,
     /// Mean max−min, m.
-    pub mean_max_min_m: f64,
-    /// Runs off the track.
+    pub mean_max_min_m: Option<f64>,
+    /// Runs off the track (a run without samples counts as off the track).
     pub off_track_runs: usize,
     /// Runs.
     pub runs: usize,
 }
 
-/// Whether a run left the track (see [`ObjectiveSpec`]).
+impl Objective {
+    /// The value for ranking candidates, lower is better: a candidate without a value
+    /// ranks last.
+    pub fn rank_m(&self) -> f64 {
+        self.value_m.unwrap_or(f64::INFINITY)
+    }
+}
+
+/// Whether a run left the track (see [`ObjectiveSpec`]); a run without a true-offset
+/// sample never was on it.
 pub fn off_track(spec: &ObjectiveSpec, s: &Summary) -> bool {
     !s.finished
-        || s.metrics.true_offset.max_abs_m > spec.off_track_m
+        || s.metrics
+            .true_offset
+            .max_abs_m
+            .is_none_or(|m| m > spec.off_track_m)
         || s.events.turns_succeeded() < s.events.turns.len()
 }
 
@@ -312,22 +325,25 @@ pub fn objective(spec: &ObjectiveSpec, runs: &[&Summary]) -> Objective {
         MetricKind::True => (s.metrics.true_offset.rms_m, s.metrics.true_offset.max_min_m),
         MetricKind::Xte => (s.metrics.xte_gps.rms_m, s.metrics.xte_gps.max_min_m),
     };
-    let rms: Vec<f64> = runs.iter().map(|s| pick(s).0).collect();
-    let mm: Vec<f64> = runs.iter().map(|s| pick(s).1).collect();
-    let r = SeedStat::of(&rms);
-    let m = SeedStat::of(&mm);
+    let rms: Vec<Option<f64>> = runs.iter().map(|s| pick(s).0).collect();
+    let mm: Vec<Option<f64>> = runs.iter().map(|s| pick(s).1).collect();
+    let r = SeedStat::of_present(&rms);
+    let m = SeedStat::of_present(&mm);
     let off = runs.iter().filter(|s| off_track(spec, s)).count();
     let n = runs.len().max(1) as f64;
-    let value = r.mean_m
-        + spec.k_std * r.std_m
-        + spec.w_max_min * m.mean_m
-        + spec.off_track_penalty_m * off as f64 / n;
+    let complete = r.n == runs.len() && m.n == runs.len() && !runs.is_empty();
+    // One seed has no spread: the k_std term is then 0, as it was before the spread
+    // became undefined there.
+    let value = match (r.mean_m, m.mean_m) {
+        (Some(rms), Some(mm)) if complete => Some(
+            rms + spec.k_std * r.std_m.unwrap_or(0.0)
+                + spec.w_max_min * mm
+                + spec.off_track_penalty_m * off as f64 / n,
+        ),
+        _ => None,
+    };
     Objective {
-        value_m: if value.is_finite() {
-            value
-        } else {
-            f64::INFINITY
-        },
+        value_m: value.filter(|v| v.is_finite()),
         mean_rms_m: r.mean_m,
         std_rms_m: r.std_m,
         mean_max_min_m: m.mean_m,
@@ -350,14 +366,28 @@ pub fn significant_improvement(
         MetricKind::True => s.metrics.true_offset.rms_m,
         MetricKind::Xte => s.metrics.xte_gps.rms_m,
     };
-    let d: Vec<f64> = start
+    let d: Vec<Option<f64>> = start
         .iter()
         .zip(best)
-        .map(|(a, b)| pick(a) - pick(b))
+        .map(|(a, b)| Some(pick(a)? - pick(b)?))
         .collect();
-    let se = SeedStat::of(&d).std_m / (d.len().max(1) as f64).sqrt();
-    let gain = objective(spec, start).value_m - objective(spec, best).value_m;
-    (gain > 2.0 * se && gain > 0.0, gain, se)
+    let n = d.iter().flatten().count();
+    // One pair has no spread: its standard error is taken as 0 (any gain counts).
+    let se = SeedStat::of_present(&d).std_m.unwrap_or(0.0) / (n.max(1) as f64).sqrt();
+    let (start_value, best_value) = (
+        objective(spec, start).value_m,
+        objective(spec, best).value_m,
+    );
+    match (start_value, best_value) {
+        (Some(a), Some(b)) => {
+            let gain = a - b;
+            (gain > 2.0 * se && gain > 0.0, gain, se)
+        }
+        // A best with a value beats a start without one; without a best value, keep the
+        // start. There is no gain to report in metres.
+        (None, Some(_)) => (true, 0.0, se),
+        (_, None) => (false, 0.0, se),
+    }
 }
 
 /// A sweep plan of candidates over seeds on a base scenario (the sweep engine runs it).
@@ -467,10 +497,10 @@ mod tests {
     fn summary(rms_m: f64) -> Summary {
         let stat = crate::world::metrics::OffsetStat {
             n: 100,
-            rms_m,
-            mean_m: 0.0,
-            max_min_m: 4.0 * rms_m,
-            max_abs_m: 2.0 * rms_m,
+            rms_m: Some(rms_m),
+            mean_m: Some(0.0),
+            max_min_m: Some(4.0 * rms_m),
+            max_abs_m: Some(2.0 * rms_m),
         };
         Summary {
             scenario: "t".into(),

@@ -60,15 +60,16 @@ pub struct GridResult {
     /// Its best point.
     pub best: Scored,
     /// The search's best objective on the same seeds, m.
-    pub search_best_objective_m: f64,
+    pub search_best_objective_m: Option<f64>,
 }
 
 /// The verification figure's data.
 pub fn comparison_figure(rows: &[VerifiedTarget]) -> Comparison {
     let mc = |s: &SeedStat| {
         Some(MeanCi {
-            mean: s.mean_m * 100.0,
-            ci95: s.ci95_m * 100.0,
+            mean: s.mean_m? * 100.0,
+            // One held-out seed gives no interval: the mean is drawn without a bar.
+            ci95: s.ci95_m.unwrap_or(0.0) * 100.0,
         })
     };
     let panel = |label: &str, pick: &dyn Fn(&Verified) -> SeedStat| Panel {

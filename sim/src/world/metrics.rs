@@ -31,7 +31,8 @@ impl Accumulator {
         self.sum_sq += v * v;
     }
 
-    /// The statistics so far.
+    /// The statistics so far: without a sample every figure is `None` (written as
+    /// `null`), never 0, which would read as perfect tracking.
     pub fn stat(&self) -> OffsetStat {
         if self.n == 0 {
             return OffsetStat::default();
@@ -39,28 +40,29 @@ impl Accumulator {
         let n = self.n as f64;
         OffsetStat {
             n: self.n,
-            rms_m: (self.sum_sq / n).sqrt(),
-            mean_m: self.sum / n,
-            max_min_m: self.max - self.min,
-            max_abs_m: self.max.abs().max(self.min.abs()),
+            rms_m: Some((self.sum_sq / n).sqrt()),
+            mean_m: Some(self.sum / n),
+            max_min_m: Some(self.max - self.min),
+            max_abs_m: Some(self.max.abs().max(self.min.abs())),
         }
     }
 }
 
-/// Statistics of an offset over the row-following parts of a run.
+/// Statistics of an offset over the row-following parts of a run; each figure is `None`
+/// when there was no sample (`n = 0`: every fix lost, a machine that never reached a row).
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct OffsetStat {
     /// Number of samples.
     pub n: u64,
     /// Root mean square, metres (the paper's "offset RMS").
-    pub rms_m: f64,
+    pub rms_m: Option<f64>,
     /// Mean (a bias to one side), metres.
-    pub mean_m: f64,
+    pub mean_m: Option<f64>,
     /// Largest minus smallest, metres (the paper's "max−min").
-    pub max_min_m: f64,
+    pub max_min_m: Option<f64>,
     /// Largest magnitude, metres.
-    pub max_abs_m: f64,
+    pub max_abs_m: Option<f64>,
 }
 
 #[cfg(test)]
@@ -76,10 +78,34 @@ mod tests {
         a.push(f64::NAN);
         let s = a.stat();
         assert_eq!(s.n, 4);
-        assert!((s.rms_m - ((0.0009f64 + 0.0016 + 0.0025) / 4.0).sqrt()).abs() < 1e-15);
-        assert!((s.max_min_m - 0.09).abs() < 1e-15);
-        assert!((s.mean_m - 0.01).abs() < 1e-15);
-        assert_eq!(s.max_abs_m, 0.05);
-        assert_eq!(Accumulator::default().stat().n, 0);
+        let rms = s.rms_m.unwrap();
+        assert!((rms - ((0.0009f64 + 0.0016 + 0.0025) / 4.0).sqrt()).abs() < 1e-15);
+        assert!((s.max_min_m.unwrap() - 0.09).abs() < 1e-15);
+        assert!((s.mean_m.unwrap() - 0.01).abs() < 1e-15);
+        assert_eq!(s.max_abs_m, Some(0.05));
+    }
+
+    /// Caught: a run whose every fix was lost reported `rms_m: 0.0`, and a sweep ranked
+    /// that cell best.
+    #[test]
+    fn no_sample_is_null_not_a_perfect_score() {
+        let s = Accumulator::default().stat();
+        assert_eq!(s.n, 0);
+        assert_eq!(
+            (s.rms_m, s.max_min_m, s.mean_m, s.max_abs_m),
+            (None, None, None, None)
+        );
+        let json = serde_json::to_string(&s).unwrap();
+        assert_eq!(
+            json,
+            r#"{"n":0,"rms_m":null,"mean_m":null,"max_min_m":null,"max_abs_m":null}"#
+        );
+        let mut one = Accumulator::default();
+        one.push(0.02);
+        assert_eq!(
+            serde_json::to_string(&one.stat()).unwrap(),
+            r#"{"n":1,"rms_m":0.02,"mean_m":0.02,"max_min_m":0.0,"max_abs_m":0.02}"#,
+            "a run with samples keeps its bytes"
+        );
     }
 }
