@@ -2,11 +2,13 @@
 //! what they share: the figures written beside results (`figures`) and the HTML page
 //! (`report`).
 
+pub mod args;
 pub mod bench;
 pub mod check;
 pub mod config;
 pub mod figures;
 pub mod format;
+pub mod outdir;
 pub mod replay;
 pub mod report;
 pub mod run;

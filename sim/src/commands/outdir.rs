@@ -1,0 +1,104 @@
+//! Output directories: one writer at a time, and nothing written outside them.
+
+use anyhow::{bail, Context, Result};
+use std::fs::{File, TryLockError};
+use std::path::{Component, Path, PathBuf};
+
+/// An advisory lock on an output directory (`DIR/.paddysim.lock`), held until dropped.
+/// A second paddysim on the same `--out` refuses at once instead of replacing the
+/// results file the first is appending to. The lock is the operating system's (flock), so
+/// a process killed with -9 leaves no stale lock behind.
+#[derive(Debug)]
+pub struct DirLock {
+    _file: File,
+}
+
+/// Create `dir` if needed and take its lock.
+pub fn lock(dir: &Path) -> Result<DirLock> {
+    std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
+    let path = dir.join(".paddysim.lock");
+    let file = File::options()
+        .create(true)
+        .truncate(false)
+        .write(true)
+        .open(&path)
+        .with_context(|| format!("cannot open the lock file {}", path.display()))?;
+    match file.try_lock() {
+        Ok(()) => Ok(DirLock { _file: file }),
+        Err(TryLockError::WouldBlock) => bail!(
+            "{} is in use by another paddysim process (lock {}): wait for it to finish, or use another --out",
+            dir.display(),
+            path.display()
+        ),
+        Err(TryLockError::Error(e)) => {
+            Err(e).with_context(|| format!("cannot lock {}", path.display()))
+        }
+    }
+}
+
+/// `value` as a plain file name (letters, digits, `-`, `_`, `.`, not `.` or `..`), for a
+/// label that becomes a directory under `--out`; the error names `field`.
+pub fn plain_name(field: &str, value: &str) -> Result<()> {
+    let ok = !value.is_empty()
+        && value != "."
+        && value != ".."
+        && value.len() <= 64
+        && value
+            .chars()
+            .all(|c| c.is_ascii_alphanumeric() || matches!(c, '-' | '_' | '.'));
+    if !ok {
+        bail!(
+            "{field} = {value:?}: must be a plain name of 1 to 64 letters, digits, '-', '_' or '.' (it names a directory under --out)"
+        );
+    }
+    Ok(())
+}
+
+/// `out/rel`, refused unless `rel` is made of plain names only, so that no path written
+/// can leave `out` (no `..`, no root, no drive prefix).
+pub fn under(out: &Path, rel: impl AsRef<Path>) -> Result<PathBuf> {
+    let rel = rel.as_ref();
+    if rel.as_os_str().is_empty() || !rel.components().all(|c| matches!(c, Component::Normal(_))) {
+        bail!(
+            "{} would be written outside {}",
+            rel.display(),
+            out.display()
+        );
+    }
+    Ok(out.join(rel))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Caught: a second sweep on the same `--out` replaced the results file the first was
+    /// appending to.
+    #[test]
+    fn a_second_lock_on_a_directory_is_refused_until_the_first_is_dropped() {
+        let dir = tempfile::tempdir().unwrap();
+        let first = lock(dir.path()).unwrap();
+        let e = lock(dir.path()).unwrap_err().to_string();
+        assert!(e.contains("in use by another paddysim"), "{e}");
+        drop(first);
+        lock(dir.path()).unwrap();
+    }
+
+    /// Caught: a tune target labelled `..`, or a soil `x/../../../escaped`, wrote outside
+    /// `--out`.
+    #[test]
+    fn names_and_paths_stay_under_the_output_directory() {
+        for bad in ["..", ".", "", "x/../../../escaped", "a/b", "/abs"] {
+            assert!(plain_name("targets[0].label", bad).is_err(), "{bad}");
+        }
+        plain_name("targets[0].label", "0.7-paddy_soft").unwrap();
+        let out = Path::new("out");
+        assert!(under(out, "../x").is_err());
+        assert!(under(out, "/etc/passwd").is_err());
+        assert!(under(out, "a/../../b").is_err());
+        assert_eq!(
+            under(out, "0.7/search.json").unwrap(),
+            out.join("0.7/search.json")
+        );
+    }
+}
