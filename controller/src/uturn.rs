@@ -315,7 +315,7 @@ impl PassPlan {
 
     /// Side of pass `i + 1` seen from pass `i` in its direction: +1 right, −1 left.
     pub fn side_sign(&self, i: u32) -> f64 {
-        if i % 2 == 0 {
+        if i.is_multiple_of(2) {
             self.first_side_sign
         } else {
             -self.first_side_sign

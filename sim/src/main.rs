@@ -79,10 +79,15 @@ enum Command {
         /// Do not draw the heatmaps.
         #[arg(long)]
         no_figures: bool,
+        /// Exit 0 even when jobs have no result (a shard missing or unfinished); without
+        /// it such a merge writes what it has, marked partial, and exits 1.
+        #[arg(long)]
+        allow_partial: bool,
     },
     /// Regenerate the paper's Table 1: offset RMS and max-min over L_T and speed.
     Table {
-        /// Seeds per cell.
+        /// Seeds per cell. Run again with more (or fewer) seeds on the same --out, the
+        /// results there are kept and only the new seeds run.
         #[arg(long, default_value_t = 8)]
         seeds: u32,
         /// Write table.csv, table.json, table.md, the figures (table_rms and
@@ -98,6 +103,10 @@ enum Command {
         /// Do not draw the figures.
         #[arg(long)]
         no_figures: bool,
+        /// Print the built-in sweep behind the table (JSON, to copy and edit for
+        /// `paddysim sweep`) and exit.
+        #[arg(long)]
+        print_sweep: bool,
     },
     /// The tracking-regression gate: run a fixed suite of scenarios and compare its
     /// metrics with a baseline. Exit code 1 when a metric is worse than its tolerance
@@ -158,7 +167,7 @@ enum Command {
         json: bool,
     },
     /// Make a self-contained HTML page (DIR/report.html) from the output directory of a
-    /// run, a sweep or the table: figures, tables and the scenario used.
+    /// run, a sweep, a merge, the table or a tune: figures, tables and the scenario used.
     Report {
         /// The output directory.
         dir: PathBuf,
@@ -186,12 +195,6 @@ enum ScenariosAction {
     },
 }
 
-/// The gate found a regression: not an error (nothing went wrong running it), but the
-/// process must exit with 1.
-#[derive(Debug, thiserror::Error)]
-#[error("the gate failed")]
-struct GateFailed;
-
 fn run(cli: Cli) -> Result<()> {
     match cli.command {
         Command::Check {
@@ -206,11 +209,13 @@ fn run(cli: Cli) -> Result<()> {
                 update,
                 strict,
                 set: &set,
-                threads,
+                threads: commands::args::threads(threads)?,
             })?;
             match outcome {
                 commands::check::Outcome::Pass => Ok(()),
-                commands::check::Outcome::Fail => Err(GateFailed.into()),
+                commands::check::Outcome::Fail => {
+                    Err(commands::Failed("the gate failed".into()).into())
+                }
             }
         }
         Command::Replay { log, config, out } => {
@@ -237,19 +242,32 @@ fn run(cli: Cli) -> Result<()> {
             shard,
             threads,
             no_figures,
-        } => commands::sweep::run_file(&file, &out, shard.as_deref(), threads, !no_figures),
+        } => {
+            let threads = commands::args::threads(threads)?;
+            commands::sweep::run_file(&file, &out, shard.as_deref(), threads, !no_figures)
+        }
         Command::Merge {
             dirs,
             out,
             no_figures,
-        } => commands::sweep::merge_dirs(&dirs, &out, !no_figures),
+            allow_partial,
+        } => commands::sweep::merge_dirs(&dirs, &out, !no_figures, allow_partial),
         Command::Table {
             seeds,
             out,
             json,
             threads,
             no_figures,
-        } => commands::table::run(seeds, &out, json, threads, !no_figures),
+            print_sweep,
+        } => {
+            if print_sweep {
+                print!("{}", scenarios::builtin::TABLE1_SWEEP);
+                return Ok(());
+            }
+            commands::args::at_least_one("--seeds", u64::from(seeds))?;
+            let threads = commands::args::threads(threads)?;
+            commands::table::run(seeds, &out, json, threads, !no_figures)
+        }
         Command::Tune {
             file,
             out,
@@ -275,7 +293,10 @@ fn run(cli: Cli) -> Result<()> {
                 figures: !no_figures,
             })
         }
-        Command::Bench { repeats, json } => commands::bench::run(repeats, json),
+        Command::Bench { repeats, json } => {
+            commands::args::at_least_one("--repeats", repeats as u64)?;
+            commands::bench::run(repeats, json)
+        }
         Command::Report { dir } => {
             let path = commands::report::run(&dir)?;
             eprintln!("report written to {}", path.display());
@@ -292,7 +313,10 @@ fn run(cli: Cli) -> Result<()> {
 fn main() -> ExitCode {
     match run(Cli::parse()) {
         Ok(()) => ExitCode::SUCCESS,
-        Err(e) if e.downcast_ref::<GateFailed>().is_some() => ExitCode::from(1),
+        Err(e) if e.downcast_ref::<commands::Failed>().is_some() => {
+            eprintln!("{e}");
+            ExitCode::from(1)
+        }
         Err(e) => {
             eprintln!("error: {e:#}");
             ExitCode::from(2)

@@ -1,8 +1,8 @@
 //! `paddysim check`: run the gate's suite, compare with the baseline file, print a
 //! before/after table and the digests; `--update` rewrites the baseline.
 
+use super::progress::Progress;
 use anyhow::{bail, Context, Result};
-use indicatif::{ProgressBar, ProgressStyle};
 use sim::lab::gate::{self, Baseline, Report, SuiteRun, Verdict};
 use std::path::Path;
 use std::sync::Mutex;
@@ -62,11 +62,7 @@ fn run_suite(set: &[(String, serde_json::Value)], threads: Option<usize>) -> Res
             jobs.push((s.clone(), seed));
         }
     }
-    let bar = ProgressBar::new(jobs.len() as u64);
-    bar.set_style(
-        ProgressStyle::with_template("{bar:40} {pos}/{len} runs of the gate's suite, {elapsed}")
-            .unwrap_or_else(|_| ProgressStyle::default_bar()),
-    );
+    let bar = Progress::new("the gate's suite", jobs.len() as u64);
     let mut builder = rayon::ThreadPoolBuilder::new();
     if let Some(n) = threads {
         builder = builder.num_threads(n.max(1));
@@ -77,7 +73,7 @@ fn run_suite(set: &[(String, serde_json::Value)], threads: Option<usize>) -> Res
         jobs.par_iter()
             .map(|(s, seed)| {
                 let r = gate::run_one(s, *seed);
-                bar.inc(1);
+                bar.inc();
                 r.map_err(|e| {
                     if let Ok(mut errs) = errors.lock() {
                         errs.push(format!("{} seed {seed}: {e}", s.name));
@@ -87,7 +83,7 @@ fn run_suite(set: &[(String, serde_json::Value)], threads: Option<usize>) -> Res
             })
             .collect()
     });
-    bar.finish_and_clear();
+    bar.finish();
     let errors = errors.into_inner().unwrap_or_default();
     if let Some(first) = errors.first() {
         bail!("{} runs of the suite failed; first: {first}", errors.len());

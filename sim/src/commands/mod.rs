@@ -9,6 +9,7 @@ pub mod config;
 pub mod figures;
 pub mod format;
 pub mod outdir;
+pub mod progress;
 pub mod replay;
 pub mod report;
 pub mod run;
@@ -16,3 +17,9 @@ pub mod scenarios;
 pub mod sweep;
 pub mod table;
 pub mod tune;
+
+/// The command ran but its verdict is a failure (the gate found a regression, a merge is
+/// partial): not an input error, so the process exits with 1, not 2.
+#[derive(Debug, thiserror::Error)]
+#[error("{0}")]
+pub struct Failed(pub String);

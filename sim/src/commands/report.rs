@@ -218,8 +218,19 @@ fn base_name(plan: &SweepPlan) -> String {
         .to_string()
 }
 
+/// " (partial: R of J runs)" when some of the plan's jobs have no result, else "".
+pub fn partial_note(plan: &SweepPlan, cells: &[CellSummary]) -> String {
+    let runs: usize = cells.iter().map(|c| c.seeds.len()).sum();
+    if runs < plan.jobs() {
+        format!(" (partial: {runs} of {} runs)", plan.jobs())
+    } else {
+        String::new()
+    }
+}
+
 fn sweep_sections(dir: &Path, plan: &SweepPlan, cells: &[CellSummary]) -> Result<Vec<Section>> {
-    let title = format!("sweep of {}", base_name(plan));
+    let partial = partial_note(plan, cells);
+    let title = format!("sweep of {}{partial}", base_name(plan));
     let mut figures = Vec::new();
     for (stem, map) in sim::lab::figure_data::heatmaps(&title, cells) {
         figures.push(figure(
@@ -237,7 +248,12 @@ fn sweep_sections(dir: &Path, plan: &SweepPlan, cells: &[CellSummary]) -> Result
             heading: "Cells".into(),
             blocks: vec![
                 Block::Paragraph(format!(
-                    "{} cells × {} seeds from seed {}; results in {}.",
+                    "{}{} cells × {} seeds from seed {}; results in {}.",
+                    if partial.is_empty() {
+                        String::new()
+                    } else {
+                        format!("PARTIAL RESULTS{partial}: a shard is missing or unfinished; the figures cover only the runs there are. ")
+                    },
                     plan.cells.len(),
                     plan.seeds,
                     plan.first_seed,
@@ -264,7 +280,11 @@ fn sweep_page(dir: &Path) -> Result<Page> {
     let plan: SweepPlan = read(&dir.join("plan.json"))?;
     let cells: Vec<CellSummary> = read(&dir.join("summary.json"))?;
     Ok(Page {
-        title: format!("paddysim sweep: {}", base_name(&plan)),
+        title: format!(
+            "paddysim sweep: {}{}",
+            base_name(&plan),
+            partial_note(&plan, &cells)
+        ),
         subtitle: format!("{} cells, {} seeds each", plan.cells.len(), plan.seeds),
         sections: sweep_sections(dir, &plan, &cells)?,
     })

@@ -14,7 +14,13 @@ pub fn list() -> Result<()> {
 /// Print one built-in in full, as JSON to copy and edit.
 pub fn show(name: &str) -> Result<()> {
     let s = scenarios::builtin::get(name)
-        .with_context(|| format!("no built-in scenario {name:?}"))?
+        .with_context(|| {
+            let names: Vec<&str> = scenarios::builtin::names().collect();
+            format!(
+                "no built-in scenario {name:?} (built-ins: {})",
+                names.join(", ")
+            )
+        })?
         .with_context(|| format!("built-in scenario {name}"))?;
     println!("{}", serde_json::to_string_pretty(&s)?);
     Ok(())

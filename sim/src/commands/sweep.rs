@@ -8,8 +8,9 @@
 //! thread count or the sharding.
 
 use super::format::{cm_ci, csv_m};
+use super::outdir;
+use super::progress::Progress;
 use anyhow::{bail, Context, Result};
-use indicatif::{ProgressBar, ProgressStyle};
 use sim::lab::sweep::{self, CellSummary, JobResult, SweepPlan};
 use std::collections::BTreeMap;
 use std::io::Write;
@@ -42,23 +43,57 @@ fn results_name(shard: Option<(usize, usize)>) -> String {
     }
 }
 
-/// Read a results file; a last line cut short by an interruption is dropped.
-fn read_results(path: &Path) -> Result<Vec<JobResult>> {
+/// The shard a results file name says it holds (`results.shard-K-of-N.jsonl`), `None`
+/// for `results.jsonl`.
+fn shard_of_name(path: &Path) -> Option<(usize, usize)> {
+    let name = path.file_name()?.to_str()?;
+    let rest = name
+        .strip_prefix("results.shard-")?
+        .strip_suffix(".jsonl")?;
+    let (k, n) = rest.split_once("-of-")?;
+    Some((k.parse().ok()?, n.parse().ok()?))
+}
+
+/// Read a results file, every line checked against the plan (its job exists, its cell
+/// and seed are that job's, it belongs to the file's shard) and no job twice; a last
+/// line cut short by an interruption (kill -9, a full disk) is dropped, to be run again.
+fn read_results(
+    path: &Path,
+    plan: &SweepPlan,
+    shard: Option<(usize, usize)>,
+) -> Result<Vec<JobResult>> {
     if !path.exists() {
         return Ok(Vec::new());
     }
     let text =
         std::fs::read_to_string(path).with_context(|| format!("cannot read {}", path.display()))?;
-    let lines: Vec<&str> = text.lines().filter(|l| !l.trim().is_empty()).collect();
+    let lines: Vec<(usize, &str)> = text
+        .lines()
+        .enumerate()
+        .filter(|(_, l)| !l.trim().is_empty())
+        .collect();
     let mut out = Vec::with_capacity(lines.len());
-    for (i, line) in lines.iter().enumerate() {
-        match serde_json::from_str::<JobResult>(line) {
-            Ok(r) => out.push(r),
-            Err(_) if i + 1 == lines.len() && !text.ends_with('\n') => {
+    let mut seen: BTreeMap<usize, usize> = BTreeMap::new();
+    for (k, (i, line)) in lines.iter().enumerate() {
+        let r = match serde_json::from_str::<JobResult>(line) {
+            Ok(r) => r,
+            Err(_) if k + 1 == lines.len() && !text.ends_with('\n') => {
                 eprintln!("{}: dropping a last line cut short", path.display());
+                continue;
             }
             Err(e) => bail!("{} line {}: {e}", path.display(), i + 1),
+        };
+        sweep::check_result(plan, shard, &r)
+            .map_err(|e| anyhow::anyhow!("{} line {}: {e}", path.display(), i + 1))?;
+        if let Some(first) = seen.insert(r.job, i + 1) {
+            bail!(
+                "{} line {}: job {} is already on line {first}",
+                path.display(),
+                i + 1,
+                r.job
+            );
         }
+        out.push(r);
     }
     Ok(out)
 }
@@ -148,37 +183,86 @@ fn write_summary(
     Ok(cells)
 }
 
-/// Check or write `plan.json`: a directory belongs to one sweep.
-fn ensure_plan(dir: &Path, plan: &SweepPlan) -> Result<()> {
+/// Check or write `plan.json`: a directory belongs to one sweep. The one change
+/// accepted is the seed count of a one-process sweep (`paddysim table --seeds 32` after
+/// `paddysim table`): the results already there are renumbered into the new plan and
+/// kept (the seeds beyond a smaller count are dropped), so only the new seeds run.
+fn ensure_plan(dir: &Path, plan: &SweepPlan, shard: Option<(usize, usize)>) -> Result<()> {
     let path = dir.join("plan.json");
     let text = format!("{}\n", serde_json::to_string_pretty(plan)?);
     if path.exists() {
-        let old = std::fs::read_to_string(&path)
+        let old_text = std::fs::read_to_string(&path)
             .with_context(|| format!("cannot read {}", path.display()))?;
-        if old != text {
-            bail!(
+        if old_text == text {
+            return Ok(());
+        }
+        let other = || {
+            anyhow::anyhow!(
                 "{} holds another sweep: use another --out, or delete it to start over",
                 path.display()
+            )
+        };
+        let old: SweepPlan = serde_json::from_str(&old_text).map_err(|_| other())?;
+        old.check().with_context(|| format!("{}", path.display()))?;
+        let seeds_only = old.base == plan.base
+            && old.cells == plan.cells
+            && old.first_seed == plan.first_seed
+            && old.seeds != plan.seeds;
+        if !seeds_only {
+            return Err(other());
+        }
+        if shard.is_some() || has_shard_results(dir)? {
+            bail!(
+                "{}: the seed count changed from {} to {}; a sharded sweep cannot be extended in place: use another --out",
+                path.display(),
+                old.seeds,
+                plan.seeds
             );
         }
-    } else {
-        std::fs::write(&path, text).with_context(|| format!("cannot write {}", path.display()))?;
+        let results = dir.join(results_name(None));
+        let mut kept = BTreeMap::new();
+        for r in read_results(&results, &old, None)? {
+            let index = r.seed - plan.first_seed;
+            if index < u64::from(plan.seeds) {
+                let job = r.cell * plan.seeds as usize + index as usize;
+                kept.insert(job, JobResult { job, ..r });
+            }
+        }
+        write_sorted(&results, &kept)?;
+        eprintln!(
+            "{}: {} seeds instead of {}: {} results kept",
+            path.display(),
+            plan.seeds,
+            old.seeds,
+            kept.len()
+        );
     }
+    std::fs::write(&path, text).with_context(|| format!("cannot write {}", path.display()))?;
     Ok(())
 }
 
-/// Run a planned sweep (or a shard of it) into `dir`, resuming what is there.
+/// Whether `dir` holds a shard's results.
+fn has_shard_results(dir: &Path) -> Result<bool> {
+    Ok(std::fs::read_dir(dir)
+        .with_context(|| format!("cannot list {}", dir.display()))?
+        .filter_map(|e| e.ok())
+        .any(|e| shard_of_name(&e.path()).is_some()))
+}
+
+/// Run a planned sweep (or a shard of it) into `dir`, resuming what is there. The
+/// directory is locked for the run; a result that cannot be written stops the sweep
+/// with an error (what was written stays, and a restart resumes from it).
 pub fn run(
     plan: &SweepPlan,
     dir: &Path,
     shard: Option<(usize, usize)>,
     threads: Option<usize>,
 ) -> Result<Vec<CellSummary>> {
-    std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
-    ensure_plan(dir, plan)?;
+    let _lock = outdir::lock(dir)?;
+    ensure_plan(dir, plan, shard)?;
     let path = dir.join(results_name(shard));
     let mut done = BTreeMap::new();
-    collect(&mut done, read_results(&path)?, &path)?;
+    collect(&mut done, read_results(&path, plan, shard)?, &path)?;
     // Rewrite what was kept (drops a truncated last line) before appending to it.
     write_sorted(&path, &done)?;
     let mine = sweep::shard_jobs(plan, shard);
@@ -200,44 +284,80 @@ pub fn run(
         .append(true)
         .open(&path)
         .with_context(|| format!("cannot append to {}", path.display()))?;
-    let sink = Mutex::new((file, Vec::<JobResult>::new(), Vec::<String>::new()));
-    let bar = ProgressBar::new(pending.len() as u64);
-    bar.set_style(
-        ProgressStyle::with_template("{bar:40} {pos}/{len} runs, {elapsed} elapsed, ETA {eta}")
-            .unwrap_or_else(|_| ProgressStyle::default_bar()),
+    let sink = Mutex::new(Sink {
+        file,
+        results: Vec::new(),
+        errors: Vec::new(),
+        write_error: None,
+    });
+    let progress = Progress::new(
+        &format!("sweep into {}", dir.display()),
+        pending.len() as u64,
     );
-    sweep::run_jobs(plan, &pending, threads, |result| {
-        if let Ok(mut guard) = sink.lock() {
-            let (file, results, errors) = &mut *guard;
-            match result {
-                Ok(r) => {
-                    if let Ok(line) = serde_json::to_string(&r) {
-                        // One line per job, flushed at once: a stopped sweep keeps it.
-                        let _ = writeln!(file, "{line}").and_then(|()| file.flush());
-                    }
-                    results.push(r);
-                }
-                Err((job, e)) => errors.push(format!("job {job}: {e}")),
-            }
-        }
-        bar.inc(1);
+    sweep::run_jobs_until(plan, &pending, threads, |result| {
+        let keep_going = sink
+            .lock()
+            .map(|mut sink| sink.take(result, &path))
+            .unwrap_or(false);
+        progress.inc();
+        keep_going
     })
     .map_err(|e| anyhow::anyhow!("thread pool: {e}"))?;
-    bar.finish_and_clear();
-    let (_, results, errors) = sink
+    progress.finish();
+    let sink = sink
         .into_inner()
         .map_err(|_| anyhow::anyhow!("a worker panicked"))?;
-    if !errors.is_empty() {
-        bail!("{} runs failed; first: {}", errors.len(), errors[0]);
+    if let Some(e) = sink.write_error {
+        bail!("{e}; the results written so far are kept, and a restart resumes from them");
     }
-    collect(&mut done, results, &path)?;
+    if !sink.errors.is_empty() {
+        bail!(
+            "{} runs failed; first: {}",
+            sink.errors.len(),
+            sink.errors[0]
+        );
+    }
+    collect(&mut done, sink.results, &path)?;
     write_sorted(&path, &done)?;
     write_summary(dir, plan, &done)
 }
 
+/// Where finished jobs go while a sweep runs.
+struct Sink {
+    file: std::fs::File,
+    results: Vec<JobResult>,
+    errors: Vec<String>,
+    /// The first write that failed: once set, nothing more is written.
+    write_error: Option<String>,
+}
+
+impl Sink {
+    /// Store one finished job; `false` once the sweep must stop.
+    fn take(&mut self, result: Result<JobResult, (usize, String)>, path: &Path) -> bool {
+        match result {
+            Ok(r) if self.write_error.is_none() => {
+                // One line per job, flushed at once: a stopped sweep keeps it.
+                let written = serde_json::to_string(&r)
+                    .map_err(std::io::Error::other)
+                    .and_then(|line| writeln!(self.file, "{line}"))
+                    .and_then(|()| self.file.flush());
+                match written {
+                    Ok(()) => self.results.push(r),
+                    Err(e) => {
+                        self.write_error = Some(format!("cannot write {}: {e}", path.display()))
+                    }
+                }
+            }
+            Ok(_) => {}
+            Err((job, e)) => self.errors.push(format!("job {job}: {e}")),
+        }
+        self.write_error.is_none()
+    }
+}
+
 /// Merge the results of shard directories into `out`: the files one process would write.
 /// Returns the plan and the cells' summaries.
-pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<(SweepPlan, Vec<CellSummary>)> {
+pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<Merged> {
     let mut plan: Option<(SweepPlan, PathBuf)> = None;
     let mut all = BTreeMap::new();
     for dir in dirs {
@@ -246,6 +366,8 @@ pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<(SweepPlan, Vec<CellSummary
             .with_context(|| format!("cannot read {}", plan_path.display()))?;
         let p: SweepPlan =
             serde_json::from_str(&text).with_context(|| format!("{}", plan_path.display()))?;
+        p.check()
+            .with_context(|| format!("{}", plan_path.display()))?;
         match &plan {
             Some((first, from)) if first != &p => {
                 bail!(
@@ -267,26 +389,39 @@ pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<(SweepPlan, Vec<CellSummary
             })
             .collect();
         names.sort();
+        let Some((p, _)) = &plan else {
+            continue;
+        };
         for path in names {
-            let results = read_results(&path)?;
+            let results = read_results(&path, p, shard_of_name(&path))?;
             collect(&mut all, results, &path)?;
         }
     }
     let Some((plan, _)) = plan else {
         bail!("nothing to merge: give the shard directories");
     };
-    std::fs::create_dir_all(out).with_context(|| format!("cannot create {}", out.display()))?;
-    ensure_plan(out, &plan)?;
-    let missing = plan.jobs() - all.len();
-    if missing > 0 {
-        eprintln!(
-            "warning: {missing} of {} jobs have no result yet",
-            plan.jobs()
-        );
-    }
+    let _lock = outdir::lock(out)?;
+    ensure_plan(out, &plan, None)?;
     write_sorted(&out.join(results_name(None)), &all)?;
     let cells = write_summary(out, &plan, &all)?;
-    Ok((plan, cells))
+    Ok(Merged {
+        missing: plan.jobs().saturating_sub(all.len()),
+        jobs: plan.jobs(),
+        plan,
+        cells,
+    })
+}
+
+/// What a merge gave.
+pub struct Merged {
+    /// The sweep's plan.
+    pub plan: SweepPlan,
+    /// Per-cell summaries of the results there are.
+    pub cells: Vec<CellSummary>,
+    /// Jobs of the plan.
+    pub jobs: usize,
+    /// Jobs without a result (a shard missing or unfinished).
+    pub missing: usize,
 }
 
 /// Print one line per cell.
@@ -338,19 +473,80 @@ pub fn run_file(
     Ok(())
 }
 
-/// Run `paddysim merge DIR... --out DIR`, with the figures.
-pub fn merge_dirs(dirs: &[PathBuf], out: &Path, figures: bool) -> Result<()> {
-    let (plan, cells) = merge(dirs, out)?;
+/// Run `paddysim merge DIR... --out DIR`, with the figures. A merge with jobs missing
+/// writes what it has, marked partial, and fails (exit 1) unless `allow_partial`.
+pub fn merge_dirs(dirs: &[PathBuf], out: &Path, figures: bool, allow_partial: bool) -> Result<()> {
+    let m = merge(dirs, out)?;
+    let partial = super::report::partial_note(&m.plan, &m.cells);
     if figures {
-        let name = plan
+        let name = m
+            .plan
             .base
             .get("name")
             .and_then(|v| v.as_str())
             .unwrap_or("sweep");
-        super::figures::sweep_figures(out, &format!("sweep of {name}"), &cells)?;
+        super::figures::sweep_figures(out, &format!("sweep of {name}{partial}"), &m.cells)?;
         super::report::run(out)?;
     }
     eprintln!("merged {} directories into {}", dirs.len(), out.display());
-    print_cells(&cells);
+    print_cells(&m.cells);
+    if m.missing > 0 {
+        let what = format!(
+            "{} of {} jobs have no result: a shard is missing or unfinished (the files and pages written say partial)",
+            m.missing, m.jobs
+        );
+        if !allow_partial {
+            return Err(super::Failed(format!("{what}; --allow-partial accepts it")).into());
+        }
+        eprintln!("warning: {what}");
+    }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Caught: `let _ = writeln!(…)` hid a full disk, left a cut line in the middle of
+    /// `results.jsonl` and went on.
+    #[test]
+    fn a_write_error_stops_the_sweep_and_is_reported() {
+        let Ok(full) = std::fs::OpenOptions::new().append(true).open("/dev/full") else {
+            eprintln!("no /dev/full here: skipped");
+            return;
+        };
+        let mut sink = Sink {
+            file: full,
+            results: Vec::new(),
+            errors: Vec::new(),
+            write_error: None,
+        };
+        let f: sweep::SweepFile = serde_json::from_str(
+            r#"{"base": "paper-row-0.7", "set": {"run.duration_s": 2.0}, "seeds": 1}"#,
+        )
+        .unwrap();
+        let plan = sweep::plan(&f, Path::new(".")).unwrap();
+        let r = sweep::run_job(&plan, 0).unwrap();
+        assert!(!sink.take(Ok(r.clone()), Path::new("results.jsonl")));
+        let e = sink.write_error.clone().unwrap();
+        assert!(e.contains("cannot write results.jsonl"), "{e}");
+        assert!(
+            sink.results.is_empty(),
+            "a result not written is not counted"
+        );
+        assert!(
+            !sink.take(Ok(r), Path::new("results.jsonl")),
+            "nothing after the first"
+        );
+    }
+
+    #[test]
+    fn shard_file_names_read_back() {
+        assert_eq!(
+            shard_of_name(Path::new("d/results.shard-3-of-16.jsonl")),
+            Some((3, 16))
+        );
+        assert_eq!(shard_of_name(Path::new("d/results.jsonl")), None);
+        assert_eq!(results_name(Some((3, 16))), "results.shard-3-of-16.jsonl");
+    }
 }

@@ -204,11 +204,21 @@ fn axis_values(i: usize, axis: &AxisSpec) -> Result<Vec<f64>, SweepError> {
                     ),
                 ));
             }
-            let n = ((r.stop - r.start) / r.step + 1e-9).floor() as u64 + 1;
-            if n > 100_000 {
-                return Err(err(format!("{p}.range"), format!("{n} values is too many")));
+            // Counted in floating point and checked before any integer conversion: a huge
+            // range once overflowed the count into "is empty".
+            let count = ((r.stop - r.start) / r.step + 1e-9).floor() + 1.0;
+            if !(count.is_finite() && count <= MAX_AXIS_VALUES as f64) {
+                return Err(err(
+                    format!("{p}.range"),
+                    format!(
+                        "({} - {}) / {} gives {count:.3e} values: at most {MAX_AXIS_VALUES}",
+                        r.stop, r.start, r.step
+                    ),
+                ));
             }
-            (0..n).map(|k| r.start + k as f64 * r.step).collect()
+            (0..count as u64)
+                .map(|k| r.start + k as f64 * r.step)
+                .collect()
         }
         _ => {
             return Err(err(
@@ -228,6 +238,15 @@ fn axis_values(i: usize, axis: &AxisSpec) -> Result<Vec<f64>, SweepError> {
     }
     Ok(values)
 }
+
+/// Most values of one axis.
+pub const MAX_AXIS_VALUES: usize = 100_000;
+/// Most cells of a sweep: each cell's scenario is built and checked when planning.
+pub const MAX_CELLS: usize = 1_000_000;
+/// Most jobs (cells × seeds) of a sweep. At about 20 runs per second per core this is
+/// several core-days, far beyond a laptop and a fair cluster job; a bigger study is
+/// several sweeps. The plan is checked against it before anything is built.
+pub const MAX_JOBS: u64 = 10_000_000;
 
 /// A built-in scenario by name, or else a scenario file relative to `base_dir`.
 pub fn load_base(name: &str, base_dir: &Path) -> Result<Scenario, String> {
@@ -267,9 +286,7 @@ pub fn plan(file: &SweepFile, base_dir: &Path) -> Result<SweepPlan, SweepError> 
     for (path, value) in &file.set {
         set_path(&mut doc, path, value.clone()).map_err(|m| err(format!("set.{path}"), m))?;
     }
-    if file.seeds == 0 {
-        return Err(err("seeds", "0: must be at least 1"));
-    }
+    check_counts(1, file.seeds, file.first_seed)?;
     let axes: Vec<(String, Vec<f64>)> = file
         .axes
         .iter()
@@ -284,11 +301,23 @@ pub fn plan(file: &SweepFile, base_dir: &Path) -> Result<SweepPlan, SweepError> 
             .map(|c| c.iter().map(|(k, v)| (k.clone(), v.clone())).collect())
             .collect()
     };
-    let combos: usize = axes.iter().map(|(_, v)| v.len()).product();
-    let total = cases.len() * combos;
-    if total > 1_000_000 {
-        return Err(err("axes", format!("{total} cells is too many")));
-    }
+    let total = axes
+        .iter()
+        .try_fold(cases.len(), |n, (_, v)| n.checked_mul(v.len()))
+        .filter(|&n| n <= MAX_CELLS)
+        .ok_or_else(|| {
+            let sizes: Vec<String> = axes.iter().map(|(_, v)| v.len().to_string()).collect();
+            err(
+                "axes",
+                format!(
+                    "{} cases × axes of {} values: more than {MAX_CELLS} cells",
+                    cases.len(),
+                    sizes.join(" × ")
+                ),
+            )
+        })?;
+    let combos = total / cases.len();
+    check_counts(total, file.seeds, file.first_seed)?;
     let mut cells = Vec::with_capacity(total);
     for case in &cases {
         for combo in 0..combos {
@@ -320,7 +349,46 @@ pub fn plan(file: &SweepFile, base_dir: &Path) -> Result<SweepPlan, SweepError> 
     Ok(plan)
 }
 
+/// The seed and job counts of a sweep of `cells` cells: at least one seed, the last
+/// seed within u64 (`first_seed = u64::MAX` once wrapped to 0, 1 silently), at most
+/// [`MAX_JOBS`] jobs (`seeds: 4e9` once built a 32 GB job list).
+fn check_counts(cells: usize, seeds: u32, first_seed: u64) -> Result<(), SweepError> {
+    if seeds == 0 {
+        return Err(err("seeds", "0: must be at least 1"));
+    }
+    if first_seed.checked_add(u64::from(seeds) - 1).is_none() {
+        return Err(err(
+            "first_seed",
+            format!(
+                "{first_seed}: with {seeds} seeds the last seed would pass {} (u64::MAX)",
+                u64::MAX
+            ),
+        ));
+    }
+    let jobs = cells as u64 * u64::from(seeds);
+    if jobs > MAX_JOBS {
+        return Err(err(
+            "seeds",
+            format!("{seeds}: {cells} cells × {seeds} seeds = {jobs} jobs, more than {MAX_JOBS}"),
+        ));
+    }
+    Ok(())
+}
+
 impl SweepPlan {
+    /// Check a plan read back from a file (`plan.json`) against the limits [`plan`]
+    /// enforces, so that its job numbers cannot overflow.
+    pub fn check(&self) -> Result<(), SweepError> {
+        check_counts(self.cells.len(), self.seeds, self.first_seed)?;
+        if let Some((i, c)) = self.cells.iter().enumerate().find(|(i, c)| c.index != *i) {
+            return Err(err(
+                format!("cells[{i}].index"),
+                format!("{}: must be {i}", c.index),
+            ));
+        }
+        Ok(())
+    }
+
     /// Number of jobs.
     pub fn jobs(&self) -> usize {
         self.cells.len() * self.seeds as usize
@@ -388,6 +456,26 @@ pub fn run_jobs<F>(
 where
     F: Fn(Result<JobResult, (usize, String)>) + Sync,
 {
+    run_jobs_until(plan, jobs, threads, |r| {
+        on_done(r);
+        true
+    })
+}
+
+/// [`run_jobs`], stopping early: once `on_done` returns `false` (a result could not be
+/// stored, say), the jobs not yet started are skipped; those running finish and are
+/// still reported.
+pub fn run_jobs_until<F>(
+    plan: &SweepPlan,
+    jobs: &[usize],
+    threads: Option<usize>,
+    on_done: F,
+) -> Result<(), String>
+where
+    F: Fn(Result<JobResult, (usize, String)>) -> bool + Sync,
+{
+    use std::sync::atomic::{AtomicBool, Ordering};
+    let stop = AtomicBool::new(false);
     use rayon::prelude::*;
     let mut builder = rayon::ThreadPoolBuilder::new();
     if let Some(n) = threads {
@@ -406,10 +494,14 @@ where
             .then(a.cmp(&b))
     });
     pool.install(|| {
-        order
-            .par_iter()
-            .with_max_len(1)
-            .for_each(|&j| on_done(run_job(plan, j).map_err(|e| (j, e))));
+        order.par_iter().with_max_len(1).for_each(|&j| {
+            if stop.load(Ordering::Relaxed) {
+                return;
+            }
+            if !on_done(run_job(plan, j).map_err(|e| (j, e))) {
+                stop.store(true, Ordering::Relaxed);
+            }
+        });
     });
     Ok(())
 }
@@ -428,10 +520,44 @@ fn expected_sim_s(plan: &SweepPlan, cell: usize) -> f64 {
     })
 }
 
-/// Which jobs a shard `k` of `n` runs.
+/// Which jobs a shard `k` of `n` runs (only those are listed, never the whole sweep's).
 pub fn shard_jobs(plan: &SweepPlan, shard: Option<(usize, usize)>) -> Vec<usize> {
     let (k, n) = shard.unwrap_or((0, 1));
-    (0..plan.jobs()).filter(|j| j % n == k).collect()
+    (k..plan.jobs()).step_by(n.max(1)).collect()
+}
+
+/// Whether a result read back belongs to `plan` (and to `shard`): its job exists, its
+/// cell and seed are that job's. A results file edited by hand, or another sweep's, is
+/// refused rather than counted.
+pub fn check_result(
+    plan: &SweepPlan,
+    shard: Option<(usize, usize)>,
+    r: &JobResult,
+) -> Result<(), String> {
+    if r.job >= plan.jobs() {
+        return Err(format!(
+            "job {} is not in the plan ({} jobs)",
+            r.job,
+            plan.jobs()
+        ));
+    }
+    let (cell, seed) = plan.job(r.job);
+    if (r.cell, r.seed) != (cell, seed) {
+        return Err(format!(
+            "job {} is cell {cell} seed {seed} in the plan, but the line says cell {} seed {}",
+            r.job, r.cell, r.seed
+        ));
+    }
+    if let Some((k, n)) = shard {
+        if r.job % n != k {
+            return Err(format!(
+                "job {} belongs to shard {}/{n}, not {k}/{n}",
+                r.job,
+                r.job % n
+            ));
+        }
+    }
+    Ok(())
 }
 
 /// Mean, standard deviation and 95 % confidence interval of a metric over the seeds that
@@ -593,6 +719,84 @@ mod tests {
         assert_eq!(s.run.speed_mps, 0.3);
         assert_eq!(s.controller.guidance.lt_m, 1.0);
         assert_eq!(p.job(5), (2, 2));
+    }
+
+    /// Caught: a huge range overflowed its count into `axes[0].values: is empty`.
+    #[test]
+    fn a_huge_axis_range_names_its_count() {
+        let f = file(
+            r#"{"base": "paper-row-0.7", "axes": [{"path": "run.speed_mps", "range": {"start": 0, "stop": 1e300, "step": 1e-300}}]}"#,
+        );
+        let e = plan(&f, Path::new(".")).unwrap_err();
+        assert_eq!(e.path, "axes[0].range");
+        assert!(e.message.contains("values: at most 100000"), "{e}");
+        let axis = r#"{"path": "controller.guidance.kp", "range": {"start": 0, "stop": 99999, "step": 1}}"#;
+        let f = file(&format!(
+            r#"{{"base": "paper-row-0.7", "axes": [{axis}, {axis}]}}"#
+        ));
+        let e = plan(&f, Path::new(".")).unwrap_err();
+        assert_eq!(e.path, "axes");
+        assert!(e.message.contains("more than 1000000 cells"), "{e}");
+    }
+
+    /// Caught: `seeds: 4e9` built a 32 GB job list before anything ran.
+    #[test]
+    fn cells_times_seeds_are_capped_before_planning() {
+        let f = file(r#"{"base": "paper-row-0.7", "seeds": 4000000000}"#);
+        let started = std::time::Instant::now();
+        let e = plan(&f, Path::new(".")).unwrap_err();
+        assert_eq!(e.path, "seeds");
+        assert!(
+            e.message.contains("4000000000 jobs, more than 10000000"),
+            "{e}"
+        );
+        assert!(started.elapsed().as_secs_f64() < 1.0);
+    }
+
+    /// Caught: `first_seed = u64::MAX` wrapped to seeds 0, 1 silently.
+    #[test]
+    fn a_first_seed_that_overflows_is_refused() {
+        let f = file(&format!(
+            r#"{{"base": "paper-row-0.7", "seeds": 2, "first_seed": {}}}"#,
+            u64::MAX
+        ));
+        let e = plan(&f, Path::new(".")).unwrap_err();
+        assert_eq!(e.path, "first_seed");
+        let f = file(&format!(
+            r#"{{"base": "paper-row-0.7", "seeds": 1, "first_seed": {}}}"#,
+            u64::MAX
+        ));
+        assert_eq!(plan(&f, Path::new(".")).unwrap().job(0).1, u64::MAX);
+    }
+
+    /// Caught: a results line with `"job": 5000`, or with a cell or seed not its job's,
+    /// was kept and counted.
+    #[test]
+    fn results_are_checked_against_the_plan() {
+        let f = file(
+            r#"{"base": "paper-row-0.7", "axes": [{"path": "controller.guidance.kp", "values": [0.2, 0.5]}], "seeds": 3}"#,
+        );
+        let p = plan(&f, Path::new(".")).unwrap();
+        let summary = run(&p.scenario(0).unwrap(), 1, false).unwrap().summary;
+        let r = |job, cell, seed| JobResult {
+            job,
+            cell,
+            seed,
+            summary: summary.clone(),
+        };
+        check_result(&p, None, &r(4, 1, 2)).unwrap();
+        assert!(check_result(&p, None, &r(5000, 1, 2))
+            .unwrap_err()
+            .contains("not in the plan"));
+        assert!(check_result(&p, None, &r(4, 0, 2))
+            .unwrap_err()
+            .contains("cell 1 seed 2"));
+        assert!(check_result(&p, None, &r(4, 1, 3)).is_err());
+        assert!(check_result(&p, Some((0, 2)), &r(4, 1, 2)).is_ok());
+        assert!(check_result(&p, Some((1, 2)), &r(4, 1, 2))
+            .unwrap_err()
+            .contains("shard 0/2"));
+        assert_eq!(shard_jobs(&p, Some((1, 4))), vec![1, 5]);
     }
 
     #[test]

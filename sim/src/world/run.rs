@@ -275,7 +275,7 @@ pub fn run(s: &Scenario, seed: u64, keep_ticks: bool) -> Result<RunOutput, RunEr
                 counts.inputs_refused += 1;
             }
         }
-        if k % pot_every == 0 {
+        if k.is_multiple_of(pot_every) {
             let noise: f64 = StandardNormal.sample(&mut pot_noise);
             let counts_adc = pot.reading_counts(actuator.wheel_angle_rad(), noise);
             match ctl.on_potentiometer(t, PotentiometerReading { counts: counts_adc }) {

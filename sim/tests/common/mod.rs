@@ -4,9 +4,13 @@
 
 use std::process::{Command, Output};
 
-/// The `paddysim` binary, ready for arguments.
+/// The `paddysim` binary, ready for arguments: the one these tests were built with, or
+/// `PADDYSIM_BIN` when set (to show that a regression test fails on an older binary).
 pub fn paddysim() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_paddysim"))
+    match std::env::var_os("PADDYSIM_BIN") {
+        Some(bin) => Command::new(bin),
+        None => Command::new(env!("CARGO_BIN_EXE_paddysim")),
+    }
 }
 
 /// Run `paddysim ARGS` to the end.
