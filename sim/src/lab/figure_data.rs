@@ -216,7 +216,13 @@ pub fn heatmaps(title: &str, cells: &[CellSummary]) -> Vec<(String, Heatmap)> {
                         .collect()
                 })
                 .collect();
-            let filled = z.iter().flatten().filter(|v| v.is_some()).count();
+            // Whether the pair spans a grid is a matter of which cells exist, not of which
+            // have a value (a blank cell is one whose runs gave no samples).
+            let filled = ys
+                .iter()
+                .flat_map(|y| xs.iter().map(move |x| (x, y)))
+                .filter(|(x, y)| cells.iter().any(|c| matches(c, x, y)))
+                .count();
             if 4 * filled < 3 * xs.len() * ys.len() {
                 continue;
             }
@@ -244,4 +250,50 @@ pub fn heatmaps(title: &str, cells: &[CellSummary]) -> Vec<(String, Heatmap)> {
         }
     }
     out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::lab::sweep::SeedStat;
+
+    fn cell(index: usize, kp: f64, kd: f64, xte: &[Option<f64>]) -> CellSummary {
+        let stat = SeedStat::of_present(xte);
+        CellSummary {
+            cell: index,
+            values: vec![
+                ("controller.guidance.kp".into(), Value::from(kp)),
+                ("controller.guidance.kd".into(), Value::from(kd)),
+            ],
+            seeds: (1..=xte.len() as u64).collect(),
+            finished: xte.len(),
+            xte_rms: stat,
+            xte_max_min: stat,
+            true_rms: stat,
+            true_max_min: stat,
+        }
+    }
+
+    /// Caught: a cell whose runs gave no samples read as 0 cm and was marked best.
+    #[test]
+    fn a_cell_with_a_run_without_samples_is_never_best() {
+        let cells = vec![
+            cell(0, 0.2, 0.2, &[Some(0.05), Some(0.05)]),
+            cell(1, 0.2, 0.5, &[Some(0.04), Some(0.04)]),
+            cell(2, 0.5, 0.2, &[Some(0.01), None]),
+            cell(3, 0.5, 0.5, &[None, None]),
+        ];
+        assert_eq!(cells[2].rank_xte_rms_m(), None);
+        assert_eq!(cells[3].rank_xte_rms_m(), None);
+        let maps = heatmaps("t", &cells);
+        assert_eq!(maps.len(), 1);
+        let map = &maps[0].1;
+        let (ix, iy) = map.best().unwrap();
+        assert_eq!(
+            map.z[iy][ix],
+            Some(4.0),
+            "the best is the complete 4 cm cell"
+        );
+        assert_eq!(map.z.iter().flatten().filter(|z| z.is_none()).count(), 2);
+    }
 }

@@ -447,6 +447,27 @@ mod tests {
         }
     }
 
+    /// Caught: digests were 16 hex digits where the README promises SHA-256.
+    #[test]
+    fn a_runs_digest_is_the_full_sha256() {
+        let mut s = scenarios::builtin::get("paper-row-0.7").unwrap().unwrap();
+        s.run.duration_s = 1.0;
+        let r = run_one(&s, 1).unwrap();
+        assert_eq!(r.digest.len(), 64, "{}", r.digest);
+        assert!(r.digest.chars().all(|c| c.is_ascii_hexdigit()));
+    }
+
+    /// Caught: a run without samples reported `rms_m: 0.0`, a perfect score for the gate.
+    #[test]
+    fn a_run_without_samples_is_infinitely_bad_for_the_gate() {
+        let mut s = scenarios::builtin::get("paper-row-0.7").unwrap().unwrap();
+        s.run.duration_s = 1.0;
+        let mut r = run_one(&s, 1).unwrap();
+        r.summary.metrics.xte_gps = crate::world::metrics::Accumulator::default().stat();
+        let m = metrics(&[&r]);
+        assert_eq!(m["xte_rms_m"], f64::INFINITY);
+    }
+
     fn baseline() -> Baseline {
         Baseline {
             format: FORMAT.into(),
