@@ -22,10 +22,17 @@
 //! one step late. Over the half-open interval `[0, T)` a 1 Hz receiver gives exactly
 //! `⌈T⌉` fixes (10 over 10 s) whatever the physics step.
 //!
-//! All random draws are made per epoch, in epoch order, from their own streams
-//! (`"gps.white"`, `"gps.bias"`, `"gps.float"`, `"gps.dropout"`), even for epochs whose
+//! All random draws are made per fix, in epoch order, from their own streams
+//! (`"gps.white"`, `"gps.bias"`, `"gps.float"`, `"gps.dropout"`), even for fixes whose
 //! sentence is lost or carries no position: the noise of fix `k` depends only on the seed
-//! and `k`, not on the physics step, the windows or the dropout probability.
+//! and the epochs made before it, not on the windows or the dropout probability. Validation
+//! keeps `rate_hz` at or below the physics rate, so in a run every epoch is made and the
+//! noise of fix `k` depends on the seed and `k` alone.
+//!
+//! A call that jumps over epochs (a caller stepping coarser than the fix period) makes only
+//! the last one, in constant time: the bias and float processes advance over the whole gap
+//! in one exact Gauss–Markov step, so that fix has the right statistics, but its draws are
+//! not those a receiver stepped at every epoch would have made.
 
 use super::{normal, EpochClock, GaussMarkov};
 use crate::world::rng::{self, Stream};
@@ -84,6 +91,8 @@ pub struct GpsReceiver {
     /// The RTK float error per field axis (x, y, z), running all the time so that a float
     /// window starts with an error drawn from its stationary distribution.
     float_error: [GaussMarkov; 3],
+    /// The epoch of the last fix made, which the error processes stand at.
+    last_k: Option<u64>,
 }
 
 impl GpsReceiver {
@@ -123,6 +132,7 @@ impl GpsReceiver {
             dropout_rng: rng::stream(seed, "gps.dropout"),
             bias,
             float_error,
+            last_k: None,
             params,
             frame,
         })
@@ -136,29 +146,30 @@ impl GpsReceiver {
     /// Called every physics step with the time and the true antenna position (field frame,
     /// metres); returns the fix of the epoch reached at this step, if any.
     ///
-    /// If a step jumps over several epochs (a physics step longer than the fix period), the
-    /// skipped epochs' noise is drawn and discarded, so later fixes are unchanged, and only
-    /// the latest epoch's fix is returned.
+    /// If a step jumps over several epochs (a step longer than the fix period), only the
+    /// latest epoch's fix is made and returned, in constant time (see the module's
+    /// documentation): work follows the fixes delivered, not the epochs passed.
     pub fn step(&mut self, t_s: f64, antenna_true_field_m: Vector3<f64>) -> Option<GpsFix> {
-        let mut last = None;
-        for k in self.clock.due(t_s) {
-            last = Some(self.fix(k, antenna_true_field_m));
-        }
-        last
+        let due = self.clock.due(t_s);
+        let k = due.end.checked_sub(1).filter(|_| !due.is_empty())?;
+        Some(self.fix(k, antenna_true_field_m))
     }
 
     /// Advances the error processes to epoch `k` and makes its fix.
     fn fix(&mut self, k: u64, truth_m: Vector3<f64>) -> GpsFix {
         let t_fix_s = self.clock.epoch_s(k);
-        // Epoch 0 uses the processes' initial (stationary) values; every later epoch moves
-        // them on by exactly one fix period.
-        if k > 0 {
-            let period_s = 1.0 / self.params.rate_hz;
+        // The processes start at their initial (stationary) values at epoch 0 and move on
+        // by the epochs since the last fix in one step: one fix period for consecutive
+        // fixes (the exact form keeps the bits of stepping period by period).
+        let epochs = k - self.last_k.unwrap_or(0);
+        self.last_k = Some(k);
+        if epochs > 0 {
+            let gap_s = epochs as f64 / self.params.rate_hz;
             for b in &mut self.bias {
-                b.advance(period_s, &mut self.bias_rng);
+                b.advance(gap_s, &mut self.bias_rng);
             }
             for f in &mut self.float_error {
-                f.advance(period_s, &mut self.float_rng);
+                f.advance(gap_s, &mut self.float_rng);
             }
         }
         let p = &self.params;
@@ -502,13 +513,49 @@ mod tests {
     }
 
     #[test]
-    fn skipped_epochs_keep_later_fixes_unchanged() {
+    fn a_jump_makes_only_the_last_epochs_fix() {
         let mut a = GpsReceiver::new(GpsParams::default(), frame(), 8).unwrap();
         let mut b = a.clone();
         let every: Vec<_> = (0..6).map(|k| a.step(f64::from(k), truth())).collect();
         assert!(b.step(0.0, truth()).is_some());
         let jumped = b.step(5.0, truth()).unwrap();
-        assert_eq!(every[5].as_ref(), Some(&jumped));
+        let stepped = every[5].as_ref().unwrap();
+        assert_eq!(jumped.t_fix_s, 5.0);
+        assert_eq!(jumped.quality, stepped.quality);
+        // The bias moved over 4 s in one step (not four): another draw, the same law.
+        let error = |f: &GpsFix| (f.measured_field_m.unwrap() - f.true_field_m).xy().norm();
+        assert!(error(&jumped) < 0.1 && error(stepped) < 0.1);
+        // After the jump it runs on epoch by epoch.
+        assert_eq!(b.step(6.0, truth()).unwrap().t_fix_s, 6.0);
+    }
+
+    /// A receiver at a gigahertz stepped once after 1000 s: 10¹² epochs passed, one fix
+    /// made, at once. Making every epoch's fix (the hang of issue 14) would not return
+    /// within the limit.
+    #[test]
+    fn a_gigahertz_receiver_jumping_1000_s_makes_one_fix_at_once() {
+        let (tx, rx) = std::sync::mpsc::channel();
+        std::thread::spawn(move || {
+            let p = GpsParams {
+                rate_hz: 1e9,
+                ..GpsParams::default()
+            };
+            let mut rx_ = GpsReceiver::new(p, frame(), 3).unwrap();
+            let first = rx_.step(0.0, truth()).map(|f| f.t_fix_s);
+            let jumped = rx_.step(1000.0, truth());
+            let _ = tx.send((first, jumped));
+        });
+        let (first, jumped) = rx
+            .recv_timeout(std::time::Duration::from_secs(10))
+            .expect("one fix, at once");
+        // The last epoch within the microsecond tolerance of t = 0.
+        assert_eq!(first, Some(1e-6));
+        let fix = jumped.unwrap();
+        assert!((fix.t_fix_s - 1000.0).abs() < 1e-5, "{}", fix.t_fix_s);
+        let e = (fix.measured_field_m.unwrap() - fix.true_field_m)
+            .xy()
+            .norm();
+        assert!(e.is_finite() && e < 0.2, "{e}");
     }
 
     #[test]

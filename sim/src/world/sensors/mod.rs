@@ -107,15 +107,25 @@ impl EpochClock {
 
     /// The epochs reached by `t_s` that were not reached before, as the half-open range of
     /// their indices (empty when none is due). After this call they count as done.
+    ///
+    /// In constant time whatever the number of epochs due: the end comes from
+    /// `⌊(t + tolerance)·rate⌋`, corrected by one either way for the rounding of that
+    /// product against `epoch_s` (a gigahertz rate over a 5-s run once counted its five
+    /// billion epochs one by one). Past `2⁶⁴` epochs the count saturates.
     pub(crate) fn due(&mut self, t_s: f64) -> std::ops::Range<u64> {
         let first = self.next_k;
         if !t_s.is_finite() {
             return first..first;
         }
-        let mut end = first;
-        while self.epoch_s(end) <= t_s + Self::TOLERANCE_S {
+        let limit_s = t_s + Self::TOLERANCE_S;
+        // `as` saturates: a negative product gives 0, a huge one u64::MAX.
+        let mut end = ((limit_s * self.rate_hz).floor() as u64).saturating_add(1);
+        if end > 0 && self.epoch_s(end - 1) > limit_s {
+            end -= 1;
+        } else if end < u64::MAX && self.epoch_s(end) <= limit_s {
             end += 1;
         }
+        let end = end.max(first);
         self.next_k = end;
         first..end
     }
@@ -154,5 +164,36 @@ mod tests {
         assert_eq!(c.due(1.0), 2..2);
         assert_eq!(c.due(3.2), 2..4);
         assert_eq!(c.due(f64::NAN), 4..4);
+        assert_eq!(c.due(-1.0), 4..4);
+        // Epochs counted from k / rate, never accumulated, at awkward rates too.
+        let mut c = EpochClock::new(3.0);
+        let mut fired = 0;
+        for n in 0..=3000u32 {
+            fired += c.due(f64::from(n) * 0.001).count();
+        }
+        assert_eq!(fired, 10, "0, 1/3, …, 3 s");
+    }
+
+    /// A gigahertz clock asked about t = 1000 s: 10¹² epochs due at once, counted in
+    /// constant time. Counted one by one (the hang of issue 14: `sensors.gps.rate_hz = 1e9`
+    /// took hours), this would not return within the limit.
+    #[test]
+    fn epoch_clock_counts_a_trillion_due_epochs_at_once() {
+        let (tx, rx) = std::sync::mpsc::channel();
+        std::thread::spawn(move || {
+            let mut c = EpochClock::new(1e9);
+            let first = c.due(0.0);
+            let jump = c.due(1000.0);
+            let next = c.due(1000.0 + 0.5e-9);
+            let _ = tx.send((first, jump, next));
+        });
+        let (first, jump, next) = rx
+            .recv_timeout(std::time::Duration::from_secs(10))
+            .expect("due() returns at once");
+        // Epochs up to t + the microsecond tolerance: k ≤ 1000 at t = 0, k ≤ 10¹² + 1000
+        // at t = 1000 s.
+        assert_eq!(first, 0..1001);
+        assert_eq!(jump, 1001..1_000_000_001_001);
+        assert!(next.is_empty(), "{next:?}");
     }
 }
