@@ -1,8 +1,16 @@
 //! `paddysim run`: one run of a scenario, with its files, figures and page.
 
 use anyhow::{Context, Result};
+use sim::world::guard::Divergence;
 use sim::world::run::{Summary, TickRecord};
 use std::path::{Path, PathBuf};
+
+/// The run was stopped by the divergence guard: not an input error (exit 2), but a run
+/// whose physics left its limits, so the process exits with 1 (as the gate's failure),
+/// after writing what the run produced up to there.
+#[derive(Debug, thiserror::Error)]
+#[error("the run diverged {0}; the log up to there and the summary are written")]
+pub struct Diverged(pub Divergence);
 
 /// What `paddysim run` was asked.
 pub struct RunArgs<'a> {
@@ -145,5 +153,8 @@ pub fn run(args: &RunArgs<'_>) -> Result<()> {
     } else {
         print_summary(&output.summary);
     }
-    Ok(())
+    match output.summary.diverged() {
+        Some(d) => Err(Diverged(d.clone()).into()),
+        None => Ok(()),
+    }
 }

@@ -1,7 +1,9 @@
 //! What happened along a run beyond the offsets: when each row started and how long the
-//! machine took to settle onto it, and whether each U-turn brought it onto the next pass.
-//! The CI gate compares these, and the tuner penalises runs that lose the track.
+//! machine took to settle onto it, whether each U-turn brought it onto the next pass, and
+//! whether the divergence guard stopped the run. The CI gate compares these, and the tuner
+//! penalises runs that lose the track.
 
+use crate::world::guard::Divergence;
 use controller::uturn::Mode;
 use serde::{Deserialize, Serialize};
 
@@ -38,6 +40,10 @@ pub struct Events {
     pub rows: Vec<RowStat>,
     /// U-turns in the order driven.
     pub turns: Vec<TurnStat>,
+    /// Where and why the divergence guard stopped the run; absent for a run that stayed
+    /// within its physical limits, so such a summary keeps its bytes.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub diverged: Option<Divergence>,
 }
 
 impl Events {

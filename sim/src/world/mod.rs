@@ -6,11 +6,13 @@
 //! - [`sensors`]: the RTK-GPS receiver and the attitude sensor;
 //! - [`run`]: the closed loop (the order of one step is written there);
 //! - [`events`]: rows and U-turns of a run;
+//! - [`guard`]: the divergence guard that stops a run whose physics left its limits;
 //! - [`metrics`]: RMS and max−min accumulated as the run goes;
 //! - [`log`]: the run log as CSV and its reader;
 //! - [`rng`]: random streams derived from (seed, stream name).
 
 pub mod events;
+pub mod guard;
 pub mod log;
 pub mod metrics;
 pub mod physics;

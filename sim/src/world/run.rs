@@ -16,8 +16,17 @@
 //! 4. **Actuate.** The stepper runs the last command for `dt` against the steering load;
 //!    the linkage gives the front-wheel angle.
 //! 5. **Step the world** with that front-wheel angle and the rim speed of the rear wheels.
+//!
+//! # The divergence guard
+//! The state the world starts in and the state after every step go through
+//! [`guard::check_state`] (speed, depth below the hardpan, height above the surface, roll,
+//! pitch, NaN or infinity); the controller's stepper command is checked before it reaches
+//! the actuator and every log record before it is kept. The first failure stops the run:
+//! its summary says where and why (`events.diverged`) and `finished` is false. No
+//! non-finite number reaches the actuator, the metrics or the log.
 
 use crate::world::events::{EventTracker, Events};
+use crate::world::guard::{self, Divergence};
 use crate::world::metrics::{Accumulator, OffsetStat};
 use crate::world::physics::{World, WorldError};
 use crate::world::rng;
@@ -150,9 +159,58 @@ pub struct Summary {
     pub metrics: Metrics,
     /// Counters.
     pub counts: Counts,
-    /// Rows and turns (absent in results written before it was added).
+    /// Rows and turns (absent in results written before it was added), and the divergence
+    /// that stopped the run, if one did.
     #[serde(default)]
     pub events: Events,
+}
+
+impl Summary {
+    /// Where and why the divergence guard stopped the run, if it did.
+    pub fn diverged(&self) -> Option<&Divergence> {
+        self.events.diverged.as_ref()
+    }
+}
+
+impl TickRecord {
+    /// The record's numbers by column name, for the guard: a record is kept only when all
+    /// of them are finite.
+    fn numbers(&self) -> impl Iterator<Item = (&'static str, f64)> + '_ {
+        let given = [
+            ("t_s", self.t_s),
+            ("true_x_m", self.true_x_m),
+            ("true_y_m", self.true_y_m),
+            ("true_heading_rad", self.true_heading_rad),
+            ("true_roll_rad", self.true_roll_rad),
+            ("true_pitch_rad", self.true_pitch_rad),
+            ("true_speed_mps", self.true_speed_mps),
+            ("true_steer_rad", self.true_steer_rad),
+            ("sinkage_front_m", self.sinkage_m[0]),
+            ("sinkage_rear_left_m", self.sinkage_m[1]),
+            ("sinkage_rear_right_m", self.sinkage_m[2]),
+            ("slip_front", self.slip[0]),
+            ("slip_rear_left", self.slip[1]),
+            ("slip_rear_right", self.slip[2]),
+            ("steer_target_rad", self.steer_target_rad),
+            ("step_rate_hz", self.step_rate_hz),
+            ("true_offset_m", self.true_offset_m),
+        ];
+        let optional = [
+            ("gps_x_m", self.gps_x_m),
+            ("gps_y_m", self.gps_y_m),
+            ("gyro_heading_rad", self.gyro_heading_rad),
+            ("est_x_m", self.est_x_m),
+            ("est_y_m", self.est_y_m),
+            ("est_heading_rad", self.est_heading_rad),
+            ("est_offset_m", self.est_offset_m),
+            ("target_angle_rad", self.target_angle_rad),
+        ];
+        given.into_iter().chain(
+            optional
+                .into_iter()
+                .filter_map(|(name, v)| v.map(|v| (name, v))),
+        )
+    }
 }
 
 /// A run's results: the summary and, when asked, every tick.
@@ -230,8 +288,9 @@ pub fn run(s: &Scenario, seed: u64, keep_ticks: bool) -> Result<RunOutput, RunEr
         (line.along_m(p) >= s.run.metrics.skip_row_start_m).then_some(line)
     };
 
+    let mut diverged = guard::check_state(0.0, &world.chassis_state(), world.wheels());
     let mut k: u64 = 0;
-    while k <= steps_total {
+    'steps: while diverged.is_none() && k <= steps_total {
         let t = k as f64 * dt;
         let state = world.chassis_state();
         let antenna_m = world.point_m(&antenna);
@@ -294,37 +353,42 @@ pub fn run(s: &Scenario, seed: u64, keep_ticks: bool) -> Result<RunOutput, RunEr
                     let p = Vector2::new(ref_m.x, ref_m.y);
                     let line = plan.line(status.pass);
                     let offset = line.offset_m(&p);
+                    let wheels = world.wheels();
+                    let record = TickRecord {
+                        t_s: t,
+                        true_x_m: ref_m.x,
+                        true_y_m: ref_m.y,
+                        true_heading_rad: state.heading_rad,
+                        true_roll_rad: state.roll_rad,
+                        true_pitch_rad: state.pitch_rad,
+                        true_speed_mps: state.velocity_mps.xy().norm(),
+                        true_steer_rad: actuator.wheel_angle_rad(),
+                        sinkage_m: std::array::from_fn(|i| wheels[i].sinkage_m),
+                        slip: std::array::from_fn(|i| wheels[i].forces.slip),
+                        gps_x_m: last_gps.map(|g| g.0),
+                        gps_y_m: last_gps.map(|g| g.1),
+                        gyro_heading_rad: last_gyro,
+                        mode: status.mode,
+                        pass: status.pass,
+                        est_x_m: status.estimate.map(|e| e[0]),
+                        est_y_m: status.estimate.map(|e| e[1]),
+                        est_heading_rad: status.estimate.map(|e| e[2]),
+                        est_offset_m: status.offset_m,
+                        target_angle_rad: status.target_angle_rad,
+                        steer_target_rad: status.steer_target_rad,
+                        step_rate_hz: command_hz,
+                        true_offset_m: offset,
+                    };
+                    diverged = guard::non_finite(t, "the log record's", record.numbers());
+                    if diverged.is_some() {
+                        break 'steps;
+                    }
                     if in_metrics(Some(&status), &p).is_some() {
                         true_offset.push(offset);
                     }
                     events.tick(t, status.mode, status.pass, offset);
                     if let Some(ticks) = ticks.as_mut() {
-                        let wheels = world.wheels();
-                        ticks.push(TickRecord {
-                            t_s: t,
-                            true_x_m: ref_m.x,
-                            true_y_m: ref_m.y,
-                            true_heading_rad: state.heading_rad,
-                            true_roll_rad: state.roll_rad,
-                            true_pitch_rad: state.pitch_rad,
-                            true_speed_mps: state.velocity_mps.xy().norm(),
-                            true_steer_rad: actuator.wheel_angle_rad(),
-                            sinkage_m: std::array::from_fn(|i| wheels[i].sinkage_m),
-                            slip: std::array::from_fn(|i| wheels[i].forces.slip),
-                            gps_x_m: last_gps.map(|g| g.0),
-                            gps_y_m: last_gps.map(|g| g.1),
-                            gyro_heading_rad: last_gyro,
-                            mode: status.mode,
-                            pass: status.pass,
-                            est_x_m: status.estimate.map(|e| e[0]),
-                            est_y_m: status.estimate.map(|e| e[1]),
-                            est_heading_rad: status.estimate.map(|e| e[2]),
-                            est_offset_m: status.offset_m,
-                            target_angle_rad: status.target_angle_rad,
-                            steer_target_rad: status.steer_target_rad,
-                            step_rate_hz: command_hz,
-                            true_offset_m: offset,
-                        });
+                        ticks.push(record);
                     }
                     if status.mode == Mode::Finished {
                         finished = true;
@@ -339,7 +403,16 @@ pub fn run(s: &Scenario, seed: u64, keep_ticks: bool) -> Result<RunOutput, RunEr
         }
 
         // 4. Actuate.
-        let report = actuator.step(command_hz, world.steering_torque_nm(), dt);
+        let torque_nm = world.steering_torque_nm();
+        diverged = guard::non_finite(
+            t,
+            "the actuator's input",
+            [("command_hz", command_hz), ("torque_nm", torque_nm)],
+        );
+        if diverged.is_some() {
+            break;
+        }
+        let report = actuator.step(command_hz, torque_nm, dt);
         counts.steps_lost += report.steps_lost;
 
         // 5. Step the world.
@@ -355,24 +428,30 @@ pub fn run(s: &Scenario, seed: u64, keep_ticks: bool) -> Result<RunOutput, RunEr
         };
         world.step(actuator.wheel_angle_rad(), rim);
         counts.physics_steps += 1;
-        let origin = world.chassis_state().origin_m;
-        distance_m += (origin - prev_origin).xy().norm();
-        prev_origin = origin;
         k += 1;
+        let after = world.chassis_state();
+        diverged = guard::check_state(k as f64 * dt, &after, world.wheels());
+        if diverged.is_some() {
+            break;
+        }
+        distance_m += (after.origin_m - prev_origin).xy().norm();
+        prev_origin = after.origin_m;
     }
+    let mut events = events.finish();
+    events.diverged = diverged;
     Ok(RunOutput {
         summary: Summary {
             scenario: s.name.clone(),
             seed,
             sim_time_s: k as f64 * dt,
-            finished,
+            finished: finished && events.diverged.is_none(),
             distance_m,
             metrics: Metrics {
                 xte_gps: xte.stat(),
                 true_offset: true_offset.stat(),
             },
             counts,
-            events: events.finish(),
+            events,
         },
         ticks,
     })
