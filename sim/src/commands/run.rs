@@ -1,6 +1,6 @@
 //! `paddysim run`: one run of a scenario, with its files, figures and page.
 
-use anyhow::{Context, Result};
+use anyhow::{bail, Context, Result};
 use sim::world::guard::Divergence;
 use sim::world::run::{Summary, TickRecord};
 use std::path::{Path, PathBuf};
@@ -85,6 +85,22 @@ fn default_run_dir(name: &str, seed: u64) -> PathBuf {
         .join(format!("{safe}-seed{seed}"))
 }
 
+/// Make sure `dir` can take the run's files before anything runs: create it (with its
+/// parents) and write and remove a probe file in it. An existing file, a parent that is a
+/// file or a directory without write permission is refused here, not after the run.
+fn prepare_out_dir(dir: &Path) -> Result<()> {
+    if dir.exists() && !dir.is_dir() {
+        bail!("--out {}: not a directory (a file is there)", dir.display());
+    }
+    std::fs::create_dir_all(dir)
+        .with_context(|| format!("--out {}: cannot create the directory", dir.display()))?;
+    let probe = dir.join(".paddysim-write-probe");
+    std::fs::write(&probe, b"")
+        .with_context(|| format!("--out {}: cannot write in the directory", dir.display()))?;
+    std::fs::remove_file(&probe)
+        .with_context(|| format!("--out {}: cannot remove {}", dir.display(), probe.display()))
+}
+
 /// A run's scenario, summary and log.
 fn write_run_files(
     dir: &Path,
@@ -123,6 +139,10 @@ pub fn run(args: &RunArgs<'_>) -> Result<()> {
         .out
         .clone()
         .unwrap_or_else(|| default_run_dir(&s.name, seed));
+    // Every input is checked before the work: the scenario and the schedule (above, and
+    // the scenario again with the schedule in it), then the output directory.
+    scenarios::validate(&s).with_context(|| format!("scenario {}", args.scenario))?;
+    prepare_out_dir(&out)?;
     let started = std::time::Instant::now();
     let output = sim::world::run::run(&s, seed, true)?;
     let wall_s = started.elapsed().as_secs_f64();
