@@ -11,9 +11,12 @@
 //! <t_s> POT <adc_counts>
 //! ```
 //!
-//! Records must be in time order. The controller ticks every `tick_period_s` (5 Hz) from
-//! the first record's time; all records stamped at or before a tick are fed to the
-//! controller before that tick runs.
+//! Records must be in time order, and no two consecutive records more than
+//! [`MAX_GAP_S`] apart: a longer gap is an error naming its line (the recording stopped;
+//! split the log there). The controller ticks every `tick_period_s` (5 Hz) from the first
+//! record's time; all records stamped at or before a tick are fed to the controller before
+//! that tick runs. Each tick's status is handed to the caller as it is made, so a replay
+//! holds no more than one status, however long the log.
 
 pub mod synthetic;
 
@@ -102,7 +105,16 @@ fn number(text: &str, line: usize, name: &str) -> Result<f64, LogError> {
     }
 }
 
-/// Parse a whole log. Records out of time order are an error.
+/// The longest time between two consecutive records, seconds. A working recording holds
+/// a record every 50 ms (the attitude sensor at 20 Hz, the receiver at 1 Hz); after a
+/// minute without any the recording has stopped (a paused logger, two sessions joined),
+/// and ticking the controller through the silence would only coast on stale data (its
+/// estimate is flagged degraded after `gps.max_coast_s`, 3 s by default). Two records
+/// 10⁶ s apart once made 5·10⁶ ticks and exhausted the memory.
+pub const MAX_GAP_S: f64 = 60.0;
+
+/// Parse a whole log. Records out of time order, or more than [`MAX_GAP_S`] after the
+/// previous one, are an error.
 pub fn parse_log(text: &str) -> Result<Vec<Record>, LogError> {
     let mut records = Vec::new();
     let mut last_t = f64::NEG_INFINITY;
@@ -121,6 +133,17 @@ pub fn parse_log(text: &str) -> Result<Vec<Record>, LogError> {
             return Err(LogError {
                 line: line_no,
                 what: format!("t_s = {t_s} is before the previous record's {last_t}"),
+            });
+        }
+        if last_t.is_finite() && t_s - last_t > MAX_GAP_S {
+            return Err(LogError {
+                line: line_no,
+                what: format!(
+                    "t_s = {t_s} is {} s after the previous record's {last_t}: gaps longer \
+                     than {MAX_GAP_S} s are refused (the recording stopped; split the log \
+                     here)",
+                    t_s - last_t
+                ),
             });
         }
         last_t = t_s;
@@ -168,23 +191,42 @@ pub fn parse_log(text: &str) -> Result<Vec<Record>, LogError> {
     Ok(records)
 }
 
-/// What a replay produced: one status a tick, and the inputs the controller refused.
-#[derive(Debug, Clone, PartialEq)]
-pub struct ReplayOutput {
-    /// One status per tick.
-    pub statuses: Vec<Status>,
-    /// Refused inputs: time stamp and the controller's error.
-    pub refused: Vec<(f64, String)>,
+/// What a replay hands its caller, as it goes.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum ReplayEvent<'a> {
+    /// The status of one tick.
+    Tick(&'a Status),
+    /// An input or a tick the controller refused: its time stamp and the error.
+    Refused {
+        /// Time stamp of the record or the tick, seconds.
+        t_s: f64,
+        /// The controller's error.
+        error: &'a str,
+    },
 }
 
-/// Feed `records` to `controller`, ticking every `tick_period_s`.
-pub fn replay(controller: &mut Controller, records: &[Record], tick_period_s: f64) -> ReplayOutput {
-    let mut out = ReplayOutput {
-        statuses: Vec::new(),
-        refused: Vec::new(),
-    };
+/// How much a replay did.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct ReplayCounts {
+    /// Ticks run.
+    pub ticks: u64,
+    /// Inputs and ticks the controller refused.
+    pub refused: u64,
+}
+
+/// Feed `records` to `controller`, ticking every `tick_period_s`, and hand each tick's
+/// status and each refusal to `on_event` as it happens (nothing is collected: memory does
+/// not grow with the log). An error of `on_event` (a write that failed) stops the replay
+/// and is returned.
+pub fn replay<E>(
+    controller: &mut Controller,
+    records: &[Record],
+    tick_period_s: f64,
+    mut on_event: impl FnMut(ReplayEvent<'_>) -> Result<(), E>,
+) -> Result<ReplayCounts, E> {
+    let mut counts = ReplayCounts::default();
     let (Some(first), Some(last)) = (records.first(), records.last()) else {
-        return out;
+        return Ok(counts);
     };
     let t0 = first.t_s();
     let mut next = 0;
@@ -203,51 +245,100 @@ pub fn replay(controller: &mut Controller, records: &[Record], tick_period_s: f6
                 }
             };
             if let Err(e) = result {
-                out.refused.push((r.t_s(), e.to_string()));
+                counts.refused += 1;
+                on_event(ReplayEvent::Refused {
+                    t_s: r.t_s(),
+                    error: &e.to_string(),
+                })?;
             }
             next += 1;
         }
         match controller.tick(tick_t) {
-            Ok(s) => out.statuses.push(s),
-            Err(e) => out.refused.push((tick_t, e.to_string())),
+            Ok(s) => {
+                counts.ticks += 1;
+                on_event(ReplayEvent::Tick(&s))?;
+            }
+            Err(e) => {
+                counts.refused += 1;
+                on_event(ReplayEvent::Refused {
+                    t_s: tick_t,
+                    error: &e.to_string(),
+                })?;
+            }
         }
         if tick_t >= last.t_s() {
-            return out;
+            return Ok(counts);
         }
         k += 1;
     }
 }
 
-/// The CSV header of [`statuses_csv`].
+/// The CSV header of [`status_csv_row`].
 pub const STATUS_CSV_HEADER: &str = "t_s,x_m,y_m,psi_rad,omega_radps,v_mps,var_x_m2,var_y_m2,var_psi_rad2,var_omega_radps2,var_v_mps2,mode,pass,offset_m,target_angle_rad,steer_target_rad,step_rate_hz";
 
 fn opt(v: Option<f64>) -> String {
     v.map_or_else(String::new, |v| format!("{v:.6}"))
 }
 
-/// One CSV row per tick: time, estimate, covariance diagonal, mode, offset, target angle,
-/// steering command (signed step rate). Empty cells where there is no value yet.
-pub fn statuses_csv(statuses: &[Status]) -> String {
-    let mut s = String::with_capacity(160 * (statuses.len() + 1));
-    s.push_str(STATUS_CSV_HEADER);
-    s.push('\n');
-    for st in statuses {
-        let est: [Option<f64>; 5] = std::array::from_fn(|i| st.estimate.map(|e| e[i]));
-        let var: [Option<f64>; 5] = std::array::from_fn(|i| st.covariance.map(|p| p[i][i]));
-        let _ = write!(s, "{:.3}", st.t_s);
-        for v in est.into_iter().chain(var) {
-            let _ = write!(s, ",{}", opt(v));
-        }
-        let _ = writeln!(
-            s,
-            ",{},{},{},{},{:.6},{:.1}",
-            st.mode.as_str(),
-            st.pass,
-            opt(st.offset_m),
-            opt(st.target_angle_rad),
-            st.steer_target_rad,
-            st.command.signed_rate_hz()
-        );
+/// One tick as a CSV row with its newline: time, estimate, covariance diagonal, mode,
+/// offset, target angle, steering command (signed step rate). Empty cells where there is
+/// no value yet.
+pub fn status_csv_row(st: &Status) -> String {
+    let mut s = String::with_capacity(160);
+    let est: [Option<f64>; 5] = std::array::from_fn(|i| st.estimate.map(|e| e[i]));
+    let var: [Option<f64>; 5] = std::array::from_fn(|i| st.covariance.map(|p| p[i][i]));
+    let _ = write!(s, "{:.3}", st.t_s);
+    for v in est.into_iter().chain(var) {
+        let _ = write!(s, ",{}", opt(v));
     }
+    let _ = writeln!(
+        s,
+        ",{},{},{},{},{:.6},{:.1}",
+        st.mode.as_str(),
+        st.pass,
+        opt(st.offset_m),
+        opt(st.target_angle_rad),
+        st.steer_target_rad,
+        st.command.signed_rate_hz()
+    );
     s
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use controller::config::ControllerConfig;
+
+    #[test]
+    fn a_gap_longer_than_a_minute_is_refused_naming_its_line() {
+        let ok = "0.000 POT 512\n60.000 POT 512\n";
+        assert_eq!(parse_log(ok).unwrap().len(), 2);
+        let e = parse_log("0.000 POT 512\n# a pause\n1000000.000 POT 512\n").unwrap_err();
+        assert_eq!(e.line, 3);
+        assert!(e.what.contains("1000000 s after"), "{}", e.what);
+    }
+
+    /// The ticks reach the caller one by one as they are made: a caller that stops after
+    /// the third has seen three, and the replay stopped there (nothing collected first).
+    #[test]
+    fn each_tick_is_handed_over_as_it_is_made() {
+        let records = parse_log("0.000 POT 512\n50.000 POT 512\n").unwrap();
+        let mut ctl = Controller::new(ControllerConfig::default()).unwrap();
+        let mut seen = 0;
+        let stopped = replay(&mut ctl, &records, 0.2, |ev| {
+            if let ReplayEvent::Tick(_) = ev {
+                seen += 1;
+            }
+            if seen == 3 {
+                Err("enough")
+            } else {
+                Ok(())
+            }
+        });
+        assert_eq!(stopped, Err("enough"));
+        assert_eq!(seen, 3);
+        let mut ctl = Controller::new(ControllerConfig::default()).unwrap();
+        let counts = replay(&mut ctl, &records, 0.2, |_| Ok::<(), ()>(())).unwrap();
+        assert_eq!(counts.ticks, 250);
+    }
 }
