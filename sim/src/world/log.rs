@@ -50,6 +50,14 @@ pub fn ticks_csv(ticks: &[TickRecord]) -> String {
     s
 }
 
+/// Largest magnitude a log value may have. Nothing a run logs comes near it: positions
+/// lie within the terrain's ±1e5 m plus what the divergence guard's 20 m/s covers in the
+/// longest run (86 400 s: 1.7e6 m), times within 86 400 s, stepper rates within
+/// thousands of steps a second, angles, speeds and slips far smaller. A larger value (or a
+/// NaN or an infinity) is refused with its line and column: one value of 1e306 hung the
+/// figures of `paddysim report`.
+pub const MAX_LOG_VALUE: f64 = 1e7;
+
 /// A log that could not be read, naming the line and the column.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 #[error("log line {line}, column {column}: {message}")]
@@ -105,11 +113,21 @@ pub fn parse_ticks_csv(text: &str) -> Result<Vec<TickRecord>, LogError> {
             if c.is_empty() {
                 return Ok(None);
             }
-            c.parse::<f64>().map(Some).map_err(|_| LogError {
-                line: i + 1,
-                column: name.into(),
-                message: format!("{c:?} is not a number"),
-            })
+            match c.parse::<f64>() {
+                Ok(v) if v.is_finite() && v.abs() <= MAX_LOG_VALUE => Ok(Some(v)),
+                Ok(_) => Err(LogError {
+                    line: i + 1,
+                    column: name.into(),
+                    message: format!(
+                        "{c:?} is not a physical value (finite, within ±{MAX_LOG_VALUE:e})"
+                    ),
+                }),
+                Err(_) => Err(LogError {
+                    line: i + 1,
+                    column: name.into(),
+                    message: format!("{c:?} is not a number"),
+                }),
+            }
         };
         let num = |name: &'static str| -> Result<f64, LogError> {
             opt(name)?.ok_or_else(|| LogError {
@@ -165,4 +183,46 @@ pub fn parse_ticks_csv(text: &str) -> Result<Vec<TickRecord>, LogError> {
         });
     }
     Ok(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A two-row log whose second row holds `value` in `column`.
+    fn log_with(column: &str, value: &str) -> String {
+        let header: Vec<&str> = TICKS_CSV_HEADER.split(',').collect();
+        let row = |v: Option<&str>| {
+            header
+                .iter()
+                .map(|&h| match (h, v) {
+                    ("mode", _) => "row",
+                    ("pass", _) => "0",
+                    (h, Some(v)) if h == column => v,
+                    _ => "0.5",
+                })
+                .collect::<Vec<_>>()
+                .join(",")
+        };
+        format!("{TICKS_CSV_HEADER}\n{}\n{}\n", row(None), row(Some(value)))
+    }
+
+    #[test]
+    fn non_physical_and_non_finite_values_are_refused_with_line_column_and_value() {
+        assert_eq!(
+            parse_ticks_csv(&log_with("true_x_m", "1e6")).unwrap().len(),
+            2
+        );
+        for (column, value) in [
+            ("true_offset_m", "1e306"),
+            ("true_x_m", "1e8"),
+            ("est_offset_m", "NaN"),
+            ("t_s", "inf"),
+            ("gps_y_m", "-1e300"),
+        ] {
+            let e = parse_ticks_csv(&log_with(column, value)).unwrap_err();
+            assert_eq!((e.line, e.column.as_str()), (3, column));
+            assert!(e.message.contains(value), "{e}");
+        }
+    }
 }
