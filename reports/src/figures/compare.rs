@@ -108,7 +108,10 @@ impl Figure for CompareFigure<'_> {
                 .margin(12)
                 .x_label_area_size(44)
                 .y_label_area_size(56)
-                .build_cartesian_2d(-0.5..(n_groups as f64 - 0.5), 0.0..top)
+                .build_cartesian_2d(
+                    -0.5..(n_groups as f64 - 0.5),
+                    style::axis(name, "y", (0.0, top))?,
+                )
                 .map_err(fail(name))?;
             style::mesh(
                 c.configure_mesh()

@@ -127,11 +127,14 @@ impl Figure for FieldFigure<'_> {
             (r.y0_m, y1),
             (pw.saturating_sub(84), ph.saturating_sub(70)),
         );
+        let (xs, ys) = (style::axis(name, "x", xr)?, style::axis(name, "y", yr)?);
+        // Everything drawn on the map but the raster may lie off it: held near the chart.
+        let near = |p: &[f64; 2]| style::near(&xs, &ys, (p[0], p[1]));
         let mut c = ChartBuilder::on(&plot)
             .margin(12)
             .x_label_area_size(48)
             .y_label_area_size(60)
-            .build_cartesian_2d(xr.0..xr.1, yr.0..yr.1)
+            .build_cartesian_2d(xs.clone(), ys.clone())
             .map_err(fail(name))?;
         style::mesh(
             c.configure_mesh()
@@ -154,7 +157,7 @@ impl Figure for FieldFigure<'_> {
         }))
         .map_err(fail(name))?;
         for d in &m.ditches {
-            let mut ring: Vec<(f64, f64)> = d.iter().map(|p| (p[0], p[1])).collect();
+            let mut ring: Vec<(f64, f64)> = d.iter().map(near).collect();
             ring.extend(ring.first().copied());
             c.draw_series(std::iter::once(PathElement::new(
                 ring,
@@ -163,7 +166,7 @@ impl Figure for FieldFigure<'_> {
             .map_err(fail(name))?;
         }
         for s in &m.slopes {
-            let mut ring: Vec<(f64, f64)> = s.outline.iter().map(|p| (p[0], p[1])).collect();
+            let mut ring: Vec<(f64, f64)> = s.outline.iter().map(near).collect();
             ring.extend(ring.first().copied());
             let (cx, cy) = ring
                 .iter()
@@ -185,13 +188,13 @@ impl Figure for FieldFigure<'_> {
             .map_err(fail(name))?;
         }
         c.draw_series(LineSeries::new(
-            m.track.iter().map(|p| (p[0], p[1])),
+            m.track.iter().map(near),
             style::TRUTH.stroke_width(2),
         ))
         .map_err(fail(name))?;
         for p in &m.passes {
             c.draw_series(DashedLineSeries::new(
-                p.iter().map(|q| (q[0], q[1])),
+                p.iter().map(near),
                 6,
                 4,
                 BLACK.stroke_width(1),
@@ -203,7 +206,7 @@ impl Figure for FieldFigure<'_> {
             .margin_bottom(60)
             .margin_right(10)
             .y_label_area_size(60)
-            .build_cartesian_2d(0.0..1.0, lo..hi)
+            .build_cartesian_2d(0.0..1.0, style::axis(name, "depth", (lo, hi))?)
             .map_err(fail(name))?;
         style::mesh(
             cb.configure_mesh()
@@ -281,5 +284,20 @@ mod tests {
         let (shallow, deep) = (count(mud(0.0)), count(mud(1.0)));
         assert!(deep > 1000, "{deep}");
         assert!(shallow > 5 * deep, "{shallow} {deep}");
+    }
+
+    /// A track point 1e8 m off a 10-m field: plotters' pixel arithmetic overflowed (a
+    /// panic). The point is held near the chart, the rest drawn as before.
+    #[test]
+    fn a_track_point_far_off_the_field_is_held_near_the_map_not_a_panic() {
+        let mut m = map();
+        let clean = png(&FieldFigure::new(&m)).unwrap();
+        m.track.push([1e8, 1e8]);
+        m.passes.push([[-1e9, 5.0], [1e9, 5.0]]);
+        let far = png(&FieldFigure::new(&m)).unwrap();
+        assert_eq!(
+            png_rgb(&far).map(|p| (p.0, p.1)),
+            png_rgb(&clean).map(|p| (p.0, p.1))
+        );
     }
 }

@@ -205,7 +205,7 @@ impl Figure for HeatmapFigure<'_> {
             .margin_bottom(62)
             .margin_right(12)
             .y_label_area_size(70)
-            .build_cartesian_2d(0.0..1.0, lo..hi)
+            .build_cartesian_2d(0.0..1.0, style::axis(name, "colour bar", (lo, hi))?)
             .map_err(fail(name))?;
         cb.configure_mesh()
             .disable_mesh()

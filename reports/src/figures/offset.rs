@@ -90,7 +90,10 @@ impl Figure for OffsetFigure<'_> {
             .margin(12)
             .x_label_area_size(36)
             .y_label_area_size(64)
-            .build_cartesian_2d(0.0..d_max, y0..y1)
+            .build_cartesian_2d(
+                style::axis(name, "distance", (0.0, d_max))?,
+                style::axis(name, "offset", (y0, y1))?,
+            )
             .map_err(fail(name))?;
         style::mesh(
             c.configure_mesh()
@@ -139,7 +142,10 @@ impl Figure for OffsetFigure<'_> {
             .margin(12)
             .x_label_area_size(44)
             .y_label_area_size(64)
-            .build_cartesian_2d(0.0..d_max, -steer_peak..steer_peak)
+            .build_cartesian_2d(
+                0.0..d_max,
+                style::axis(name, "front wheel", (-steer_peak, steer_peak))?,
+            )
             .map_err(fail(name))?;
         style::mesh(
             s.configure_mesh()
@@ -197,5 +203,22 @@ mod tests {
         assert!((8.0..9.0).contains(&hi), "{hi}");
         assert!((lo + hi).abs() < 1e-12);
         assert_eq!(other_spans(&t).len(), 1);
+    }
+
+    /// One offset of 1e306 m: the axis arithmetic overflowed and plotters looped for
+    /// ever (`paddysim report` hung). Refused with the axis named, at once.
+    #[test]
+    fn an_offset_of_1e306_is_refused_not_drawn_for_ever() {
+        let mut t = synthetic_trace();
+        t.samples[20].true_offset_m = 1e306;
+        let (tx, rx) = std::sync::mpsc::channel();
+        std::thread::spawn(move || {
+            let _ = tx.send(png(&OffsetFigure::new(&t)).map(|_| ()));
+        });
+        let drawn = rx
+            .recv_timeout(std::time::Duration::from_secs(20))
+            .expect("the figure returns");
+        let e = drawn.unwrap_err();
+        assert!(e.reason.contains("offset axis"), "{e}");
     }
 }

@@ -165,6 +165,49 @@ where
         .light_line_style(WHITE)
 }
 
+/// Largest magnitude an axis end may have. No quantity a figure shows comes near it
+/// (positions within ±1e5 m and the few thousand kilometres a run could cover, offsets
+/// and angles far smaller); plotters' range arithmetic overflows and loops near 1e306,
+/// which hung `paddysim report` on a single log value of 1e306.
+pub const MAX_AXIS_END: f64 = 1e12;
+
+/// The axis `lo..hi` of `figure`, or an error naming the axis and its ends when they are
+/// not finite or beyond [`MAX_AXIS_END`]: such data is refused before anything is drawn.
+pub fn axis(
+    figure: &str,
+    what: &str,
+    (lo, hi): (f64, f64),
+) -> Result<std::ops::Range<f64>, FigureError> {
+    if lo.is_finite() && hi.is_finite() && lo.abs() <= MAX_AXIS_END && hi.abs() <= MAX_AXIS_END {
+        Ok(lo..hi)
+    } else {
+        Err(FigureError::new(
+            figure,
+            format!(
+                "the {what} axis would run from {lo:e} to {hi:e}, beyond ±{MAX_AXIS_END:e}: \
+                 the data holds values no run produces"
+            ),
+        ))
+    }
+}
+
+/// `(x, y)` held within the chart `xs × ys` widened by its span on each side. Plotters
+/// maps coordinates to `i32` pixels and overflows far outside its chart (a track point
+/// 1e8 m off a 20-m field panicked); a point clamped this way is still off the chart, so
+/// a line to it leaves the chart in about the same direction (the direction changes only
+/// for points beyond the margin, which no sound data has).
+pub fn near(
+    xs: &std::ops::Range<f64>,
+    ys: &std::ops::Range<f64>,
+    (x, y): (f64, f64),
+) -> (f64, f64) {
+    let hold = |v: f64, r: &std::ops::Range<f64>| {
+        let span = (r.end - r.start).abs();
+        v.clamp(r.start.min(r.end) - span, r.start.max(r.end) + span)
+    };
+    (hold(x, xs), hold(y, ys))
+}
+
 /// `lo..hi` widened by `pad` of its span on each side, and to at least `min_span`.
 pub fn padded(lo: f64, hi: f64, pad: f64, min_span: f64) -> (f64, f64) {
     let (lo, hi) = if lo.is_finite() && hi.is_finite() && hi >= lo {
@@ -223,6 +266,17 @@ mod tests {
             .collect();
         let distinct: std::collections::BTreeSet<&String> = labels.iter().collect();
         assert_eq!(distinct.len(), labels.len(), "{labels:?}");
+    }
+
+    #[test]
+    fn non_physical_axes_are_refused_and_far_points_held_near_the_chart() {
+        assert_eq!(axis("f", "x", (0.0, 10.0)), Ok(0.0..10.0));
+        let e = axis("offset", "y", (-1.1e306, 1.1e306)).unwrap_err();
+        assert!(e.to_string().contains("offset") && e.to_string().contains("-1.1e306"));
+        assert!(axis("f", "x", (0.0, f64::NAN)).is_err());
+        let (xs, ys) = (0.0..20.0, -5.0..5.0);
+        assert_eq!(near(&xs, &ys, (3.0, 1.0)), (3.0, 1.0));
+        assert_eq!(near(&xs, &ys, (1e8, -1e8)), (40.0, -15.0));
     }
 
     #[test]

@@ -149,7 +149,10 @@ impl Figure for TableFigure<'_> {
                 .margin(10)
                 .x_label_area_size(44)
                 .y_label_area_size(56)
-                .build_cartesian_2d(x0..x1, 0.0f64..top_cm)
+                .build_cartesian_2d(
+                    style::axis(name, "L_T", (x0, x1))?,
+                    style::axis(name, "metric", (0.0, top_cm))?,
+                )
                 .map_err(fail(name))?;
             style::mesh(
                 chart

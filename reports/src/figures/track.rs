@@ -103,12 +103,13 @@ impl Figure for TrackFigure<'_> {
         let yr = style::padded(all.1 .0, all.1 .1, 0.05, 2.0);
         let (lw, lh) = left.dim_in_pixel();
         let (xr, yr) = style::equal_aspect(xr, yr, (lw.saturating_sub(90), lh.saturating_sub(90)));
+        let (xs, ys) = (style::axis(name, "x", xr)?, style::axis(name, "y", yr)?);
         let mut map = ChartBuilder::on(&left)
             .caption("whole run (1:1)", style::text(style::CAPTION_PX))
             .margin(12)
             .x_label_area_size(44)
             .y_label_area_size(50)
-            .build_cartesian_2d(xr.0..xr.1, yr.0..yr.1)
+            .build_cartesian_2d(xs.clone(), ys.clone())
             .map_err(fail(name))?;
         style::mesh(
             map.configure_mesh()
@@ -130,16 +131,15 @@ impl Figure for TrackFigure<'_> {
             ))
             .map_err(fail(name))?;
         }
+        // The estimate and the fixes are not in the map's bounds: held near the chart.
         map.draw_series(LineSeries::new(
-            est.clone(),
+            est.iter().map(|&p| style::near(&xs, &ys, p)),
             style::ESTIMATE.stroke_width(1),
         ))
         .map_err(fail(name))?;
-        map.draw_series(
-            fixes
-                .iter()
-                .map(|(_, p)| Circle::new((p[0], p[1]), 2, style::GPS.filled())),
-        )
+        map.draw_series(fixes.iter().map(|(_, p)| {
+            Circle::new(style::near(&xs, &ys, (p[0], p[1])), 2, style::GPS.filled())
+        }))
         .map_err(fail(name))?;
 
         // The zoom: a few seconds of one row, axes not to scale.
@@ -178,7 +178,10 @@ impl Figure for TrackFigure<'_> {
             .margin(12)
             .x_label_area_size(44)
             .y_label_area_size(64)
-            .build_cartesian_2d(zx.0..zx.1, zy.0..zy.1)
+            .build_cartesian_2d(
+                style::axis(name, "zoom x", zx)?,
+                style::axis(name, "zoom y", zy)?,
+            )
             .map_err(fail(name))?;
         style::mesh(
             zoom.configure_mesh()
@@ -251,5 +254,15 @@ mod tests {
         assert_eq!(doc.matches(r#"r="2""#).count(), fixes.len());
         assert_eq!(doc.matches(r#"r="5""#).count(), in_zoom);
         assert!(doc.contains("Track: synthetic"));
+    }
+
+    /// An estimate 1e9 m away lies outside the map's bounds (truth and passes): held near
+    /// the chart instead of overflowing plotters' pixel arithmetic.
+    #[test]
+    fn an_estimate_far_off_the_track_is_held_near_the_map_not_a_panic() {
+        let mut t = synthetic_trace();
+        t.samples[300].est_xy_m = Some([1e9, -1e9]);
+        t.samples[300].gps_xy_m = Some([-1e9, 1e9]);
+        assert!(png(&TrackFigure::new(&t)).is_ok());
     }
 }
