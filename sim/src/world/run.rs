@@ -2,7 +2,8 @@
 //! stepped together, with the log and the metrics.
 //!
 //! # The order of one physics step (written down here, and only here)
-//! At step `k`, time `t = k · dt`:
+//! At step `k`, time `t = k · dt`, for `k = 0 … N − 1` with `N = duration_s · physics_hz`
+//! (rounded): the last step ends at `t = duration_s`, which is the run's `sim_time_s`.
 //! 1. **Sense.** The true state at `t`: the GPS receiver takes a fix at its epochs (the
 //!    antenna's true position, so roll and pitch move it) and queues the sentence for its
 //!    arrival one frame-transmission time later; the attitude sensor integrates its gyro and
@@ -290,7 +291,7 @@ pub fn run(s: &Scenario, seed: u64, keep_ticks: bool) -> Result<RunOutput, RunEr
 
     let mut diverged = guard::check_state(0.0, &world.chassis_state(), world.wheels());
     let mut k: u64 = 0;
-    'steps: while diverged.is_none() && k <= steps_total {
+    'steps: while diverged.is_none() && k < steps_total {
         let t = k as f64 * dt;
         let state = world.chassis_state();
         let antenna_m = world.point_m(&antenna);
