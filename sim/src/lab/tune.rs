@@ -214,14 +214,18 @@ impl TuneFile {
         if self.grid_levels == 1 {
             return Err(bad("grid_levels", 1, "0 (no grid) or at least 2"));
         }
-        let train_end = self.first_seed + u64::from(self.seeds);
-        let hold_end = self.holdout.first_seed + u64::from(self.holdout.seeds);
-        if self.holdout.first_seed < train_end && self.first_seed < hold_end {
+        let train_last = last_seed("first_seed", self.first_seed, self.seeds)?;
+        let hold_last = last_seed(
+            "holdout.first_seed",
+            self.holdout.first_seed,
+            self.holdout.seeds,
+        )?;
+        if self.holdout.first_seed <= train_last && self.first_seed <= hold_last {
             return Err(bad(
                 "holdout.first_seed",
                 self.holdout.first_seed,
                 format!(
-                    "the held-out seeds overlap the search's ({}..{train_end})",
+                    "the held-out seeds overlap the search's ({}–{train_last})",
                     self.first_seed
                 ),
             ));
@@ -262,6 +266,25 @@ impl TuneFile {
     pub fn objective_of(&self, runs: &[&Summary]) -> Objective {
         objective(&self.objective, runs)
     }
+}
+
+/// The last of `seeds` seeds from `first` (`seeds` is at least 1 here), refused when it
+/// does not fit in a u64: the seeds would wrap to 0, 1, … and silently repeat other runs
+/// (in a release build; a debug build panicked).
+fn last_seed(field: &str, first: u64, seeds: u32) -> Result<u64, TuneError> {
+    first
+        .checked_add(u64::from(seeds.saturating_sub(1)))
+        .ok_or_else(|| {
+            bad(
+                field,
+                first,
+                format!(
+                    "{seeds} seeds from it pass the largest seed {}: at most {}",
+                    u64::MAX,
+                    u64::MAX - u64::from(seeds.saturating_sub(1))
+                ),
+            )
+        })
 }
 
 /// A value at a dotted path of a JSON document (`a.b[2].c`).
@@ -492,6 +515,32 @@ mod tests {
         let mut f = file();
         f.search.sigma0 = f64::NAN;
         assert_eq!(f.validate().unwrap_err().field, "search.sigma0");
+    }
+
+    /// Caught: `first_seed = u64::MAX` (or the holdout's) wrapped to seeds 0, 1, … in a
+    /// release build and panicked in a debug one.
+    #[test]
+    fn seeds_past_the_largest_u64_are_refused_naming_the_field() {
+        let mut f = file();
+        f.first_seed = u64::MAX;
+        let e = f.validate().unwrap_err();
+        assert_eq!(e.field, "first_seed");
+        assert_eq!(e.value, u64::MAX.to_string());
+        let mut f = file();
+        f.holdout.first_seed = u64::MAX - 1;
+        let e = f.validate().unwrap_err();
+        assert_eq!(e.field, "holdout.first_seed");
+        assert!(e.to_string().contains(&(u64::MAX - 1).to_string()), "{e}");
+        // The last seed may be the largest itself.
+        let mut f = file();
+        f.holdout.first_seed = u64::MAX - u64::from(f.holdout.seeds - 1);
+        f.validate().unwrap();
+        // Overlap is still found with inclusive ends: search seeds 1–6, held out 6–21.
+        let mut f = file();
+        f.holdout.first_seed = 6;
+        assert_eq!(f.validate().unwrap_err().field, "holdout.first_seed");
+        f.holdout.first_seed = 7;
+        f.validate().unwrap();
     }
 
     fn summary(rms_m: f64) -> Summary {
