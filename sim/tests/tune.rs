@@ -6,7 +6,9 @@ mod common;
 use common::{ok, run as paddysim};
 
 use controller::schedule::GainSchedule;
-use std::path::Path;
+use serde_json::Value;
+use std::path::{Path, PathBuf};
+use std::process::Output;
 
 const TUNE: &str = r#"{
   "targets": [
@@ -28,6 +30,92 @@ const TUNE: &str = r#"{
 
 fn lines(p: &Path) -> usize {
     std::fs::read_to_string(p).unwrap().lines().count()
+}
+
+/// `TUNE` with `edit` applied, written to `dir/name`.
+fn tune_file(dir: &Path, name: &str, edit: impl FnOnce(&mut Value)) -> PathBuf {
+    let mut doc: Value = serde_json::from_str(TUNE).unwrap();
+    edit(&mut doc);
+    let path = dir.join(name);
+    std::fs::write(&path, serde_json::to_string_pretty(&doc).unwrap()).unwrap();
+    path
+}
+
+/// `paddysim tune FILE --out OUT EXTRA…`.
+fn tune(file: &Path, out: &Path, extra: &[&str]) -> Output {
+    let mut args = vec![
+        "tune",
+        file.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "--no-figures",
+    ];
+    args.extend_from_slice(extra);
+    paddysim(&args)
+}
+
+fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+/// An error (exit 2) whose message holds every one of `wanted`.
+fn refused(o: &Output, wanted: &[&str]) -> String {
+    let err = stderr(o);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    for w in wanted {
+        assert!(err.contains(w), "{w:?} not in: {err}");
+    }
+    err
+}
+
+/// Every file under `dir`, as paths relative to it.
+fn files_under(dir: &Path) -> Vec<PathBuf> {
+    let mut found = Vec::new();
+    let mut todo = vec![dir.to_path_buf()];
+    while let Some(d) = todo.pop() {
+        for e in std::fs::read_dir(&d).unwrap() {
+            let p = e.unwrap().path();
+            if p.is_dir() {
+                todo.push(p);
+            } else {
+                found.push(p.strip_prefix(dir).unwrap().to_path_buf());
+            }
+        }
+    }
+    found.sort();
+    found
+}
+
+/// Caught: a target labelled `..` wrote its cache and search into the parent of `--out`.
+#[test]
+fn a_label_that_climbs_out_of_the_output_directory_is_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("a").join("out");
+    let file = tune_file(dir.path(), "tune.json", |d| {
+        d["targets"][1]["label"] = "..".into();
+    });
+    refused(&tune(&file, &out, &[]), &["targets[1].label", "\"..\""]);
+    // Nothing was written anywhere: not in the parent, not even the output directory.
+    assert_eq!(files_under(dir.path()), [PathBuf::from("tune.json")]);
+}
+
+/// Caught: a soil `x/../../../escaped` wrote its schedule three levels above `--out` (the
+/// label `schedule-x` made the directory the path climbs from).
+#[test]
+fn a_soil_that_climbs_out_of_the_output_directory_is_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("a").join("b");
+    let file = tune_file(dir.path(), "tune.json", |d| {
+        let t = &mut d["targets"].as_array_mut().unwrap();
+        t.truncate(1);
+        t[0]["label"] = "schedule-x".into();
+        t[0]["soil"] = "x/../../../escaped".into();
+    });
+    refused(
+        &tune(&file, &out, &[]),
+        &["targets[0].soil", "\"x/../../../escaped\"", "plain name"],
+    );
+    assert_eq!(files_under(dir.path()), [PathBuf::from("tune.json")]);
 }
 
 #[test]

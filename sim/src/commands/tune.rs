@@ -18,6 +18,7 @@
 //! finds every target's search done.
 
 use super::format::{cm, cm_ci};
+use super::outdir;
 use anyhow::{bail, Context, Result};
 use controller::schedule::GainSchedule;
 use reports::figures::compare::CompareFigure;
@@ -228,7 +229,36 @@ fn load_file(args: &TuneArgs<'_>) -> Result<(TuneFile, PathBuf)> {
         file.grid_levels = g;
     }
     file.validate().context("tune file")?;
+    check_names(&file).context("tune file")?;
     Ok((file, dir))
+}
+
+/// Labels name the targets' directories and soils the schedules' files under `--out`: a
+/// label `..` or a soil `x/../../../escaped` wrote outside it. Checked with the file, so
+/// the error names the field and the value before anything runs.
+fn check_names(file: &TuneFile) -> Result<()> {
+    for (i, t) in file.targets.iter().enumerate() {
+        outdir::plain_name(&format!("targets[{i}].label"), &t.label)?;
+        outdir::plain_name(&format!("targets[{i}].soil"), &t.soil)?;
+    }
+    Ok(())
+}
+
+/// A target's directory, `out/<label>`, checked to stay under `out` (the label was
+/// checked as a plain name already; this keeps every path written under `--out` even if
+/// a caller forgets).
+fn target_dir(out: &Path, t: &tune::TargetSpec) -> Result<PathBuf> {
+    outdir::under(out, &t.label)
+}
+
+/// The schedule file of a soil: `schedule.json` for the default soil, else
+/// `schedule-<soil>.json`, under `out`.
+fn schedule_path(out: &Path, soil: &str) -> Result<PathBuf> {
+    if soil == "default" {
+        outdir::under(out, "schedule.json")
+    } else {
+        outdir::under(out, format!("schedule-{soil}.json"))
+    }
 }
 
 /// A target's scenario as JSON, with its `set` applied, checked.
@@ -257,7 +287,7 @@ fn search_target(
     threads: Option<usize>,
 ) -> Result<SearchResult> {
     let t = &file.targets[index];
-    let tdir = out.join(&t.label);
+    let tdir = target_dir(out, t)?;
     std::fs::create_dir_all(&tdir).with_context(|| format!("cannot create {}", tdir.display()))?;
     let (base, scenario) = target_base(t, dir)?;
     let mut cache = Cache::open(tdir.join("evaluations.jsonl"))?;
@@ -458,7 +488,7 @@ fn grid(
 ) -> Result<GridResult> {
     let t = &file.targets[index];
     let (base, _) = target_base(t, dir)?;
-    let mut cache = Cache::open(out.join(&t.label).join("evaluations.jsonl"))?;
+    let mut cache = Cache::open(target_dir(out, t)?.join("evaluations.jsonl"))?;
     let points = tune::grid_points(file.params.len(), file.grid_levels);
     let values: Vec<Vec<(String, Value)>> = points.iter().map(|x| file.values_of(x)).collect();
     eprintln!(
@@ -588,7 +618,7 @@ pub fn run(args: &TuneArgs<'_>) -> Result<()> {
         ..file.clone()
     };
     let resolved = format!("{}\n", serde_json::to_string_pretty(&identity)?);
-    let tune_path = out.join("tune.json");
+    let tune_path = outdir::under(out, "tune.json")?;
     if tune_path.exists() {
         let old = std::fs::read_to_string(&tune_path)
             .with_context(|| format!("cannot read {}", tune_path.display()))?;
@@ -604,7 +634,7 @@ pub fn run(args: &TuneArgs<'_>) -> Result<()> {
     }
     let (k, n) = args.shard.unwrap_or((0, 1));
     for i in (0..file.targets.len()).filter(|i| i % n == k) {
-        let done = out.join(&file.targets[i].label).join("search.json");
+        let done = target_dir(out, &file.targets[i])?.join("search.json");
         if done.exists() {
             eprintln!(
                 "[{}] search done before: {}",
@@ -618,7 +648,7 @@ pub fn run(args: &TuneArgs<'_>) -> Result<()> {
     // The schedule and the verification need every target.
     let mut searches = Vec::new();
     for t in &file.targets {
-        let path = out.join(&t.label).join("search.json");
+        let path = target_dir(out, t)?.join("search.json");
         if !path.exists() {
             eprintln!(
                 "target {} not searched yet: the schedule is made once every shard is done",
@@ -645,17 +675,13 @@ pub fn run(args: &TuneArgs<'_>) -> Result<()> {
         schedule
             .validate()
             .with_context(|| format!("the schedule of soil {soil}"))?;
-        let name = if soil == "default" {
-            "schedule.json".to_string()
-        } else {
-            format!("schedule-{soil}.json")
-        };
+        let path = schedule_path(out, &soil)?;
         std::fs::write(
-            out.join(&name),
+            &path,
             format!("{}\n", serde_json::to_string_pretty(&schedule)?),
         )
-        .with_context(|| format!("cannot write {}", out.join(&name).display()))?;
-        eprintln!("{name}: {} points", schedule.points.len());
+        .with_context(|| format!("cannot write {}", path.display()))?;
+        eprintln!("{}: {} points", path.display(), schedule.points.len());
         schedules.insert(soil, schedule);
     }
     let mut rows = Vec::new();
@@ -689,14 +715,12 @@ pub fn run(args: &TuneArgs<'_>) -> Result<()> {
             grid,
         });
     }
-    std::fs::write(
-        out.join("verification.json"),
-        format!("{}\n", serde_json::to_string_pretty(&rows)?),
-    )
-    .with_context(|| format!("cannot write {}", out.display()))?;
+    let path = outdir::under(out, "verification.json")?;
+    std::fs::write(&path, format!("{}\n", serde_json::to_string_pretty(&rows)?))
+        .with_context(|| format!("cannot write {}", path.display()))?;
     let md = markdown(&file, &rows, &searches);
-    std::fs::write(out.join("verification.md"), &md)
-        .with_context(|| format!("cannot write {}", out.display()))?;
+    let path = outdir::under(out, "verification.md")?;
+    std::fs::write(&path, &md).with_context(|| format!("cannot write {}", path.display()))?;
     if args.figures {
         let data = comparison_figure(&rows);
         let fig = CompareFigure::new(&data);

@@ -139,25 +139,16 @@ fn bad(field: impl Into<String>, value: impl ToString, reason: impl Into<String>
 }
 
 impl TuneFile {
-    /// Check the numbers; paths are checked when the targets' scenarios are built.
+    /// Check the numbers; paths are checked when the targets' scenarios are built. Labels
+    /// and soils become file names only in the binary, which checks them as plain names
+    /// there (`commands::tune`, with the same field paths), so that one rule decides what
+    /// may name a file under `--out`; here they only must not repeat.
     pub fn validate(&self) -> Result<(), TuneError> {
         if self.targets.is_empty() {
             return Err(bad("targets", "[]", "needs at least one target"));
         }
         let mut labels = std::collections::BTreeSet::new();
         for (i, t) in self.targets.iter().enumerate() {
-            if t.label.is_empty()
-                || !t
-                    .label
-                    .chars()
-                    .all(|c| c.is_ascii_alphanumeric() || "._-".contains(c))
-            {
-                return Err(bad(
-                    format!("targets[{i}].label"),
-                    &t.label,
-                    "letters, digits, '.', '_' or '-' only",
-                ));
-            }
             if !labels.insert(&t.label) {
                 return Err(bad(format!("targets[{i}].label"), &t.label, "used twice"));
             }
