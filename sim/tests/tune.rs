@@ -298,3 +298,94 @@ fn run_drives_with_a_schedule_and_refuses_a_bad_one() {
         "{err}"
     );
 }
+
+/// `paddysim tune FILE --out OUT` with files limited to `blocks` × 512 bytes (`ulimit -f`,
+/// SIGXFSZ ignored so that a write past it fails with EFBIG): a disk that fills up.
+fn tune_on_a_small_disk(file: &Path, out: &Path, blocks: u32) -> Output {
+    std::process::Command::new("sh")
+        .arg("-c")
+        .arg(format!(
+            "trap '' XFSZ; ulimit -f {blocks}; exec \"$0\" \"$@\""
+        ))
+        .arg(env!("CARGO_BIN_EXE_paddysim"))
+        .args([
+            "tune",
+            file.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+        ])
+        .args(["--no-figures", "--threads", "2"])
+        .output()
+        .unwrap()
+}
+
+fn sorted_lines(p: &Path) -> Vec<String> {
+    let mut l: Vec<String> = std::fs::read_to_string(p)
+        .unwrap()
+        .lines()
+        .map(str::to_string)
+        .collect();
+    l.sort();
+    l
+}
+
+/// Caught: the cache appended with `let _ = writeln!(…)`: on a full disk the tune went on
+/// (exit 0) without its runs on disk, and a later write that succeeded left a cut line in
+/// the middle of `evaluations.jsonl`.
+#[test]
+fn a_full_disk_stops_the_tune_and_its_cut_line_is_repaired_on_resume() {
+    let dir = tempfile::tempdir().unwrap();
+    // 4 seeds: about 27 kB of runs per target, past the 12 kB the disk takes.
+    let file = tune_file(dir.path(), "tune.json", |d| d["seeds"] = 4.into());
+    let out = dir.path().join("out");
+    let cache = out.join("0.7/evaluations.jsonl");
+    let o = tune_on_a_small_disk(&file, &out, 24);
+    refused(&o, &["cannot append to", "evaluations.jsonl"]);
+    let bytes = std::fs::read(&cache).unwrap();
+    assert_eq!(bytes.len(), 24 * 512);
+    assert!(!bytes.ends_with(b"\n"), "the last line is cut");
+    assert!(!out.join("0.7/search.json").exists());
+
+    // With room again, the cut line is dropped and its run made again: the same runs and
+    // the same schedule as a tune that never stopped.
+    let o = tune(&file, &out, &[]);
+    ok(&o);
+    assert!(stderr(&o).contains("dropping a last line cut short"));
+    let clean = dir.path().join("clean");
+    ok(&tune(&file, &clean, &[]));
+    for f in ["0.7/evaluations.jsonl", "1.2/evaluations.jsonl"] {
+        assert_eq!(
+            sorted_lines(&out.join(f)),
+            sorted_lines(&clean.join(f)),
+            "{f}"
+        );
+    }
+    for f in ["schedule.json", "verification.md"] {
+        assert_eq!(
+            std::fs::read_to_string(out.join(f)).unwrap(),
+            std::fs::read_to_string(clean.join(f)).unwrap(),
+            "{f}"
+        );
+    }
+}
+
+/// Caught: a bad line inside the cache was reported by its number among the non-blank
+/// lines, not the file's (a blank line before it shifted it).
+#[test]
+fn a_bad_line_inside_the_cache_is_refused_naming_its_line_number() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = tune_file(dir.path(), "tune.json", |d| {
+        d["targets"].as_array_mut().unwrap().truncate(1);
+    });
+    let out = dir.path().join("out");
+    ok(&tune(&file, &out, &[]));
+    let cache = out.join("0.7/evaluations.jsonl");
+    let text = std::fs::read_to_string(&cache).unwrap();
+    let mut l: Vec<&str> = text.lines().collect();
+    // Line 2 blank, line 3 damaged.
+    l.insert(1, "");
+    l[2] = "{\"values\": oops";
+    std::fs::write(&cache, l.join("\n") + "\n").unwrap();
+    std::fs::remove_file(out.join("0.7/search.json")).unwrap();
+    refused(&tune(&file, &out, &[]), &["0.7/evaluations.jsonl line 3:"]);
+}

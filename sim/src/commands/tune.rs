@@ -95,6 +95,14 @@ struct SearchResult {
     converged: bool,
 }
 
+/// How a cache file's last line, written without its newline, is mended.
+enum Repair {
+    /// It does not parse: cut the file to this length (the start of that line).
+    CutAt(usize),
+    /// It parses: add the newline.
+    AddNewline,
+}
+
 /// The cache of one target's runs, on disk and in memory.
 struct Cache {
     path: PathBuf,
@@ -109,29 +117,68 @@ fn key(values: &[(String, Value)], seed: u64) -> String {
 }
 
 impl Cache {
+    /// Read a target's cache. A last line without its newline is what a stop in the
+    /// middle of a write leaves (kill -9, a full disk): if it does not parse it is cut off
+    /// the file (the run is made again and appended); if it does, its newline is added, so
+    /// that appending starts on a fresh line. A bad line anywhere else was not written by
+    /// a tune: an error naming the file and its line number (counting every line, blank
+    /// ones too, as an editor does).
     fn open(path: PathBuf) -> Result<Cache> {
         let mut map = HashMap::new();
-        if path.exists() {
-            let text = std::fs::read_to_string(&path)
-                .with_context(|| format!("cannot read {}", path.display()))?;
-            let lines: Vec<&str> = text.lines().filter(|l| !l.trim().is_empty()).collect();
-            // What was kept is written back, so appending starts on a fresh line.
-            let mut kept = String::new();
-            for (i, line) in lines.iter().enumerate() {
-                match serde_json::from_str::<Evaluation>(line) {
+        if !path.exists() {
+            return Ok(Cache { path, map });
+        }
+        // Not a regular file (a device, a fifo): reading it might never end.
+        let meta =
+            std::fs::metadata(&path).with_context(|| format!("cannot read {}", path.display()))?;
+        if !meta.is_file() {
+            bail!("{} is not a regular file", path.display());
+        }
+        // Bytes, not text: a write cut in the middle of a character is still a cut line.
+        let bytes =
+            std::fs::read(&path).with_context(|| format!("cannot read {}", path.display()))?;
+        let mut start = 0;
+        let mut repair = None;
+        for (i, piece) in bytes.split_inclusive(|&b| b == b'\n').enumerate() {
+            let complete = piece.ends_with(b"\n");
+            if !piece.iter().all(u8::is_ascii_whitespace) {
+                match serde_json::from_slice::<Evaluation>(piece) {
                     Ok(e) => {
                         map.insert(key(&e.values, e.seed), e.summary);
-                        kept.push_str(line);
-                        kept.push('\n');
+                        if !complete {
+                            repair = Some(Repair::AddNewline);
+                        }
                     }
-                    Err(_) if i + 1 == lines.len() && !text.ends_with('\n') => {
-                        eprintln!("{}: dropping a last line cut short", path.display());
-                    }
-                    Err(e) => bail!("{} line {}: {e}", path.display(), i + 1),
+                    Err(_) if !complete => repair = Some(Repair::CutAt(start)),
+                    Err(e) => bail!(
+                        "{} line {}: {e} (not a line a tune writes: fix or delete the line, or delete the file to run its runs again)",
+                        path.display(),
+                        i + 1
+                    ),
                 }
             }
-            std::fs::write(&path, kept)
-                .with_context(|| format!("cannot write {}", path.display()))?;
+            start += piece.len();
+        }
+        match repair {
+            Some(Repair::CutAt(len)) => {
+                eprintln!(
+                    "{}: dropping a last line cut short (its run is made again)",
+                    path.display()
+                );
+                std::fs::OpenOptions::new()
+                    .write(true)
+                    .open(&path)
+                    .and_then(|f| f.set_len(len as u64))
+                    .with_context(|| format!("cannot cut the last line of {}", path.display()))?;
+            }
+            Some(Repair::AddNewline) => {
+                std::fs::OpenOptions::new()
+                    .append(true)
+                    .open(&path)
+                    .and_then(|mut f| f.write_all(b"\n"))
+                    .with_context(|| format!("cannot append to {}", path.display()))?;
+            }
+            None => {}
         }
         Ok(Cache { path, map })
     }
@@ -159,30 +206,39 @@ impl Cache {
                 .append(true)
                 .open(&self.path)
                 .with_context(|| format!("cannot append to {}", self.path.display()))?;
-            let sink = Mutex::new((file, Vec::new(), Vec::new()));
+            let sink = Mutex::new(Sink {
+                file,
+                done: Vec::new(),
+                errors: Vec::new(),
+                write_error: None,
+            });
             sweep::run_jobs(&plan, &pending, threads, |r| {
-                if let Ok(mut guard) = sink.lock() {
-                    let (file, done, errors) = &mut *guard;
+                if let Ok(mut sink) = sink.lock() {
                     match r {
-                        Ok(r) => {
-                            let e = Evaluation {
-                                values: candidates[r.cell].clone(),
-                                seed: r.seed,
-                                summary: r.summary,
-                            };
-                            if let Ok(line) = serde_json::to_string(&e) {
-                                let _ = writeln!(file, "{line}").and_then(|()| file.flush());
-                            }
-                            done.push(e);
-                        }
-                        Err((job, e)) => errors.push(format!("job {job}: {e}")),
+                        Ok(r) => sink.record(Evaluation {
+                            values: candidates[r.cell].clone(),
+                            seed: r.seed,
+                            summary: r.summary,
+                        }),
+                        Err((job, e)) => sink.errors.push(format!("job {job}: {e}")),
                     }
                 }
             })
             .map_err(|e| anyhow::anyhow!("thread pool: {e}"))?;
-            let (_, done, errors) = sink
+            let Sink {
+                done,
+                errors,
+                write_error,
+                ..
+            } = sink
                 .into_inner()
                 .map_err(|_| anyhow::anyhow!("a worker panicked"))?;
+            if let Some(e) = write_error {
+                bail!(
+                    "cannot append to {}: {e} (the tune stops; a last line cut short is repaired when it starts again)",
+                    self.path.display()
+                );
+            }
             if let Some(first) = errors.first() {
                 bail!("{} runs failed; first: {first}", errors.len());
             }
@@ -204,6 +260,36 @@ impl Cache {
                     .collect()
             })
             .collect()
+    }
+}
+
+/// Where a batch's finished runs go as they finish.
+struct Sink {
+    file: std::fs::File,
+    done: Vec<Evaluation>,
+    errors: Vec<String>,
+    /// The first write that failed. Nothing is written after it: a later write that
+    /// succeeds (space freed) would put whole lines after a cut one, a bad line in the
+    /// middle of the file that no resume can tell from damage.
+    write_error: Option<std::io::Error>,
+}
+
+impl Sink {
+    /// Append a run to the cache as one write of the whole line (so a stop cuts at most
+    /// the last line), unless a write failed before.
+    fn record(&mut self, e: Evaluation) {
+        if self.write_error.is_none() {
+            let written = serde_json::to_string(&e)
+                .map_err(std::io::Error::other)
+                .and_then(|mut line| {
+                    line.push('\n');
+                    self.file.write_all(line.as_bytes())
+                });
+            if let Err(err) = written {
+                self.write_error = Some(err);
+            }
+        }
+        self.done.push(e);
     }
 }
 
@@ -728,6 +814,10 @@ pub fn run(args: &TuneArgs<'_>) -> Result<()> {
         super::figures::write_svg(out, "verification", &fig)?;
         super::report::run(out)?;
     }
-    print!("{md}");
+    // Not print!: it panics when stdout is closed (`paddysim tune | head`).
+    std::io::stdout()
+        .lock()
+        .write_all(md.as_bytes())
+        .context("cannot write the verification to stdout")?;
     Ok(())
 }
