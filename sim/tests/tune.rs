@@ -191,7 +191,11 @@ fn tune_writes_a_schedule_the_controller_loads_and_resumes_from_its_cache() {
         out.to_str().unwrap(),
     ]);
     assert!(!o.status.success());
-    assert!(String::from_utf8_lossy(&o.stderr).contains("holds another tune"));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.contains("holds another tune (stored → given: seeds: 2 → 3)"),
+        "{err}"
+    );
 }
 
 #[test]
@@ -388,4 +392,52 @@ fn a_bad_line_inside_the_cache_is_refused_naming_its_line_number() {
     std::fs::write(&cache, l.join("\n") + "\n").unwrap();
     std::fs::remove_file(out.join("0.7/search.json")).unwrap();
     refused(&tune(&file, &out, &[]), &["0.7/evaluations.jsonl line 3:"]);
+}
+
+/// Caught: after its base scenario file was edited, a tune served the runs cached with the
+/// old scenario (exit 0, the old schedule) without a word.
+#[test]
+fn an_edited_base_scenario_is_refused_not_served_from_the_cache() {
+    let dir = tempfile::tempdir().unwrap();
+    let show = paddysim(&["scenarios", "show", "paper-row-0.7"]);
+    ok(&show);
+    let row = dir.path().join("row.json");
+    std::fs::write(&row, &show.stdout).unwrap();
+    let file = tune_file(dir.path(), "tune.json", |d| {
+        let t = d["targets"].as_array_mut().unwrap();
+        t.truncate(1);
+        t[0]["base"] = "row.json".into();
+    });
+    let out = dir.path().join("out");
+    ok(&tune(&file, &out, &[]));
+    let stored: Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("0.7/scenario.json")).unwrap())
+            .unwrap();
+    // The scenario after `set`.
+    assert_eq!(stored["run"]["duration_s"], 16.0);
+    assert_eq!(stored["controller"]["guidance"]["kd"], 0.5);
+    // The same file again, laid out differently: the same scenario, the cache is used.
+    let doc: Value = serde_json::from_slice(&show.stdout).unwrap();
+    std::fs::write(&row, serde_json::to_string(&doc).unwrap()).unwrap();
+    ok(&tune(&file, &out, &[]));
+
+    let mut edited = doc.clone();
+    edited["controller"]["guidance"]["kd"] = 0.8.into();
+    std::fs::write(&row, serde_json::to_string_pretty(&edited).unwrap()).unwrap();
+    refused(
+        &tune(&file, &out, &[]),
+        &[
+            "0.7/scenario.json",
+            "controller.guidance.kd: 0.5 → 0.8",
+            "another --out",
+            "delete",
+        ],
+    );
+    // Starting that target over is the user's call: delete its directory.
+    std::fs::remove_dir_all(out.join("0.7")).unwrap();
+    ok(&tune(&file, &out, &[]));
+    let stored: Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("0.7/scenario.json")).unwrap())
+            .unwrap();
+    assert_eq!(stored["controller"]["guidance"]["kd"], 0.8);
 }

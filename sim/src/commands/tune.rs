@@ -4,6 +4,9 @@
 //!
 //! Files in the output directory:
 //! - `tune.json`: the resolved tune file (a directory belongs to one tune);
+//! - `<label>/scenario.json`: the target's resolved scenario (its base after `set`), what
+//!   its cached runs were made with: a tune whose base scenario changed is refused, naming
+//!   the fields that changed, instead of serving stale runs;
 //! - `<label>/evaluations.jsonl`: every run, one JSON line each, flushed as it finishes:
 //!   a stopped tune resumes, and CMA-ES, being seeded, asks for the same candidates again
 //!   and finds them here;
@@ -347,14 +350,180 @@ fn schedule_path(out: &Path, soil: &str) -> Result<PathBuf> {
     }
 }
 
-/// A target's scenario as JSON, with its `set` applied, checked.
-fn target_base(t: &tune::TargetSpec, dir: &Path) -> Result<(Value, scenarios::Scenario)> {
+/// A target's scenario, resolved once per run: its base (built-in or file) with its `set`
+/// applied and checked. Read once, so that the copy stored in the directory, the search
+/// and the verification all see one scenario, even if its file is edited meanwhile.
+struct Resolved {
+    /// As JSON: what the sweep engine runs and what `<label>/scenario.json` holds.
+    base: Value,
+    /// The same, typed.
+    scenario: scenarios::Scenario,
+}
+
+/// Resolve a target's scenario (see [`Resolved`]).
+fn target_base(t: &tune::TargetSpec, dir: &Path) -> Result<Resolved> {
     let base =
         sweep::load_base(&t.base, dir).map_err(|e| anyhow::anyhow!("target {}: {e}", t.label))?;
     let set: Vec<(String, Value)> = t.set.iter().map(|(p, v)| (p.clone(), v.clone())).collect();
-    let s = sweep::scenario_with_values(&serde_json::to_value(&base)?, &set)
+    let scenario = sweep::scenario_with_values(&serde_json::to_value(&base)?, &set)
         .map_err(|e| anyhow::anyhow!("target {}: {e}", t.label))?;
-    Ok((serde_json::to_value(&s)?, s))
+    Ok(Resolved {
+        base: serde_json::to_value(&scenario)?,
+        scenario,
+    })
+}
+
+/// Write `text` to `path` through a temporary file beside it and a rename: a reader (a
+/// shard sharing the directory, a tune started again after kill -9) finds the old file or
+/// the new one, never half of one, which would read as another tune.
+fn write_atomic(path: &Path, text: &str) -> Result<()> {
+    let name = path
+        .file_name()
+        .with_context(|| format!("{} has no file name", path.display()))?;
+    let tmp = path.with_file_name(format!(
+        ".{}.{}.tmp",
+        name.to_string_lossy(),
+        std::process::id()
+    ));
+    let written = std::fs::write(&tmp, text).and_then(|()| std::fs::rename(&tmp, path));
+    if written.is_err() {
+        // Best effort: the temporary file is no result, and the error below is the news.
+        let _ = std::fs::remove_file(&tmp);
+    }
+    written.with_context(|| format!("cannot write {}", path.display()))
+}
+
+/// Most differences a refusal lists.
+const DIFFERENCES_SHOWN: usize = 5;
+
+/// What differs between two JSON documents, as `path: old → new` (the field paths of a
+/// scenario or a tune file), for a refusal to say what changed rather than only that
+/// something did.
+fn differences(old: &Value, new: &Value) -> String {
+    fn show(v: Option<&Value>) -> String {
+        match v {
+            None => "(absent)".into(),
+            Some(v) => {
+                let s = v.to_string();
+                if s.chars().count() > 40 {
+                    format!("{}…", s.chars().take(40).collect::<String>())
+                } else {
+                    s
+                }
+            }
+        }
+    }
+    fn walk(old: Option<&Value>, new: Option<&Value>, path: &str, found: &mut Vec<String>) {
+        let join = |k: &str| {
+            if path.is_empty() {
+                k.to_string()
+            } else {
+                format!("{path}.{k}")
+            }
+        };
+        match (old, new) {
+            (Some(Value::Object(a)), Some(Value::Object(b))) => {
+                let keys: std::collections::BTreeSet<&String> = a.keys().chain(b.keys()).collect();
+                for k in keys {
+                    walk(a.get(k), b.get(k), &join(k), found);
+                }
+            }
+            (Some(Value::Array(a)), Some(Value::Array(b))) => {
+                for i in 0..a.len().max(b.len()) {
+                    walk(a.get(i), b.get(i), &format!("{path}[{i}]"), found);
+                }
+            }
+            (a, b) if a != b => {
+                let at = if path.is_empty() {
+                    "the whole file"
+                } else {
+                    path
+                };
+                found.push(format!("{at}: {} → {}", show(a), show(b)));
+            }
+            _ => {}
+        }
+    }
+    let mut found = Vec::new();
+    walk(Some(old), Some(new), "", &mut found);
+    let mut text = found
+        .iter()
+        .take(DIFFERENCES_SHOWN)
+        .cloned()
+        .collect::<Vec<_>>()
+        .join("; ");
+    if found.len() > DIFFERENCES_SHOWN {
+        text.push_str(&format!("; and {} more", found.len() - DIFFERENCES_SHOWN));
+    }
+    text
+}
+
+/// What a directory was made with: check that `path` holds `now`, or store it there if
+/// the directory has none yet. Compared as JSON values, not text, so that layout does not
+/// matter; on a difference, `refuse` makes the error from what changed.
+fn ensure_stored(path: &Path, now: &Value, refuse: impl FnOnce(&str) -> String) -> Result<()> {
+    if !path.exists() {
+        return write_atomic(path, &format!("{}\n", serde_json::to_string_pretty(now)?));
+    }
+    let text =
+        std::fs::read_to_string(path).with_context(|| format!("cannot read {}", path.display()))?;
+    let old: Value = serde_json::from_str(&text).with_context(|| {
+        format!(
+            "{} is no JSON a tune writes: delete it (and the results beside it) to start over",
+            path.display()
+        )
+    })?;
+    if &old != now {
+        bail!("{}", refuse(&differences(&old, now)));
+    }
+    Ok(())
+}
+
+/// Store, or check against what is stored, what the directory's results depend on: the
+/// tune file (`tune.json`) and each target's resolved scenario (`<label>/scenario.json`,
+/// its base after `set`). Cached runs are keyed by candidate and seed only, so a base
+/// scenario edited after they ran would silently serve stale runs: a change is refused,
+/// naming the file and the fields that changed, never started over by itself (deleting
+/// hours of runs because a file was touched by a checkout is worse than asking). Every
+/// target is checked, not only a shard's: the schedule and the verification use them all.
+fn ensure_same_tune(out: &Path, file: &TuneFile, resolved: &[Resolved]) -> Result<()> {
+    // The grid is a comparison beside the search, not part of it: a directory may get one
+    // later without starting over.
+    let identity = TuneFile {
+        grid_levels: 0,
+        ..file.clone()
+    };
+    let tune_path = outdir::under(out, "tune.json")?;
+    ensure_stored(&tune_path, &serde_json::to_value(&identity)?, |what| {
+        format!(
+            "{} holds another tune (stored → given: {what}): use another --out, or delete {} to start over",
+            tune_path.display(),
+            out.display()
+        )
+    })?;
+    for (t, r) in file.targets.iter().zip(resolved) {
+        let tdir = target_dir(out, t)?;
+        std::fs::create_dir_all(&tdir)
+            .with_context(|| format!("cannot create {}", tdir.display()))?;
+        let path = tdir.join("scenario.json");
+        if !path.exists() && tdir.join("evaluations.jsonl").exists() {
+            eprintln!(
+                "warning: {} has cached runs but no scenario.json (made before tune stored it): taken as made with {}'s scenario as it is now",
+                tdir.display(),
+                t.base
+            );
+        }
+        ensure_stored(&path, &r.base, |what| {
+            format!(
+                "{}: target {}'s scenario ({} with its set) is not the one its cached runs were made with (stored → now: {what}): use another --out, or delete {} to start this target over",
+                path.display(),
+                t.label,
+                t.base,
+                tdir.display()
+            )
+        })?;
+    }
+    Ok(())
 }
 
 fn describe(values: &[(String, Value)]) -> String {
@@ -368,17 +537,17 @@ fn describe(values: &[(String, Value)]) -> String {
 fn search_target(
     file: &TuneFile,
     index: usize,
-    dir: &Path,
+    resolved: &Resolved,
     out: &Path,
     threads: Option<usize>,
 ) -> Result<SearchResult> {
     let t = &file.targets[index];
     let tdir = target_dir(out, t)?;
     std::fs::create_dir_all(&tdir).with_context(|| format!("cannot create {}", tdir.display()))?;
-    let (base, scenario) = target_base(t, dir)?;
+    let (base, scenario) = (&resolved.base, &resolved.scenario);
     let mut cache = Cache::open(tdir.join("evaluations.jsonl"))?;
     let score = |cache: &mut Cache, cands: &[Vec<(String, Value)>]| -> Result<Vec<Objective>> {
-        let runs = cache.evaluate(&base, cands, file.seeds, file.first_seed, threads)?;
+        let runs = cache.evaluate(base, cands, file.seeds, file.first_seed, threads)?;
         Ok(runs
             .iter()
             .map(|r| file.objective_of(&r.iter().collect::<Vec<_>>()))
@@ -392,7 +561,7 @@ fn search_target(
             }
         }
     };
-    let x0 = file.unit_of(&base);
+    let x0 = file.unit_of(base);
     let start_values = file.values_of(&x0);
     let start_obj = score(&mut cache, std::slice::from_ref(&start_values))?[0];
     note(&mut touched, std::slice::from_ref(&start_values));
@@ -455,7 +624,7 @@ fn search_target(
     // Keep the start unless the best is better by more than the seeds' noise.
     let runs_of = |cache: &mut Cache, v: &Vec<(String, Value)>| {
         cache.evaluate(
-            &base,
+            base,
             std::slice::from_ref(v),
             file.seeds,
             file.first_seed,
@@ -498,21 +667,17 @@ fn search_target(
         runs: touched.len(),
         converged,
     };
-    std::fs::write(
-        tdir.join("search.json"),
-        format!("{}\n", serde_json::to_string_pretty(&result)?),
-    )
-    .with_context(|| format!("cannot write {}", tdir.join("search.json").display()))?;
+    // Atomic: it marks the search done, and a shard sharing the directory may read it.
+    write_atomic(
+        &tdir.join("search.json"),
+        &format!("{}\n", serde_json::to_string_pretty(&result)?),
+    )?;
     Ok(result)
 }
 
 /// The tuned scenario of a target: its base with the best values set.
-fn tuned_point(
-    t: &tune::TargetSpec,
-    dir: &Path,
-    r: &SearchResult,
-) -> Result<controller::schedule::GainPoint> {
-    let (mut doc, _) = target_base(t, dir)?;
+fn tuned_point(resolved: &Resolved, r: &SearchResult) -> Result<controller::schedule::GainPoint> {
+    let mut doc = resolved.base.clone();
     for (p, v) in &r.chosen.values {
         sweep::set_path(&mut doc, p, v.clone()).map_err(|e| anyhow::anyhow!("{p}: {e}"))?;
     }
@@ -567,13 +732,12 @@ fn verify(
 fn grid(
     file: &TuneFile,
     index: usize,
-    dir: &Path,
+    base: &Value,
     out: &Path,
     threads: Option<usize>,
     search_best: Option<f64>,
 ) -> Result<GridResult> {
     let t = &file.targets[index];
-    let (base, _) = target_base(t, dir)?;
     let mut cache = Cache::open(target_dir(out, t)?.join("evaluations.jsonl"))?;
     let points = tune::grid_points(file.params.len(), file.grid_levels);
     let values: Vec<Vec<(String, Value)>> = points.iter().map(|x| file.values_of(x)).collect();
@@ -587,7 +751,7 @@ fn grid(
     let mut best: Option<Scored> = None;
     // In chunks, so progress shows and a stop loses little.
     for chunk in values.chunks(64) {
-        let runs = cache.evaluate(&base, chunk, file.seeds, file.first_seed, threads)?;
+        let runs = cache.evaluate(base, chunk, file.seeds, file.first_seed, threads)?;
         for (v, r) in chunk.iter().zip(&runs) {
             let o = file.objective_of(&r.iter().collect::<Vec<_>>());
             if best
@@ -695,29 +859,14 @@ fn markdown(file: &TuneFile, rows: &[VerifiedTarget], searches: &[SearchResult])
 /// Run the tune.
 pub fn run(args: &TuneArgs<'_>) -> Result<()> {
     let (file, dir) = load_file(args)?;
+    let resolved = file
+        .targets
+        .iter()
+        .map(|t| target_base(t, &dir))
+        .collect::<Result<Vec<_>>>()?;
     let out = args.out;
     std::fs::create_dir_all(out).with_context(|| format!("cannot create {}", out.display()))?;
-    // The grid is a comparison beside the search, not part of it: a directory may get one
-    // later without starting over.
-    let identity = TuneFile {
-        grid_levels: 0,
-        ..file.clone()
-    };
-    let resolved = format!("{}\n", serde_json::to_string_pretty(&identity)?);
-    let tune_path = outdir::under(out, "tune.json")?;
-    if tune_path.exists() {
-        let old = std::fs::read_to_string(&tune_path)
-            .with_context(|| format!("cannot read {}", tune_path.display()))?;
-        if old != resolved {
-            bail!(
-                "{} holds another tune: use another --out, or delete it to start over",
-                tune_path.display()
-            );
-        }
-    } else {
-        std::fs::write(&tune_path, &resolved)
-            .with_context(|| format!("cannot write {}", tune_path.display()))?;
-    }
+    ensure_same_tune(out, &file, &resolved)?;
     let (k, n) = args.shard.unwrap_or((0, 1));
     for i in (0..file.targets.len()).filter(|i| i % n == k) {
         let done = target_dir(out, &file.targets[i])?.join("search.json");
@@ -729,7 +878,7 @@ pub fn run(args: &TuneArgs<'_>) -> Result<()> {
             );
             continue;
         }
-        search_target(&file, i, &dir, out, args.threads)?;
+        search_target(&file, i, &resolved[i], out, args.threads)?;
     }
     // The schedule and the verification need every target.
     let mut searches = Vec::new();
@@ -749,11 +898,11 @@ pub fn run(args: &TuneArgs<'_>) -> Result<()> {
         searches.push(r);
     }
     let mut by_soil: BTreeMap<String, Vec<controller::schedule::GainPoint>> = BTreeMap::new();
-    for (t, r) in file.targets.iter().zip(&searches) {
+    for ((t, r), res) in file.targets.iter().zip(&searches).zip(&resolved) {
         by_soil
             .entry(t.soil.clone())
             .or_default()
-            .push(tuned_point(t, &dir, r)?);
+            .push(tuned_point(res, r)?);
     }
     let mut schedules = BTreeMap::new();
     for (soil, points) in by_soil {
@@ -762,11 +911,10 @@ pub fn run(args: &TuneArgs<'_>) -> Result<()> {
             .validate()
             .with_context(|| format!("the schedule of soil {soil}"))?;
         let path = schedule_path(out, &soil)?;
-        std::fs::write(
+        write_atomic(
             &path,
-            format!("{}\n", serde_json::to_string_pretty(&schedule)?),
-        )
-        .with_context(|| format!("cannot write {}", path.display()))?;
+            &format!("{}\n", serde_json::to_string_pretty(&schedule)?),
+        )?;
         eprintln!("{}: {} points", path.display(), schedule.points.len());
         schedules.insert(soil, schedule);
     }
@@ -776,14 +924,14 @@ pub fn run(args: &TuneArgs<'_>) -> Result<()> {
             "[{}] verifying on {} held-out seeds",
             t.label, file.holdout.seeds
         );
-        let (base, _) = target_base(t, &dir)?;
-        let own_gains = verify(&file, &base, None, args.threads)?;
-        let schedule = verify(&file, &base, schedules.get(&t.soil), args.threads)?;
+        let base = &resolved[i].base;
+        let own_gains = verify(&file, base, None, args.threads)?;
+        let schedule = verify(&file, base, schedules.get(&t.soil), args.threads)?;
         let grid = if file.grid_levels >= 2 && i % n == k {
             Some(grid(
                 &file,
                 i,
-                &dir,
+                base,
                 out,
                 args.threads,
                 r.best.objective.value_m,
@@ -802,11 +950,13 @@ pub fn run(args: &TuneArgs<'_>) -> Result<()> {
         });
     }
     let path = outdir::under(out, "verification.json")?;
-    std::fs::write(&path, format!("{}\n", serde_json::to_string_pretty(&rows)?))
-        .with_context(|| format!("cannot write {}", path.display()))?;
+    write_atomic(
+        &path,
+        &format!("{}\n", serde_json::to_string_pretty(&rows)?),
+    )?;
     let md = markdown(&file, &rows, &searches);
     let path = outdir::under(out, "verification.md")?;
-    std::fs::write(&path, &md).with_context(|| format!("cannot write {}", path.display()))?;
+    write_atomic(&path, &md)?;
     if args.figures {
         let data = comparison_figure(&rows);
         let fig = CompareFigure::new(&data);
