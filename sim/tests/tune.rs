@@ -219,6 +219,24 @@ fn shards_share_a_directory_and_the_last_makes_the_schedule() {
         std::fs::read_to_string(single.join("schedule.json")).unwrap(),
         std::fs::read_to_string(out.join("schedule.json")).unwrap()
     );
+    // Shards run at once on one directory (each locks only its own targets), and one of
+    // them makes the same schedule.
+    let together = dir.path().join("together");
+    let t = together.to_str().unwrap();
+    let (bf, bt) = (f.to_string(), t.to_string());
+    let other = std::thread::spawn(move || {
+        common::paddysim()
+            .args(["tune", &bf, "--out", &bt, "--shard", "0/2", "--no-figures"])
+            .output()
+            .unwrap()
+    });
+    let foreground = paddysim(&["tune", f, "--out", t, "--shard", "1/2", "--no-figures"]);
+    ok(&foreground);
+    ok(&other.join().unwrap());
+    assert_eq!(
+        std::fs::read_to_string(single.join("schedule.json")).unwrap(),
+        std::fs::read_to_string(together.join("schedule.json")).unwrap()
+    );
 }
 
 #[test]
@@ -440,4 +458,59 @@ fn an_edited_base_scenario_is_refused_not_served_from_the_cache() {
         serde_json::from_str(&std::fs::read_to_string(out.join("0.7/scenario.json")).unwrap())
             .unwrap();
     assert_eq!(stored["controller"]["guidance"]["kd"], 0.8);
+}
+
+/// Caught: a second tune on the same `--out` ran beside the first, both appending to the
+/// same caches and writing the same schedule.
+#[test]
+fn a_second_tune_on_a_directory_in_use_is_refused_at_once() {
+    let dir = tempfile::tempdir().unwrap();
+    // Long enough to be still running while the others are tried (it is stopped then).
+    let file = tune_file(dir.path(), "tune.json", |d| {
+        d["search"]["generations"] = 20.into();
+    });
+    let out = dir.path().join("out");
+    let mut first = common::paddysim()
+        .args([
+            "tune",
+            file.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+        ])
+        .args(["--no-figures", "--threads", "1"])
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
+    // Its first runs are appended once it holds its locks.
+    let started = std::time::Instant::now();
+    while !out.join("0.7/evaluations.jsonl").exists() {
+        assert!(
+            started.elapsed().as_secs() < 120,
+            "the first tune never started"
+        );
+        assert!(first.try_wait().unwrap().is_none(), "the first tune ended");
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+    let second = tune(&file, &out, &[]);
+    let lock = out.join(".paddysim.lock");
+    refused(
+        &second,
+        &["in use by another paddysim", lock.to_str().unwrap()],
+    );
+    // A shard would append to a target the first is searching: refused too, on that
+    // target's lock.
+    let lock = out.join("0.7").join(".paddysim.lock");
+    refused(
+        &tune(&file, &out, &["--shard", "0/2"]),
+        &["in use by another paddysim", lock.to_str().unwrap()],
+    );
+    assert!(
+        first.try_wait().unwrap().is_none(),
+        "the first tune must still be running for this test to mean anything"
+    );
+    first.kill().unwrap();
+    first.wait().unwrap();
+    // Its lock went with it (kill -9 leaves no stale lock): the tune resumes.
+    ok(&tune(&file, &out, &["--threads", "2"]));
 }

@@ -856,6 +856,31 @@ fn markdown(file: &TuneFile, rows: &[VerifiedTarget], searches: &[SearchResult])
     s
 }
 
+/// One writer per file. A tune holds, for the whole run, the lock of every target
+/// directory it searches (`<label>/.paddysim.lock`: two processes appending to one cache
+/// would each miss the other's runs and interleave lines), and a tune of every target
+/// (no `--shard`), the only writer of the directory, holds the directory's own lock too.
+/// Shards share a directory by design (each target has its own files; the shared ones
+/// are written atomically and with the same bytes by whichever shard writes them), so a
+/// shard does not take the directory's lock. Either way a second tune that would write
+/// the same target (the same tune twice, a shard beside a tune of every target, one shard
+/// twice) refuses at once, naming the lock.
+fn lock_dirs(
+    out: &Path,
+    file: &TuneFile,
+    mine: &[usize],
+    whole: bool,
+) -> Result<Vec<outdir::DirLock>> {
+    let mut locks = Vec::new();
+    if whole {
+        locks.push(outdir::lock(out)?);
+    }
+    for &i in mine {
+        locks.push(outdir::lock(&target_dir(out, &file.targets[i])?)?);
+    }
+    Ok(locks)
+}
+
 /// Run the tune.
 pub fn run(args: &TuneArgs<'_>) -> Result<()> {
     let (file, dir) = load_file(args)?;
@@ -865,10 +890,12 @@ pub fn run(args: &TuneArgs<'_>) -> Result<()> {
         .map(|t| target_base(t, &dir))
         .collect::<Result<Vec<_>>>()?;
     let out = args.out;
-    std::fs::create_dir_all(out).with_context(|| format!("cannot create {}", out.display()))?;
-    ensure_same_tune(out, &file, &resolved)?;
     let (k, n) = args.shard.unwrap_or((0, 1));
-    for i in (0..file.targets.len()).filter(|i| i % n == k) {
+    let mine: Vec<usize> = (0..file.targets.len()).filter(|i| i % n == k).collect();
+    // Held to the end of the run: dropped when `run` returns.
+    let _locks = lock_dirs(out, &file, &mine, args.shard.is_none())?;
+    ensure_same_tune(out, &file, &resolved)?;
+    for &i in &mine {
         let done = target_dir(out, &file.targets[i])?.join("search.json");
         if done.exists() {
             eprintln!(
