@@ -514,3 +514,42 @@ fn a_second_tune_on_a_directory_in_use_is_refused_at_once() {
     // Its lock went with it (kill -9 leaves no stale lock): the tune resumes.
     ok(&tune(&file, &out, &["--threads", "2"]));
 }
+
+/// Caught: `--threads 0` ran (the pool took it for 1), and `--seeds 0` / `--generations 0`
+/// were refused as the file's fields (`seeds = 0`), not as the flags given.
+#[test]
+fn a_zero_thread_seed_or_generation_count_is_refused_naming_the_flag() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = tune_file(dir.path(), "tune.json", |_| {});
+    let out = dir.path().join("out");
+    for flag in ["--threads", "--seeds", "--generations"] {
+        refused(
+            &tune(&file, &out, &[flag, "0"]),
+            &[&format!("{flag} 0: must be at least 1")],
+        );
+    }
+    // Refused before anything was written.
+    assert!(!out.exists());
+}
+
+/// Caught: `first_seed = u64::MAX` (or the holdout's) wrapped to seeds 0, 1 in a release
+/// build and panicked (exit 101) in a debug one.
+#[test]
+fn a_first_seed_that_would_wrap_past_u64_max_is_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("out");
+    let file = tune_file(dir.path(), "a.json", |d| d["first_seed"] = u64::MAX.into());
+    refused(
+        &tune(&file, &out, &[]),
+        &["first_seed = 18446744073709551615", "largest seed"],
+    );
+    let file = tune_file(dir.path(), "b.json", |d| {
+        d["holdout"]["first_seed"] = (u64::MAX - 1).into();
+        d["holdout"]["seeds"] = 3.into();
+    });
+    refused(
+        &tune(&file, &out, &[]),
+        &["holdout.first_seed = 18446744073709551614", "largest seed"],
+    );
+    assert!(!out.exists());
+}

@@ -21,7 +21,7 @@
 //! finds every target's search done.
 
 use super::format::{cm, cm_ci};
-use super::outdir;
+use super::{args as counts, outdir};
 use anyhow::{bail, Context, Result};
 use controller::schedule::GainSchedule;
 use reports::figures::compare::CompareFigure;
@@ -308,10 +308,14 @@ fn load_file(args: &TuneArgs<'_>) -> Result<(TuneFile, PathBuf)> {
     let de = &mut serde_json::Deserializer::from_str(&text);
     let mut file: TuneFile = serde_path_to_error::deserialize(de)
         .map_err(|e| anyhow::anyhow!("tune file: {}: {}", e.path(), e.inner()))?;
+    // The flags are named in their own words (`--seeds 0`), not as the file's fields
+    // they override.
     if let Some(g) = args.generations {
+        counts::at_least_one("--generations", u64::from(g))?;
         file.search.generations = g;
     }
     if let Some(s) = args.seeds {
+        counts::at_least_one("--seeds", u64::from(s))?;
         file.seeds = s;
     }
     if let Some(g) = args.grid {
@@ -883,6 +887,8 @@ fn lock_dirs(
 
 /// Run the tune.
 pub fn run(args: &TuneArgs<'_>) -> Result<()> {
+    // `--threads 0` is refused (the pool took it for 1); a huge count is capped.
+    let threads = counts::threads(args.threads)?;
     let (file, dir) = load_file(args)?;
     let resolved = file
         .targets
@@ -905,7 +911,7 @@ pub fn run(args: &TuneArgs<'_>) -> Result<()> {
             );
             continue;
         }
-        search_target(&file, i, &resolved[i], out, args.threads)?;
+        search_target(&file, i, &resolved[i], out, threads)?;
     }
     // The schedule and the verification need every target.
     let mut searches = Vec::new();
@@ -952,15 +958,15 @@ pub fn run(args: &TuneArgs<'_>) -> Result<()> {
             t.label, file.holdout.seeds
         );
         let base = &resolved[i].base;
-        let own_gains = verify(&file, base, None, args.threads)?;
-        let schedule = verify(&file, base, schedules.get(&t.soil), args.threads)?;
+        let own_gains = verify(&file, base, None, threads)?;
+        let schedule = verify(&file, base, schedules.get(&t.soil), threads)?;
         let grid = if file.grid_levels >= 2 && i % n == k {
             Some(grid(
                 &file,
                 i,
                 base,
                 out,
-                args.threads,
+                threads,
                 r.best.objective.value_m,
             )?)
         } else {
