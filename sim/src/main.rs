@@ -123,29 +123,36 @@ enum Command {
     /// Search the gains (L_T, Kp, Ki, Kd, stationary angle) per speed with CMA-ES on the
     /// sweep engine, write a gain schedule and verify it on held-out seeds.
     Tune {
-        /// The tune file (default: the built-in search at the paper's three speeds).
+        /// The tune file (default: the built-in search at the paper's three speeds, at most
+        /// 30 generations of 8 candidates on 6 seeds each, verified on 16 held-out seeds;
+        /// print it with --print-default to copy and edit).
         file: Option<PathBuf>,
-        /// Output directory (resumable; see the README).
+        /// Output directory (resumable; one tune per directory, one writer at a time; see
+        /// the README).
         #[arg(long, default_value = "out/tune")]
         out: PathBuf,
-        /// Run only the targets i with i mod N = K, e.g. 1/3.
+        /// Run only the targets i with i mod N = K, e.g. 1/3 (shards may share --out).
         #[arg(long)]
         shard: Option<String>,
         /// Worker threads (default: all cores).
         #[arg(long)]
         threads: Option<usize>,
-        /// Most generations of the search (overrides the file).
+        /// Most generations of the search, overriding the tune file's (the built-in's: 30).
         #[arg(long)]
         generations: Option<u32>,
-        /// Seeds per candidate (overrides the file).
+        /// Seeds per candidate, overriding the tune file's (the built-in's: 6).
         #[arg(long)]
         seeds: Option<u32>,
-        /// Also run a full grid of this many levels per parameter, for comparison.
+        /// Also run a full grid of this many levels per parameter, for comparison,
+        /// overriding the tune file's (the built-in's: 0, no grid).
         #[arg(long)]
         grid: Option<u32>,
         /// Do not draw the verification figure.
         #[arg(long)]
         no_figures: bool,
+        /// Print the built-in tune file as JSON (to copy and edit) and exit.
+        #[arg(long, exclusive = true)]
+        print_default: bool,
     },
     /// Time the simulator: simulated seconds per wall second of a 60-s row at each speed
     /// on one core, and runs per second of the table sweep on one and on all threads.
@@ -259,7 +266,11 @@ fn run(cli: Cli) -> Result<()> {
             seeds,
             grid,
             no_figures,
+            print_default,
         } => {
+            if print_default {
+                return commands::tune::print_default();
+            }
             let shard = shard
                 .as_deref()
                 .map(commands::sweep::parse_shard)

@@ -553,3 +553,66 @@ fn a_first_seed_that_would_wrap_past_u64_max_is_refused() {
     );
     assert!(!out.exists());
 }
+
+/// The built-in tune file as JSON.
+fn built_in() -> Value {
+    serde_json::from_str(scenarios::builtin::TUNE).unwrap()
+}
+
+/// Caught: `tune --help` said "overrides the file" where the README gives the built-in's
+/// 30 generations and 6 seeds per candidate.
+#[test]
+fn tune_help_states_the_built_in_budget() {
+    let o = paddysim(&["tune", "--help"]);
+    ok(&o);
+    let help = String::from_utf8_lossy(&o.stdout)
+        .split_whitespace()
+        .collect::<Vec<_>>()
+        .join(" ");
+    let about = |flag: &str| {
+        let at = help
+            .find(&format!("{flag} <"))
+            .unwrap_or_else(|| panic!("{flag}: {help}"));
+        let rest = &help[at + 2..];
+        rest[..rest.find(" -").unwrap_or(rest.len())].to_string()
+    };
+    let b = built_in();
+    let (generations, seeds) = (&b["search"]["generations"], &b["seeds"]);
+    assert!(
+        about("--generations").contains(&format!("the built-in's: {generations}")),
+        "{help}"
+    );
+    assert!(
+        about("--seeds").contains(&format!("the built-in's: {seeds}")),
+        "{help}"
+    );
+    assert!(
+        help.contains(&format!(
+            "{generations} generations of {} candidates on {seeds} seeds each, verified on {} held-out seeds",
+            b["search"]["population"], b["holdout"]["seeds"]
+        )),
+        "{help}"
+    );
+    assert!(help.contains("--print-default"), "{help}");
+}
+
+/// Caught: the default tune file could not be printed to copy (only read in the source).
+#[test]
+fn print_default_prints_the_built_in_tune_file_and_nothing_else() {
+    let dir = tempfile::tempdir().unwrap();
+    let o = common::paddysim()
+        .args(["tune", "--print-default"])
+        .current_dir(dir.path())
+        .output()
+        .unwrap();
+    ok(&o);
+    let printed = String::from_utf8(o.stdout).unwrap();
+    assert_eq!(printed.trim_end(), scenarios::builtin::TUNE.trim_end());
+    let file: sim::lab::tune::TuneFile = serde_json::from_str(&printed).unwrap();
+    file.validate().unwrap();
+    // It ran nothing: no output directory.
+    assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 0);
+    // Alone: with anything else it is a usage error, not a silent print.
+    let o = paddysim(&["tune", "--print-default", "--seeds", "3"]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+}

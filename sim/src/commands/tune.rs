@@ -860,6 +860,23 @@ fn markdown(file: &TuneFile, rows: &[VerifiedTarget], searches: &[SearchResult])
     s
 }
 
+/// `tune --print-default`: the built-in tune file as it is compiled in, to copy and edit
+/// (`--help` and the README quote its budget; this is the file itself).
+pub fn print_default() -> Result<()> {
+    let text = scenarios::builtin::TUNE;
+    let mut stdout = std::io::stdout().lock();
+    stdout
+        .write_all(text.as_bytes())
+        .and_then(|()| {
+            if text.ends_with('\n') {
+                Ok(())
+            } else {
+                stdout.write_all(b"\n")
+            }
+        })
+        .context("cannot write the tune file to stdout")
+}
+
 /// One writer per file. A tune holds, for the whole run, the lock of every target
 /// directory it searches (`<label>/.paddysim.lock`: two processes appending to one cache
 /// would each miss the other's runs and interleave lines), and a tune of every target
