@@ -428,17 +428,7 @@ fn an_edited_base_scenario_is_refused_not_served_from_the_cache() {
     });
     let out = dir.path().join("out");
     ok(&tune(&file, &out, &[]));
-    let stored: Value =
-        serde_json::from_str(&std::fs::read_to_string(out.join("0.7/scenario.json")).unwrap())
-            .unwrap();
-    // The scenario after `set`.
-    assert_eq!(stored["run"]["duration_s"], 16.0);
-    assert_eq!(stored["controller"]["guidance"]["kd"], 0.5);
-    // The same file again, laid out differently: the same scenario, the cache is used.
     let doc: Value = serde_json::from_slice(&show.stdout).unwrap();
-    std::fs::write(&row, serde_json::to_string(&doc).unwrap()).unwrap();
-    ok(&tune(&file, &out, &[]));
-
     let mut edited = doc.clone();
     edited["controller"]["guidance"]["kd"] = 0.8.into();
     std::fs::write(&row, serde_json::to_string_pretty(&edited).unwrap()).unwrap();
@@ -451,13 +441,21 @@ fn an_edited_base_scenario_is_refused_not_served_from_the_cache() {
             "delete",
         ],
     );
+    // What is stored is the scenario after `set`.
+    let stored = || -> Value {
+        serde_json::from_str(&std::fs::read_to_string(out.join("0.7/scenario.json")).unwrap())
+            .unwrap()
+    };
+    assert_eq!(stored()["run"]["duration_s"], 16.0);
+    assert_eq!(stored()["controller"]["guidance"]["kd"], 0.5);
+    // The first file again, laid out differently: the same scenario, the cache is used.
+    std::fs::write(&row, serde_json::to_string(&doc).unwrap()).unwrap();
+    ok(&tune(&file, &out, &[]));
     // Starting that target over is the user's call: delete its directory.
+    std::fs::write(&row, serde_json::to_string_pretty(&edited).unwrap()).unwrap();
     std::fs::remove_dir_all(out.join("0.7")).unwrap();
     ok(&tune(&file, &out, &[]));
-    let stored: Value =
-        serde_json::from_str(&std::fs::read_to_string(out.join("0.7/scenario.json")).unwrap())
-            .unwrap();
-    assert_eq!(stored["controller"]["guidance"]["kd"], 0.8);
+    assert_eq!(stored()["controller"]["guidance"]["kd"], 0.8);
 }
 
 /// Caught: a second tune on the same `--out` ran beside the first, both appending to the
