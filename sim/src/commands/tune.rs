@@ -19,6 +19,10 @@
 //! `--shard K/N` runs the targets `i mod N = K` only; shards may share the directory (each
 //! target has its own files). The schedule and the verification are made by the run that
 //! finds every target's search done.
+//!
+//! One writer per file: a tune locks (`.paddysim.lock`, see `outdir::lock`) each target
+//! directory it searches, and a tune without `--shard` the whole directory as well, for
+//! the whole run; a second tune that would write the same files refuses at once.
 
 use super::format::{cm, cm_ci};
 use super::{args as counts, outdir};
@@ -464,7 +468,8 @@ fn differences(old: &Value, new: &Value) -> String {
 
 /// What a directory was made with: check that `path` holds `now`, or store it there if
 /// the directory has none yet. Compared as JSON values, not text, so that layout does not
-/// matter; on a difference, `refuse` makes the error from what changed.
+/// matter (numbers read back exactly: serde_json's `float_roundtrip` is on in the
+/// workspace); on a difference, `refuse` makes the error from what changed.
 fn ensure_stored(path: &Path, now: &Value, refuse: impl FnOnce(&str) -> String) -> Result<()> {
     if !path.exists() {
         return write_atomic(path, &format!("{}\n", serde_json::to_string_pretty(now)?));
@@ -1020,4 +1025,70 @@ pub fn run(args: &TuneArgs<'_>) -> Result<()> {
         .write_all(md.as_bytes())
         .context("cannot write the verification to stdout")?;
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// One line as a tune writes it.
+    const LINE: &str = r#"{"values":[["controller.guidance.lt_m",1.0],["controller.guidance.kp",0.5]],"seed":2,"summary":{"scenario":"paper-row-0.7","seed":2,"sim_time_s":11.45,"finished":true,"distance_m":7.5,"metrics":{"xte_gps":{"n":10,"rms_m":0.03,"mean_m":-0.01,"max_min_m":0.1,"max_abs_m":0.07},"true_offset":{"n":51,"rms_m":0.01,"mean_m":-0.01,"max_min_m":0.02,"max_abs_m":0.02}},"counts":{"physics_steps":2290,"controller_ticks":58,"gps_fixes":12,"sentences_delivered":12,"inputs_refused":0,"steps_lost":0},"events":{"rows":[],"turns":[]}}}"#;
+
+    fn other_seed() -> String {
+        LINE.replace(r#""seed":2,"summary""#, r#""seed":3,"summary""#)
+    }
+
+    /// A last line written whole but without its newline (stopped between the two) is
+    /// kept and gets its newline: the next run appended to it would make one bad line of
+    /// two.
+    #[test]
+    fn a_whole_last_line_without_its_newline_gets_one_and_is_kept() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("evaluations.jsonl");
+        std::fs::write(&path, format!("{LINE}\n{}", other_seed())).unwrap();
+        let cache = Cache::open(path.clone()).unwrap();
+        assert_eq!(cache.map.len(), 2);
+        assert_eq!(
+            std::fs::read_to_string(&path).unwrap(),
+            format!("{LINE}\n{}\n", other_seed())
+        );
+    }
+
+    /// A last line cut short is cut off the file, and only it.
+    #[test]
+    fn a_cut_last_line_is_cut_off_the_file() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("evaluations.jsonl");
+        let cut = &other_seed()[..100];
+        std::fs::write(&path, format!("{LINE}\n{cut}")).unwrap();
+        let cache = Cache::open(path.clone()).unwrap();
+        assert_eq!(cache.map.len(), 1);
+        assert_eq!(std::fs::read_to_string(&path).unwrap(), format!("{LINE}\n"));
+        // The same cut with a newline after it is no stop in a write: an error, line 2.
+        std::fs::write(&path, format!("{LINE}\n{cut}\n{LINE}\n")).unwrap();
+        let e = Cache::open(path.clone()).err().unwrap().to_string();
+        assert!(e.contains("evaluations.jsonl line 2:"), "{e}");
+    }
+
+    #[test]
+    fn differences_name_the_fields_that_changed() {
+        let old: Value = serde_json::json!({"run": {"speed_mps": 0.7, "duration_s": 16.0},
+            "terrain": {"ditches": [{"depth_m": 0.2}]}, "name": "a"});
+        let mut new = old.clone();
+        new["run"]["speed_mps"] = 0.8.into();
+        new["terrain"]["ditches"][0]["depth_m"] = 0.3.into();
+        new["extra"] = true.into();
+        assert_eq!(
+            differences(&old, &new),
+            "extra: (absent) → true; run.speed_mps: 0.7 → 0.8; terrain.ditches[0].depth_m: 0.2 → 0.3"
+        );
+        assert_eq!(differences(&old, &old), "");
+        let many: Value = (0..8).map(|i| (format!("k{i}"), Value::from(i))).collect();
+        let text = differences(&Value::Null, &many);
+        assert!(text.starts_with("the whole file: null → {"), "{text}");
+        let more: Value = (0..8)
+            .map(|i| (format!("k{i}"), Value::from(i + 1)))
+            .collect();
+        assert!(differences(&many, &more).ends_with("; and 3 more"));
+    }
 }
