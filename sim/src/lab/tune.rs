@@ -156,12 +156,27 @@ impl TuneFile {
         if self.params.is_empty() {
             return Err(bad("params", "[]", "needs at least one parameter"));
         }
+        if self.params.len() > MAX_PARAMS {
+            return Err(bad(
+                "params",
+                format!("{} parameters", self.params.len()),
+                format!("at most {MAX_PARAMS} (CMA-ES keeps a covariance of their square)"),
+            ));
+        }
+        let mut paths = std::collections::BTreeSet::new();
         for (i, p) in self.params.iter().enumerate() {
             if !(p.lo.is_finite() && p.hi.is_finite() && p.hi > p.lo) {
                 return Err(bad(
                     format!("params[{i}]"),
                     format!("[{}, {}]", p.lo, p.hi),
                     "need finite lo < hi",
+                ));
+            }
+            if !paths.insert(&p.path) {
+                return Err(bad(
+                    format!("params[{i}].path"),
+                    &p.path,
+                    "searched twice (its two values would fight over one field)",
                 ));
             }
         }
@@ -204,6 +219,17 @@ impl TuneFile {
         }
         if self.grid_levels == 1 {
             return Err(bad("grid_levels", 1, "0 (no grid) or at least 2"));
+        }
+        if self.grid_levels >= 2 && grid_cells(self.params.len(), self.grid_levels).is_none() {
+            return Err(bad(
+                "grid_levels",
+                self.grid_levels,
+                format!(
+                    "{} levels in {} parameters is more than {MAX_GRID_CELLS} grid cells (the grid is held in memory)",
+                    self.grid_levels,
+                    self.params.len()
+                ),
+            ));
         }
         let train_last = last_seed("first_seed", self.first_seed, self.seeds)?;
         let hold_last = last_seed(
@@ -446,10 +472,27 @@ pub fn schedule_of(mut points: Vec<GainPoint>) -> GainSchedule {
     GainSchedule { points }
 }
 
-/// Every point of a grid with `levels` values per dimension over the unit box.
+/// Most parameters searched at once.
+pub const MAX_PARAMS: usize = 32;
+
+/// Most cells of a comparison grid: its points, their values and every run's summary are
+/// held in memory (100,000 cells on 6 seeds: some hundreds of MB).
+pub const MAX_GRID_CELLS: usize = 100_000;
+
+/// The cells of a grid of `levels` per dimension, `None` beyond [`MAX_GRID_CELLS`] (or
+/// past `usize`, where `levels.pow(dims)` would wrap or panic).
+pub fn grid_cells(dims: usize, levels: u32) -> Option<usize> {
+    let dims = u32::try_from(dims).ok()?;
+    (levels.max(2) as usize)
+        .checked_pow(dims)
+        .filter(|&n| n <= MAX_GRID_CELLS)
+}
+
+/// Every point of a grid with `levels` values per dimension over the unit box; empty
+/// when it has more than [`MAX_GRID_CELLS`] cells (a validated tune file has not).
 pub fn grid_points(dims: usize, levels: u32) -> Vec<Vec<f64>> {
     let levels = levels.max(2) as usize;
-    let total = levels.pow(dims as u32);
+    let total = grid_cells(dims, levels as u32).unwrap_or(0);
     (0..total)
         .map(|mut k| {
             (0..dims)
@@ -576,6 +619,37 @@ mod tests {
         assert!(!taken);
         let (taken, gain, _) = significant_improvement(&spec, &refs(&better), &refs(&start));
         assert!(!taken && gain < 0.0);
+    }
+
+    /// Caught: `grid_levels = 50` on the built-in's 5 parameters asked for 312,500,000
+    /// cells, held in memory (and more levels or parameters overflowed `levels.pow`); any
+    /// number of parameters was taken, CMA-ES's covariance growing with their square, and
+    /// one path could be searched twice.
+    #[test]
+    fn grids_and_parameters_past_what_fits_in_memory_are_refused() {
+        let mut f = file();
+        f.grid_levels = 50;
+        let e = f.validate().unwrap_err();
+        assert_eq!((e.field.as_str(), e.value.as_str()), ("grid_levels", "50"));
+        assert!(grid_points(5, 50).is_empty());
+        assert!(grid_points(64, 50).is_empty());
+        f.grid_levels = 10;
+        f.validate().unwrap();
+        assert_eq!(grid_points(5, 10).len(), 100_000);
+        let mut f = file();
+        let p = f.params[0].clone();
+        f.params = (0..=MAX_PARAMS)
+            .map(|i| ParamSpec {
+                path: format!("{}{i}", p.path),
+                ..p.clone()
+            })
+            .collect();
+        assert_eq!(f.validate().unwrap_err().field, "params");
+        let mut f = file();
+        f.params[3].path = f.params[1].path.clone();
+        let e = f.validate().unwrap_err();
+        assert_eq!(e.field, "params[3].path");
+        assert_eq!(e.value, "controller.guidance.kp");
     }
 
     #[test]
