@@ -4,6 +4,9 @@
 //!
 //! Files in the output directory:
 //! - `tune.json`: the resolved tune file (a directory belongs to one tune);
+//! - `<label>/scenario.json`: the target's resolved scenario (its base after `set`), what
+//!   its cached runs were made with: a tune whose base scenario changed is refused, naming
+//!   the fields that changed, instead of serving stale runs;
 //! - `<label>/evaluations.jsonl`: every run, one JSON line each, flushed as it finishes:
 //!   a stopped tune resumes, and CMA-ES, being seeded, asks for the same candidates again
 //!   and finds them here;
@@ -16,8 +19,13 @@
 //! `--shard K/N` runs the targets `i mod N = K` only; shards may share the directory (each
 //! target has its own files). The schedule and the verification are made by the run that
 //! finds every target's search done.
+//!
+//! One writer per file: a tune locks (`.paddysim.lock`, see `outdir::lock`) each target
+//! directory it searches, and a tune without `--shard` the whole directory as well, for
+//! the whole run; a second tune that would write the same files refuses at once.
 
 use super::format::{cm, cm_ci};
+use super::{args as counts, outdir};
 use anyhow::{bail, Context, Result};
 use controller::schedule::GainSchedule;
 use reports::figures::compare::CompareFigure;
@@ -94,6 +102,14 @@ struct SearchResult {
     converged: bool,
 }
 
+/// How a cache file's last line, written without its newline, is mended.
+enum Repair {
+    /// It does not parse: cut the file to this length (the start of that line).
+    CutAt(usize),
+    /// It parses: add the newline.
+    AddNewline,
+}
+
 /// The cache of one target's runs, on disk and in memory.
 struct Cache {
     path: PathBuf,
@@ -108,29 +124,68 @@ fn key(values: &[(String, Value)], seed: u64) -> String {
 }
 
 impl Cache {
+    /// Read a target's cache. A last line without its newline is what a stop in the
+    /// middle of a write leaves (kill -9, a full disk): if it does not parse it is cut off
+    /// the file (the run is made again and appended); if it does, its newline is added, so
+    /// that appending starts on a fresh line. A bad line anywhere else was not written by
+    /// a tune: an error naming the file and its line number (counting every line, blank
+    /// ones too, as an editor does).
     fn open(path: PathBuf) -> Result<Cache> {
         let mut map = HashMap::new();
-        if path.exists() {
-            let text = std::fs::read_to_string(&path)
-                .with_context(|| format!("cannot read {}", path.display()))?;
-            let lines: Vec<&str> = text.lines().filter(|l| !l.trim().is_empty()).collect();
-            // What was kept is written back, so appending starts on a fresh line.
-            let mut kept = String::new();
-            for (i, line) in lines.iter().enumerate() {
-                match serde_json::from_str::<Evaluation>(line) {
+        if !path.exists() {
+            return Ok(Cache { path, map });
+        }
+        // Not a regular file (a device, a fifo): reading it might never end.
+        let meta =
+            std::fs::metadata(&path).with_context(|| format!("cannot read {}", path.display()))?;
+        if !meta.is_file() {
+            bail!("{} is not a regular file", path.display());
+        }
+        // Bytes, not text: a write cut in the middle of a character is still a cut line.
+        let bytes =
+            std::fs::read(&path).with_context(|| format!("cannot read {}", path.display()))?;
+        let mut start = 0;
+        let mut repair = None;
+        for (i, piece) in bytes.split_inclusive(|&b| b == b'\n').enumerate() {
+            let complete = piece.ends_with(b"\n");
+            if !piece.iter().all(u8::is_ascii_whitespace) {
+                match serde_json::from_slice::<Evaluation>(piece) {
                     Ok(e) => {
                         map.insert(key(&e.values, e.seed), e.summary);
-                        kept.push_str(line);
-                        kept.push('\n');
+                        if !complete {
+                            repair = Some(Repair::AddNewline);
+                        }
                     }
-                    Err(_) if i + 1 == lines.len() && !text.ends_with('\n') => {
-                        eprintln!("{}: dropping a last line cut short", path.display());
-                    }
-                    Err(e) => bail!("{} line {}: {e}", path.display(), i + 1),
+                    Err(_) if !complete => repair = Some(Repair::CutAt(start)),
+                    Err(e) => bail!(
+                        "{} line {}: {e} (not a line a tune writes: fix or delete the line, or delete the file to run its runs again)",
+                        path.display(),
+                        i + 1
+                    ),
                 }
             }
-            std::fs::write(&path, kept)
-                .with_context(|| format!("cannot write {}", path.display()))?;
+            start += piece.len();
+        }
+        match repair {
+            Some(Repair::CutAt(len)) => {
+                eprintln!(
+                    "{}: dropping a last line cut short (its run is made again)",
+                    path.display()
+                );
+                std::fs::OpenOptions::new()
+                    .write(true)
+                    .open(&path)
+                    .and_then(|f| f.set_len(len as u64))
+                    .with_context(|| format!("cannot cut the last line of {}", path.display()))?;
+            }
+            Some(Repair::AddNewline) => {
+                std::fs::OpenOptions::new()
+                    .append(true)
+                    .open(&path)
+                    .and_then(|mut f| f.write_all(b"\n"))
+                    .with_context(|| format!("cannot append to {}", path.display()))?;
+            }
+            None => {}
         }
         Ok(Cache { path, map })
     }
@@ -158,30 +213,39 @@ impl Cache {
                 .append(true)
                 .open(&self.path)
                 .with_context(|| format!("cannot append to {}", self.path.display()))?;
-            let sink = Mutex::new((file, Vec::new(), Vec::new()));
+            let sink = Mutex::new(Sink {
+                file,
+                done: Vec::new(),
+                errors: Vec::new(),
+                write_error: None,
+            });
             sweep::run_jobs(&plan, &pending, threads, |r| {
-                if let Ok(mut guard) = sink.lock() {
-                    let (file, done, errors) = &mut *guard;
+                if let Ok(mut sink) = sink.lock() {
                     match r {
-                        Ok(r) => {
-                            let e = Evaluation {
-                                values: candidates[r.cell].clone(),
-                                seed: r.seed,
-                                summary: r.summary,
-                            };
-                            if let Ok(line) = serde_json::to_string(&e) {
-                                let _ = writeln!(file, "{line}").and_then(|()| file.flush());
-                            }
-                            done.push(e);
-                        }
-                        Err((job, e)) => errors.push(format!("job {job}: {e}")),
+                        Ok(r) => sink.record(Evaluation {
+                            values: candidates[r.cell].clone(),
+                            seed: r.seed,
+                            summary: r.summary,
+                        }),
+                        Err((job, e)) => sink.errors.push(format!("job {job}: {e}")),
                     }
                 }
             })
             .map_err(|e| anyhow::anyhow!("thread pool: {e}"))?;
-            let (_, done, errors) = sink
+            let Sink {
+                done,
+                errors,
+                write_error,
+                ..
+            } = sink
                 .into_inner()
                 .map_err(|_| anyhow::anyhow!("a worker panicked"))?;
+            if let Some(e) = write_error {
+                bail!(
+                    "cannot append to {}: {e} (the tune stops; a last line cut short is repaired when it starts again)",
+                    self.path.display()
+                );
+            }
             if let Some(first) = errors.first() {
                 bail!("{} runs failed; first: {first}", errors.len());
             }
@@ -206,6 +270,36 @@ impl Cache {
     }
 }
 
+/// Where a batch's finished runs go as they finish.
+struct Sink {
+    file: std::fs::File,
+    done: Vec<Evaluation>,
+    errors: Vec<String>,
+    /// The first write that failed. Nothing is written after it: a later write that
+    /// succeeds (space freed) would put whole lines after a cut one, a bad line in the
+    /// middle of the file that no resume can tell from damage.
+    write_error: Option<std::io::Error>,
+}
+
+impl Sink {
+    /// Append a run to the cache as one write of the whole line (so a stop cuts at most
+    /// the last line), unless a write failed before.
+    fn record(&mut self, e: Evaluation) {
+        if self.write_error.is_none() {
+            let written = serde_json::to_string(&e)
+                .map_err(std::io::Error::other)
+                .and_then(|mut line| {
+                    line.push('\n');
+                    self.file.write_all(line.as_bytes())
+                });
+            if let Err(err) = written {
+                self.write_error = Some(err);
+            }
+        }
+        self.done.push(e);
+    }
+}
+
 fn load_file(args: &TuneArgs<'_>) -> Result<(TuneFile, PathBuf)> {
     let (text, dir) = match args.file {
         Some(path) => (
@@ -218,27 +312,227 @@ fn load_file(args: &TuneArgs<'_>) -> Result<(TuneFile, PathBuf)> {
     let de = &mut serde_json::Deserializer::from_str(&text);
     let mut file: TuneFile = serde_path_to_error::deserialize(de)
         .map_err(|e| anyhow::anyhow!("tune file: {}: {}", e.path(), e.inner()))?;
+    // The flags are named in their own words (`--seeds 0`), not as the file's fields
+    // they override.
     if let Some(g) = args.generations {
+        counts::at_least_one("--generations", u64::from(g))?;
         file.search.generations = g;
     }
     if let Some(s) = args.seeds {
+        counts::at_least_one("--seeds", u64::from(s))?;
         file.seeds = s;
     }
     if let Some(g) = args.grid {
         file.grid_levels = g;
     }
     file.validate().context("tune file")?;
+    check_names(&file).context("tune file")?;
     Ok((file, dir))
 }
 
-/// A target's scenario as JSON, with its `set` applied, checked.
-fn target_base(t: &tune::TargetSpec, dir: &Path) -> Result<(Value, scenarios::Scenario)> {
+/// Labels name the targets' directories and soils the schedules' files under `--out`: a
+/// label `..` or a soil `x/../../../escaped` wrote outside it. Checked with the file, so
+/// the error names the field and the value before anything runs.
+fn check_names(file: &TuneFile) -> Result<()> {
+    for (i, t) in file.targets.iter().enumerate() {
+        outdir::plain_name(&format!("targets[{i}].label"), &t.label)?;
+        outdir::plain_name(&format!("targets[{i}].soil"), &t.soil)?;
+    }
+    Ok(())
+}
+
+/// A target's directory, `out/<label>`, checked to stay under `out` (the label was
+/// checked as a plain name already; this keeps every path written under `--out` even if
+/// a caller forgets).
+fn target_dir(out: &Path, t: &tune::TargetSpec) -> Result<PathBuf> {
+    outdir::under(out, &t.label)
+}
+
+/// The schedule file of a soil: `schedule.json` for the default soil, else
+/// `schedule-<soil>.json`, under `out`.
+fn schedule_path(out: &Path, soil: &str) -> Result<PathBuf> {
+    if soil == "default" {
+        outdir::under(out, "schedule.json")
+    } else {
+        outdir::under(out, format!("schedule-{soil}.json"))
+    }
+}
+
+/// A target's scenario, resolved once per run: its base (built-in or file) with its `set`
+/// applied and checked. Read once, so that the copy stored in the directory, the search
+/// and the verification all see one scenario, even if its file is edited meanwhile.
+struct Resolved {
+    /// As JSON: what the sweep engine runs and what `<label>/scenario.json` holds.
+    base: Value,
+    /// The same, typed.
+    scenario: scenarios::Scenario,
+}
+
+/// Resolve a target's scenario (see [`Resolved`]).
+fn target_base(t: &tune::TargetSpec, dir: &Path) -> Result<Resolved> {
     let base =
         sweep::load_base(&t.base, dir).map_err(|e| anyhow::anyhow!("target {}: {e}", t.label))?;
     let set: Vec<(String, Value)> = t.set.iter().map(|(p, v)| (p.clone(), v.clone())).collect();
-    let s = sweep::scenario_with_values(&serde_json::to_value(&base)?, &set)
+    let scenario = sweep::scenario_with_values(&serde_json::to_value(&base)?, &set)
         .map_err(|e| anyhow::anyhow!("target {}: {e}", t.label))?;
-    Ok((serde_json::to_value(&s)?, s))
+    Ok(Resolved {
+        base: serde_json::to_value(&scenario)?,
+        scenario,
+    })
+}
+
+/// Write `text` to `path` through a temporary file beside it and a rename: a reader (a
+/// shard sharing the directory, a tune started again after kill -9) finds the old file or
+/// the new one, never half of one, which would read as another tune.
+fn write_atomic(path: &Path, text: &str) -> Result<()> {
+    let name = path
+        .file_name()
+        .with_context(|| format!("{} has no file name", path.display()))?;
+    let tmp = path.with_file_name(format!(
+        ".{}.{}.tmp",
+        name.to_string_lossy(),
+        std::process::id()
+    ));
+    let written = std::fs::write(&tmp, text).and_then(|()| std::fs::rename(&tmp, path));
+    if written.is_err() {
+        // Best effort: the temporary file is no result, and the error below is the news.
+        let _ = std::fs::remove_file(&tmp);
+    }
+    written.with_context(|| format!("cannot write {}", path.display()))
+}
+
+/// Most differences a refusal lists.
+const DIFFERENCES_SHOWN: usize = 5;
+
+/// What differs between two JSON documents, as `path: old → new` (the field paths of a
+/// scenario or a tune file), for a refusal to say what changed rather than only that
+/// something did.
+fn differences(old: &Value, new: &Value) -> String {
+    fn show(v: Option<&Value>) -> String {
+        match v {
+            None => "(absent)".into(),
+            Some(v) => {
+                let s = v.to_string();
+                if s.chars().count() > 40 {
+                    format!("{}…", s.chars().take(40).collect::<String>())
+                } else {
+                    s
+                }
+            }
+        }
+    }
+    fn walk(old: Option<&Value>, new: Option<&Value>, path: &str, found: &mut Vec<String>) {
+        let join = |k: &str| {
+            if path.is_empty() {
+                k.to_string()
+            } else {
+                format!("{path}.{k}")
+            }
+        };
+        match (old, new) {
+            (Some(Value::Object(a)), Some(Value::Object(b))) => {
+                let keys: std::collections::BTreeSet<&String> = a.keys().chain(b.keys()).collect();
+                for k in keys {
+                    walk(a.get(k), b.get(k), &join(k), found);
+                }
+            }
+            (Some(Value::Array(a)), Some(Value::Array(b))) => {
+                for i in 0..a.len().max(b.len()) {
+                    walk(a.get(i), b.get(i), &format!("{path}[{i}]"), found);
+                }
+            }
+            (a, b) if a != b => {
+                let at = if path.is_empty() {
+                    "the whole file"
+                } else {
+                    path
+                };
+                found.push(format!("{at}: {} → {}", show(a), show(b)));
+            }
+            _ => {}
+        }
+    }
+    let mut found = Vec::new();
+    walk(Some(old), Some(new), "", &mut found);
+    let mut text = found
+        .iter()
+        .take(DIFFERENCES_SHOWN)
+        .cloned()
+        .collect::<Vec<_>>()
+        .join("; ");
+    if found.len() > DIFFERENCES_SHOWN {
+        text.push_str(&format!("; and {} more", found.len() - DIFFERENCES_SHOWN));
+    }
+    text
+}
+
+/// What a directory was made with: check that `path` holds `now`, or store it there if
+/// the directory has none yet. Compared as JSON values, not text, so that layout does not
+/// matter (numbers read back exactly: serde_json's `float_roundtrip` is on in the
+/// workspace); on a difference, `refuse` makes the error from what changed.
+fn ensure_stored(path: &Path, now: &Value, refuse: impl FnOnce(&str) -> String) -> Result<()> {
+    if !path.exists() {
+        return write_atomic(path, &format!("{}\n", serde_json::to_string_pretty(now)?));
+    }
+    let text =
+        std::fs::read_to_string(path).with_context(|| format!("cannot read {}", path.display()))?;
+    let old: Value = serde_json::from_str(&text).with_context(|| {
+        format!(
+            "{} is no JSON a tune writes: delete it (and the results beside it) to start over",
+            path.display()
+        )
+    })?;
+    if &old != now {
+        bail!("{}", refuse(&differences(&old, now)));
+    }
+    Ok(())
+}
+
+/// Store, or check against what is stored, what the directory's results depend on: the
+/// tune file (`tune.json`) and each target's resolved scenario (`<label>/scenario.json`,
+/// its base after `set`). Cached runs are keyed by candidate and seed only, so a base
+/// scenario edited after they ran would silently serve stale runs: a change is refused,
+/// naming the file and the fields that changed, never started over by itself (deleting
+/// hours of runs because a file was touched by a checkout is worse than asking). Every
+/// target is checked, not only a shard's: the schedule and the verification use them all.
+fn ensure_same_tune(out: &Path, file: &TuneFile, resolved: &[Resolved]) -> Result<()> {
+    // The grid is a comparison beside the search, not part of it: a directory may get one
+    // later without starting over.
+    let identity = TuneFile {
+        grid_levels: 0,
+        ..file.clone()
+    };
+    let tune_path = outdir::under(out, "tune.json")?;
+    ensure_stored(&tune_path, &serde_json::to_value(&identity)?, |what| {
+        format!(
+            "{} holds another tune (stored → given: {what}): use another --out, or delete {} to start over",
+            tune_path.display(),
+            out.display()
+        )
+    })?;
+    for (t, r) in file.targets.iter().zip(resolved) {
+        let tdir = target_dir(out, t)?;
+        std::fs::create_dir_all(&tdir)
+            .with_context(|| format!("cannot create {}", tdir.display()))?;
+        let path = tdir.join("scenario.json");
+        if !path.exists() && tdir.join("evaluations.jsonl").exists() {
+            eprintln!(
+                "warning: {} has cached runs but no scenario.json (made before tune stored it): taken as made with {}'s scenario as it is now",
+                tdir.display(),
+                t.base
+            );
+        }
+        ensure_stored(&path, &r.base, |what| {
+            format!(
+                "{}: target {}'s scenario ({} with its set) is not the one its cached runs were made with (stored → now: {what}): use another --out, or delete {} to start this target over",
+                path.display(),
+                t.label,
+                t.base,
+                tdir.display()
+            )
+        })?;
+    }
+    Ok(())
 }
 
 fn describe(values: &[(String, Value)]) -> String {
@@ -252,17 +546,17 @@ fn describe(values: &[(String, Value)]) -> String {
 fn search_target(
     file: &TuneFile,
     index: usize,
-    dir: &Path,
+    resolved: &Resolved,
     out: &Path,
     threads: Option<usize>,
 ) -> Result<SearchResult> {
     let t = &file.targets[index];
-    let tdir = out.join(&t.label);
+    let tdir = target_dir(out, t)?;
     std::fs::create_dir_all(&tdir).with_context(|| format!("cannot create {}", tdir.display()))?;
-    let (base, scenario) = target_base(t, dir)?;
+    let (base, scenario) = (&resolved.base, &resolved.scenario);
     let mut cache = Cache::open(tdir.join("evaluations.jsonl"))?;
     let score = |cache: &mut Cache, cands: &[Vec<(String, Value)>]| -> Result<Vec<Objective>> {
-        let runs = cache.evaluate(&base, cands, file.seeds, file.first_seed, threads)?;
+        let runs = cache.evaluate(base, cands, file.seeds, file.first_seed, threads)?;
         Ok(runs
             .iter()
             .map(|r| file.objective_of(&r.iter().collect::<Vec<_>>()))
@@ -276,7 +570,7 @@ fn search_target(
             }
         }
     };
-    let x0 = file.unit_of(&base);
+    let x0 = file.unit_of(base);
     let start_values = file.values_of(&x0);
     let start_obj = score(&mut cache, std::slice::from_ref(&start_values))?[0];
     note(&mut touched, std::slice::from_ref(&start_values));
@@ -339,7 +633,7 @@ fn search_target(
     // Keep the start unless the best is better by more than the seeds' noise.
     let runs_of = |cache: &mut Cache, v: &Vec<(String, Value)>| {
         cache.evaluate(
-            &base,
+            base,
             std::slice::from_ref(v),
             file.seeds,
             file.first_seed,
@@ -382,21 +676,17 @@ fn search_target(
         runs: touched.len(),
         converged,
     };
-    std::fs::write(
-        tdir.join("search.json"),
-        format!("{}\n", serde_json::to_string_pretty(&result)?),
-    )
-    .with_context(|| format!("cannot write {}", tdir.join("search.json").display()))?;
+    // Atomic: it marks the search done, and a shard sharing the directory may read it.
+    write_atomic(
+        &tdir.join("search.json"),
+        &format!("{}\n", serde_json::to_string_pretty(&result)?),
+    )?;
     Ok(result)
 }
 
 /// The tuned scenario of a target: its base with the best values set.
-fn tuned_point(
-    t: &tune::TargetSpec,
-    dir: &Path,
-    r: &SearchResult,
-) -> Result<controller::schedule::GainPoint> {
-    let (mut doc, _) = target_base(t, dir)?;
+fn tuned_point(resolved: &Resolved, r: &SearchResult) -> Result<controller::schedule::GainPoint> {
+    let mut doc = resolved.base.clone();
     for (p, v) in &r.chosen.values {
         sweep::set_path(&mut doc, p, v.clone()).map_err(|e| anyhow::anyhow!("{p}: {e}"))?;
     }
@@ -451,14 +741,13 @@ fn verify(
 fn grid(
     file: &TuneFile,
     index: usize,
-    dir: &Path,
+    base: &Value,
     out: &Path,
     threads: Option<usize>,
     search_best: Option<f64>,
 ) -> Result<GridResult> {
     let t = &file.targets[index];
-    let (base, _) = target_base(t, dir)?;
-    let mut cache = Cache::open(out.join(&t.label).join("evaluations.jsonl"))?;
+    let mut cache = Cache::open(target_dir(out, t)?.join("evaluations.jsonl"))?;
     let points = tune::grid_points(file.params.len(), file.grid_levels);
     let values: Vec<Vec<(String, Value)>> = points.iter().map(|x| file.values_of(x)).collect();
     eprintln!(
@@ -471,7 +760,7 @@ fn grid(
     let mut best: Option<Scored> = None;
     // In chunks, so progress shows and a stop loses little.
     for chunk in values.chunks(64) {
-        let runs = cache.evaluate(&base, chunk, file.seeds, file.first_seed, threads)?;
+        let runs = cache.evaluate(base, chunk, file.seeds, file.first_seed, threads)?;
         for (v, r) in chunk.iter().zip(&runs) {
             let o = file.objective_of(&r.iter().collect::<Vec<_>>());
             if best
@@ -576,35 +865,66 @@ fn markdown(file: &TuneFile, rows: &[VerifiedTarget], searches: &[SearchResult])
     s
 }
 
+/// `tune --print-default`: the built-in tune file as it is compiled in, to copy and edit
+/// (`--help` and the README quote its budget; this is the file itself).
+pub fn print_default() -> Result<()> {
+    let text = scenarios::builtin::TUNE;
+    let mut stdout = std::io::stdout().lock();
+    stdout
+        .write_all(text.as_bytes())
+        .and_then(|()| {
+            if text.ends_with('\n') {
+                Ok(())
+            } else {
+                stdout.write_all(b"\n")
+            }
+        })
+        .context("cannot write the tune file to stdout")
+}
+
+/// One writer per file. A tune holds, for the whole run, the lock of every target
+/// directory it searches (`<label>/.paddysim.lock`: two processes appending to one cache
+/// would each miss the other's runs and interleave lines), and a tune of every target
+/// (no `--shard`), the only writer of the directory, holds the directory's own lock too.
+/// Shards share a directory by design (each target has its own files; the shared ones
+/// are written atomically and with the same bytes by whichever shard writes them), so a
+/// shard does not take the directory's lock. Either way a second tune that would write
+/// the same target (the same tune twice, a shard beside a tune of every target, one shard
+/// twice) refuses at once, naming the lock.
+fn lock_dirs(
+    out: &Path,
+    file: &TuneFile,
+    mine: &[usize],
+    whole: bool,
+) -> Result<Vec<outdir::DirLock>> {
+    let mut locks = Vec::new();
+    if whole {
+        locks.push(outdir::lock(out)?);
+    }
+    for &i in mine {
+        locks.push(outdir::lock(&target_dir(out, &file.targets[i])?)?);
+    }
+    Ok(locks)
+}
+
 /// Run the tune.
 pub fn run(args: &TuneArgs<'_>) -> Result<()> {
+    // `--threads 0` is refused (the pool took it for 1); a huge count is capped.
+    let threads = counts::threads(args.threads)?;
     let (file, dir) = load_file(args)?;
+    let resolved = file
+        .targets
+        .iter()
+        .map(|t| target_base(t, &dir))
+        .collect::<Result<Vec<_>>>()?;
     let out = args.out;
-    std::fs::create_dir_all(out).with_context(|| format!("cannot create {}", out.display()))?;
-    // The grid is a comparison beside the search, not part of it: a directory may get one
-    // later without starting over.
-    let identity = TuneFile {
-        grid_levels: 0,
-        ..file.clone()
-    };
-    let resolved = format!("{}\n", serde_json::to_string_pretty(&identity)?);
-    let tune_path = out.join("tune.json");
-    if tune_path.exists() {
-        let old = std::fs::read_to_string(&tune_path)
-            .with_context(|| format!("cannot read {}", tune_path.display()))?;
-        if old != resolved {
-            bail!(
-                "{} holds another tune: use another --out, or delete it to start over",
-                tune_path.display()
-            );
-        }
-    } else {
-        std::fs::write(&tune_path, &resolved)
-            .with_context(|| format!("cannot write {}", tune_path.display()))?;
-    }
     let (k, n) = args.shard.unwrap_or((0, 1));
-    for i in (0..file.targets.len()).filter(|i| i % n == k) {
-        let done = out.join(&file.targets[i].label).join("search.json");
+    let mine: Vec<usize> = (0..file.targets.len()).filter(|i| i % n == k).collect();
+    // Held to the end of the run: dropped when `run` returns.
+    let _locks = lock_dirs(out, &file, &mine, args.shard.is_none())?;
+    ensure_same_tune(out, &file, &resolved)?;
+    for &i in &mine {
+        let done = target_dir(out, &file.targets[i])?.join("search.json");
         if done.exists() {
             eprintln!(
                 "[{}] search done before: {}",
@@ -613,12 +933,12 @@ pub fn run(args: &TuneArgs<'_>) -> Result<()> {
             );
             continue;
         }
-        search_target(&file, i, &dir, out, args.threads)?;
+        search_target(&file, i, &resolved[i], out, threads)?;
     }
     // The schedule and the verification need every target.
     let mut searches = Vec::new();
     for t in &file.targets {
-        let path = out.join(&t.label).join("search.json");
+        let path = target_dir(out, t)?.join("search.json");
         if !path.exists() {
             eprintln!(
                 "target {} not searched yet: the schedule is made once every shard is done",
@@ -633,11 +953,11 @@ pub fn run(args: &TuneArgs<'_>) -> Result<()> {
         searches.push(r);
     }
     let mut by_soil: BTreeMap<String, Vec<controller::schedule::GainPoint>> = BTreeMap::new();
-    for (t, r) in file.targets.iter().zip(&searches) {
+    for ((t, r), res) in file.targets.iter().zip(&searches).zip(&resolved) {
         by_soil
             .entry(t.soil.clone())
             .or_default()
-            .push(tuned_point(t, &dir, r)?);
+            .push(tuned_point(res, r)?);
     }
     let mut schedules = BTreeMap::new();
     for (soil, points) in by_soil {
@@ -645,17 +965,12 @@ pub fn run(args: &TuneArgs<'_>) -> Result<()> {
         schedule
             .validate()
             .with_context(|| format!("the schedule of soil {soil}"))?;
-        let name = if soil == "default" {
-            "schedule.json".to_string()
-        } else {
-            format!("schedule-{soil}.json")
-        };
-        std::fs::write(
-            out.join(&name),
-            format!("{}\n", serde_json::to_string_pretty(&schedule)?),
-        )
-        .with_context(|| format!("cannot write {}", out.join(&name).display()))?;
-        eprintln!("{name}: {} points", schedule.points.len());
+        let path = schedule_path(out, &soil)?;
+        write_atomic(
+            &path,
+            &format!("{}\n", serde_json::to_string_pretty(&schedule)?),
+        )?;
+        eprintln!("{}: {} points", path.display(), schedule.points.len());
         schedules.insert(soil, schedule);
     }
     let mut rows = Vec::new();
@@ -664,16 +979,16 @@ pub fn run(args: &TuneArgs<'_>) -> Result<()> {
             "[{}] verifying on {} held-out seeds",
             t.label, file.holdout.seeds
         );
-        let (base, _) = target_base(t, &dir)?;
-        let own_gains = verify(&file, &base, None, args.threads)?;
-        let schedule = verify(&file, &base, schedules.get(&t.soil), args.threads)?;
+        let base = &resolved[i].base;
+        let own_gains = verify(&file, base, None, threads)?;
+        let schedule = verify(&file, base, schedules.get(&t.soil), threads)?;
         let grid = if file.grid_levels >= 2 && i % n == k {
             Some(grid(
                 &file,
                 i,
-                &dir,
+                base,
                 out,
-                args.threads,
+                threads,
                 r.best.objective.value_m,
             )?)
         } else {
@@ -689,14 +1004,14 @@ pub fn run(args: &TuneArgs<'_>) -> Result<()> {
             grid,
         });
     }
-    std::fs::write(
-        out.join("verification.json"),
-        format!("{}\n", serde_json::to_string_pretty(&rows)?),
-    )
-    .with_context(|| format!("cannot write {}", out.display()))?;
+    let path = outdir::under(out, "verification.json")?;
+    write_atomic(
+        &path,
+        &format!("{}\n", serde_json::to_string_pretty(&rows)?),
+    )?;
     let md = markdown(&file, &rows, &searches);
-    std::fs::write(out.join("verification.md"), &md)
-        .with_context(|| format!("cannot write {}", out.display()))?;
+    let path = outdir::under(out, "verification.md")?;
+    write_atomic(&path, &md)?;
     if args.figures {
         let data = comparison_figure(&rows);
         let fig = CompareFigure::new(&data);
@@ -704,6 +1019,76 @@ pub fn run(args: &TuneArgs<'_>) -> Result<()> {
         super::figures::write_svg(out, "verification", &fig)?;
         super::report::run(out)?;
     }
-    print!("{md}");
+    // Not print!: it panics when stdout is closed (`paddysim tune | head`).
+    std::io::stdout()
+        .lock()
+        .write_all(md.as_bytes())
+        .context("cannot write the verification to stdout")?;
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// One line as a tune writes it.
+    const LINE: &str = r#"{"values":[["controller.guidance.lt_m",1.0],["controller.guidance.kp",0.5]],"seed":2,"summary":{"scenario":"paper-row-0.7","seed":2,"sim_time_s":11.45,"finished":true,"distance_m":7.5,"metrics":{"xte_gps":{"n":10,"rms_m":0.03,"mean_m":-0.01,"max_min_m":0.1,"max_abs_m":0.07},"true_offset":{"n":51,"rms_m":0.01,"mean_m":-0.01,"max_min_m":0.02,"max_abs_m":0.02}},"counts":{"physics_steps":2290,"controller_ticks":58,"gps_fixes":12,"sentences_delivered":12,"inputs_refused":0,"steps_lost":0},"events":{"rows":[],"turns":[]}}}"#;
+
+    fn other_seed() -> String {
+        LINE.replace(r#""seed":2,"summary""#, r#""seed":3,"summary""#)
+    }
+
+    /// A last line written whole but without its newline (stopped between the two) is
+    /// kept and gets its newline: the next run appended to it would make one bad line of
+    /// two.
+    #[test]
+    fn a_whole_last_line_without_its_newline_gets_one_and_is_kept() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("evaluations.jsonl");
+        std::fs::write(&path, format!("{LINE}\n{}", other_seed())).unwrap();
+        let cache = Cache::open(path.clone()).unwrap();
+        assert_eq!(cache.map.len(), 2);
+        assert_eq!(
+            std::fs::read_to_string(&path).unwrap(),
+            format!("{LINE}\n{}\n", other_seed())
+        );
+    }
+
+    /// A last line cut short is cut off the file, and only it.
+    #[test]
+    fn a_cut_last_line_is_cut_off_the_file() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("evaluations.jsonl");
+        let cut = &other_seed()[..100];
+        std::fs::write(&path, format!("{LINE}\n{cut}")).unwrap();
+        let cache = Cache::open(path.clone()).unwrap();
+        assert_eq!(cache.map.len(), 1);
+        assert_eq!(std::fs::read_to_string(&path).unwrap(), format!("{LINE}\n"));
+        // The same cut with a newline after it is no stop in a write: an error, line 2.
+        std::fs::write(&path, format!("{LINE}\n{cut}\n{LINE}\n")).unwrap();
+        let e = Cache::open(path.clone()).err().unwrap().to_string();
+        assert!(e.contains("evaluations.jsonl line 2:"), "{e}");
+    }
+
+    #[test]
+    fn differences_name_the_fields_that_changed() {
+        let old: Value = serde_json::json!({"run": {"speed_mps": 0.7, "duration_s": 16.0},
+            "terrain": {"ditches": [{"depth_m": 0.2}]}, "name": "a"});
+        let mut new = old.clone();
+        new["run"]["speed_mps"] = 0.8.into();
+        new["terrain"]["ditches"][0]["depth_m"] = 0.3.into();
+        new["extra"] = true.into();
+        assert_eq!(
+            differences(&old, &new),
+            "extra: (absent) → true; run.speed_mps: 0.7 → 0.8; terrain.ditches[0].depth_m: 0.2 → 0.3"
+        );
+        assert_eq!(differences(&old, &old), "");
+        let many: Value = (0..8).map(|i| (format!("k{i}"), Value::from(i))).collect();
+        let text = differences(&Value::Null, &many);
+        assert!(text.starts_with("the whole file: null → {"), "{text}");
+        let more: Value = (0..8)
+            .map(|i| (format!("k{i}"), Value::from(i + 1)))
+            .collect();
+        assert!(differences(&many, &more).ends_with("; and 3 more"));
+    }
 }
