@@ -445,6 +445,19 @@ pub struct ServoConfig {
     pub max_accel_hz_per_s: f64,
 }
 
+impl ServoConfig {
+    /// The servo's parameters in SI units.
+    pub fn params(&self) -> crate::servo::ServoParams {
+        crate::servo::ServoParams {
+            steps_per_wheel_rad: self.steps_per_wheel_rad,
+            deadband_rad: self.deadband_deg.to_radians(),
+            gain_per_s: self.gain_per_s,
+            max_rate_hz: self.max_rate_hz,
+            max_accel_hz_per_s: self.max_accel_hz_per_s,
+        }
+    }
+}
+
 impl Default for ServoConfig {
     /// Matches vehicle-model's default actuator (all assumptions, documented there).
     fn default() -> Self {

@@ -32,7 +32,7 @@ use crate::estimator::{
 use crate::geodesy::{FieldFrame, Llh};
 use crate::guidance::{self, Pid, PidGains, PidTerms};
 use crate::nmea::{self, FixQuality, NmeaError, Sentence};
-use crate::servo::{ServoParams, SteeringServo, StepperCommand};
+use crate::servo::{SteeringServo, StepperCommand};
 use crate::uturn::{self, Event, Mode, Supervisor, TurnParams};
 use nalgebra::Vector2;
 
@@ -194,14 +194,7 @@ impl Controller {
             integral_limit: g.integral_limit_deg.to_radians(),
             output_limit: max_steer_rad,
         });
-        let s = &cfg.servo;
-        let servo = SteeringServo::new(ServoParams {
-            steps_per_wheel_rad: s.steps_per_wheel_rad,
-            deadband_rad: s.deadband_deg.to_radians(),
-            gain_per_s: s.gain_per_s,
-            max_rate_hz: s.max_rate_hz,
-            max_accel_hz_per_s: s.max_accel_hz_per_s,
-        });
+        let servo = SteeringServo::new(cfg.servo.params());
         let e = &cfg.estimator;
         let model = PvModel {
             noise: ProcessNoise {

@@ -5,6 +5,7 @@
 //! bad value, for example `terrain.ditches[1].depth_m = -0.2: must be > 0`.
 
 pub mod builtin;
+pub mod driver;
 pub mod scenario;
 pub mod sensors;
 pub mod terrain;

@@ -4,6 +4,7 @@
 //! field) and defaults for every field, so a scenario file gives only what differs from the
 //! defaults. Units are in the field names.
 
+use crate::driver::DriverSpec;
 use crate::sensors::SensorsSpec;
 use crate::terrain::TerrainSpec;
 use controller::config::ControllerConfig;
@@ -91,6 +92,10 @@ pub struct RunSpec {
     pub start: StartSpec,
     /// What the metrics cover.
     pub metrics: MetricsSpec,
+    /// What drives the machine: the controller (the default, left out of the file) or an
+    /// open-loop program (see [`crate::driver`]).
+    #[serde(skip_serializing_if = "DriverSpec::is_controller")]
+    pub driver: DriverSpec,
 }
 
 impl Default for RunSpec {
@@ -106,6 +111,7 @@ impl Default for RunSpec {
             pot_rate_hz: 50.0,
             start: StartSpec::default(),
             metrics: MetricsSpec::default(),
+            driver: DriverSpec::Controller,
         }
     }
 }

@@ -41,7 +41,11 @@ pub fn parse(text: &str) -> Result<Scenario, ScenarioError> {
     Ok(scenario)
 }
 
-fn invalid(path: impl Into<String>, value: impl ToString, reason: &str) -> ScenarioError {
+pub(crate) fn invalid(
+    path: impl Into<String>,
+    value: impl ToString,
+    reason: &str,
+) -> ScenarioError {
     ScenarioError::Invalid {
         path: path.into(),
         value: value.to_string(),
@@ -60,7 +64,7 @@ fn param(prefix: &str, e: vehicle_model::ParamError) -> ScenarioError {
     invalid(format!("{prefix}.{name}"), value, reason)
 }
 
-fn check_range(path: &str, value: f64, lo: f64, hi: f64) -> Result<(), ScenarioError> {
+pub(crate) fn check_range(path: &str, value: f64, lo: f64, hi: f64) -> Result<(), ScenarioError> {
     if value.is_finite() && value >= lo && value <= hi {
         Ok(())
     } else {
@@ -229,6 +233,11 @@ pub fn validate(s: &Scenario) -> Result<(), ScenarioError> {
         }
     }
     check_contact_stability(s)?;
+    crate::driver::validate_driver(
+        &run.driver,
+        run.duration_s,
+        s.vehicle.max_steer_rad.to_degrees(),
+    )?;
     check_range("run.start.offset_m", run.start.offset_m, -50.0, 50.0)?;
     check_range("run.start.along_m", run.start.along_m, -1e4, 1e4)?;
     check_range(
@@ -309,7 +318,7 @@ fn check_divides(
         // Whole-hertz rates that divide it, the nearest below and above (the physics rate
         // is at most 5000 Hz, so these searches are short).
         let p = physics_hz.round() as u64;
-        let divides = |d: &u64| *d > 0 && p % d == 0;
+        let divides = |d: &u64| *d > 0 && p.is_multiple_of(*d);
         let below = (lo_hz.ceil() as u64..=rate_hz.floor() as u64)
             .rev()
             .find(divides);

@@ -129,8 +129,9 @@ fn a_stopped_sweep_resumes_and_skips_what_is_done() {
     assert!(err.contains("3 done, 5 to run"), "{err}");
     assert_eq!(read(&part.join("results.jsonl")), results);
 
-    // Another sweep into the same directory is refused.
-    std::fs::write(&file, SWEEP.replace("\"seeds\": 2", "\"seeds\": 3")).unwrap();
+    // Another sweep into the same directory is refused (another seed count is not
+    // another sweep: it extends this one, see regressions_lab.rs).
+    std::fs::write(&file, SWEEP.replace("[0.2, 0.5]", "[0.2, 0.6]")).unwrap();
     let clash = paddysim()
         .arg("sweep")
         .arg(&file)
