@@ -35,7 +35,7 @@ impl DriverSpec {
 }
 
 /// An open-loop program.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct OpenLoopSpec {
     /// The front-wheel angle against time (default straight ahead).
@@ -47,6 +47,28 @@ pub struct OpenLoopSpec {
     /// `run.speed_ramp_s`, as the controller's runs).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub rim_speed: Option<SpeedProgram>,
+    /// When the summary's window starts, s: what the rig measures is the steady part.
+    pub settle_s: f64,
+}
+
+/// Default [`OpenLoopSpec::settle_s`] and [`TowSpec::settle_s`]. Assumption: 5 s, about
+/// two time constants of the tow's speed hold and more than the stepper needs to reach
+/// any angle (40° at 15°/s).
+pub const DEFAULT_SETTLE_S: f64 = 5.0;
+
+fn default_settle_s() -> f64 {
+    DEFAULT_SETTLE_S
+}
+
+impl Default for OpenLoopSpec {
+    fn default() -> Self {
+        OpenLoopSpec {
+            steer: SteerProgram::default(),
+            brake: None,
+            rim_speed: None,
+            settle_s: DEFAULT_SETTLE_S,
+        }
+    }
 }
 
 /// A front-wheel angle program, degrees (positive steers right). The steering stepper
@@ -225,6 +247,9 @@ pub struct TowSpec {
     /// The front wheel's fixed angle during the tow, degrees.
     #[serde(default)]
     pub steer_deg: f64,
+    /// When the summary's window starts, s.
+    #[serde(default = "default_settle_s")]
+    pub settle_s: f64,
 }
 
 /// Check a driver for a run of `duration_s`; `max_steer_deg` is the machine's steering
@@ -239,6 +264,7 @@ pub fn validate_driver(
         DriverSpec::Controller => Ok(()),
         DriverSpec::Tow(t) => {
             check_range("run.driver.speed_mps", t.speed_mps, 0.05, 5.0)?;
+            check_range("run.driver.settle_s", t.settle_s, 0.0, duration_s)?;
             check_range(
                 "run.driver.steer_deg",
                 t.steer_deg,
@@ -247,6 +273,7 @@ pub fn validate_driver(
             )
         }
         DriverSpec::OpenLoop(o) => {
+            check_range("run.driver.settle_s", o.settle_s, 0.0, duration_s)?;
             let p = "run.driver.steer";
             match o.steer {
                 SteerProgram::Constant { deg } => {

@@ -87,7 +87,7 @@ fn the_go_turn_back_test_turns_and_comes_back() {
     // Back along the second line, 1.8 m to the right, within 15 cm on its row.
     for t in ticks
         .iter()
-        .filter(|t| t.pass == 1 && t.mode == controller::uturn::Mode::RowFollowing)
+        .filter(|t| t.pass == 1 && t.mode == Some(controller::uturn::Mode::RowFollowing))
     {
         assert!(
             t.true_offset_m.abs() < 0.15,

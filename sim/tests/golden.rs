@@ -41,3 +41,30 @@ fn paper_row_0_7_seed_1() {
 fn go_turn_back_seed_1() {
     check("go-turn-back", 1);
 }
+
+/// The log's columns before the wheels' were added are the bytes they were: the SHA-256
+/// of the first 27 columns of `paper-row-0.7` seed 1's `log.csv` equals that of the whole
+/// log written by the code before the wheels were logged (commit 12389bf).
+#[test]
+fn the_logs_old_columns_are_byte_identical() {
+    use sha2::{Digest, Sha256};
+    let s = scenarios::builtin::get("paper-row-0.7").unwrap().unwrap();
+    let out = sim::world::run::run(&s, 1, true).unwrap();
+    let csv = sim::world::log::ticks_csv(out.ticks.as_deref().unwrap());
+    let old: String = csv
+        .lines()
+        .map(|l| format!("{}\n", l.split(',').take(27).collect::<Vec<_>>().join(",")))
+        .collect();
+    let digest: String = Sha256::digest(old.as_bytes())
+        .iter()
+        .map(|b| format!("{b:02x}"))
+        .collect();
+    assert_eq!(
+        digest,
+        "509a98b63ee3ca950b765c7d10fbb5ac864b86291e016bf7e9ad2c07fbd4a751"
+    );
+    assert_eq!(
+        csv.lines().next().unwrap().split(',').count(),
+        27 + sim::world::log::WHEELS_CSV_HEADER.split(',').count()
+    );
+}

@@ -12,7 +12,7 @@ const CLEAN_PASSES: [u32; 3] = [1, 3, 4];
 fn row_ticks(ticks: &[TickRecord], pass: u32) -> impl Iterator<Item = &TickRecord> {
     ticks
         .iter()
-        .filter(move |t| t.pass == pass && t.mode == Mode::RowFollowing)
+        .filter(move |t| t.pass == pass && t.mode == Some(Mode::RowFollowing))
 }
 
 fn max_abs_offset_m<'a>(ticks: impl Iterator<Item = &'a TickRecord>) -> f64 {
@@ -30,7 +30,7 @@ fn the_paddy_field_is_finished_and_the_ditch_shows_in_the_track() {
     // Every pass, in order, each with its row, then the end of the field.
     assert!(summary.finished, "{summary:?}");
     let last = ticks.last().unwrap();
-    assert_eq!((last.pass, last.mode), (f.passes - 1, Mode::Finished));
+    assert_eq!((last.pass, last.mode), (f.passes - 1, Some(Mode::Finished)));
     for pass in 0..f.passes {
         assert!(
             row_ticks(&ticks, pass).count() > 100,

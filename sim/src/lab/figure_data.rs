@@ -40,7 +40,7 @@ pub fn run_trace(s: &Scenario, title: &str, ticks: &[TickRecord]) -> RunTrace {
                 true_xy_m: p,
                 gps_xy_m: r.gps_x_m.zip(r.gps_y_m).map(|(x, y)| [x, y]),
                 est_xy_m: r.est_x_m.zip(r.est_y_m).map(|(x, y)| [x, y]),
-                following_row: r.mode == Mode::RowFollowing,
+                following_row: r.mode == Some(Mode::RowFollowing),
                 true_offset_m: r.true_offset_m,
                 est_offset_m: r.est_offset_m,
                 steer_cmd_rad: r.steer_target_rad,

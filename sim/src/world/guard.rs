@@ -116,8 +116,10 @@ pub fn check_state(
             ("lat_n", f.lat_n),
             ("slip", f.slip),
         ];
-        if let Some(d) = non_finite(t_s, &format!("the {name} wheel's"), values) {
-            return Some(d);
+        // The label is made only when a value is bad: formatting it every step cost
+        // 2.5 M instructions a 10-s row (the instruction-count gate's row_10s, +3.5 %).
+        if values.iter().any(|(_, v)| !v.is_finite()) {
+            return non_finite(t_s, &format!("the {name} wheel's"), values);
         }
     }
     let diverged = |check, reason: String| Some(Divergence { t_s, check, reason });

@@ -1,23 +1,31 @@
 //! The run log as CSV, one row per controller tick, and its reader (so that figures and
 //! reports can be made again from a log without running anything).
 
-use crate::world::run::TickRecord;
+use crate::world::run::{TickRecord, WheelTick};
 use controller::uturn::Mode;
 
 /// The CSV header of [`ticks_csv`].
 pub const TICKS_CSV_HEADER: &str = "t_s,true_x_m,true_y_m,true_heading_rad,true_roll_rad,true_pitch_rad,true_speed_mps,true_steer_rad,sinkage_front_m,sinkage_rear_left_m,sinkage_rear_right_m,slip_front,slip_rear_left,slip_rear_right,gps_x_m,gps_y_m,gyro_heading_rad,mode,pass,est_x_m,est_y_m,est_heading_rad,est_offset_m,target_angle_rad,steer_target_rad,step_rate_hz,true_offset_m";
 
-/// The log as CSV, one row per controller tick; empty cells where there is no value.
+/// The columns of the wheels' forces, after [`TICKS_CSV_HEADER`]'s (written by every run
+/// since they were added; a log without them still reads).
+pub const WHEELS_CSV_HEADER: &str = "normal_front_n,normal_rear_left_n,normal_rear_right_n,long_front_n,long_rear_left_n,long_rear_right_n,lat_front_n,lat_rear_left_n,lat_rear_right_n,resistance_front_n,resistance_rear_left_n,resistance_rear_right_n,slip_angle_front_rad,slip_angle_rear_left_rad,slip_angle_rear_right_rad,tow_n";
+
+/// The log as CSV, one row per controller tick; empty cells where there is no value. The
+/// wheels' columns come after the others, so the first columns of a row are what they were
+/// before the wheels were logged.
 pub fn ticks_csv(ticks: &[TickRecord]) -> String {
     use std::fmt::Write as _;
     let o = |v: Option<f64>| v.map_or_else(String::new, |v| format!("{v:.6}"));
     let mut s = String::with_capacity(260 * (ticks.len() + 1));
     s.push_str(TICKS_CSV_HEADER);
+    s.push(',');
+    s.push_str(WHEELS_CSV_HEADER);
     s.push('\n');
     for r in ticks {
         let _ = writeln!(
             s,
-            "{:.3},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.5},{:.5},{:.5},{},{},{},{},{},{},{},{},{},{},{:.6},{:.1},{:.6}",
+            "{:.3},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.5},{:.5},{:.5},{},{},{},{},{},{},{},{},{},{},{:.6},{:.1},{:.6},{}",
             r.t_s,
             r.true_x_m,
             r.true_y_m,
@@ -35,7 +43,7 @@ pub fn ticks_csv(ticks: &[TickRecord]) -> String {
             o(r.gps_x_m),
             o(r.gps_y_m),
             o(r.gyro_heading_rad),
-            r.mode.as_str(),
+            r.mode.map_or("", |m| m.as_str()),
             r.pass,
             o(r.est_x_m),
             o(r.est_y_m),
@@ -44,9 +52,30 @@ pub fn ticks_csv(ticks: &[TickRecord]) -> String {
             o(r.target_angle_rad),
             r.steer_target_rad,
             r.step_rate_hz,
-            r.true_offset_m
+            r.true_offset_m,
+            wheel_cells(r.wheels.as_ref())
         );
     }
+    s
+}
+
+/// The wheels' cells of a row: forces to the millinewton, angles to the microradian;
+/// empty cells without them.
+fn wheel_cells(w: Option<&WheelTick>) -> String {
+    use std::fmt::Write as _;
+    let Some(w) = w else {
+        return ",".repeat(WHEELS_CSV_HEADER.split(',').count() - 1);
+    };
+    let mut s = String::with_capacity(160);
+    for v in [w.normal_n, w.long_n, w.lat_n, w.resistance_n] {
+        for x in v {
+            let _ = write!(s, "{x:.3},");
+        }
+    }
+    for x in w.slip_angle_rad {
+        let _ = write!(s, "{x:.6},");
+    }
+    let _ = write!(s, "{:.3}", w.tow_n);
     s
 }
 
@@ -95,6 +124,24 @@ pub fn parse_ticks_csv(text: &str) -> Result<Vec<TickRecord>, LogError> {
             })?;
         index.insert(wanted, at);
     }
+    // The wheels' columns: all or none (a log from before they were logged).
+    let mut wheel_index = std::collections::HashMap::new();
+    for wanted in WHEELS_CSV_HEADER.split(',') {
+        if let Some(at) = names.iter().position(|n| *n == wanted) {
+            wheel_index.insert(wanted.to_string(), at);
+        }
+    }
+    if !wheel_index.is_empty() && wheel_index.len() != WHEELS_CSV_HEADER.split(',').count() {
+        let missing = WHEELS_CSV_HEADER
+            .split(',')
+            .find(|w| !wheel_index.contains_key(*w))
+            .unwrap_or_default();
+        return Err(LogError {
+            line: 1,
+            column: missing.into(),
+            message: "missing from the header (the other wheel columns are there)".into(),
+        });
+    }
     let mut out = Vec::new();
     for (i, line) in lines {
         let cells: Vec<&str> = line.split(',').collect();
@@ -137,11 +184,54 @@ pub fn parse_ticks_csv(text: &str) -> Result<Vec<TickRecord>, LogError> {
             })
         };
         let mode_name = raw("mode")?;
-        let mode = Mode::parse(mode_name).ok_or_else(|| LogError {
-            line: i + 1,
-            column: "mode".into(),
-            message: format!("unknown mode {mode_name:?}"),
-        })?;
+        // An empty mode: a test rig drove (no controller).
+        let mode = if mode_name.is_empty() {
+            None
+        } else {
+            Some(Mode::parse(mode_name).ok_or_else(|| LogError {
+                line: i + 1,
+                column: "mode".into(),
+                message: format!("unknown mode {mode_name:?}"),
+            })?)
+        };
+        let wheel_num = |name: &str| -> Result<f64, LogError> {
+            let at = wheel_index.get(name).copied().unwrap_or(usize::MAX);
+            let c = cells.get(at).map(|c| c.trim()).unwrap_or_default();
+            match c.parse::<f64>() {
+                Ok(v) if v.is_finite() && v.abs() <= MAX_LOG_VALUE => Ok(v),
+                _ => Err(LogError {
+                    line: i + 1,
+                    column: name.into(),
+                    message: format!(
+                        "{c:?} is not a physical value (finite, within ±{MAX_LOG_VALUE:e})"
+                    ),
+                }),
+            }
+        };
+        // No wheel columns (an old log), or empty ones (a row without them): no forces.
+        let no_wheels = wheel_index.is_empty()
+            || cells
+                .get(wheel_index["tow_n"])
+                .is_none_or(|c| c.trim().is_empty());
+        let wheels = if no_wheels {
+            None
+        } else {
+            let three = |what: &str, unit: &str| -> Result<[f64; 3], LogError> {
+                Ok([
+                    wheel_num(&format!("{what}_front_{unit}"))?,
+                    wheel_num(&format!("{what}_rear_left_{unit}"))?,
+                    wheel_num(&format!("{what}_rear_right_{unit}"))?,
+                ])
+            };
+            Some(WheelTick {
+                normal_n: three("normal", "n")?,
+                long_n: three("long", "n")?,
+                lat_n: three("lat", "n")?,
+                resistance_n: three("resistance", "n")?,
+                slip_angle_rad: three("slip_angle", "rad")?,
+                tow_n: wheel_num("tow_n")?,
+            })
+        };
         let pass_text = raw("pass")?;
         let pass = pass_text.parse().map_err(|_| LogError {
             line: i + 1,
@@ -180,6 +270,7 @@ pub fn parse_ticks_csv(text: &str) -> Result<Vec<TickRecord>, LogError> {
             steer_target_rad: num("steer_target_rad")?,
             step_rate_hz: num("step_rate_hz")?,
             true_offset_m: num("true_offset_m")?,
+            wheels,
         });
     }
     Ok(out)
@@ -224,5 +315,24 @@ mod tests {
             assert_eq!((e.line, e.column.as_str()), (3, column));
             assert!(e.message.contains(value), "{e}");
         }
+    }
+
+    /// A log from before the wheels were logged reads (their forces absent); a log with
+    /// them reads them back; a header with only some of them is refused.
+    #[test]
+    fn the_wheels_columns_read_back_and_are_optional() {
+        let old = parse_ticks_csv(&log_with("true_x_m", "1.0")).unwrap();
+        assert!(old.iter().all(|t| t.wheels.is_none()));
+        let mut s = scenarios::builtin::get("paper-row-0.7").unwrap().unwrap();
+        s.run.duration_s = 2.0;
+        let out = crate::world::run::run(&s, 1, true).unwrap();
+        let ticks = out.ticks.unwrap();
+        let back = parse_ticks_csv(&ticks_csv(&ticks)).unwrap();
+        let (w, b) = (ticks[5].wheels.unwrap(), back[5].wheels.unwrap());
+        assert!((w.normal_n[1] - b.normal_n[1]).abs() < 1e-3);
+        assert!((w.slip_angle_rad[0] - b.slip_angle_rad[0]).abs() < 1e-6);
+        let text = ticks_csv(&ticks).replacen(",tow_n", ",tow", 1);
+        let e = parse_ticks_csv(&text).unwrap_err();
+        assert_eq!(e.column, "tow_n");
     }
 }

@@ -11,6 +11,7 @@
 //! - [`log`]: the run log as CSV and its reader;
 //! - [`rng`]: random streams derived from (seed, stream name).
 
+pub mod driver;
 pub mod events;
 pub mod guard;
 pub mod log;
@@ -19,4 +20,6 @@ pub mod physics;
 pub mod rng;
 pub mod run;
 pub mod sensors;
+pub mod simulation;
 pub mod terrain;
+pub mod wheel_stats;

@@ -110,6 +110,8 @@ pub struct World {
     hardpan: ColliderHandle,
     wheels: [WheelReport; 3],
     dt_s: f64,
+    /// The pull at the hitch in the last step, N.
+    tow_n: f64,
 }
 
 impl World {
@@ -190,6 +192,7 @@ impl World {
             hardpan,
             wheels: [WheelReport::default(); 3],
             dt_s,
+            tow_n: 0.0,
         })
     }
 
@@ -277,6 +280,19 @@ impl World {
     /// One physics step with the front wheel at `steer_rad` and the driven rear wheels'
     /// mean rim speed `rim_speed_mps`.
     pub fn step(&mut self, steer_rad: f64, rim_speed_mps: f64) {
+        self.step_input(&StepInput::driven(steer_rad, rim_speed_mps));
+    }
+
+    /// The pull of the last step at the hitch, N (0 unless towed).
+    pub fn tow_n(&self) -> f64 {
+        self.tow_n
+    }
+
+    /// One physics step with the drive train's input: steering, rim speed, a brake on a
+    /// rear wheel, free-rolling rear wheels and a pull at the hitch.
+    pub fn step_input(&mut self, input: &StepInput) {
+        let steer_rad = input.steer_rad;
+        let rim_speed_mps = input.rim_speed_mps;
         let dt = self.dt_s;
         let Some(body) = self.bodies.get(self.chassis) else {
             return;
@@ -342,11 +358,18 @@ impl World {
                 // asks for (outer wheel faster). Taken from the steering angle, not from the
                 // measured yaw rate: driving the outer wheel faster whenever the machine
                 // yaws would be a positive feedback a real differential does not have.
+                // A tow lets the rear wheels roll free; a brake takes its share of one
+                // wheel's rim speed (1 holds it still).
+                WheelId::RearLeft | WheelId::RearRight if input.free_rolling => Drive::Free,
                 WheelId::RearLeft => Drive::Speed {
-                    rim_speed_mps: rim_speed_mps + 0.5 * self.vehicle.rear_track_m * kinematic_yaw,
+                    rim_speed_mps: (rim_speed_mps
+                        + 0.5 * self.vehicle.rear_track_m * kinematic_yaw)
+                        * (1.0 - input.brake[0]),
                 },
                 WheelId::RearRight => Drive::Speed {
-                    rim_speed_mps: rim_speed_mps - 0.5 * self.vehicle.rear_track_m * kinematic_yaw,
+                    rim_speed_mps: (rim_speed_mps
+                        - 0.5 * self.vehicle.rear_track_m * kinematic_yaw)
+                        * (1.0 - input.brake[1]),
                 },
             };
             // On firm ground the surface the wheel presses into is the hardpan itself.
@@ -424,10 +447,22 @@ impl World {
             );
         }
 
+        // The tow: a horizontal pull along the heading at the hitch (the front wheel's
+        // centre: assumption, a drawbar at axle height, so the pull neither lifts nor
+        // presses the front).
+        self.tow_n = input.tow_n.max(0.0);
+        let tow = (self.tow_n > 0.0).then(|| {
+            let ahead = Vector3::new(forward_body.x, forward_body.y, 0.0);
+            let hitch_pt = self.vehicle.wheel_centre(WheelId::Front);
+            (
+                ahead.normalize() * self.tow_n,
+                from_rapier(pose * local(&hitch_pt)),
+            )
+        });
         if let Some(body) = self.bodies.get_mut(self.chassis) {
             body.reset_forces(false);
             body.reset_torques(false);
-            for (force, point) in applied {
+            for (force, point) in applied.into_iter().chain(tow) {
                 body.add_force_at_point(to_rapier(&force), to_rapier(&point), true);
             }
         }
@@ -446,6 +481,34 @@ impl World {
             &(),
             &(),
         );
+    }
+}
+
+/// The drive train's input for one physics step.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct StepInput {
+    /// Front-wheel angle, rad (positive right).
+    pub steer_rad: f64,
+    /// Mean rim speed of the driven rear wheels, m/s.
+    pub rim_speed_mps: f64,
+    /// Share of the left and right rear wheels' rim speed a brake takes, in [0, 1].
+    pub brake: [f64; 2],
+    /// The rear wheels roll free instead of being driven (a tow).
+    pub free_rolling: bool,
+    /// Horizontal pull at the hitch along the heading, N (≥ 0).
+    pub tow_n: f64,
+}
+
+impl StepInput {
+    /// Driven rear wheels at `rim_speed_mps`, no brake, no pull.
+    pub fn driven(steer_rad: f64, rim_speed_mps: f64) -> Self {
+        StepInput {
+            steer_rad,
+            rim_speed_mps,
+            brake: [0.0; 2],
+            free_rolling: false,
+            tow_n: 0.0,
+        }
     }
 }
 

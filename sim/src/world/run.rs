@@ -26,25 +26,19 @@
 //! its summary says where and why (`events.diverged`) and `finished` is false. No
 //! non-finite number reaches the actuator, the metrics or the log.
 
-use crate::world::events::{EventTracker, Events};
-use crate::world::guard::{self, Divergence};
-use crate::world::metrics::{Accumulator, OffsetStat};
-use crate::world::physics::{World, WorldError};
+use crate::world::events::Events;
+use crate::world::guard::Divergence;
+use crate::world::metrics::OffsetStat;
+use crate::world::physics::{WheelReport, WorldError};
 use crate::world::rng;
-use crate::world::sensors::{AttitudeSensor, GpsReceiver, ParamError};
+use crate::world::sensors::ParamError;
+use crate::world::simulation::Simulation;
 use crate::world::terrain::Terrain;
+use crate::world::wheel_stats::WheelSummary;
 use controller::config::ConfigError;
-use controller::controller::{PotentiometerReading, Status};
-use controller::guidance::GuidanceLine;
 use controller::uturn::Mode;
-use controller::Controller;
-use nalgebra::Vector2;
-use rand_distr::{Distribution, StandardNormal};
 use scenarios::Scenario;
 use serde::{Deserialize, Serialize};
-use std::collections::VecDeque;
-use vehicle_model::steering::SteeringActuator;
-use vehicle_model::vehicle::BodyPoint;
 
 /// Why a run could not start.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -93,8 +87,8 @@ pub struct TickRecord {
     pub gps_y_m: Option<f64>,
     /// Heading the attitude sensor reports, rad.
     pub gyro_heading_rad: Option<f64>,
-    /// Controller mode.
-    pub mode: Mode,
+    /// Controller mode (`None` when a test rig drives).
+    pub mode: Option<Mode>,
     /// Pass.
     pub pass: u32,
     /// Estimated x, m.
@@ -113,6 +107,40 @@ pub struct TickRecord {
     pub step_rate_hz: f64,
     /// True offset of the reference point from the current pass, m.
     pub true_offset_m: f64,
+    /// The wheels' forces (absent in logs written before they were logged).
+    pub wheels: Option<WheelTick>,
+}
+
+/// The forces on the three wheels (front, rear left, rear right) at a tick, and the pull
+/// at the hitch.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct WheelTick {
+    /// Normal load, N.
+    pub normal_n: [f64; 3],
+    /// Net longitudinal force along the wheel's heading (traction minus resistance), N.
+    pub long_n: [f64; 3],
+    /// Lateral force, N.
+    pub lat_n: [f64; 3],
+    /// Motion resistance, N.
+    pub resistance_n: [f64; 3],
+    /// Slip angle, rad.
+    pub slip_angle_rad: [f64; 3],
+    /// Pull at the hitch, N.
+    pub tow_n: f64,
+}
+
+impl WheelTick {
+    /// The forces of the world's wheel reports and the pull.
+    pub fn of(wheels: &[WheelReport; 3], tow_n: f64) -> Self {
+        WheelTick {
+            normal_n: std::array::from_fn(|i| wheels[i].forces.normal_n),
+            long_n: std::array::from_fn(|i| wheels[i].forces.long_n),
+            lat_n: std::array::from_fn(|i| wheels[i].forces.lat_n),
+            resistance_n: std::array::from_fn(|i| wheels[i].forces.rolling_resistance_n),
+            slip_angle_rad: std::array::from_fn(|i| wheels[i].forces.slip_angle_rad),
+            tow_n,
+        }
+    }
 }
 
 /// Counters of a run.
@@ -164,6 +192,10 @@ pub struct Summary {
     /// that stopped the run, if one did.
     #[serde(default)]
     pub events: Events,
+    /// The wheels over the metrics' window: resistance coefficients, slip, a tow's pull, a
+    /// circle (absent in results written before they were added).
+    #[serde(default)]
+    pub wheels: WheelSummary,
 }
 
 impl Summary {
@@ -176,7 +208,7 @@ impl Summary {
 impl TickRecord {
     /// The record's numbers by column name, for the guard: a record is kept only when all
     /// of them are finite.
-    fn numbers(&self) -> impl Iterator<Item = (&'static str, f64)> + '_ {
+    pub fn numbers(&self) -> impl Iterator<Item = (&'static str, f64)> + '_ {
         let given = [
             ("t_s", self.t_s),
             ("true_x_m", self.true_x_m),
@@ -206,11 +238,27 @@ impl TickRecord {
             ("est_offset_m", self.est_offset_m),
             ("target_angle_rad", self.target_angle_rad),
         ];
-        given.into_iter().chain(
-            optional
-                .into_iter()
-                .filter_map(|(name, v)| v.map(|v| (name, v))),
-        )
+        let forces = self.wheels.iter().flat_map(|w| {
+            (0..3)
+                .flat_map(move |i| {
+                    [
+                        ("normal_n", w.normal_n[i]),
+                        ("long_n", w.long_n[i]),
+                        ("lat_n", w.lat_n[i]),
+                        ("resistance_n", w.resistance_n[i]),
+                        ("slip_angle_rad", w.slip_angle_rad[i]),
+                    ]
+                })
+                .chain([("tow_n", w.tow_n)])
+        });
+        given
+            .into_iter()
+            .chain(
+                optional
+                    .into_iter()
+                    .filter_map(|(name, v)| v.map(|v| (name, v))),
+            )
+            .chain(forces)
     }
 }
 
@@ -235,225 +283,7 @@ pub fn terrain_of(s: &Scenario, seed: u64) -> Terrain {
     }
 }
 
-/// Run a scenario with a seed.
+/// Run a scenario with a seed, driven as its `run.driver` says.
 pub fn run(s: &Scenario, seed: u64, keep_ticks: bool) -> Result<RunOutput, RunError> {
-    scenarios::validate(s)?;
-    let dt = 1.0 / s.run.physics_hz;
-    let mut ctl = Controller::new(s.controller.clone())?;
-    let plan = ctl.supervisor().plan().clone();
-    let first = plan.line(0);
-    let start = first.origin_m
-        + first.direction() * s.run.start.along_m
-        + first.right_normal() * s.run.start.offset_m;
-    let heading = first.heading_rad + s.run.start.heading_error_deg.to_radians();
-    let terrain = terrain_of(s, seed);
-    let mut world = World::new(terrain, s.vehicle.clone(), start.x, start.y, heading, dt)?;
-    let frame = *ctl.field_frame();
-    let mut gps = GpsReceiver::new(s.sensors.gps.clone(), frame, seed)?;
-    let mut attitude = AttitudeSensor::new(s.sensors.attitude.clone(), seed, heading)?;
-    let mut actuator =
-        SteeringActuator::new(s.actuator.stepper.clone(), s.actuator.linkage.clone());
-    let pot = s.actuator.potentiometer.clone();
-    let mut pot_noise = rng::stream(seed, "potentiometer.noise");
-
-    let antenna = s.vehicle.antenna();
-    let reference = BodyPoint {
-        above_ground_m: 0.0,
-        ..antenna
-    };
-    let steps_total = (s.run.duration_s * s.run.physics_hz).round() as u64;
-    let pot_every = (s.run.physics_hz / s.run.pot_rate_hz).round().max(1.0) as u64;
-    let tick_every = (s.run.physics_hz / s.run.control_hz).round().max(1.0) as u64;
-    let tick_phase = (s.run.control_phase_s * s.run.physics_hz).round() as u64 % tick_every;
-
-    let mut queue: VecDeque<(f64, Vec<u8>)> = VecDeque::new();
-    let mut command_hz = 0.0;
-    let mut counts = Counts::default();
-    let mut xte = Accumulator::default();
-    let mut true_offset = Accumulator::default();
-    let mut events = EventTracker::new(s.controller.guidance.offset_limit_m);
-    let mut ticks = keep_ticks.then(Vec::new);
-    let mut last_gps: Option<(f64, f64)> = None;
-    let mut last_gyro: Option<f64> = None;
-    let mut last_status: Option<Status> = None;
-    let mut distance_m = 0.0;
-    let mut finished = false;
-    let mut prev_origin = world.chassis_state().origin_m;
-
-    let in_metrics = |status: Option<&Status>, p: &Vector2<f64>| -> Option<GuidanceLine> {
-        let st = status?;
-        if st.mode != Mode::RowFollowing {
-            return None;
-        }
-        let line = plan.line(st.pass);
-        (line.along_m(p) >= s.run.metrics.skip_row_start_m).then_some(line)
-    };
-
-    let mut diverged = guard::check_state(0.0, &world.chassis_state(), world.wheels());
-    let mut k: u64 = 0;
-    'steps: while diverged.is_none() && k < steps_total {
-        let t = k as f64 * dt;
-        let state = world.chassis_state();
-        let antenna_m = world.point_m(&antenna);
-
-        // 1. Sense.
-        if let Some(fix) = gps.step(t, antenna_m) {
-            counts.gps_fixes += 1;
-            if let Some(m) = fix.measured_field_m {
-                last_gps = Some((m.x, m.y));
-                let p = Vector2::new(m.x, m.y);
-                if let Some(line) = in_metrics(last_status.as_ref(), &p) {
-                    xte.push(line.offset_m(&p));
-                }
-            }
-            if fix.delivered {
-                queue.push_back((fix.arrival_s, fix.sentence));
-            }
-        }
-        let dt_since = if k == 0 { 0.0 } else { dt };
-        let sample = attitude.step(
-            t,
-            dt_since,
-            state.heading_rad,
-            state.yaw_rate_radps,
-            state.roll_rad,
-            state.pitch_rad,
-        );
-
-        // 2. Deliver, in time order.
-        while queue.front().is_some_and(|(arrival, _)| *arrival <= t) {
-            if let Some((arrival, line)) = queue.pop_front() {
-                counts.sentences_delivered += 1;
-                if ctl.on_nmea(arrival, &line).is_err() {
-                    counts.inputs_refused += 1;
-                }
-            }
-        }
-        if let Some(a) = sample {
-            last_gyro = Some(a.heading_rad);
-            if ctl.on_attitude(t, a).is_err() {
-                counts.inputs_refused += 1;
-            }
-        }
-        if k.is_multiple_of(pot_every) {
-            let noise: f64 = StandardNormal.sample(&mut pot_noise);
-            let counts_adc = pot.reading_counts(actuator.wheel_angle_rad(), noise);
-            match ctl.on_potentiometer(t, PotentiometerReading { counts: counts_adc }) {
-                Ok(cmd) => command_hz = cmd.signed_rate_hz(),
-                Err(_) => counts.inputs_refused += 1,
-            }
-        }
-
-        // 3. Control.
-        if k % tick_every == tick_phase {
-            match ctl.tick(t) {
-                Ok(status) => {
-                    counts.controller_ticks += 1;
-                    command_hz = status.command.signed_rate_hz();
-                    let ref_m = world.point_m(&reference);
-                    let p = Vector2::new(ref_m.x, ref_m.y);
-                    let line = plan.line(status.pass);
-                    let offset = line.offset_m(&p);
-                    let wheels = world.wheels();
-                    let record = TickRecord {
-                        t_s: t,
-                        true_x_m: ref_m.x,
-                        true_y_m: ref_m.y,
-                        true_heading_rad: state.heading_rad,
-                        true_roll_rad: state.roll_rad,
-                        true_pitch_rad: state.pitch_rad,
-                        true_speed_mps: state.velocity_mps.xy().norm(),
-                        true_steer_rad: actuator.wheel_angle_rad(),
-                        sinkage_m: std::array::from_fn(|i| wheels[i].sinkage_m),
-                        slip: std::array::from_fn(|i| wheels[i].forces.slip),
-                        gps_x_m: last_gps.map(|g| g.0),
-                        gps_y_m: last_gps.map(|g| g.1),
-                        gyro_heading_rad: last_gyro,
-                        mode: status.mode,
-                        pass: status.pass,
-                        est_x_m: status.estimate.map(|e| e[0]),
-                        est_y_m: status.estimate.map(|e| e[1]),
-                        est_heading_rad: status.estimate.map(|e| e[2]),
-                        est_offset_m: status.offset_m,
-                        target_angle_rad: status.target_angle_rad,
-                        steer_target_rad: status.steer_target_rad,
-                        step_rate_hz: command_hz,
-                        true_offset_m: offset,
-                    };
-                    diverged = guard::non_finite(t, "the log record's", record.numbers());
-                    if diverged.is_some() {
-                        break 'steps;
-                    }
-                    if in_metrics(Some(&status), &p).is_some() {
-                        true_offset.push(offset);
-                    }
-                    events.tick(t, status.mode, status.pass, offset);
-                    if let Some(ticks) = ticks.as_mut() {
-                        ticks.push(record);
-                    }
-                    if status.mode == Mode::Finished {
-                        finished = true;
-                    }
-                    last_status = Some(status);
-                }
-                Err(_) => counts.inputs_refused += 1,
-            }
-            if finished && s.run.stop_when_finished {
-                break;
-            }
-        }
-
-        // 4. Actuate.
-        let torque_nm = world.steering_torque_nm();
-        diverged = guard::non_finite(
-            t,
-            "the actuator's input",
-            [("command_hz", command_hz), ("torque_nm", torque_nm)],
-        );
-        if diverged.is_some() {
-            break;
-        }
-        let report = actuator.step(command_hz, torque_nm, dt);
-        counts.steps_lost += report.steps_lost;
-
-        // 5. Step the world.
-        let ramp = if s.run.speed_ramp_s > 0.0 {
-            (t / s.run.speed_ramp_s).min(1.0)
-        } else {
-            1.0
-        };
-        let rim = if finished {
-            0.0
-        } else {
-            s.run.speed_mps * ramp
-        };
-        world.step(actuator.wheel_angle_rad(), rim);
-        counts.physics_steps += 1;
-        k += 1;
-        let after = world.chassis_state();
-        diverged = guard::check_state(k as f64 * dt, &after, world.wheels());
-        if diverged.is_some() {
-            break;
-        }
-        distance_m += (after.origin_m - prev_origin).xy().norm();
-        prev_origin = after.origin_m;
-    }
-    let mut events = events.finish();
-    events.diverged = diverged;
-    Ok(RunOutput {
-        summary: Summary {
-            scenario: s.name.clone(),
-            seed,
-            sim_time_s: k as f64 * dt,
-            finished: finished && events.diverged.is_none(),
-            distance_m,
-            metrics: Metrics {
-                xte_gps: xte.stat(),
-                true_offset: true_offset.stat(),
-            },
-            counts,
-            events,
-        },
-        ticks,
-    })
+    Ok(Simulation::new(s, seed, keep_ticks)?.run_to_end())
 }
