@@ -55,8 +55,22 @@ mkdir -p "$out"
 run="$out/run.jsonl"
 rm -f "$run"
 bench=0
-# stdout: one JSON summary a line per benchmark; the build and gungraun's progress on stderr.
-cargo bench -p paddysim-benches --bench instructions -- --output-format=json >"$run" || bench=$?
+exe="$(cargo bench -p paddysim-benches --bench instructions --no-run --message-format=json |
+  sed -n 's/.*"executable":"\([^"]*\)".*/\1/p' | tail -n 1)"
+if [ -z "$exe" ]; then
+  echo "instructions-gate: the benchmarks did not build" >&2
+  exit 1
+fi
+# Run a copy of the bench binary from a path of fixed length: the process's own path (argv[0],
+# and the binary's line in /proc/self/maps, which the Rust runtime's start-up reads through
+# glibc) leaves allocations of its length on the heap, and malloc's state moves the counts of
+# the allocating benchmarks by up to 0.3 % between checkouts at different paths. From here the
+# counts are the same wherever the repository is.
+tmp="$(mktemp -d /tmp/paddysim-instructions.XXXXXXXX)"
+trap 'rm -rf "$tmp"' EXIT
+cp "$exe" "$tmp/bench"
+# stdout: one JSON summary a line per benchmark; gungraun's messages on stderr.
+"$tmp/bench" --bench --output-format=json >"$run" || bench=$?
 if [ "$bench" != 0 ]; then
   echo "instructions-gate: the benchmarks failed (exit $bench)" >&2
   if [ ${#update[@]} != 0 ]; then
