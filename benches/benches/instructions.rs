@@ -191,8 +191,11 @@ library_benchmark_group!(
 );
 
 main!(
-    // Instructions are the gated figure: without the cache simulation callgrind runs
-    // about twice as fast.
-    config = LibraryBenchmarkConfig::default().tool(Callgrind::with_args(["--cache-sim=no"])),
+    // Instructions are the gated figure: without the cache simulation callgrind runs about
+    // twice as fast. The benchmarks run in `/`, not in the checkout: valgrind and the process
+    // start up from the working directory's path, and its length moved malloc's later counts.
+    config = LibraryBenchmarkConfig::default()
+        .tool(Callgrind::with_args(["--cache-sim=no"]))
+        .current_dir("/"),
     library_benchmark_groups = hot_paths
 );
