@@ -383,7 +383,7 @@ impl Report {
         let head = match outcome {
             Outcome::Pass => "PASS",
             Outcome::Fail => "FAIL",
-            Outcome::NotComparable => "NOT COMPARABLE",
+            Outcome::NotComparable => "NOT COMPARABLE, nothing gated",
         };
         let _ = writeln!(
             s,
