@@ -5,6 +5,7 @@
 //! - [`optimize`]: CMA-ES on the unit box, ask/tell;
 //! - [`gate`]: the regression gate's suite, metrics, baseline and comparison;
 //! - [`bench`]: the benchmark workloads and `paddysim bench`'s timing;
+//! - [`table`]: the paper's Table 1 from the table sweep;
 //! - [`verification`]: a tuned schedule's verification on held-out seeds;
 //! - [`figure_data`]: the figures' inputs from a log, a terrain and a sweep's cells.
 
@@ -13,5 +14,6 @@ pub mod figure_data;
 pub mod gate;
 pub mod optimize;
 pub mod sweep;
+pub mod table;
 pub mod tune;
 pub mod verification;

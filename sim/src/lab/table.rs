@@ -1,0 +1,52 @@
+//! The paper's Table 1 from the table sweep: the built-in sweep behind `paddysim table`
+//! and its cells turned into the table beside the paper's values. The command and the
+//! Python package both build the table here, so `paddysim table --json` and
+//! `paddysim.table()` give the same records.
+
+use crate::lab::sweep::{CellSummary, SeedStat, SweepFile};
+use reports::table::{SimCell, SimStat, Table};
+
+/// The built-in table sweep ([`scenarios::builtin::TABLE1_SWEEP`]) with `seeds` seeds per
+/// cell (a count of 0 is refused when it is planned).
+pub fn sweep_file(seeds: u32) -> Result<SweepFile, String> {
+    let mut file: SweepFile = serde_json::from_str(scenarios::builtin::TABLE1_SWEEP)
+        .map_err(|e| format!("built-in table sweep: {e}"))?;
+    file.seeds = seeds;
+    Ok(file)
+}
+
+fn stat(s: &SeedStat) -> SimStat {
+    SimStat {
+        n: s.n,
+        mean_m: s.mean_m,
+        std_m: s.std_m,
+        ci95_m: s.ci95_m,
+    }
+}
+
+fn value(c: &CellSummary, path: &str) -> f64 {
+    c.values
+        .iter()
+        .find(|(p, _)| p == path)
+        .and_then(|(_, v)| v.as_f64())
+        .unwrap_or(f64::NAN)
+}
+
+/// The table from the sweep's per-cell summaries, beside the paper's Table 1.
+pub fn build(cells: &[CellSummary]) -> Table {
+    let sim_cells: Vec<SimCell> = cells
+        .iter()
+        .map(|c| SimCell {
+            speed_mps: value(c, "run.speed_mps"),
+            lt_m: value(c, "controller.guidance.lt_m"),
+            kp: value(c, "controller.guidance.kp"),
+            ki: value(c, "controller.guidance.ki"),
+            kd: value(c, "controller.guidance.kd"),
+            rms: stat(&c.xte_rms),
+            max_min: stat(&c.xte_max_min),
+            true_rms: stat(&c.true_rms),
+            true_max_min: stat(&c.true_max_min),
+        })
+        .collect();
+    reports::table::build(&sim_cells, &reports::paper::table1())
+}
