@@ -1,0 +1,315 @@
+"""paddysim from Python: the deterministic rice-transplanter guidance simulator.
+
+The work is done in Rust (the same code as the ``paddysim`` command, in the native module
+``paddysim._paddysim``) with the GIL released, so other Python threads keep running::
+
+    import paddysim
+    paddysim.scenarios()                      # the built-in scenarios
+    r = paddysim.run("paper-row-0.7", seed=1)
+    r.summary["metrics"]["xte_gps"]["rms_m"]  # the paper's metric, m
+    r.log["true_offset_m"]                    # numpy arrays, one per log.csv column
+
+- :func:`scenarios`, :func:`scenario`, :func:`validate`: the scenario library and checks;
+- :func:`run`: one run, a :class:`Run` (its summary is ``summary.json``, its log is
+  ``log.csv`` as numpy arrays);
+- :func:`sweep`: a sweep on the parallel engine (the records of ``results.jsonl``);
+- :func:`table`: the paper's Table 1 (the records of ``paddysim table --json``).
+
+The same seed gives the same bits as the CLI. Input errors raise :class:`ScenarioError`
+or :class:`SweepError` (both ``ValueError``) with the CLI's message; anything else
+:class:`PaddysimError`.
+"""
+
+import json
+import os
+import warnings
+
+import numpy as np
+
+from . import _paddysim as _native
+from ._errors import PaddysimError, ScenarioError, SweepError
+
+__version__ = _native.__version__
+
+#: The columns of ``log.csv`` (and of :attr:`Run.log`), in order.
+LOG_COLUMNS = tuple(_native.log_column_names())
+
+__all__ = [
+    "LOG_COLUMNS",
+    "PaddysimError",
+    "Run",
+    "ScenarioError",
+    "SweepError",
+    "SweepResults",
+    "TableRecords",
+    "run",
+    "scenario",
+    "scenarios",
+    "sweep",
+    "table",
+    "validate",
+]
+
+# A driver for a steppable run (``Simulation(scenario, seed, driver=None)``) comes with the
+# Rust ``Simulation`` that ``sim::world`` is growing; see python/src/lib.rs, "The seam".
+
+
+def _plain(o):
+    """json.dumps' fallback: numpy scalars and arrays as Python numbers and lists."""
+    if hasattr(o, "tolist"):
+        return o.tolist()
+    if hasattr(o, "item"):
+        return o.item()
+    raise TypeError(f"{type(o).__name__} is not JSON: give numbers, strings, lists and dicts")
+
+
+def _to_json(d, what):
+    if not isinstance(d, dict):
+        raise TypeError(f"{what} must be a dict, not {type(d).__name__}")
+    return json.dumps(d, default=_plain)
+
+
+def _seed(seed):
+    try:
+        seed = int(seed) if not isinstance(seed, bool) else None
+    except (TypeError, ValueError):
+        seed = None
+    if seed is None:
+        raise TypeError("seed must be an integer in [0, 2**64)")
+    if not 0 <= seed < 2**64:
+        raise ValueError(f"seed = {seed}: must be an integer in [0, 2**64)")
+    return seed
+
+
+def _threads(threads):
+    """The CLI's rule for ``--threads``: at least 1, at most 4 per core (capped, with a
+    warning); ``None`` is all cores."""
+    if threads is None:
+        return None
+    if isinstance(threads, bool) or not isinstance(threads, int):
+        raise TypeError(f"threads must be an integer or None, not {type(threads).__name__}")
+    if threads < 1:
+        raise ValueError(f"threads = {threads}: must be at least 1 (None for all cores)")
+    cores = os.cpu_count() or 1
+    cap = 4 * cores
+    if threads > cap:
+        warnings.warn(
+            f"threads = {threads} is more than 4 per core on {cores} cores: using {cap}",
+            stacklevel=3,
+        )
+        return cap
+    return threads
+
+
+class _Progress:
+    """``progress`` as given to :func:`sweep` and :func:`table`: a callable
+    ``progress(done, total)``, ``False`` for none, or ``None``/``True`` for a tqdm bar when
+    tqdm is installed (none otherwise)."""
+
+    def __init__(self, progress, desc):
+        self.bar = None
+        self.desc = desc
+        self.callback = None
+        if progress is False:
+            return
+        if callable(progress):
+            self.callback = progress
+            return
+        if progress is not None and progress is not True:
+            raise TypeError("progress must be a callable (done, total), True, False or None")
+        try:
+            from tqdm.auto import tqdm
+        except ImportError:
+            return
+        self._tqdm = tqdm
+        self.callback = self._update
+
+    def _update(self, done, total):
+        if self.bar is None:
+            self.bar = self._tqdm(total=total, desc=self.desc, unit="run")
+        self.bar.update(done - self.bar.n)
+
+    def close(self):
+        if self.bar is not None:
+            self.bar.close()
+
+
+def scenarios():
+    """The names of the built-in scenarios, in library order (``paddysim scenarios``)."""
+    return list(_native.scenario_names())
+
+
+def scenario(name):
+    """A built-in scenario (or a scenario file) in full, as a dict to edit and pass to
+    :func:`run` (``paddysim scenarios show NAME``). Raises :class:`ScenarioError` for an
+    unknown name or an invalid file."""
+    return json.loads(_native.load_scenario(os.fspath(name)))
+
+
+def validate(scenario):
+    """Check a scenario dict as a scenario file is checked: the JSON must have the
+    scenario's shape (an unknown field is an error) and every value must be in range.
+    Raises :class:`ScenarioError` with the field's path and value and the CLI's message,
+    such as ``run.speed_mps = -1: must be a number in [0.01, 3]``. Returns the scenario in
+    full (the defaults filled in) as a dict."""
+    return json.loads(_native.validate(_to_json(scenario, "scenario")))
+
+
+class Run:
+    """One run's results.
+
+    - ``summary``: the summary as a dict, equal to the ``summary.json`` that
+      ``paddysim run`` writes for the same scenario and seed (every number the same
+      float);
+    - ``summary_json``: that file's text exactly, less its final newline;
+    - ``log``: the log as a dict of numpy arrays, one per ``log.csv`` column in its order
+      (:data:`LOG_COLUMNS`): float64 with NaN where ``log.csv`` has an empty cell, ``pass``
+      int64, ``mode`` str. The numbers are the simulator's own, not rounded as
+      ``log.csv`` prints them. ``None`` when run with ``log=False``;
+    - ``scenario``: the scenario in full, as a dict; ``seed``: the seed.
+    """
+
+    __slots__ = ("summary", "summary_json", "log", "scenario", "seed")
+
+    def __init__(self, scenario, seed, summary_json, log):
+        self.scenario = scenario
+        self.seed = seed
+        self.summary_json = summary_json
+        self.summary = json.loads(summary_json)
+        self.log = log
+
+    def to_pandas(self):
+        """The log as a pandas DataFrame, one row per controller tick (needs pandas, which
+        paddysim does not depend on)."""
+        try:
+            import pandas as pd
+        except ImportError as e:
+            raise ImportError("Run.to_pandas() needs pandas: pip install pandas") from e
+        if self.log is None:
+            raise ValueError("this run kept no log: run it with log=True")
+        return pd.DataFrame(self.log, columns=list(self.log))
+
+    def __repr__(self):
+        m = self.summary["metrics"]["xte_gps"]
+        rms = "none" if m["rms_m"] is None else f"{m['rms_m'] * 100:.2f} cm"
+        return (
+            f"<paddysim.Run {self.summary['scenario']} seed {self.seed}: "
+            f"{self.summary['sim_time_s']:.1f} s, XTE RMS {rms}>"
+        )
+
+
+def run(scenario, seed=1, log=True):
+    """Run a scenario (a built-in name, a scenario file, or a dict such as
+    :func:`scenario` returns) with a seed; the GIL is released while it runs.
+
+    Returns a :class:`Run`. The same scenario and seed give the same bits as
+    ``paddysim run SCENARIO --seed SEED``. With ``log=False`` no log is kept (a little
+    faster). Raises :class:`ScenarioError` for a scenario that is not valid."""
+    seed = _seed(seed)
+    if isinstance(scenario, dict):
+        text, is_json = _to_json(scenario, "scenario"), True
+    elif isinstance(scenario, (str, os.PathLike)):
+        text, is_json = os.fspath(scenario), False
+    else:
+        raise TypeError(
+            f"scenario must be a name, a path or a dict, not {type(scenario).__name__}"
+        )
+    scenario_json, summary_json, columns = _native.run(text, is_json, seed, bool(log))
+    if columns is not None:
+        columns["mode"] = np.asarray(columns["mode"], dtype=str)
+    return Run(json.loads(scenario_json), seed, summary_json, columns)
+
+
+class SweepResults(list):
+    """The results of a sweep: a list of records, one per job in job order, each
+    ``{"job", "cell", "seed", "summary"}``, equal to the lines of the ``results.jsonl``
+    that ``paddysim sweep`` writes for the same sweep.
+
+    - ``jsonl``: that file's text exactly;
+    - ``cells``: the per-cell statistics over the seeds, as the sweep's ``summary.json``
+      holds them (a list of dicts).
+    """
+
+    def __init__(self, jsonl, cells_json):
+        super().__init__(json.loads(line) for line in jsonl.splitlines())
+        self.jsonl = jsonl
+        self.cells = json.loads(cells_json)
+
+    def to_pandas(self):
+        """The records as a flat pandas DataFrame (``summary.metrics.xte_gps.rms_m``, …);
+        needs pandas."""
+        try:
+            import pandas as pd
+        except ImportError as e:
+            raise ImportError("to_pandas() needs pandas: pip install pandas") from e
+        return pd.json_normalize(list(self))
+
+
+def sweep(spec, threads=None, progress=None):
+    """Run a sweep on the sweep engine (every cell × seed in parallel on ``threads``
+    workers, all cores when ``None``), with the GIL released.
+
+    ``spec`` is a sweep as a dict (the sweep file's JSON; a ``base`` that is a file is read
+    relative to the working directory) or the path of a sweep file (its ``base``
+    relative to the file, as ``paddysim sweep`` reads it). ``progress`` is a callable
+    ``progress(done, total)``, called on this thread after each run; ``None`` shows a tqdm
+    bar when tqdm is installed; ``False`` shows nothing. Ctrl-C (or an exception from
+    ``progress``) stops the sweep once the runs under way finish.
+
+    Returns :class:`SweepResults`. Raises :class:`SweepError` for a sweep that is not
+    valid, :class:`PaddysimError` when runs fail."""
+    threads = _threads(threads)
+    if isinstance(spec, dict):
+        text, base_dir, source = _to_json(spec, "spec"), ".", None
+    elif isinstance(spec, (str, os.PathLike)):
+        source = os.fspath(spec)
+        try:
+            with open(source, encoding="utf-8") as f:
+                text = f.read()
+        except OSError as e:
+            raise SweepError(f"cannot read sweep file {source}: {e}") from e
+        base_dir = os.path.dirname(source) or "."
+    else:
+        raise TypeError(f"spec must be a dict or a path, not {type(spec).__name__}")
+    bar = _Progress(progress, "sweep")
+    try:
+        jsonl, cells = _native.sweep(text, base_dir, source, threads, bar.callback)
+    finally:
+        bar.close()
+    return SweepResults(jsonl, cells)
+
+
+class TableRecords(list):
+    """The paper's Table 1, simulated: one record per cell (speed × L_T), the simulated
+    statistics beside the paper's values, equal to what ``paddysim table --json``
+    prints; ``json`` is that text exactly."""
+
+    def __init__(self, text):
+        super().__init__(json.loads(text))
+        self.json = text
+
+    def to_pandas(self):
+        """The records as a flat pandas DataFrame (``rms.mean_m``, …); needs pandas."""
+        try:
+            import pandas as pd
+        except ImportError as e:
+            raise ImportError("to_pandas() needs pandas: pip install pandas") from e
+        return pd.json_normalize(list(self))
+
+
+def table(seeds=8, threads=None, progress=None):
+    """The paper's Table 1 with ``seeds`` seeds per cell (3 speeds × 9 target point
+    distances), run on the sweep engine with the GIL released; ``threads`` and
+    ``progress`` as for :func:`sweep`. Returns :class:`TableRecords`, the records of
+    ``paddysim table --seeds SEEDS --json``."""
+    if isinstance(seeds, bool) or not isinstance(seeds, int):
+        raise TypeError("seeds must be an integer")
+    if not 1 <= seeds < 2**32:
+        raise ValueError(f"seeds = {seeds}: must be at least 1")
+    threads = _threads(threads)
+    bar = _Progress(progress, "table")
+    try:
+        text = _native.table(seeds, threads, bar.callback)
+    finally:
+        bar.close()
+    return TableRecords(text)
