@@ -23,7 +23,7 @@ def _find_cli():
     if given:
         if not os.access(given, os.X_OK):
             raise RuntimeError(f"PADDYSIM_CLI={given} is not an executable")
-        return given
+        return os.path.abspath(given)
     dirs = [pathlib.Path(os.environ["CARGO_TARGET_DIR"])] if os.environ.get("CARGO_TARGET_DIR") else []
     dirs.append(REPO / "target")
     found = [d / p / "paddysim" for d in dirs for p in ("release", "debug")]

@@ -133,3 +133,25 @@ def test_to_pandas(records):
     assert df["summary.metrics.xte_gps.rms_m"].tolist() == [
         r["summary"]["metrics"]["xte_gps"]["rms_m"] for r in records
     ]
+
+
+def test_ctrl_c_stops_a_sweep():
+    """Ctrl-C (here simulated: SIGINT's flag set for the main thread) stops the sweep once
+    the runs under way finish, as KeyboardInterrupt."""
+    import _thread
+    import threading
+    import time
+
+    spec = {"base": "paper-row-0.3", "seeds": 40}  # 40 runs of about 0.1 s each
+    timer = threading.Timer(0.3, _thread.interrupt_main)
+    started = time.perf_counter()
+    timer.start()
+    try:
+        with pytest.raises(KeyboardInterrupt):
+            paddysim.sweep(spec, threads=1, progress=False)
+    finally:
+        timer.cancel()
+    elapsed = time.perf_counter() - started
+    # All 40 runs would take about 4 s (more under load): it stopped after a few.
+    assert elapsed < 40 * 0.1, f"{elapsed:.2f} s: the sweep ran on after Ctrl-C"
+    assert paddysim.run("go-turn-back", log=False).summary["finished"] is not None
