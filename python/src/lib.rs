@@ -21,7 +21,8 @@
 //! `#[pyclass]` owning the Rust `Simulation` that `sim::world` is growing: built from the
 //! scenario JSON that [`load_scenario`] and [`scenario_from_json`] give (so the errors are
 //! the same), stepped with the GIL released ([`detached`]), its ticks handed out with
-//! [`log_columns`] and its summary with [`summary_json`], like [`run`].
+//! [`log_columns`] and its summary with [`summary_json`], as the native `run` does
+//! (`run_one` here).
 
 use numpy::PyArray1;
 use pyo3::prelude::*;
@@ -244,7 +245,7 @@ fn columns_dict<'py>(
     Ok(dict)
 }
 
-/// The log of a run as a dict of columns (see [`run_one`]).
+/// The log of a run as a dict of columns (see the native `run`).
 pub fn log_columns<'py>(py: Python<'py>, ticks: &[TickRecord]) -> PyResult<Bound<'py, PyDict>> {
     let cols = detached(py, || columns(ticks))
         .map_err(|p| paddysim_error(py, format!("internal error: {p}")))?
