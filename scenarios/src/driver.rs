@@ -275,6 +275,15 @@ pub fn validate_driver(
         DriverSpec::OpenLoop(o) => {
             check_range("run.driver.settle_s", o.settle_s, 0.0, duration_s)?;
             let p = "run.driver.steer";
+            let from_to = |from_deg: f64, to_deg: f64| {
+                check_range(
+                    &format!("{p}.from_deg"),
+                    from_deg,
+                    -steer_limit,
+                    steer_limit,
+                )?;
+                check_range(&format!("{p}.to_deg"), to_deg, -steer_limit, steer_limit)
+            };
             match o.steer {
                 SteerProgram::Constant { deg } => {
                     check_range(&format!("{p}.deg"), deg, -steer_limit, steer_limit)?
@@ -284,13 +293,7 @@ pub fn validate_driver(
                     to_deg,
                     at_s,
                 } => {
-                    check_range(
-                        &format!("{p}.from_deg"),
-                        from_deg,
-                        -steer_limit,
-                        steer_limit,
-                    )?;
-                    check_range(&format!("{p}.to_deg"), to_deg, -steer_limit, steer_limit)?;
+                    from_to(from_deg, to_deg)?;
                     check_range(&format!("{p}.at_s"), at_s, 0.0, duration_s)?;
                 }
                 SteerProgram::Ramp {
@@ -299,13 +302,7 @@ pub fn validate_driver(
                     start_s,
                     end_s,
                 } => {
-                    check_range(
-                        &format!("{p}.from_deg"),
-                        from_deg,
-                        -steer_limit,
-                        steer_limit,
-                    )?;
-                    check_range(&format!("{p}.to_deg"), to_deg, -steer_limit, steer_limit)?;
+                    from_to(from_deg, to_deg)?;
                     check_range(&format!("{p}.start_s"), start_s, 0.0, duration_s)?;
                     check_range(&format!("{p}.end_s"), end_s, start_s + 1e-3, 1e6)?;
                 }
