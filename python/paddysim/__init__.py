@@ -13,7 +13,10 @@ The work is done in Rust (the same code as the ``paddysim`` command, in the nati
 - :func:`run`: one run, a :class:`Run` (its summary is ``summary.json``, its log is
   ``log.csv`` as numpy arrays);
 - :func:`sweep`: a sweep on the parallel engine (the records of ``results.jsonl``);
-- :func:`table`: the paper's Table 1 (the records of ``paddysim table --json``).
+- :func:`table`: the paper's Table 1 (the records of ``paddysim table --json``);
+- :class:`Simulation`: the closed loop stepped from Python, its true state read between
+  steps, driven by the real controller or by a Python callable (a *driver*: pure pursuit,
+  MPC, ...) that receives the same sensor events, against the same paddy and noise.
 
 The same seed gives the same bits as the CLI. Input errors raise :class:`ScenarioError`
 or :class:`SweepError` (both ``ValueError``) with the CLI's message; anything else
@@ -40,6 +43,7 @@ __all__ = [
     "Run",
     "ScenarioError",
     "SweepError",
+    "Simulation",
     "SweepResults",
     "TableRecords",
     "run",
@@ -49,10 +53,6 @@ __all__ = [
     "table",
     "validate",
 ]
-
-# A driver for a steppable run (``Simulation(scenario, seed, driver=None)``) comes with the
-# Rust ``Simulation`` that ``sim::world`` is growing; see python/src/lib.rs, "The seam".
-
 
 def _plain(o):
     """json.dumps' fallback: numpy scalars and arrays as Python numbers and lists."""
@@ -198,6 +198,21 @@ class Run:
         )
 
 
+def _scenario_arg(scenario):
+    """A scenario argument as the native functions take it: (text, is_json)."""
+    if isinstance(scenario, dict):
+        return _to_json(scenario, "scenario"), True
+    if isinstance(scenario, (str, os.PathLike)):
+        return os.fspath(scenario), False
+    raise TypeError(f"scenario must be a name, a path or a dict, not {type(scenario).__name__}")
+
+
+def _log_arrays(columns):
+    if columns is not None:
+        columns["mode"] = np.asarray(columns["mode"], dtype=str)
+    return columns
+
+
 def run(scenario, seed=1, log=True):
     """Run a scenario (a built-in name, a scenario file, or a dict such as
     :func:`scenario` returns) with a seed; the GIL is released while it runs.
@@ -206,18 +221,106 @@ def run(scenario, seed=1, log=True):
     ``paddysim run SCENARIO --seed SEED``. With ``log=False`` no log is kept (a little
     faster). Raises :class:`ScenarioError` for a scenario that is not valid."""
     seed = _seed(seed)
-    if isinstance(scenario, dict):
-        text, is_json = _to_json(scenario, "scenario"), True
-    elif isinstance(scenario, (str, os.PathLike)):
-        text, is_json = os.fspath(scenario), False
-    else:
-        raise TypeError(
-            f"scenario must be a name, a path or a dict, not {type(scenario).__name__}"
-        )
+    text, is_json = _scenario_arg(scenario)
     scenario_json, summary_json, columns = _native.run(text, is_json, seed, bool(log))
-    if columns is not None:
-        columns["mode"] = np.asarray(columns["mode"], dtype=str)
-    return Run(json.loads(scenario_json), seed, summary_json, columns)
+    return Run(json.loads(scenario_json), seed, summary_json, _log_arrays(columns))
+
+
+class Simulation:
+    """The closed loop, stepped from Python: the world, its sensors, a driver and the
+    steering actuator advance one physics step per :meth:`step`; read :attr:`state`
+    between steps and take the run's results with :meth:`finish`.
+
+    ``Simulation(scenario, seed=1, driver=None, log=False)``: ``scenario`` as for
+    :func:`run`. With ``driver=None`` the machine is driven as the scenario says (the real
+    controller, or its open-loop rig): ``Simulation(s, seed).run()`` then ``finish()`` gives
+    the same :class:`Run` as ``run(s, seed)``, bit for bit, and the GIL is released while it
+    steps. ``log=True`` keeps the log (every control tick) for :meth:`finish`.
+
+    **A Python driver.** ``driver`` a callable makes it the machine's controller, in place of
+    the real one, with the same sensors, paddy and noise (the same seed gives the same GPS
+    errors and the same soil). At each control tick (5 Hz, the controller's instants) it is
+    called once with the events since the last tick, the ones the real controller receives::
+
+        {"t_s": t,                                        # the tick's time, s
+         "nmea": [(arrival_s, b"$GPGGA,...*hh\\r\\n"), ...],  # GGA sentences as received
+         "attitude": [(t_s, heading_rad, yaw_rate_radps, roll_rad, pitch_rad), ...],
+         "pot": [(t_s, counts), ...]}                     # front-wheel potentiometer, ADC
+
+    (headings clockwise from the sensor's own zero; field geometry is in
+    ``scenario["controller"]["field"]``, the potentiometer's scale in
+    ``scenario["controller"]["servo"]``), and returns either
+
+    - ``{"steer_target_rad": x}``: the front-wheel angle to drive to (positive right); the
+      machine's own steering servo drives the stepper there from the potentiometer, as it
+      does for the real controller; or
+    - ``{"steer_rate_radps": w}``: a front-wheel angle rate, turned into a stepper rate
+      (``controller.servo.steps_per_wheel_rad``, limited to its ``max_rate_hz``) held until
+      the next tick.
+
+    Until the first tick the stepper rests. A return value of another shape raises
+    ``TypeError`` or :class:`PaddysimError` naming the key and the value; an exception in the
+    driver stops the simulation and comes out of :meth:`step` (later steps raise
+    :class:`PaddysimError`). The GIL is held while a Python driver runs. A driver has no
+    mode or pass, so the summary's metrics (the controller's row following) count nothing
+    and the log's ``mode`` is empty: use the log's ``true_offset_m`` (from the first pass's
+    line), or :attr:`state`.
+    """
+
+    __slots__ = ("_sim", "scenario", "seed", "driver")
+
+    def __init__(self, scenario, seed=1, driver=None, log=False):
+        seed = _seed(seed)
+        if driver is not None and not callable(driver):
+            raise TypeError(f"driver must be a callable or None, not {type(driver).__name__}")
+        text, is_json = _scenario_arg(scenario)
+        self._sim = _native.Simulation(text, is_json, seed, driver, bool(log))
+        self.scenario = json.loads(self._sim.scenario_json)
+        self.seed = seed
+        self.driver = driver
+
+    def step(self, n=1):
+        """Advance up to ``n`` physics steps (fewer when the run ends): the number done."""
+        if isinstance(n, bool) or not isinstance(n, int) or n < 0:
+            raise ValueError(f"n = {n!r}: must be a whole number >= 0")
+        return self._sim.step(n)
+
+    def run(self):
+        """Step to the end of the run: the number of steps done."""
+        return self._sim.run()
+
+    @property
+    def done(self):
+        """Whether the run is over: its duration reached, its plan finished (when the
+        scenario stops then), stopped by the divergence guard, or finished."""
+        return self._sim.done
+
+    @property
+    def time_s(self):
+        """Simulated time, s."""
+        return self._sim.time_s
+
+    @property
+    def state(self):
+        """The true state now, as a dict: ``t_s``; the reference point (the ground point
+        under a level antenna) ``x_m``, ``y_m`` in the field frame; ``heading_rad``
+        (clockwise from +y), ``roll_rad``, ``pitch_rad``, ``speed_mps`` (ground speed),
+        ``yaw_rate_radps``, ``wheel_angle_rad`` (front wheel), ``tow_n`` (the pull at the
+        hitch); ``wheels``: front, rear left, rear right, each ``sinkage_m``, ``normal_n``,
+        ``long_n`` (traction less rolling resistance), ``lat_n``, ``resistance_n``
+        (rolling resistance), ``slip``, ``slip_angle_rad``."""
+        return self._sim.state
+
+    def finish(self):
+        """End the run (at its end, or before it) and return its :class:`Run`: the
+        summary as ``summary.json`` holds it, the log when made with ``log=True``. The
+        simulation can do nothing more afterwards."""
+        summary_json, columns = self._sim.finish()
+        return Run(self.scenario, self.seed, summary_json, _log_arrays(columns))
+
+    def __repr__(self):
+        who = "the scenario's driver" if self.driver is None else repr(self.driver)
+        return f"<paddysim.Simulation {self.scenario['name']} seed {self.seed}, {who}>"
 
 
 class SweepResults(list):

@@ -16,13 +16,15 @@
 //! `paddysim.SweepError`; anything else `paddysim.PaddysimError`. A panic inside a run is
 //! caught and raised as `PaddysimError`, never unwound into Python.
 //!
-//! # The seam for the steppable `Simulation`
-//! A Python `Simulation(scenario, seed, driver=None)` (issue 17, not here yet) will be a
-//! `#[pyclass]` owning the Rust `Simulation` that `sim::world` is growing: built from the
-//! scenario JSON that [`load_scenario`] and [`scenario_from_json`] give (so the errors are
-//! the same), stepped with the GIL released ([`detached`]), its ticks handed out with
-//! [`log_columns`] and its summary with [`summary_json`], as the native `run` does
-//! (`run_one` here).
+//! # The steppable `Simulation`
+//! `Simulation(scenario, seed, driver=None)` ([`simulation`]) is a `#[pyclass]` owning the
+//! Rust [`sim::world::simulation::Simulation`], built from the scenario as [`load_scenario`]
+//! and [`scenario_from_json`] read it (so the errors are the same), stepped with the GIL
+//! released ([`detached`]) unless a Python driver ([`simulation::PyDriver`]) is the
+//! machine's controller; its ticks are handed out with [`log_columns`]' columns and its
+//! summary with [`summary_json`], as the native `run` does (`run_one` here).
+
+pub mod simulation;
 
 use numpy::PyArray1;
 use pyo3::prelude::*;
@@ -211,7 +213,12 @@ fn columns(ticks: &[TickRecord]) -> Result<Vec<(&'static str, Column)>, String> 
                 "gps_x_m" => o(|r| r.gps_x_m),
                 "gps_y_m" => o(|r| r.gps_y_m),
                 "gyro_heading_rad" => o(|r| r.gyro_heading_rad),
-                "mode" => Column::Str(ticks.iter().map(|r| r.mode.as_str()).collect()),
+                "mode" => Column::Str(
+                    ticks
+                        .iter()
+                        .map(|r| r.mode.map_or("", |m| m.as_str()))
+                        .collect(),
+                ),
                 "pass" => Column::I64(ticks.iter().map(|r| i64::from(r.pass)).collect()),
                 "est_x_m" => o(|r| r.est_x_m),
                 "est_y_m" => o(|r| r.est_y_m),
@@ -461,6 +468,7 @@ fn _paddysim(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(run_sweep, m)?)?;
     m.add_function(wrap_pyfunction!(run_table, m)?)?;
     m.add_function(wrap_pyfunction!(log_column_names, m)?)?;
+    m.add_class::<simulation::PySimulation>()?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     Ok(())
 }
