@@ -281,6 +281,8 @@ pub struct PySimulation {
     raised: Option<Raised>,
     /// Why the run stopped early (its driver raised), for every later call.
     failed: Option<String>,
+    /// The physics rate, Hz: the steps done are told by the time.
+    physics_hz: f64,
 }
 
 impl PySimulation {
@@ -292,22 +294,27 @@ impl PySimulation {
             .ok_or_else(|| paddysim_error(py, "this simulation is finished"))
     }
 
-    /// Up to `n` steps (fewer when the run ends): the steps done.
+    /// Up to `n` steps (fewer when the run ends): the physics steps done (the last call
+    /// of a run that ends at a control tick, its plan finished, does none).
     fn advance(&mut self, py: Python<'_>, n: u64) -> PyResult<u64> {
         if let Some(why) = &self.failed {
             return Err(paddysim_error(py, why.clone()));
         }
         let raised = self.raised.clone();
+        let hz = self.physics_hz;
         let sim = self.sim(py)?;
-        let mut done = 0u64;
-        while done < n && !sim.done() {
-            let chunk = CHUNK.min(n - done);
+        // `time_s` is `k · (1 / physics_hz)`: it gives back `k` exactly once rounded.
+        let k = |sim: &Simulation| (sim.time_s() * hz).round() as u64;
+        let k0 = k(sim);
+        let mut calls = 0u64;
+        while calls < n && !sim.done() {
+            let chunk = CHUNK.min(n - calls);
             let result = match &raised {
                 None => crate::detached(py, || steps(sim, chunk, None)),
                 Some(slot) => catch(|| steps(sim, chunk, Some(slot))),
             };
             match result {
-                Ok(k) => done += k,
+                Ok(c) => calls += c,
                 Err(panic) => {
                     let why = format!("the run panicked: {panic}");
                     self.failed = Some(why.clone());
@@ -325,7 +332,7 @@ impl PySimulation {
             }
             py.check_signals()?;
         }
-        Ok(done)
+        Ok(k(sim) - k0)
     }
 }
 
@@ -335,8 +342,8 @@ fn catch<T>(f: impl FnOnce() -> T) -> Result<T, String> {
         .map_err(|p| crate::panic_message(p.as_ref()))
 }
 
-/// Up to `n` steps, stopping early at the run's end or when the driver left an exception
-/// in `raised`: the steps done.
+/// Up to `n` calls of [`Simulation::step`], stopping early at the run's end or when the
+/// driver left an exception in `raised`: the calls made.
 fn steps(sim: &mut Simulation, n: u64, raised: Option<&Raised>) -> u64 {
     let mut done = 0;
     while done < n && !sim.done() {
@@ -396,11 +403,13 @@ impl PySimulation {
             scenario_json: serde_json::to_string(&s).map_err(|e| json_error(py, e))?,
             raised,
             failed: None,
+            physics_hz: s.run.physics_hz,
         })
     }
 
     /// Advance up to `n` physics steps (fewer when the run ends); the steps done. With no
-    /// Python driver the GIL is released while Rust steps.
+    /// Python driver the GIL is released while Rust steps (and taken back every 1000 steps
+    /// to look for Ctrl-C).
     #[pyo3(signature = (n=1))]
     fn step(&mut self, py: Python<'_>, n: u64) -> PyResult<u64> {
         self.advance(py, n)
