@@ -73,7 +73,6 @@ def test_a_python_pure_pursuit_drives_the_row():
     """The example's pure pursuit, on GGA and the gyro only, keeps the true offset RMS over
     the row under 10 cm (measured: 1.2 to 4.5 cm over seeds 1 to 8, the real controller
     1.6 cm on seed 1); a driver that holds the wheel straight does far worse."""
-    # The example's main() also runs the real controller, for comparison.
     s = paddysim.scenario("paper-row-0.7")
     for seed in (1, 2, 3):
         sim = paddysim.Simulation(s, seed=seed, driver=pure_pursuit.PurePursuit(s), log=True)
