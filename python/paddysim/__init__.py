@@ -256,7 +256,7 @@ class Simulation:
       does for the real controller; or
     - ``{"steer_rate_radps": w}``: a front-wheel angle rate, turned into a stepper rate
       (``controller.servo.steps_per_wheel_rad``, limited to its ``max_rate_hz``) held until
-      the next tick.
+      the next tick (the log's ``steer_target_rad`` is then the potentiometer's angle).
 
     Until the first tick the stepper rests. A return value of another shape raises
     ``TypeError`` or :class:`PaddysimError` naming the key and the value; an exception in the
@@ -264,7 +264,9 @@ class Simulation:
     :class:`PaddysimError`). The GIL is held while a Python driver runs. A driver has no
     mode or pass, so the summary's metrics (the controller's row following) count nothing
     and the log's ``mode`` is empty: use the log's ``true_offset_m`` (from the first pass's
-    line), or :attr:`state`.
+    line), or :attr:`state`; nor does it finish a plan, so the run goes on to
+    ``run.duration_s`` (stop stepping when you like: :meth:`finish` takes the run so far).
+    The drive train is the scenario's speed program (``run.speed_mps`` after its ramp).
     """
 
     __slots__ = ("_sim", "scenario", "seed", "driver")
