@@ -31,8 +31,8 @@ use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 use scenarios::{Scenario, ScenarioError};
 use sim::lab::sweep::{self, JobResult, SweepFile, SweepPlan};
-use sim::world::log::TICKS_CSV_HEADER;
-use sim::world::run::{RunError, Summary, TickRecord};
+use sim::world::log::{TICKS_CSV_HEADER, WHEELS_CSV_HEADER};
+use sim::world::run::{RunError, Summary, TickRecord, WheelTick};
 use std::collections::BTreeMap;
 use std::path::Path;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -184,16 +184,31 @@ enum Column {
     Str(Vec<&'static str>),
 }
 
+/// The names of `log.csv`'s columns, in order: [`TICKS_CSV_HEADER`] then
+/// [`WHEELS_CSV_HEADER`], as `sim::world::log::ticks_csv` writes them.
+fn log_names() -> impl Iterator<Item = &'static str> {
+    TICKS_CSV_HEADER
+        .split(',')
+        .chain(WHEELS_CSV_HEADER.split(','))
+}
+
 /// The log as columns, one per `log.csv` column, named and ordered as its header
-/// ([`TICKS_CSV_HEADER`]); a header name this does not know is an error, so the two
-/// cannot drift apart unnoticed.
+/// ([`log_names`]); a header name this does not know is an error, so the two cannot
+/// drift apart unnoticed. A tick without the wheels' forces has NaN there (an empty cell).
 fn columns(ticks: &[TickRecord]) -> Result<Vec<(&'static str, Column)>, String> {
     let f = |g: fn(&TickRecord) -> f64| Column::F64(ticks.iter().map(g).collect());
     let o = |g: fn(&TickRecord) -> Option<f64>| {
         Column::F64(ticks.iter().map(|r| g(r).unwrap_or(f64::NAN)).collect())
     };
-    TICKS_CSV_HEADER
-        .split(',')
+    let w = |g: fn(&WheelTick) -> f64| {
+        Column::F64(
+            ticks
+                .iter()
+                .map(|r| r.wheels.as_ref().map_or(f64::NAN, g))
+                .collect(),
+        )
+    };
+    log_names()
         .map(|name| {
             let column = match name {
                 "t_s" => f(|r| r.t_s),
@@ -228,6 +243,22 @@ fn columns(ticks: &[TickRecord]) -> Result<Vec<(&'static str, Column)>, String> 
                 "steer_target_rad" => f(|r| r.steer_target_rad),
                 "step_rate_hz" => f(|r| r.step_rate_hz),
                 "true_offset_m" => f(|r| r.true_offset_m),
+                "normal_front_n" => w(|t| t.normal_n[0]),
+                "normal_rear_left_n" => w(|t| t.normal_n[1]),
+                "normal_rear_right_n" => w(|t| t.normal_n[2]),
+                "long_front_n" => w(|t| t.long_n[0]),
+                "long_rear_left_n" => w(|t| t.long_n[1]),
+                "long_rear_right_n" => w(|t| t.long_n[2]),
+                "lat_front_n" => w(|t| t.lat_n[0]),
+                "lat_rear_left_n" => w(|t| t.lat_n[1]),
+                "lat_rear_right_n" => w(|t| t.lat_n[2]),
+                "resistance_front_n" => w(|t| t.resistance_n[0]),
+                "resistance_rear_left_n" => w(|t| t.resistance_n[1]),
+                "resistance_rear_right_n" => w(|t| t.resistance_n[2]),
+                "slip_angle_front_rad" => w(|t| t.slip_angle_rad[0]),
+                "slip_angle_rear_left_rad" => w(|t| t.slip_angle_rad[1]),
+                "slip_angle_rear_right_rad" => w(|t| t.slip_angle_rad[2]),
+                "tow_n" => w(|t| t.tow_n),
                 other => return Err(format!("log column {other:?} is unknown to the package")),
             };
             Ok((name, column))
@@ -455,7 +486,7 @@ fn run_table(
 /// The columns of `log.csv`, in order.
 #[pyfunction]
 fn log_column_names() -> Vec<&'static str> {
-    TICKS_CSV_HEADER.split(',').collect()
+    log_names().collect()
 }
 
 /// The native module.

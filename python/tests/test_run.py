@@ -11,6 +11,10 @@ from conftest import read_json
 
 # The decimals log.csv prints, where not 6.
 DECIMALS = {"t_s": 3, "slip_front": 5, "slip_rear_left": 5, "slip_rear_right": 5, "step_rate_hz": 1}
+# The wheels' forces (N) and the pull to the millinewton.
+DECIMALS.update(
+    {n: 3 for n in paddysim.LOG_COLUMNS if n.endswith("_n") and not n.startswith("slip_angle")}
+)
 
 
 @pytest.mark.parametrize("name, seed", [("paper-row-0.7", 1), ("go-turn-back", 7)])
