@@ -16,21 +16,23 @@
 //! `paddysim.SweepError`; anything else `paddysim.PaddysimError`. A panic inside a run is
 //! caught and raised as `PaddysimError`, never unwound into Python.
 //!
-//! # The seam for the steppable `Simulation`
-//! A Python `Simulation(scenario, seed, driver=None)` (issue 17, not here yet) will be a
-//! `#[pyclass]` owning the Rust `Simulation` that `sim::world` is growing: built from the
-//! scenario JSON that [`load_scenario`] and [`scenario_from_json`] give (so the errors are
-//! the same), stepped with the GIL released ([`detached`]), its ticks handed out with
-//! [`log_columns`] and its summary with [`summary_json`], as the native `run` does
-//! (`run_one` here).
+//! # The steppable `Simulation`
+//! `Simulation(scenario, seed, driver=None)` ([`simulation`]) is a `#[pyclass]` owning the
+//! Rust [`sim::world::simulation::Simulation`], built from the scenario as [`load_scenario`]
+//! and [`scenario_from_json`] read it (so the errors are the same), stepped with the GIL
+//! released ([`detached`]) unless a Python driver ([`simulation::PyDriver`]) is the
+//! machine's controller; its ticks are handed out with [`log_columns`]' columns and its
+//! summary with [`summary_json`], as the native `run` does (`run_one` here).
+
+pub mod simulation;
 
 use numpy::PyArray1;
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 use scenarios::{Scenario, ScenarioError};
 use sim::lab::sweep::{self, JobResult, SweepFile, SweepPlan};
-use sim::world::log::TICKS_CSV_HEADER;
-use sim::world::run::{RunError, Summary, TickRecord};
+use sim::world::log::{TICKS_CSV_HEADER, WHEELS_CSV_HEADER};
+use sim::world::run::{RunError, Summary, TickRecord, WheelTick};
 use std::collections::BTreeMap;
 use std::path::Path;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -182,16 +184,31 @@ enum Column {
     Str(Vec<&'static str>),
 }
 
+/// The names of `log.csv`'s columns, in order: [`TICKS_CSV_HEADER`] then
+/// [`WHEELS_CSV_HEADER`], as `sim::world::log::ticks_csv` writes them.
+fn log_names() -> impl Iterator<Item = &'static str> {
+    TICKS_CSV_HEADER
+        .split(',')
+        .chain(WHEELS_CSV_HEADER.split(','))
+}
+
 /// The log as columns, one per `log.csv` column, named and ordered as its header
-/// ([`TICKS_CSV_HEADER`]); a header name this does not know is an error, so the two
-/// cannot drift apart unnoticed.
+/// ([`log_names`]); a header name this does not know is an error, so the two cannot
+/// drift apart unnoticed. A tick without the wheels' forces has NaN there (an empty cell).
 fn columns(ticks: &[TickRecord]) -> Result<Vec<(&'static str, Column)>, String> {
     let f = |g: fn(&TickRecord) -> f64| Column::F64(ticks.iter().map(g).collect());
     let o = |g: fn(&TickRecord) -> Option<f64>| {
         Column::F64(ticks.iter().map(|r| g(r).unwrap_or(f64::NAN)).collect())
     };
-    TICKS_CSV_HEADER
-        .split(',')
+    let w = |g: fn(&WheelTick) -> f64| {
+        Column::F64(
+            ticks
+                .iter()
+                .map(|r| r.wheels.as_ref().map_or(f64::NAN, g))
+                .collect(),
+        )
+    };
+    log_names()
         .map(|name| {
             let column = match name {
                 "t_s" => f(|r| r.t_s),
@@ -211,7 +228,12 @@ fn columns(ticks: &[TickRecord]) -> Result<Vec<(&'static str, Column)>, String> 
                 "gps_x_m" => o(|r| r.gps_x_m),
                 "gps_y_m" => o(|r| r.gps_y_m),
                 "gyro_heading_rad" => o(|r| r.gyro_heading_rad),
-                "mode" => Column::Str(ticks.iter().map(|r| r.mode.as_str()).collect()),
+                "mode" => Column::Str(
+                    ticks
+                        .iter()
+                        .map(|r| r.mode.map_or("", |m| m.as_str()))
+                        .collect(),
+                ),
                 "pass" => Column::I64(ticks.iter().map(|r| i64::from(r.pass)).collect()),
                 "est_x_m" => o(|r| r.est_x_m),
                 "est_y_m" => o(|r| r.est_y_m),
@@ -221,6 +243,22 @@ fn columns(ticks: &[TickRecord]) -> Result<Vec<(&'static str, Column)>, String> 
                 "steer_target_rad" => f(|r| r.steer_target_rad),
                 "step_rate_hz" => f(|r| r.step_rate_hz),
                 "true_offset_m" => f(|r| r.true_offset_m),
+                "normal_front_n" => w(|t| t.normal_n[0]),
+                "normal_rear_left_n" => w(|t| t.normal_n[1]),
+                "normal_rear_right_n" => w(|t| t.normal_n[2]),
+                "long_front_n" => w(|t| t.long_n[0]),
+                "long_rear_left_n" => w(|t| t.long_n[1]),
+                "long_rear_right_n" => w(|t| t.long_n[2]),
+                "lat_front_n" => w(|t| t.lat_n[0]),
+                "lat_rear_left_n" => w(|t| t.lat_n[1]),
+                "lat_rear_right_n" => w(|t| t.lat_n[2]),
+                "resistance_front_n" => w(|t| t.resistance_n[0]),
+                "resistance_rear_left_n" => w(|t| t.resistance_n[1]),
+                "resistance_rear_right_n" => w(|t| t.resistance_n[2]),
+                "slip_angle_front_rad" => w(|t| t.slip_angle_rad[0]),
+                "slip_angle_rear_left_rad" => w(|t| t.slip_angle_rad[1]),
+                "slip_angle_rear_right_rad" => w(|t| t.slip_angle_rad[2]),
+                "tow_n" => w(|t| t.tow_n),
                 other => return Err(format!("log column {other:?} is unknown to the package")),
             };
             Ok((name, column))
@@ -448,7 +486,7 @@ fn run_table(
 /// The columns of `log.csv`, in order.
 #[pyfunction]
 fn log_column_names() -> Vec<&'static str> {
-    TICKS_CSV_HEADER.split(',').collect()
+    log_names().collect()
 }
 
 /// The native module.
@@ -461,6 +499,7 @@ fn _paddysim(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(run_sweep, m)?)?;
     m.add_function(wrap_pyfunction!(run_table, m)?)?;
     m.add_function(wrap_pyfunction!(log_column_names, m)?)?;
+    m.add_class::<simulation::PySimulation>()?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     Ok(())
 }
