@@ -175,3 +175,18 @@ fn a_simulation_stepped_by_hand_is_the_run() {
     let whole = run(&s, 3, true).unwrap();
     assert_eq!(by_hand, whole);
 }
+
+/// An external driver that reports no mode (a Python controller, say) still gets the
+/// metrics of the first row, past its first metre.
+#[test]
+fn an_external_driver_without_a_mode_is_measured_on_the_first_row() {
+    let s = scenarios::builtin::get("paper-row-0.7").unwrap().unwrap();
+    let driver = Box::new(sim::world::driver::ProgramDriver::new(&s));
+    let out = Simulation::with_driver(&s, 1, false, driver)
+        .unwrap()
+        .run_to_end();
+    let m = out.summary.metrics;
+    assert!(m.xte_gps.n > 10 && m.true_offset.n > 50, "{m:?}");
+    // Held straight from a start on the line, it stays near it but drifts.
+    assert!(m.true_offset.rms_m.unwrap() < 0.5, "{m:?}");
+}

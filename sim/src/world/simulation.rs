@@ -209,7 +209,9 @@ impl Simulation {
     }
 
     /// The window of the metrics: for the controller, row following past the row's first
-    /// `skip_row_start_m`; for a rig, from its `settle_s` on.
+    /// `skip_row_start_m`; for a rig, from its `settle_s` on; for an external driver that
+    /// reports no mode (a Python controller), the first row past its first
+    /// `skip_row_start_m`, up to the row's end.
     fn in_metrics(
         &self,
         t_s: f64,
@@ -219,7 +221,13 @@ impl Simulation {
         if !self.closed_loop {
             return (t_s >= self.rig_settle_s).then(|| self.plan.line(0));
         }
-        let st = status?;
+        let Some(st) = status else {
+            let line = self.plan.line(0);
+            let along = line.along_m(p);
+            let row_m = self.s.controller.field.row_length_m;
+            return (along >= self.s.run.metrics.skip_row_start_m && along <= row_m)
+                .then_some(line);
+        };
         if st.mode != Mode::RowFollowing {
             return None;
         }
