@@ -622,6 +622,24 @@ mod tests {
         assert!(!taken && gain < 0.0);
     }
 
+    /// Caught: a run without samples had an RMS of 0, the best objective there is.
+    #[test]
+    fn a_candidate_with_a_run_without_samples_ranks_last() {
+        let spec = file().objective;
+        let good = [summary(0.02), summary(0.03)];
+        let mut empty = [summary(0.02), summary(0.03)];
+        empty[1].metrics.true_offset = crate::world::metrics::Accumulator::default().stat();
+        empty[1].metrics.xte_gps = empty[1].metrics.true_offset;
+        let (g, e) = (objective(&spec, &refs(&good)), objective(&spec, &refs(&empty)));
+        assert!(g.value_m.is_some() && e.value_m.is_none(), "{e:?}");
+        assert!(e.rank_m() > g.rank_m());
+        assert_eq!(e.off_track_runs, 1, "a run without samples was never on the track");
+        let (taken, _, _) = significant_improvement(&spec, &refs(&good), &refs(&empty));
+        assert!(!taken);
+        let (taken, _, _) = significant_improvement(&spec, &refs(&empty), &refs(&good));
+        assert!(taken, "a best with a value beats a start without one");
+    }
+
     /// Caught: `grid_levels = 50` on the built-in's 5 parameters asked for 312,500,000
     /// cells, held in memory (and more levels or parameters overflowed `levels.pow`); any
     /// number of parameters was taken, CMA-ES's covariance growing with their square, and
