@@ -219,17 +219,20 @@ impl Cache {
                 errors: Vec::new(),
                 write_error: None,
             });
-            sweep::run_jobs(&plan, &pending, threads, |r| {
-                if let Ok(mut sink) = sink.lock() {
-                    match r {
-                        Ok(r) => sink.record(Evaluation {
-                            values: candidates[r.cell].clone(),
-                            seed: r.seed,
-                            summary: r.summary,
-                        }),
-                        Err((job, e)) => sink.errors.push(format!("job {job}: {e}")),
-                    }
+            // After a failed write the jobs not yet started are skipped: the tune stops.
+            sweep::run_jobs_until(&plan, &pending, threads, |r| {
+                let Ok(mut sink) = sink.lock() else {
+                    return false;
+                };
+                match r {
+                    Ok(r) => sink.record(Evaluation {
+                        values: candidates[r.cell].clone(),
+                        seed: r.seed,
+                        summary: r.summary,
+                    }),
+                    Err((job, e)) => sink.errors.push(format!("job {job}: {e}")),
                 }
+                sink.write_error.is_none()
             })
             .map_err(|e| anyhow::anyhow!("thread pool: {e}"))?;
             let Sink {
