@@ -3,6 +3,8 @@
 //! stepper's rate; and the `Simulation` stepped by hand gives the same run as `run`.
 #![allow(clippy::unwrap_used)]
 
+mod common;
+
 use scenarios::Scenario;
 use sim::world::run::run;
 use sim::world::simulation::Simulation;
@@ -189,4 +191,28 @@ fn an_external_driver_without_a_mode_is_measured_on_the_first_row() {
     assert!(m.xte_gps.n > 10 && m.true_offset.n > 50, "{m:?}");
     // Held straight from a start on the line, it stays near it but drifts.
     assert!(m.true_offset.rms_m.unwrap() < 0.5, "{m:?}");
+}
+
+/// The README's copy-paste examples run from the command line, and the run's page shows
+/// what the rig measured.
+#[test]
+fn the_readme_rig_examples_run_and_their_page_shows_the_measurement() {
+    let dir = tempfile::tempdir().unwrap();
+    let examples = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../examples");
+    for (file, row) in [
+        ("circle-20deg.json", "circle of the reference point"),
+        ("tow-0.7.json", "tow: pull / weight"),
+    ] {
+        let out = dir.path().join(file);
+        let o = common::run(&[
+            "run",
+            examples.join(file).to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+        ]);
+        common::ok(&o);
+        let page = std::fs::read_to_string(out.join("report.html")).unwrap();
+        assert!(page.contains(row), "{file}: no {row:?} on the page");
+        assert!(page.contains("open-loop rig"), "{file}");
+    }
 }

@@ -78,7 +78,7 @@ fn run_page(dir: &Path) -> Result<Page> {
     let map = sim::lab::figure_data::field_map(&scenario, summary.seed, &title, &ticks);
     let m = &summary.metrics;
     let c = &summary.counts;
-    let rows = vec![
+    let mut rows = vec![
         vec![
             "XTE (GPS, the paper's metric): RMS".into(),
             cm(m.xte_gps.rms_m),
@@ -130,6 +130,45 @@ fn run_page(dir: &Path) -> Result<Page> {
             String::new(),
         ],
     ];
+    let w = &summary.wheels;
+    let coefficient = |v: Option<f64>| v.map_or_else(|| "—".into(), |v| format!("{v:.3}"));
+    rows.extend([
+        vec![
+            "motion-resistance coefficient, front / rear axle".into(),
+            format!(
+                "{} / {}",
+                coefficient(w.resistance_coefficient_front),
+                coefficient(w.resistance_coefficient_rear)
+            ),
+            String::new(),
+        ],
+        vec![
+            "slip of the driven wheels".into(),
+            coefficient(w.driven_slip),
+            String::new(),
+        ],
+    ]);
+    if let Some(t) = w.tow_coefficient {
+        rows.push(vec![
+            "tow: pull / weight".into(),
+            format!("{t:.3}"),
+            String::new(),
+        ]);
+    }
+    if let Some(circle) = &w.circle {
+        rows.push(vec![
+            "circle of the reference point: radius (RMS residual)".into(),
+            format!("{:.3} ({:.3})", circle.radius_m, circle.residual_rms_m),
+            "m".into(),
+        ]);
+    }
+    if let Some(d) = summary.diverged() {
+        rows.push(vec![
+            "STOPPED by the divergence guard".into(),
+            d.to_string(),
+            String::new(),
+        ]);
+    }
     Ok(Page {
         title: format!("paddysim run: {title}"),
         subtitle: format!("{}: {}", scenario.name, scenario.description),
@@ -137,10 +176,14 @@ fn run_page(dir: &Path) -> Result<Page> {
             Section {
                 heading: "Metrics".into(),
                 blocks: vec![
-                    Block::Paragraph(format!(
-                        "Over the row-following parts, the first {} m of each row left out.",
-                        scenario.run.metrics.skip_row_start_m
-                    )),
+                    Block::Paragraph(if scenario.run.driver.is_controller() {
+                        format!(
+                            "Over the row-following parts, the first {} m of each row left out.",
+                            scenario.run.metrics.skip_row_start_m
+                        )
+                    } else {
+                        "An open-loop rig drove (run.driver): the figures cover its run from its settle time on.".into()
+                    }),
                     Block::Table {
                         header: vec!["metric".into(), "value".into(), "unit".into()],
                         rows,

@@ -630,10 +630,16 @@ mod tests {
         let mut empty = [summary(0.02), summary(0.03)];
         empty[1].metrics.true_offset = crate::world::metrics::Accumulator::default().stat();
         empty[1].metrics.xte_gps = empty[1].metrics.true_offset;
-        let (g, e) = (objective(&spec, &refs(&good)), objective(&spec, &refs(&empty)));
+        let (g, e) = (
+            objective(&spec, &refs(&good)),
+            objective(&spec, &refs(&empty)),
+        );
         assert!(g.value_m.is_some() && e.value_m.is_none(), "{e:?}");
         assert!(e.rank_m() > g.rank_m());
-        assert_eq!(e.off_track_runs, 1, "a run without samples was never on the track");
+        assert_eq!(
+            e.off_track_runs, 1,
+            "a run without samples was never on the track"
+        );
         let (taken, _, _) = significant_improvement(&spec, &refs(&good), &refs(&empty));
         assert!(!taken);
         let (taken, _, _) = significant_improvement(&spec, &refs(&empty), &refs(&good));
