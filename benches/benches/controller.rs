@@ -61,30 +61,9 @@ fn controller_tick(c: &mut Criterion) {
     };
     // One fix on the first line, so every tick runs the local filter and the guidance law.
     let start = nalgebra::Vector3::new(cfg.field.first_line_x_m, cfg.field.first_line_y_m, 2.5);
-    let llh = ctl.field_frame().llh_from_field(&start);
-    let gga = nmea::Gga {
-        talker: *b"GP",
-        time_utc: Some(nmea::UtcTime {
-            hour: 1,
-            minute: 0,
-            second: 0.0,
-        }),
-        lat_deg: Some(llh.lat_deg()),
-        lon_deg: Some(llh.lon_deg()),
-        quality: nmea::FixQuality::RtkFixed,
-        satellites: Some(12),
-        hdop: Some(0.8),
-        altitude_m: Some(llh.height_m),
-        geoid_separation_m: Some(0.0),
-        age_of_corrections_s: Some(1.0),
-        station_id: None,
-    };
+    let sentence = paddysim_benches::rtk_gga(ctl.field_frame(), &start, 0.0);
     ctl.on_attitude(0.0, att).expect("finite");
-    ctl.on_nmea(
-        0.05,
-        nmea::format_gga(&gga, &nmea::GgaFormat::default()).as_bytes(),
-    )
-    .expect("a valid sentence");
+    ctl.on_nmea(0.05, &sentence).expect("a valid sentence");
     let mut t = 0.1;
     c.bench_function(
         "controller attitude + tick (local filter, guidance, servo)",

@@ -16,14 +16,12 @@ use std::hint::black_box;
 
 use controller::config::ControllerConfig;
 use controller::controller::{AttitudeSample, Controller, Status};
-use controller::nmea;
 use gungraun::{
     library_benchmark, library_benchmark_group, main, Callgrind, LibraryBenchmarkConfig,
 };
 use scenarios::Scenario;
 use sim::world::physics::World;
 use sim::world::run::RunOutput;
-use sim::world::terrain::Terrain;
 use vehicle_model::soil::{BekkerSoil, Ground};
 use vehicle_model::tyre::{Drive, Tyre, WheelContactState, WheelForces};
 use vehicle_model::vehicle::{VehicleParams, WheelId};
@@ -57,27 +55,7 @@ fn soil_tyre_force(
     (forces, input)
 }
 
-/// The rapier world on the 60-s bench row, rolling at 0.7 m/s after 400 steps (2 s), so
-/// that the step measured is one of driving, not of standing.
-fn rolling_world() -> World {
-    let s = sim::lab::bench::sixty_second_row(0.7).expect("bench row");
-    let plan = s.controller.field.pass_plan();
-    let line = plan.line(0);
-    let start = line.origin_m + line.direction() * 2.0;
-    let mut world = World::new(
-        Terrain::new(&s.terrain),
-        s.vehicle.clone(),
-        start.x,
-        start.y,
-        line.heading_rad,
-        1.0 / s.run.physics_hz,
-    )
-    .expect("world");
-    for _ in 0..400 {
-        world.step(0.0, 0.7);
-    }
-    world
-}
+use paddysim_benches::rolling_world;
 
 #[library_benchmark]
 #[bench::rolling_at_0_7(setup = rolling_world)]
@@ -103,28 +81,11 @@ struct SteadyController {
 fn gga_on_line(ctl: &Controller, cfg: &ControllerConfig, t_s: f64, along_m: f64) -> Vec<u8> {
     let line = cfg.field.pass_plan().line(0);
     let p = line.origin_m + line.direction() * along_m;
-    let llh =
-        ctl.field_frame()
-            .llh_from_field(&nalgebra::Vector3::new(p.x, p.y, cfg.antenna.height_m));
-    let gga = nmea::Gga {
-        talker: *b"GP",
-        // 01:00:t_s UTC (the setup stays within the first minute).
-        time_utc: Some(nmea::UtcTime {
-            hour: 1,
-            minute: 0,
-            second: t_s,
-        }),
-        lat_deg: Some(llh.lat_deg()),
-        lon_deg: Some(llh.lon_deg()),
-        quality: nmea::FixQuality::RtkFixed,
-        satellites: Some(12),
-        hdop: Some(0.8),
-        altitude_m: Some(llh.height_m),
-        geoid_separation_m: Some(0.0),
-        age_of_corrections_s: Some(1.0),
-        station_id: None,
-    };
-    nmea::format_gga(&gga, &nmea::GgaFormat::default()).into_bytes()
+    paddysim_benches::rtk_gga(
+        ctl.field_frame(),
+        &nalgebra::Vector3::new(p.x, p.y, cfg.antenna.height_m),
+        t_s,
+    )
 }
 
 fn steady_controller() -> SteadyController {

@@ -3,8 +3,6 @@
 #![allow(missing_docs)] // criterion_group! generates undocumented items
 
 use criterion::{black_box, criterion_group, criterion_main, Criterion};
-use sim::world::physics::World;
-use sim::world::terrain::Terrain;
 use vehicle_model::soil::{BekkerSoil, Ground};
 use vehicle_model::tyre::Drive;
 use vehicle_model::vehicle::{VehicleParams, WheelId};
@@ -29,23 +27,7 @@ fn soil_tyre_force(c: &mut Criterion) {
 }
 
 fn physics_step(c: &mut Criterion) {
-    let s = sim::lab::bench::sixty_second_row(0.7).expect("bench row");
-    let plan = s.controller.field.pass_plan();
-    let line = plan.line(0);
-    let start = line.origin_m + line.direction() * 2.0;
-    let mut world = World::new(
-        Terrain::new(&s.terrain),
-        s.vehicle.clone(),
-        start.x,
-        start.y,
-        line.heading_rad,
-        1.0 / s.run.physics_hz,
-    )
-    .expect("world");
-    // Get rolling first, so the step measured is one of driving, not of standing.
-    for _ in 0..400 {
-        world.step(0.0, 0.7);
-    }
+    let mut world = paddysim_benches::rolling_world();
     c.bench_function("physics step (rapier world, 3 ray wheels, 200 Hz)", |b| {
         b.iter(|| world.step(black_box(0.01), 0.7))
     });
