@@ -184,6 +184,29 @@ enum Command {
         #[command(subcommand)]
         action: Option<ScenariosAction>,
     },
+    /// Run the validation suite: experiments on the simulated machine against published
+    /// measurements (tier published) and the geometry, closed forms and the actuator
+    /// (tier sanity). Exit 1 when an experiment is outside its band, 2 on an error.
+    Validate {
+        /// Print the records as JSON instead of the table.
+        #[arg(long)]
+        json: bool,
+        /// Write validate.json and validate.md here.
+        #[arg(long, default_value = "out/validate")]
+        out: PathBuf,
+        /// Only this experiment.
+        #[arg(long)]
+        only: Option<String>,
+        /// sanity, published or all.
+        #[arg(long, default_value = "all")]
+        tier: String,
+        /// Worker threads (default: all cores).
+        #[arg(long)]
+        threads: Option<usize>,
+        /// Seeds per experiment (1, 2, ...).
+        #[arg(long, default_value_t = 8)]
+        seeds: u32,
+    },
     /// Print the default controller configuration as JSON, or check and print one read
     /// from a file.
     Config {
@@ -318,6 +341,21 @@ fn run(cli: Cli) -> Result<()> {
             Some(ScenariosAction::Show { name }) => commands::scenarios::show(&name),
         },
         Command::Config { config } => commands::config::run(config.as_deref()),
+        Command::Validate {
+            json,
+            out,
+            only,
+            tier,
+            threads,
+            seeds,
+        } => commands::validate::run(&commands::validate::ValidateArgs {
+            json,
+            out: &out,
+            only: only.as_deref(),
+            tier: &tier,
+            threads: commands::args::threads(threads)?,
+            seeds,
+        }),
     }
 }
 

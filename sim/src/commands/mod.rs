@@ -17,6 +17,7 @@ pub mod scenarios;
 pub mod sweep;
 pub mod table;
 pub mod tune;
+pub mod validate;
 
 /// The command ran but its verdict is a failure (the gate found a regression, a merge is
 /// partial): not an input error, so the process exits with 1, not 2.

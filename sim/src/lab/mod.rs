@@ -7,6 +7,7 @@
 //! - [`bench`]: the benchmark workloads and `paddysim bench`'s timing;
 //! - [`table`]: the paper's Table 1 from the table sweep;
 //! - [`verification`]: a tuned schedule's verification on held-out seeds;
+//! - [`validate`]: experiments against published measurements and the geometry;
 //! - [`figure_data`]: the figures' inputs from a log, a terrain and a sweep's cells.
 
 pub mod bench;
@@ -16,4 +17,5 @@ pub mod optimize;
 pub mod sweep;
 pub mod table;
 pub mod tune;
+pub mod validate;
 pub mod verification;

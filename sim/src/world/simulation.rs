@@ -195,6 +195,12 @@ impl Simulation {
         self.stopped || self.k >= self.steps_total
     }
 
+    /// The antenna's true position now, field x and y, m (roll and pitch move it).
+    pub fn antenna_xy_m(&self) -> (f64, f64) {
+        let a = self.world.point_m(&self.antenna);
+        (a.x, a.y)
+    }
+
     /// The true state now.
     pub fn state(&self) -> TrueState {
         let r = self.world.point_m(&self.reference);

@@ -1,0 +1,85 @@
+//! `paddysim validate`: the suite of experiments, a table of measured against band, and
+//! `validate.json` and `validate.md` in the output directory.
+
+use anyhow::{bail, Context, Result};
+use sim::lab::validate::{self, Tier};
+use std::path::Path;
+
+/// What `paddysim validate` was asked.
+pub struct ValidateArgs<'a> {
+    /// Print the records as JSON.
+    pub json: bool,
+    /// The output directory.
+    pub out: &'a Path,
+    /// Only this experiment.
+    pub only: Option<&'a str>,
+    /// `sanity`, `published` or `all`.
+    pub tier: &'a str,
+    /// Worker threads.
+    pub threads: Option<usize>,
+    /// Seeds per experiment (from 1).
+    pub seeds: u32,
+}
+
+/// Run the suite; a failed experiment is a verdict (exit 1), not an error.
+pub fn run(args: &ValidateArgs<'_>) -> Result<()> {
+    super::args::at_least_one("--seeds", u64::from(args.seeds))?;
+    let tier = match args.tier {
+        "sanity" => Some(Tier::Sanity),
+        "published" => Some(Tier::Published),
+        "all" => None,
+        other => bail!("--tier {other:?}: must be sanity, published or all"),
+    };
+    let all = validate::suite();
+    let chosen: Vec<_> = all
+        .iter()
+        .filter(|e| tier.is_none_or(|t| e.tier == t))
+        .filter(|e| args.only.is_none_or(|n| e.name == n))
+        .cloned()
+        .collect();
+    if chosen.is_empty() {
+        let names: Vec<&str> = all.iter().map(|e| e.name.as_str()).collect();
+        bail!(
+            "no experiment {} in tier {} (experiments: {})",
+            args.only.unwrap_or("at all"),
+            args.tier,
+            names.join(", ")
+        );
+    }
+    let _lock = super::outdir::lock(args.out)?;
+    let seeds: Vec<u64> = (1..=u64::from(args.seeds)).collect();
+    let started = std::time::Instant::now();
+    eprintln!("{} experiments × {} seeds ...", chosen.len(), seeds.len());
+    let records =
+        validate::run_suite(&chosen, &seeds, args.threads).map_err(|e| anyhow::anyhow!(e))?;
+    eprintln!("{:.1} s", started.elapsed().as_secs_f64());
+    let md = validate::markdown(&records);
+    let json = serde_json::to_string_pretty(&records)?;
+    for (name, text) in [("validate.md", &md), ("validate.json", &json)] {
+        let path = args.out.join(name);
+        std::fs::write(&path, format!("{text}\n"))
+            .with_context(|| format!("cannot write {}", path.display()))?;
+    }
+    if args.json {
+        println!("{json}");
+    } else {
+        print!("{md}");
+    }
+    let failed: Vec<&str> = records
+        .iter()
+        .filter(|r| !r.pass)
+        .map(|r| r.name.as_str())
+        .collect();
+    if failed.is_empty() {
+        eprintln!("all {} experiments within their bands", records.len());
+        Ok(())
+    } else {
+        Err(super::Failed(format!(
+            "{} of {} experiments outside their bands: {}",
+            failed.len(),
+            records.len(),
+            failed.join(", ")
+        ))
+        .into())
+    }
+}

@@ -1,0 +1,555 @@
+//! `paddysim validate`: experiments on the simulated machine, each a scenario built from the
+//! library, a measurement over seeds and a band from a published measurement, the geometry
+//! or a closed form. The `sanity` tier (geometry, closed forms, the actuator) must pass; the
+//! `published` tier is what the paddy's physics is measured against.
+
+use crate::lab::sweep::SeedStat;
+use crate::world::run::run;
+use crate::world::sensors::AttitudeSensor;
+use crate::world::simulation::Simulation;
+use scenarios::driver::{BrakeSpec, DriverSpec, OpenLoopSpec, RearWheel, SteerProgram, TowSpec};
+use scenarios::Scenario;
+use serde::{Deserialize, Serialize};
+
+/// Which experiments: the checks that must hold now, or the published measurements.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Tier {
+    /// Geometry, closed forms and the actuator's own parameters.
+    Sanity,
+    /// Published measurements of transplanters in paddy.
+    Published,
+}
+
+/// What an experiment measures, per seed.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Measure {
+    /// A tow at this speed on the puddled paddy: pull / weight.
+    Towed { speed_mps: f64 },
+    /// The paper's row at this speed: the rear axle's resistance / load.
+    Driven { speed_mps: f64 },
+    /// A fixed-steering circle: the radius (or its ratio to the geometric one).
+    Circle {
+        firm: bool,
+        steer_deg: f64,
+        speed_mps: f64,
+        inner_brake: bool,
+        ratio: bool,
+    },
+    /// The 20° paddy circle at 1.2 m/s over the one at 0.3 m/s.
+    CircleGrowth,
+    /// The gyro standing for 10 min: 1 when its heading is within ±2°, else 0.
+    GyroDrift,
+    /// A 15° steering step: time to reach it over the servo's rate-limited time.
+    SteeringStep,
+    /// A straight row with every noise off: the largest true offset, mm.
+    StraightNoNoise,
+    /// The machine standing on a 3 % cross slope: the antenna's lateral offset over
+    /// `h · sin(roll)`.
+    LeverArm,
+    /// The rear wheels' sinkage over the soft layer's depth along a row.
+    Sinkage,
+}
+
+/// One experiment.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Experiment {
+    /// Its name (`--only`).
+    pub name: String,
+    /// What is measured.
+    pub quantity: &'static str,
+    /// Its unit ("1" for a ratio).
+    pub unit: &'static str,
+    /// Its tier.
+    pub tier: Tier,
+    /// The band the mean over seeds must fall in.
+    pub band: [f64; 2],
+    /// Where the band comes from.
+    pub source: &'static str,
+    /// How the comparison is made.
+    pub note: &'static str,
+    measure: Measure,
+}
+
+/// An experiment's result.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Record {
+    /// The experiment's name.
+    pub name: String,
+    /// What is measured.
+    pub quantity: String,
+    /// Its unit.
+    pub unit: String,
+    /// Mean and 95 % interval over seeds.
+    pub measured: SeedStat,
+    /// The band.
+    pub band: [f64; 2],
+    /// Where the band comes from.
+    pub source: String,
+    /// How the comparison is made.
+    pub note: String,
+    /// Its tier.
+    pub tier: Tier,
+    /// The mean lies in the band.
+    pub pass: bool,
+}
+
+const ICHIKAWA: &str = "Ichikawa et al. 1972, J. JSAM 34(3):220-227";
+
+/// The suite.
+pub fn suite() -> Vec<Experiment> {
+    let mut out = Vec::new();
+    for v in [0.3, 0.7, 1.2] {
+        out.push(Experiment {
+            name: format!("resistance-towed-{v}"),
+            quantity: "motion-resistance coefficient, towed (pull / weight)",
+            unit: "1",
+            tier: Tier::Published,
+            band: [0.30, 0.68],
+            source: ICHIKAWA,
+            note: "wheels of a walking float-type transplanter in puddled fields (0.30-0.62 for 560 mm, 0.32-0.68 for 460 mm); compared as the whole machine's pull over its weight, floats not modelled",
+            measure: Measure::Towed { speed_mps: v },
+        });
+        out.push(Experiment {
+            name: format!("resistance-driven-{v}"),
+            quantity: "motion-resistance coefficient of the driven rear axle (resistance / load)",
+            unit: "1",
+            tier: Tier::Published,
+            band: [0.30, 0.68],
+            source: ICHIKAWA,
+            note: "the paper's row at this speed, the rear axle's resistance over its load over the metrics' window",
+            measure: Measure::Driven { speed_mps: v },
+        });
+    }
+    out.push(Experiment {
+        name: "brake-turn-40deg".into(),
+        quantity: "turning radius, 40° steering, inner rear wheel braked, 0.3 m/s, paddy",
+        unit: "m",
+        tier: Tier::Published,
+        band: [1.6, 2.5],
+        source: "Nagasaka et al. 2004, Comput. Electron. Agric. 43:223-234 (about 2 m; as quoted in the domain notes, not seen in the excerpt read)",
+        note: "least-squares circle of the point under the antenna over the steady part; the geometry gives 1.3 m",
+        measure: Measure::Circle {
+            firm: false,
+            steer_deg: 40.0,
+            speed_mps: 0.3,
+            inner_brake: true,
+            ratio: false,
+        },
+    });
+    for v in [0.3, 0.7, 1.2] {
+        out.push(Experiment {
+            name: format!("circle-20deg-paddy-{v}"),
+            quantity: "turning radius at fixed 20° on paddy over the geometric radius",
+            unit: "1",
+            tier: Tier::Published,
+            band: [1.5, 3.0],
+            source: "Weise, Nagasaka, Taniwaki 2000, J. Agric. Eng. Res. 77(2):233-237 (\"much larger\" than geometric)",
+            note: "the source gives no number: the band 1.5-3 is inferred (paddy-physics notes §3), not published",
+            measure: Measure::Circle {
+                firm: false,
+                steer_deg: 20.0,
+                speed_mps: v,
+                inner_brake: false,
+                ratio: true,
+            },
+        });
+    }
+    out.push(Experiment {
+        name: "circle-20deg-paddy-growth".into(),
+        quantity: "20° paddy radius at 1.2 m/s over that at 0.3 m/s",
+        unit: "1",
+        tier: Tier::Published,
+        band: [1.02, 10.0],
+        source: "Weise et al. 2000 (the radius grows with speed)",
+        note: "growing: by at least 2 % (assumption: beyond the fit's scatter)",
+        measure: Measure::CircleGrowth,
+    });
+    out.push(Experiment {
+        name: "circle-20deg-firm".into(),
+        quantity: "turning radius at fixed 20° on firm ground over the geometric radius",
+        unit: "1",
+        tier: Tier::Sanity,
+        band: [0.98, 1.02],
+        source: "geometry",
+        note: "R = sqrt((L / tan δ)² + a²) for the point a ahead of the rear axle, at 0.3 m/s",
+        measure: Measure::Circle {
+            firm: true,
+            steer_deg: 20.0,
+            speed_mps: 0.3,
+            inner_brake: false,
+            ratio: true,
+        },
+    });
+    out.push(Experiment {
+        name: "sinkage-hardpan".into(),
+        quantity: "rear wheels' sinkage over the soft layer's depth, paper row at 0.7 m/s",
+        unit: "1",
+        tier: Tier::Published,
+        band: [0.9, 1.1],
+        source: "domain notes: hardpan 15-20 cm down; riding machines' wheels run on the pan (Mori 1975)",
+        note: "sampled every 0.2 s over the row after 5 s; 1 means the wheel rests on the hardpan wherever it lies",
+        measure: Measure::Sinkage,
+    });
+    out.push(Experiment {
+        name: "gyro-drift-10min".into(),
+        quantity: "share of seeds whose gyro heading stays within ±2° over 10 min",
+        unit: "1",
+        tier: Tier::Published,
+        band: [0.9, 1.0],
+        source: "Zhang et al. 2013 (the paper): drift between -2° and +2° in 10 min",
+        note: "the attitude sensor standing still for 600 s",
+        measure: Measure::GyroDrift,
+    });
+    out.push(Experiment {
+        name: "antenna-lever-arm".into(),
+        quantity: "antenna's lateral offset on a 3 % cross slope over h·sin(roll)",
+        unit: "1",
+        tier: Tier::Sanity,
+        band: [0.95, 1.05],
+        source: "geometry",
+        note: "the machine standing on the slope; the tilt-corrected estimate's check is not built yet",
+        measure: Measure::LeverArm,
+    });
+    out.push(Experiment {
+        name: "steering-step".into(),
+        quantity: "time to reach 14.5° of a 15° step over the servo's closed form, no step lost",
+        unit: "1",
+        tier: Tier::Sanity,
+        band: [0.9, 1.1],
+        source: "the actuator's own parameters (servo rate and acceleration limits, gain)",
+        note: "closed form: ramp at the acceleration limit, the rate limit, then the proportional approach; the potentiometer's 50 Hz and the 5 Hz ticks add a little; a lost stepper step counts as a failure",
+        measure: Measure::SteeringStep,
+    });
+    out.push(Experiment {
+        name: "straight-no-noise".into(),
+        quantity: "largest true offset of a straight row with every noise off",
+        unit: "mm",
+        tier: Tier::Sanity,
+        band: [0.0, 0.1],
+        source: "sanity",
+        note: "paper-row-0.7 with GPS, gyro, potentiometer and roughness noise off",
+        measure: Measure::StraightNoNoise,
+    });
+    out
+}
+
+fn builtin(name: &str) -> Result<Scenario, String> {
+    scenarios::builtin::get(name)
+        .ok_or_else(|| format!("no built-in {name}"))?
+        .map_err(|e| e.to_string())
+}
+
+/// A flat field (no slopes, no ditches) of the paper's row, paddy or firm ground.
+fn flat(firm: bool) -> Result<Scenario, String> {
+    let mut s = builtin("paper-row-0.7")?;
+    s.terrain.slopes.clear();
+    s.terrain.ditches.clear();
+    if firm {
+        s.terrain.ground = builtin("go-turn-back")?.terrain.ground;
+    }
+    s.run.stop_when_finished = false;
+    Ok(s)
+}
+
+fn geometric_radius_m(s: &Scenario, steer_deg: f64) -> f64 {
+    (s.vehicle.wheelbase_m / steer_deg.to_radians().tan())
+        .hypot(s.vehicle.antenna_ahead_of_rear_axle_m)
+}
+
+fn circle_radius(
+    firm: bool,
+    steer_deg: f64,
+    v: f64,
+    brake: bool,
+    seed: u64,
+) -> Result<(f64, f64), String> {
+    let mut s = flat(firm)?;
+    let geo = geometric_radius_m(&s, steer_deg);
+    let settle_s = 10.0;
+    s.run.speed_mps = v;
+    s.run.duration_s = (settle_s + 1.2 * std::f64::consts::TAU * geo.max(1.0) * 2.0 / v).min(600.0);
+    s.run.driver = DriverSpec::OpenLoop(OpenLoopSpec {
+        steer: SteerProgram::Constant { deg: steer_deg },
+        brake: brake.then_some(BrakeSpec {
+            wheel: RearWheel::RearRight,
+            fraction: 1.0,
+            from_s: 0.0,
+        }),
+        rim_speed: None,
+        settle_s,
+    });
+    let out = run(&s, seed, false).map_err(|e| e.to_string())?;
+    let c = out
+        .summary
+        .wheels
+        .circle
+        .ok_or("the track covered less than half a circle")?;
+    Ok((c.radius_m, geo))
+}
+
+/// The closed-form time for the steering servo to bring the wheel from 0 to `reach_deg` of
+/// a `step_deg` step: the rate ramps up at the acceleration limit, runs at the rate limit
+/// until the error falls to `max_rate / gain`, then closes exponentially with the time
+/// constant `1 / gain` (the servo's proportional law), s.
+fn servo_step_time_s(
+    servo: &controller::config::ServoConfig,
+    step_deg: f64,
+    reach_deg: f64,
+) -> f64 {
+    let per_deg = servo.steps_per_wheel_rad * std::f64::consts::PI / 180.0;
+    let rate_deg_s = servo.max_rate_hz / per_deg;
+    let accel_s = servo.max_rate_hz / servo.max_accel_hz_per_s;
+    let band_deg = servo.max_rate_hz / servo.gain_per_s / per_deg;
+    let cruise_deg = (step_deg - band_deg).max(0.0);
+    let approach_s = (band_deg.min(step_deg) / (step_deg - reach_deg))
+        .ln()
+        .max(0.0)
+        / servo.gain_per_s;
+    cruise_deg / rate_deg_s + 0.5 * accel_s + approach_s
+}
+
+/// One seed's value of a measure.
+fn measure(m: Measure, seed: u64) -> Result<f64, String> {
+    match m {
+        Measure::Towed { speed_mps } => {
+            let mut s = flat(false)?;
+            s.run.duration_s = 25.0;
+            s.run.driver = DriverSpec::Tow(TowSpec {
+                speed_mps,
+                steer_deg: 0.0,
+                settle_s: 10.0,
+            });
+            let out = run(&s, seed, false).map_err(|e| e.to_string())?;
+            out.summary
+                .wheels
+                .tow_coefficient
+                .ok_or_else(|| "no pull".into())
+        }
+        Measure::Driven { speed_mps } => {
+            let s = builtin(&format!("paper-row-{speed_mps}"))?;
+            let out = run(&s, seed, false).map_err(|e| e.to_string())?;
+            out.summary
+                .wheels
+                .resistance_coefficient_rear
+                .ok_or_else(|| "no window".into())
+        }
+        Measure::Circle {
+            firm,
+            steer_deg,
+            speed_mps,
+            inner_brake,
+            ratio,
+        } => {
+            let (r, geo) = circle_radius(firm, steer_deg, speed_mps, inner_brake, seed)?;
+            Ok(if ratio { r / geo } else { r })
+        }
+        Measure::CircleGrowth => {
+            let (fast, _) = circle_radius(false, 20.0, 1.2, false, seed)?;
+            let (slow, _) = circle_radius(false, 20.0, 0.3, false, seed)?;
+            Ok(fast / slow)
+        }
+        Measure::GyroDrift => {
+            let s = builtin("paper-row-0.7")?;
+            let mut gyro = AttitudeSensor::new(s.sensors.attitude.clone(), seed, 0.0)
+                .map_err(|e| e.to_string())?;
+            let dt = 1.0 / s.run.physics_hz;
+            let steps = (600.0 * s.run.physics_hz).round() as u64;
+            let mut last = None;
+            for k in 0..=steps {
+                let sample = gyro.step(
+                    k as f64 * dt,
+                    if k == 0 { 0.0 } else { dt },
+                    0.0,
+                    0.0,
+                    0.0,
+                    0.0,
+                );
+                if let Some(a) = sample {
+                    last = Some(a.heading_rad);
+                }
+            }
+            let err_deg = last.ok_or("no attitude sample")?.to_degrees();
+            Ok(if err_deg.abs() <= 2.0 { 1.0 } else { 0.0 })
+        }
+        Measure::SteeringStep => {
+            let mut s = builtin("paper-row-0.7")?;
+            s.run.duration_s = 6.0;
+            s.run.stop_when_finished = false;
+            s.run.driver = DriverSpec::OpenLoop(OpenLoopSpec {
+                steer: SteerProgram::Step {
+                    from_deg: 0.0,
+                    to_deg: 15.0,
+                    at_s: 1.0,
+                },
+                ..OpenLoopSpec::default()
+            });
+            let out = run(&s, seed, true).map_err(|e| e.to_string())?;
+            if out.summary.counts.steps_lost > 0 {
+                return Err(format!("{} steps lost", out.summary.counts.steps_lost));
+            }
+            let ticks = out.ticks.unwrap_or_default();
+            let reached = ticks
+                .iter()
+                .find(|t| t.true_steer_rad.to_degrees() >= 14.5)
+                .ok_or("the wheel never reached the step")?;
+            Ok((reached.t_s - 1.0) / servo_step_time_s(&s.controller.servo, 15.0, 14.5))
+        }
+        Measure::StraightNoNoise => {
+            let mut s = builtin("paper-row-0.7")?;
+            s.sensors.gps.noise_enabled = false;
+            s.sensors.attitude.noise_enabled = false;
+            s.actuator.potentiometer.noise_std_counts = 0.0;
+            s.terrain.roughness.sigma_m = 0.0;
+            let out = run(&s, seed, false).map_err(|e| e.to_string())?;
+            let m = out
+                .summary
+                .metrics
+                .true_offset
+                .max_abs_m
+                .ok_or("no sample")?;
+            Ok(m * 1e3)
+        }
+        Measure::LeverArm => {
+            let mut s = flat(false)?;
+            // A 3 % slope across the first row (its right normal is (cos ψ, −sin ψ)).
+            let psi = s.controller.field.pass_plan().line(0).heading_rad;
+            s.terrain.base_grade_x = 0.03 * psi.cos();
+            s.terrain.base_grade_y = -0.03 * psi.sin();
+            s.terrain.roughness.sigma_m = 0.0;
+            s.run.duration_s = 3.0;
+            s.run.driver = DriverSpec::OpenLoop(OpenLoopSpec {
+                rim_speed: Some(scenarios::driver::SpeedProgram::Constant { mps: 0.0 }),
+                settle_s: 0.0,
+                ..OpenLoopSpec::default()
+            });
+            let mut sim = Simulation::new(&s, seed, false).map_err(|e| e.to_string())?;
+            while sim.step() {}
+            let st = sim.state();
+            let antenna = s.vehicle.antenna();
+            let h = antenna.above_ground_m;
+            // The lever arm as the world gives it: the antenna's true position minus the
+            // reference point's (the ground point under a level antenna), across the row.
+            let heading = st.chassis.heading_rad;
+            let across = nalgebra::Vector2::new(heading.cos(), -heading.sin());
+            let (ax, ay) = sim.antenna_xy_m();
+            let d = (nalgebra::Vector2::new(ax, ay)
+                - nalgebra::Vector2::new(st.reference_m[0], st.reference_m[1]))
+            .dot(&across);
+            let expected = h * st.chassis.roll_rad.sin();
+            Ok(d.abs() / expected.abs())
+        }
+        Measure::Sinkage => {
+            let s = builtin("paper-row-0.7")?;
+            let mut sim = Simulation::new(&s, seed, false).map_err(|e| e.to_string())?;
+            let (mut sum, mut n) = (0.0, 0u64);
+            let every = (s.run.physics_hz * 0.2).round().max(1.0) as u64;
+            let mut k = 0u64;
+            while sim.step() {
+                k += 1;
+                if !k.is_multiple_of(every) || sim.time_s() < 5.0 {
+                    continue;
+                }
+                for w in &sim.state().wheels[1..] {
+                    let depth = w.sinkage_m - w.hardpan_penetration_m;
+                    if depth > 0.01 {
+                        sum += w.sinkage_m / depth;
+                        n += 1;
+                    }
+                }
+            }
+            (n > 0)
+                .then(|| sum / n as f64)
+                .ok_or_else(|| "no sample".into())
+        }
+    }
+}
+
+/// Run `experiments` over `seeds`, on `threads` workers (all cores when `None`), in a
+/// deterministic order. A seed whose measurement fails makes its experiment fail.
+pub fn run_suite(
+    experiments: &[Experiment],
+    seeds: &[u64],
+    threads: Option<usize>,
+) -> Result<Vec<Record>, String> {
+    use rayon::prelude::*;
+    let mut builder = rayon::ThreadPoolBuilder::new();
+    if let Some(n) = threads {
+        builder = builder.num_threads(n.max(1));
+    }
+    let pool = builder.build().map_err(|e| e.to_string())?;
+    let jobs: Vec<(usize, u64)> = (0..experiments.len())
+        .flat_map(|e| seeds.iter().map(move |&s| (e, s)))
+        .collect();
+    let values: Vec<Result<f64, String>> = pool.install(|| {
+        jobs.par_iter()
+            .with_max_len(1)
+            .map(|&(e, s)| measure(experiments[e].measure, s))
+            .collect()
+    });
+    Ok(experiments
+        .iter()
+        .enumerate()
+        .map(|(i, e)| {
+            let mine: Vec<&Result<f64, String>> = jobs
+                .iter()
+                .zip(&values)
+                .filter(|((j, _), _)| *j == i)
+                .map(|(_, v)| v)
+                .collect();
+            let ok: Vec<f64> = mine
+                .iter()
+                .filter_map(|v| v.as_ref().ok().copied())
+                .collect();
+            let failure = mine.iter().find_map(|v| v.as_ref().err());
+            let measured = SeedStat::of(&ok);
+            let pass = failure.is_none()
+                && measured
+                    .mean_m
+                    .is_some_and(|m| m >= e.band[0] && m <= e.band[1]);
+            Record {
+                name: e.name.clone(),
+                quantity: e.quantity.into(),
+                unit: e.unit.into(),
+                measured,
+                band: e.band,
+                source: e.source.into(),
+                note: match failure {
+                    Some(f) => format!("{} (a seed failed: {f})", e.note),
+                    None => e.note.into(),
+                },
+                tier: e.tier,
+                pass,
+            }
+        })
+        .collect())
+}
+
+/// The records as a markdown table.
+pub fn markdown(records: &[Record]) -> String {
+    let mut s = String::from(
+        "| experiment | tier | measured (mean ± 95 % CI) | band | unit | pass | source |\n|---|---|---|---|---|---|---|\n",
+    );
+    for r in records {
+        let m = &r.measured;
+        let measured = match (m.mean_m, m.ci95_m) {
+            (Some(v), Some(ci)) => format!("{v:.3} ± {ci:.3}"),
+            (Some(v), None) => format!("{v:.3} (n = {})", m.n),
+            (None, _) => "—".into(),
+        };
+        s.push_str(&format!(
+            "| {} | {} | {measured} | {}–{} | {} | {} | {} |\n",
+            r.name,
+            match r.tier {
+                Tier::Sanity => "sanity",
+                Tier::Published => "published",
+            },
+            r.band[0],
+            r.band[1],
+            r.unit,
+            if r.pass { "yes" } else { "**no**" },
+            r.source
+        ));
+    }
+    s
+}

@@ -1,0 +1,70 @@
+//! `paddysim validate` through the binary: the sanity tier passes and writes its files, the
+//! exit code follows the records, and a wrong name lists the experiments.
+#![allow(clippy::unwrap_used)]
+
+mod common;
+use common::{run, text};
+
+#[test]
+fn the_sanity_tier_passes_and_writes_its_table_and_records() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("v");
+    let o = run(&[
+        "validate",
+        "--tier",
+        "sanity",
+        "--seeds",
+        "2",
+        "--json",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o));
+    let records: Vec<serde_json::Value> = serde_json::from_slice(&o.stdout).unwrap();
+    assert!(records.len() >= 4);
+    for r in &records {
+        assert_eq!(r["tier"], "sanity");
+        assert_eq!(r["pass"], true, "{r}");
+        assert_eq!(r["measured"]["n"], 2, "{r}");
+        for key in ["name", "quantity", "unit", "band", "source", "note"] {
+            assert!(!r[key].is_null(), "{key} in {r}");
+        }
+    }
+    let md = std::fs::read_to_string(out.join("validate.md")).unwrap();
+    assert!(md.contains("| circle-20deg-firm | sanity |"), "{md}");
+    assert!(out.join("validate.json").exists());
+}
+
+#[test]
+fn the_exit_code_follows_the_records_and_a_wrong_name_lists_the_experiments() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("v");
+    let o = run(&[
+        "validate",
+        "--only",
+        "resistance-towed-0.7",
+        "--seeds",
+        "1",
+        "--json",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    let records: Vec<serde_json::Value> = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(records.len(), 1);
+    let pass = records[0]["pass"].as_bool().unwrap();
+    assert_eq!(
+        o.status.code(),
+        Some(if pass { 0 } else { 1 }),
+        "{}",
+        text(&o)
+    );
+    let band = records[0]["band"].as_array().unwrap();
+    let mean = records[0]["measured"]["mean_m"].as_f64().unwrap();
+    let inside = mean >= band[0].as_f64().unwrap() && mean <= band[1].as_f64().unwrap();
+    assert_eq!(pass, inside);
+    let o = run(&["validate", "--only", "nope", "--out", out.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(text(&o).contains("brake-turn-40deg"), "{}", text(&o));
+    let o = run(&["validate", "--tier", "hard", "--out", out.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(2));
+}
