@@ -33,6 +33,20 @@ fn the_sanity_tier_passes_and_writes_its_table_and_records() {
     let md = std::fs::read_to_string(out.join("validate.md")).unwrap();
     assert!(md.contains("| circle-20deg-firm | sanity |"), "{md}");
     assert!(out.join("validate.json").exists());
+    let png = std::fs::read(out.join("validate_circle_20deg_firm.png")).unwrap();
+    assert!(
+        reports::render::png_size(&png).is_some(),
+        "a figure per experiment"
+    );
+    let page = std::fs::read_to_string(out.join("report.html")).unwrap();
+    assert!(
+        page.contains("Measured against band") && page.contains("<img"),
+        "the page"
+    );
+    // The page is drawn again from the files alone.
+    std::fs::remove_file(out.join("report.html")).unwrap();
+    common::ok(&run(&["report", out.to_str().unwrap()]));
+    assert!(out.join("report.html").exists());
 }
 
 #[test]

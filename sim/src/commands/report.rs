@@ -26,12 +26,16 @@ pub enum Kind {
     Table,
     /// `paddysim tune --out DIR`, once its verification is written.
     Tune,
+    /// `paddysim validate --out DIR`.
+    Validate,
 }
 
 /// The kind of `dir`, from the files in it.
 pub fn kind(dir: &Path) -> Result<Kind> {
     let has = |name: &str| dir.join(name).is_file();
-    if has("table.json") {
+    if has("validate.json") {
+        Ok(Kind::Validate)
+    } else if has("table.json") {
         Ok(Kind::Table)
     } else if has("tune.json") && has("verification.json") {
         Ok(Kind::Tune)
@@ -415,6 +419,48 @@ fn tune_page(dir: &Path) -> Result<Page> {
     })
 }
 
+fn validate_page(dir: &Path) -> Result<Page> {
+    let records: Vec<sim::lab::validate::Record> = read(&dir.join("validate.json"))?;
+    let md = std::fs::read_to_string(dir.join("validate.md"))
+        .with_context(|| format!("cannot read {}", dir.join("validate.md").display()))?;
+    let mut figures = Vec::new();
+    for (_, caption, data) in sim::lab::validate::figures(&records) {
+        figures.push(figure(
+            &caption,
+            render::png(&reports::figures::compare::CompareFigure::new(&data))?,
+        ));
+    }
+    let failed = records.iter().filter(|r| !r.pass).count();
+    let notes = records
+        .iter()
+        .map(|r| vec![r.name.clone(), r.quantity.clone(), r.note.clone()])
+        .collect();
+    Ok(Page {
+        title: "paddysim validate".into(),
+        subtitle: format!(
+            "{} experiments, {failed} outside their bands",
+            records.len()
+        ),
+        sections: vec![
+            Section {
+                heading: "Measured against band".into(),
+                blocks: reports::html::blocks_from_markdown(&md),
+            },
+            Section {
+                heading: "How each is compared".into(),
+                blocks: vec![Block::Table {
+                    header: vec!["experiment".into(), "quantity".into(), "note".into()],
+                    rows: notes,
+                }],
+            },
+            Section {
+                heading: "Figures".into(),
+                blocks: figures,
+            },
+        ],
+    })
+}
+
 /// Write `dir/report.html` and return its path.
 pub fn run(dir: &Path) -> Result<PathBuf> {
     let page = match kind(dir)? {
@@ -422,6 +468,7 @@ pub fn run(dir: &Path) -> Result<PathBuf> {
         Kind::Sweep => sweep_page(dir)?,
         Kind::Table => table_page(dir)?,
         Kind::Tune => tune_page(dir)?,
+        Kind::Validate => validate_page(dir)?,
     };
     let path = dir.join("report.html");
     std::fs::write(&path, reports::html::render(&page))

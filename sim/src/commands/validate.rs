@@ -1,5 +1,6 @@
-//! `paddysim validate`: the suite of experiments, a table of measured against band, and
-//! `validate.json` and `validate.md` in the output directory.
+//! `paddysim validate`: the suite of experiments, a table of measured against band, and in
+//! the output directory `validate.json`, `validate.md`, a figure per experiment (or family)
+//! and `report.html`.
 
 use anyhow::{bail, Context, Result};
 use sim::lab::validate::{self, Tier};
@@ -60,6 +61,14 @@ pub fn run(args: &ValidateArgs<'_>) -> Result<()> {
         std::fs::write(&path, format!("{text}\n"))
             .with_context(|| format!("cannot write {}", path.display()))?;
     }
+    for (stem, _, data) in validate::figures(&records) {
+        super::figures::write_png(
+            args.out,
+            &stem,
+            &reports::figures::compare::CompareFigure::new(&data),
+        )?;
+    }
+    super::report::run(args.out)?;
     if args.json {
         println!("{json}");
     } else {

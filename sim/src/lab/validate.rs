@@ -7,6 +7,7 @@ use crate::lab::sweep::SeedStat;
 use crate::world::run::run;
 use crate::world::sensors::AttitudeSensor;
 use crate::world::simulation::Simulation;
+use reports::figures::compare::{Comparison, MeanCi, Panel, Series};
 use scenarios::driver::{BrakeSpec, DriverSpec, OpenLoopSpec, RearWheel, SteerProgram, TowSpec};
 use scenarios::Scenario;
 use serde::{Deserialize, Serialize};
@@ -208,7 +209,7 @@ pub fn suite() -> Vec<Experiment> {
         tier: Tier::Sanity,
         band: [0.95, 1.05],
         source: "geometry",
-        note: "the machine standing on the slope; the tilt-corrected estimate's check is not built yet",
+        note: "the machine standing on the slope; the tilt-corrected estimate's half is not in the suite yet (measured 3.0 cm across the row against 1 cm: under investigation)",
         measure: Measure::LeverArm,
     });
     out.push(Experiment {
@@ -552,4 +553,144 @@ pub fn markdown(records: &[Record]) -> String {
         ));
     }
     s
+}
+
+/// The figures of a suite's records, as plain numbers for `reports`: one per family of
+/// experiments (the motion resistance against speed, the paddy circles against speed) and
+/// one per other experiment: the measured mean ± 95 % CI beside the band's ends. Each comes
+/// with a file stem and a caption.
+pub fn figures(records: &[Record]) -> Vec<(String, String, Comparison)> {
+    let mc = |r: &Record| {
+        r.measured.mean_m.map(|mean| MeanCi {
+            mean,
+            ci95: r.measured.ci95_m.unwrap_or(0.0),
+        })
+    };
+    let band = |r: &Record, k: usize| {
+        Some(MeanCi {
+            mean: r.band[k],
+            ci95: 0.0,
+        })
+    };
+    let mut out = Vec::new();
+    let mut done: Vec<&str> = Vec::new();
+    // Families: records named PREFIX-SPEED, drawn against speed.
+    for (prefix, stem, title, y_label, series_of) in [
+        (
+            "resistance-",
+            "validate_resistance",
+            "Motion resistance against speed",
+            "resistance / load (1)",
+            &["towed", "driven"][..],
+        ),
+        (
+            "circle-20deg-paddy-",
+            "validate_circle_paddy",
+            "20° circle on paddy against speed",
+            "radius / geometric radius (1)",
+            &[""][..],
+        ),
+    ] {
+        let family: Vec<&Record> = records
+            .iter()
+            .filter(|r| {
+                r.name.starts_with(prefix)
+                    && r.name
+                        .rsplit('-')
+                        .next()
+                        .is_some_and(|v| v.parse::<f64>().is_ok())
+            })
+            .collect();
+        if family.is_empty() {
+            continue;
+        }
+        let speed = |r: &Record| r.name.rsplit('-').next().unwrap_or_default().to_string();
+        let mut groups: Vec<String> = family.iter().map(|r| speed(r)).collect();
+        groups.dedup();
+        groups.sort_by(|a, b| {
+            a.parse::<f64>()
+                .unwrap_or(0.0)
+                .total_cmp(&b.parse::<f64>().unwrap_or(0.0))
+        });
+        groups.dedup();
+        let find = |kind: &str, g: &str| {
+            family
+                .iter()
+                .copied()
+                .find(|r| speed(r) == g && (kind.is_empty() || r.name.contains(kind)))
+        };
+        let mut series: Vec<Series> = series_of
+            .iter()
+            .map(|kind| Series {
+                label: if kind.is_empty() {
+                    "measured".into()
+                } else {
+                    (*kind).into()
+                },
+                values: groups.iter().map(|g| find(kind, g).and_then(mc)).collect(),
+            })
+            .collect();
+        for (k, label) in [(0, "band, low"), (1, "band, high")] {
+            series.push(Series {
+                label: label.into(),
+                values: groups
+                    .iter()
+                    .map(|g| find(series_of[0], g).and_then(|r| band(r, k)))
+                    .collect(),
+            });
+        }
+        out.push((
+            stem.to_string(),
+            format!(
+                "{title}: measured (mean ± 95 % CI) against the band ({}).",
+                family[0].source
+            ),
+            Comparison {
+                title: title.into(),
+                x_label: "speed (m/s)".into(),
+                groups,
+                panels: vec![Panel {
+                    y_label: y_label.into(),
+                    series,
+                }],
+            },
+        ));
+        done.extend(family.iter().map(|r| r.name.as_str()));
+    }
+    for r in records.iter().filter(|r| !done.contains(&r.name.as_str())) {
+        out.push((
+            format!("validate_{}", r.name.replace('-', "_")),
+            format!(
+                "{}: {}, measured (mean ± 95 % CI) against the band ({}).",
+                r.name, r.quantity, r.source
+            ),
+            Comparison {
+                title: r.name.clone(),
+                x_label: String::new(),
+                groups: vec![r.name.clone()],
+                panels: vec![Panel {
+                    y_label: if r.unit == "1" {
+                        "ratio (1)".into()
+                    } else {
+                        r.unit.clone()
+                    },
+                    series: vec![
+                        Series {
+                            label: "measured".into(),
+                            values: vec![mc(r)],
+                        },
+                        Series {
+                            label: "band, low".into(),
+                            values: vec![band(r, 0)],
+                        },
+                        Series {
+                            label: "band, high".into(),
+                            values: vec![band(r, 1)],
+                        },
+                    ],
+                }],
+            },
+        ));
+    }
+    out
 }
