@@ -22,28 +22,10 @@ use gungraun::{
 use scenarios::Scenario;
 use sim::world::physics::World;
 use sim::world::run::RunOutput;
-use vehicle_model::soil::{BekkerSoil, Ground};
-use vehicle_model::tyre::{Drive, Tyre, WheelContactState, WheelForces};
-use vehicle_model::vehicle::{VehicleParams, WheelId};
+use vehicle_model::soil::Ground;
+use vehicle_model::tyre::{Tyre, WheelContactState, WheelForces};
 
-/// A driven rear wheel rolling on puddled paddy at 0.7 m/s with a little side slip: the
-/// criterion bench's input.
-fn driven_wheel_on_paddy() -> (Tyre, Ground, WheelContactState) {
-    let vehicle = VehicleParams::default();
-    let tyre = vehicle.tyre(WheelId::RearLeft);
-    let ground = Ground::paddy(BekkerSoil::puddled_paddy());
-    let loads = vehicle.static_wheel_loads_n(9.81);
-    let mut state = tyre.static_contact_state(
-        &ground,
-        loads.rear_each_n,
-        Drive::Speed {
-            rim_speed_mps: 0.75,
-        },
-    );
-    state.v_long_mps = 0.7;
-    state.v_lat_mps = 0.01;
-    (tyre, ground, state)
-}
+use paddysim_benches::driven_wheel_on_paddy;
 
 #[library_benchmark]
 #[bench::driven_wheel_on_paddy(setup = driven_wheel_on_paddy)]

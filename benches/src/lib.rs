@@ -6,6 +6,9 @@ use controller::geodesy::FieldFrame;
 use controller::nmea;
 use sim::world::physics::World;
 use sim::world::terrain::Terrain;
+use vehicle_model::soil::{BekkerSoil, Ground};
+use vehicle_model::tyre::{Drive, Tyre, WheelContactState};
+use vehicle_model::vehicle::{VehicleParams, WheelId};
 
 /// The rapier world on the 60-s bench row, rolling at 0.7 m/s after 400 steps (2 s), so
 /// that the step measured is one of driving, not of standing.
@@ -51,4 +54,23 @@ pub fn rtk_gga(frame: &FieldFrame, field_m: &nalgebra::Vector3<f64>, t_s: f64) -
         station_id: None,
     };
     nmea::format_gga(&gga, &nmea::GgaFormat::default()).into_bytes()
+}
+
+/// A driven rear wheel rolling on puddled paddy at 0.7 m/s with a little side slip: the
+/// soil–tyre force's input.
+pub fn driven_wheel_on_paddy() -> (Tyre, Ground, WheelContactState) {
+    let vehicle = VehicleParams::default();
+    let tyre = vehicle.tyre(WheelId::RearLeft);
+    let ground = Ground::paddy(BekkerSoil::puddled_paddy());
+    let loads = vehicle.static_wheel_loads_n(9.81);
+    let mut state = tyre.static_contact_state(
+        &ground,
+        loads.rear_each_n,
+        Drive::Speed {
+            rim_speed_mps: 0.75,
+        },
+    );
+    state.v_long_mps = 0.7;
+    state.v_lat_mps = 0.01;
+    (tyre, ground, state)
 }

@@ -53,29 +53,10 @@ fn start(w: &mut World, steer: f64, speed: f64) {
     }
 }
 
-/// Least-squares circle (Kåsa) through points: returns the radius.
+/// Least-squares circle (Kåsa) through points: returns the radius (the summary's fit).
 fn fit_radius(points: &[(f64, f64)]) -> f64 {
-    let n = points.len() as f64;
-    let (mx, my) = points
-        .iter()
-        .fold((0.0, 0.0), |a, p| (a.0 + p.0 / n, a.1 + p.1 / n));
-    let (mut suu, mut svv, mut suv, mut suuu, mut svvv, mut suvv, mut svuu) =
-        (0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0);
-    for &(x, y) in points {
-        let (u, v) = (x - mx, y - my);
-        suu += u * u;
-        svv += v * v;
-        suv += u * v;
-        suuu += u * u * u;
-        svvv += v * v * v;
-        suvv += u * v * v;
-        svuu += v * u * u;
-    }
-    let (b1, b2) = (0.5 * (suuu + suvv), 0.5 * (svvv + svuu));
-    let det = suu * svv - suv * suv;
-    let uc = (b1 * svv - b2 * suv) / det;
-    let vc = (suu * b2 - suv * b1) / det;
-    (uc * uc + vc * vc + (suu + svv) / n).sqrt()
+    let pts: Vec<[f64; 2]> = points.iter().map(|&(x, y)| [x, y]).collect();
+    sim::world::wheel_stats::fit(&pts).unwrap().radius_m
 }
 
 fn circle_radius(ground: Ground, steer_deg: f64, speed: f64) -> f64 {

@@ -606,7 +606,6 @@ pub fn figures(records: &[Record]) -> Vec<(String, String, Comparison)> {
         }
         let speed = |r: &Record| r.name.rsplit('-').next().unwrap_or_default().to_string();
         let mut groups: Vec<String> = family.iter().map(|r| speed(r)).collect();
-        groups.dedup();
         groups.sort_by(|a, b| {
             a.parse::<f64>()
                 .unwrap_or(0.0)

@@ -17,7 +17,7 @@ use controller::config::ControllerConfig;
 use controller::controller::{AttitudeSample, PotentiometerReading, Status};
 use controller::servo::SteeringServo;
 use controller::Controller;
-use scenarios::driver::{DriverSpec, OpenLoopSpec, RearWheel, TowSpec};
+use scenarios::driver::{DriverSpec, OpenLoopSpec, RearWheel};
 use scenarios::Scenario;
 
 /// The true state a test rig may read at a physics step.
@@ -169,10 +169,11 @@ impl ProgramDriver {
         input
     }
 
-    fn tow_train(&mut self, t: &TowSpec, rig: &RigState) -> StepInput {
+    /// The tow's pull holding `speed_mps`.
+    fn tow_train(&mut self, speed_mps: f64, rig: &RigState) -> StepInput {
         let dt = self.last_t_s.map_or(0.0, |last| rig.t_s - last);
         self.last_t_s = Some(rig.t_s);
-        let error = t.speed_mps - rig.speed_mps;
+        let error = speed_mps - rig.speed_mps;
         let weight_n = self.mass_kg * vehicle_model::STANDARD_GRAVITY_MPS2;
         let max_pull = TOW_MAX_PULL_PER_WEIGHT * weight_n;
         let integral = self.tow_integral_mps_s + error * dt;
@@ -220,9 +221,12 @@ impl Driver for ProgramDriver {
     }
 
     fn drive_train(&mut self, rig: &RigState) -> StepInput {
-        match self.spec.clone() {
-            DriverSpec::OpenLoop(o) => Self::open_loop_train(&o, rig),
-            DriverSpec::Tow(t) => self.tow_train(&t, rig),
+        match &self.spec {
+            DriverSpec::OpenLoop(o) => Self::open_loop_train(o, rig),
+            DriverSpec::Tow(t) => {
+                let speed_mps = t.speed_mps;
+                self.tow_train(speed_mps, rig)
+            }
             DriverSpec::Controller => StepInput::driven(0.0, rig.planned_rim_mps),
         }
     }

@@ -99,6 +99,26 @@ pub struct LogError {
     pub message: String,
 }
 
+/// A cell's number: `None` when empty; an error naming the line and column when it is not
+/// a number, or not a physical value (finite, within [`MAX_LOG_VALUE`]).
+fn value(line: usize, column: &str, cell: &str) -> Result<Option<f64>, LogError> {
+    if cell.is_empty() {
+        return Ok(None);
+    }
+    let error = |message: String| LogError {
+        line,
+        column: column.into(),
+        message,
+    };
+    match cell.parse::<f64>() {
+        Ok(v) if v.is_finite() && v.abs() <= MAX_LOG_VALUE => Ok(Some(v)),
+        Ok(_) => Err(error(format!(
+            "{cell:?} is not a physical value (finite, within ±{MAX_LOG_VALUE:e})"
+        ))),
+        Err(_) => Err(error(format!("{cell:?} is not a number"))),
+    }
+}
+
 /// Read a log [`ticks_csv`] wrote. Columns are found by name, so a log with extra columns
 /// (or in another order) reads too; each one [`TICKS_CSV_HEADER`] names must be there.
 pub fn parse_ticks_csv(text: &str) -> Result<Vec<TickRecord>, LogError> {
@@ -156,25 +176,7 @@ pub fn parse_ticks_csv(text: &str) -> Result<Vec<TickRecord>, LogError> {
                 })
         };
         let opt = |name: &'static str| -> Result<Option<f64>, LogError> {
-            let c = raw(name)?;
-            if c.is_empty() {
-                return Ok(None);
-            }
-            match c.parse::<f64>() {
-                Ok(v) if v.is_finite() && v.abs() <= MAX_LOG_VALUE => Ok(Some(v)),
-                Ok(_) => Err(LogError {
-                    line: i + 1,
-                    column: name.into(),
-                    message: format!(
-                        "{c:?} is not a physical value (finite, within ±{MAX_LOG_VALUE:e})"
-                    ),
-                }),
-                Err(_) => Err(LogError {
-                    line: i + 1,
-                    column: name.into(),
-                    message: format!("{c:?} is not a number"),
-                }),
-            }
+            value(i + 1, name, raw(name)?)
         };
         let num = |name: &'static str| -> Result<f64, LogError> {
             opt(name)?.ok_or_else(|| LogError {
@@ -197,16 +199,11 @@ pub fn parse_ticks_csv(text: &str) -> Result<Vec<TickRecord>, LogError> {
         let wheel_num = |name: &str| -> Result<f64, LogError> {
             let at = wheel_index.get(name).copied().unwrap_or(usize::MAX);
             let c = cells.get(at).map(|c| c.trim()).unwrap_or_default();
-            match c.parse::<f64>() {
-                Ok(v) if v.is_finite() && v.abs() <= MAX_LOG_VALUE => Ok(v),
-                _ => Err(LogError {
-                    line: i + 1,
-                    column: name.into(),
-                    message: format!(
-                        "{c:?} is not a physical value (finite, within ±{MAX_LOG_VALUE:e})"
-                    ),
-                }),
-            }
+            value(i + 1, name, c)?.ok_or_else(|| LogError {
+                line: i + 1,
+                column: name.into(),
+                message: "empty".into(),
+            })
         };
         // No wheel columns (an old log), or empty ones (a row without them): no forces.
         let no_wheels = wheel_index.is_empty()

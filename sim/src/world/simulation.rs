@@ -417,7 +417,7 @@ impl Simulation {
         let window = self.in_metrics(t, status, &p).is_some();
         if window {
             self.true_offset.push(offset);
-            self.wheel_stats.push(t, &p, &wheels, tow_n);
+            self.wheel_stats.push(&p, &wheels, tow_n);
         }
         if let Some(st) = status {
             self.events.tick(t, st.mode, st.pass, offset);

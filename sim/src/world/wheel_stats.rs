@@ -4,6 +4,7 @@
 //! least-squares circle of the reference point.
 
 use crate::world::physics::WheelReport;
+use controller::estimator::wrap_angle_rad;
 use nalgebra::Vector2;
 use serde::{Deserialize, Serialize};
 
@@ -57,7 +58,7 @@ pub struct WheelSummary {
 
 impl WheelStats {
     /// Add one control tick of the window: the reference point, the wheels, the pull.
-    pub fn push(&mut self, _t_s: f64, p: &Vector2<f64>, wheels: &[WheelReport; 3], tow_n: f64) {
+    pub fn push(&mut self, p: &Vector2<f64>, wheels: &[WheelReport; 3], tow_n: f64) {
         self.ticks += 1;
         let f = &wheels[0].forces;
         if f.normal_n > MIN_LOAD_N {
@@ -137,14 +138,7 @@ pub fn fit(points: &[[f64; 2]]) -> Option<CircleFit> {
         sq += d * d;
         let a = dy.atan2(dx);
         if let Some(b) = prev {
-            let mut da = a - b;
-            while da > std::f64::consts::PI {
-                da -= std::f64::consts::TAU;
-            }
-            while da < -std::f64::consts::PI {
-                da += std::f64::consts::TAU;
-            }
-            arc += da;
+            arc += wrap_angle_rad(a - b);
         }
         prev = Some(a);
     }
