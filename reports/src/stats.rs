@@ -1,4 +1,6 @@
-//! Rank statistics for the agreement between simulation and paper.
+//! Statistics over seeds and for the agreement between simulation and paper: quantiles,
+//! Student's t, a seeded bootstrap of the mean, and rank correlation. Plain functions of
+//! numbers, so the sweep's per-cell summaries and the table use one definition.
 
 /// Ranks (1-based) with ties given their average rank.
 fn ranks(v: &[f64]) -> Vec<f64> {
@@ -38,9 +40,150 @@ pub fn spearman(a: &[f64], b: &[f64]) -> Option<f64> {
     Some(cov / (va * vb).sqrt())
 }
 
+/// The `p`-quantile (0 ≤ p ≤ 1) of `values` by linear interpolation between order
+/// statistics (Hyndman–Fan type 7, numpy's default): the 5th–95th percentile of 16 seeds
+/// lies between the first and second smallest and the two largest. `None` without values
+/// or with a non-finite one.
+pub fn quantile(values: &[f64], p: f64) -> Option<f64> {
+    if values.is_empty() || values.iter().any(|v| !v.is_finite()) || !(0.0..=1.0).contains(&p) {
+        return None;
+    }
+    let mut v = values.to_vec();
+    v.sort_by(f64::total_cmp);
+    let h = (v.len() - 1) as f64 * p;
+    let lo = h.floor() as usize;
+    let hi = h.ceil() as usize;
+    Some(v[lo] + (h - lo as f64) * (v[hi] - v[lo]))
+}
+
+/// Two-sided 97.5 % quantile of Student's t with `dof` degrees of freedom (NaN for 0).
+pub fn t975(dof: usize) -> f64 {
+    const TABLE: [f64; 30] = [
+        12.706, 4.303, 3.182, 2.776, 2.571, 2.447, 2.365, 2.306, 2.262, 2.228, 2.201, 2.179, 2.160,
+        2.145, 2.131, 2.120, 2.110, 2.101, 2.093, 2.086, 2.080, 2.074, 2.069, 2.064, 2.060, 2.056,
+        2.052, 2.048, 2.045, 2.042,
+    ];
+    match dof {
+        0 => f64::NAN,
+        d if d <= 30 => TABLE[d - 1],
+        d if d <= 60 => 2.000 + (2.042 - 2.000) * (60 - d) as f64 / 30.0,
+        _ => 1.960,
+    }
+}
+
+/// Resamples of [`bootstrap_mean_ci95`]: the percentile interval's ends move by well under
+/// a percent of the spread between seeds of the generator at this count.
+pub const BOOTSTRAP_RESAMPLES: usize = 4000;
+
+/// The seed of [`bootstrap_mean_ci95`]'s generator: fixed, so an interval is a function of
+/// the values alone (same values, same interval, on every machine).
+pub const BOOTSTRAP_SEED: u64 = 0x5eed_b007;
+
+/// SplitMix64: a small, well-mixed generator that needs no crate and gives the same
+/// stream everywhere.
+struct SplitMix64(u64);
+
+impl SplitMix64 {
+    fn next(&mut self) -> u64 {
+        self.0 = self.0.wrapping_add(0x9e37_79b9_7f4a_7c15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+        z ^ (z >> 31)
+    }
+
+    /// Uniform in `0..n` (Lemire's multiply-shift; the bias is below 2⁻⁵⁰ for our n).
+    fn below(&mut self, n: usize) -> usize {
+        ((self.next() as u128 * n as u128) >> 64) as usize
+    }
+}
+
+/// The percentile bootstrap 95 % confidence interval of the mean, `(low, high)`:
+/// [`BOOTSTRAP_RESAMPLES`] resamples with replacement from a generator seeded with
+/// [`BOOTSTRAP_SEED`], their means' 2.5th and 97.5th percentiles. Unlike mean ± t·s/√n
+/// it stays inside the values' range, so a bimodal cell (most runs on the line, a few
+/// off it) gets a skewed interval, never a negative RMS. `None` below two values or with a
+/// non-finite one.
+pub fn bootstrap_mean_ci95(values: &[f64]) -> Option<(f64, f64)> {
+    if values.len() < 2 || values.iter().any(|v| !v.is_finite()) {
+        return None;
+    }
+    let n = values.len();
+    let mut rng = SplitMix64(BOOTSTRAP_SEED);
+    let means: Vec<f64> = (0..BOOTSTRAP_RESAMPLES)
+        .map(|_| (0..n).map(|_| values[rng.below(n)]).sum::<f64>() / n as f64)
+        .collect();
+    Some((quantile(&means, 0.025)?, quantile(&means, 0.975)?))
+}
+
+/// Mean and the half-width of its 95 % Student-t confidence interval, `(mean, half)`;
+/// `None` below two values (one value has no interval).
+pub fn mean_t_ci95(values: &[f64]) -> Option<(f64, f64)> {
+    let n = values.len();
+    if n < 2 {
+        return None;
+    }
+    let mean = values.iter().sum::<f64>() / n as f64;
+    let var = values.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / (n - 1) as f64;
+    Some((mean, t975(n - 1) * var.sqrt() / (n as f64).sqrt()))
+}
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn quantiles_interpolate_between_order_statistics() {
+        let v = [4.0, 1.0, 3.0, 2.0, 5.0];
+        assert_eq!(quantile(&v, 0.0), Some(1.0));
+        assert_eq!(quantile(&v, 0.5), Some(3.0));
+        assert_eq!(quantile(&v, 1.0), Some(5.0));
+        assert_eq!(quantile(&v, 0.25), Some(2.0));
+        // numpy.percentile([1..=16], 5) = 1.75, 95 → 15.25.
+        let s: Vec<f64> = (1..=16).map(f64::from).collect();
+        assert!((quantile(&s, 0.05).unwrap() - 1.75).abs() < 1e-12);
+        assert!((quantile(&s, 0.95).unwrap() - 15.25).abs() < 1e-12);
+        assert_eq!(quantile(&[], 0.5), None);
+        assert_eq!(quantile(&[1.0, f64::NAN], 0.5), None);
+        assert_eq!(quantile(&[1.0], 1.5), None);
+    }
+
+    #[test]
+    fn the_bootstrap_is_deterministic_and_stays_in_range() {
+        // A bimodal cell: 13 runs near 5 cm, 3 off the line at 30 cm.
+        let mut v = vec![0.05; 13];
+        v.extend([0.30; 3]);
+        let (lo, hi) = bootstrap_mean_ci95(&v).unwrap();
+        assert_eq!(bootstrap_mean_ci95(&v), Some((lo, hi)));
+        let mean = v.iter().sum::<f64>() / 16.0;
+        assert!(
+            lo > 0.05 - 1e-12 && lo < mean && mean < hi && hi <= 0.30,
+            "{lo} {hi}"
+        );
+        // The t interval of the same values reaches further down than the bootstrap.
+        let (m, half) = mean_t_ci95(&v).unwrap();
+        assert!((m - mean).abs() < 1e-12 && m - half < lo);
+        // Constant values: the interval is the value.
+        assert_eq!(bootstrap_mean_ci95(&[0.5, 0.5, 0.5]), Some((0.5, 0.5)));
+        assert_eq!(bootstrap_mean_ci95(&[0.1]), None);
+        // Symmetric two-point data: the interval brackets the mean about symmetrically.
+        let two: Vec<f64> = (0..40).map(|i| f64::from(i % 2)).collect();
+        let (lo, hi) = bootstrap_mean_ci95(&two).unwrap();
+        assert!(
+            (lo + hi - 1.0).abs() < 0.05 && hi - lo > 0.2 && hi - lo < 0.4,
+            "{lo} {hi}"
+        );
+    }
+
+    #[test]
+    fn t_interval_closed_form() {
+        // [1, 2, 3]: mean 2, s = 1, half = 4.303 / √3.
+        let (m, half) = mean_t_ci95(&[1.0, 2.0, 3.0]).unwrap();
+        assert_eq!(m, 2.0);
+        assert!((half - 4.303 / 3f64.sqrt()).abs() < 1e-12);
+        assert_eq!(mean_t_ci95(&[1.0]), None);
+        assert!(t975(0).is_nan());
+        assert_eq!(t975(200), 1.96);
+    }
 
     #[test]
     fn known_answers() {

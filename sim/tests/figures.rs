@@ -103,6 +103,9 @@ fn cell(index: usize, values: Vec<(&str, serde_json::Value)>, rms_m: f64) -> Cel
         xte_max_min: stat,
         true_rms: stat,
         true_max_min: stat,
+        off_track_runs: 0,
+        off_track_m: sim::lab::sweep::OFF_TRACK_M,
+        per_seed: Vec::new(),
     }
 }
 

@@ -218,6 +218,7 @@ mod tests {
             mean_m: Some(m),
             std_m: Some(0.01),
             ci95_m: Some(0.005),
+            ..SimStat::default()
         };
         let cells: Vec<SimCell> = paper
             .iter()
@@ -232,6 +233,9 @@ mod tests {
                 max_min: stat(0.2),
                 true_rms: stat(0.01),
                 true_max_min: stat(0.05),
+                off_track_share: None,
+                off_track_m: 0.25,
+                per_seed: Vec::new(),
             })
             .collect();
         build(&cells, &paper)

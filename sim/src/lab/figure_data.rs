@@ -271,6 +271,9 @@ mod tests {
             xte_max_min: stat,
             true_rms: stat,
             true_max_min: stat,
+            off_track_runs: 0,
+            off_track_m: crate::lab::sweep::OFF_TRACK_M,
+            per_seed: Vec::new(),
         }
     }
 

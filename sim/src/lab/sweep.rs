@@ -560,9 +560,15 @@ pub fn check_result(
     Ok(())
 }
 
-/// Mean, standard deviation and 95 % confidence interval of a metric over the seeds that
-/// have it. A figure that the data cannot give is `None` (`null` in JSON), never 0: no
+/// A metric over the seeds that have it: the mean with two intervals, and the spread as
+/// quantiles. A figure that the data cannot give is `None` (`null` in JSON), never 0: no
 /// mean without a seed, no spread or interval from one seed.
+///
+/// Which to use: `ci95_m` (Student t) and `mean_ci95_boot_m` (bootstrap) are intervals of
+/// the *mean*; the bootstrap one stays inside the values' range, so it is the one to show
+/// for a skewed or bimodal cell. `median_m` with `q25_m`–`q75_m` describe a typical run.
+/// `p05_m`–`p95_m` is the single-trial 90 % prediction interval: where one more run would
+/// fall, the interval to set a single published trial against.
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
 pub struct SeedStat {
     /// Number of seeds with the metric (a run without samples has none).
@@ -574,46 +580,57 @@ pub struct SeedStat {
     /// Half-width of the 95 % confidence interval of the mean (Student t), metres (`None`
     /// below two seeds).
     pub ci95_m: Option<f64>,
-}
-
-/// Two-sided 97.5 % quantile of Student's t with `dof` degrees of freedom.
-fn t975(dof: usize) -> f64 {
-    const TABLE: [f64; 30] = [
-        12.706, 4.303, 3.182, 2.776, 2.571, 2.447, 2.365, 2.306, 2.262, 2.228, 2.201, 2.179, 2.160,
-        2.145, 2.131, 2.120, 2.110, 2.101, 2.093, 2.086, 2.080, 2.074, 2.069, 2.064, 2.060, 2.056,
-        2.052, 2.048, 2.045, 2.042,
-    ];
-    match dof {
-        0 => f64::NAN,
-        d if d <= 30 => TABLE[d - 1],
-        d if d <= 60 => 2.000 + (2.042 - 2.000) * (60 - d) as f64 / 30.0,
-        _ => 1.960,
-    }
+    /// The percentile bootstrap 95 % confidence interval of the mean, `[low, high]`, metres
+    /// (`reports::stats::bootstrap_mean_ci95`, seeded; `None` below two seeds).
+    #[serde(default)]
+    pub mean_ci95_boot_m: Option<(f64, f64)>,
+    /// Median, metres.
+    #[serde(default)]
+    pub median_m: Option<f64>,
+    /// First quartile, metres (`None` below two seeds, as are the other quantiles).
+    #[serde(default)]
+    pub q25_m: Option<f64>,
+    /// Third quartile, metres.
+    #[serde(default)]
+    pub q75_m: Option<f64>,
+    /// 5th percentile: the low end of the single-trial 90 % prediction interval, metres.
+    #[serde(default)]
+    pub p05_m: Option<f64>,
+    /// 95th percentile: its high end, metres.
+    #[serde(default)]
+    pub p95_m: Option<f64>,
 }
 
 impl SeedStat {
     /// Statistics of samples.
     pub fn of(samples: &[f64]) -> SeedStat {
+        use reports::stats::{bootstrap_mean_ci95, mean_t_ci95, quantile};
         let n = samples.len();
         if n == 0 {
             return SeedStat::default();
         }
         let mean = samples.iter().sum::<f64>() / n as f64;
+        let median = quantile(samples, 0.5);
         if n == 1 {
             return SeedStat {
                 n,
                 mean_m: Some(mean),
-                std_m: None,
-                ci95_m: None,
+                median_m: median,
+                ..SeedStat::default()
             };
         }
         let var = samples.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / (n - 1) as f64;
-        let std = var.sqrt();
         SeedStat {
             n,
             mean_m: Some(mean),
-            std_m: Some(std),
-            ci95_m: Some(t975(n - 1) * std / (n as f64).sqrt()),
+            std_m: Some(var.sqrt()),
+            ci95_m: mean_t_ci95(samples).map(|(_, half)| half),
+            mean_ci95_boot_m: bootstrap_mean_ci95(samples),
+            median_m: median,
+            q25_m: quantile(samples, 0.25),
+            q75_m: quantile(samples, 0.75),
+            p05_m: quantile(samples, 0.05),
+            p95_m: quantile(samples, 0.95),
         }
     }
 
@@ -642,9 +659,66 @@ pub struct CellSummary {
     pub true_rms: SeedStat,
     /// Max−min of the true offset.
     pub true_max_min: SeedStat,
+    /// Runs off the track: their largest |true offset| above [`OFF_TRACK_M`], no
+    /// true-offset sample at all, or stopped by the divergence guard. (A run cut at its
+    /// duration before the end of its plan is not off the track.)
+    #[serde(default)]
+    pub off_track_runs: usize,
+    /// The threshold behind `off_track_runs`, m (written so a reader need not know it).
+    #[serde(default)]
+    pub off_track_m: f64,
+    /// Each seed's metrics, in seed order, so two cells can be paired by seed (common random
+    /// numbers: the same seed gives both cells the same noise).
+    #[serde(default)]
+    pub per_seed: Vec<SeedRun>,
+}
+
+/// A run is off the track when its largest |true offset| exceeds this, m: 25 cm, most of
+/// the 30 cm row spacing, where the seedlings land in the neighbour's row; the tuner's
+/// example objective uses the same (`off_track_m` in examples/tune-*.json).
+pub const OFF_TRACK_M: f64 = 0.25;
+
+/// One seed's run in a cell: the metrics the cell's statistics are made of, metres.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct SeedRun {
+    /// The seed.
+    pub seed: u64,
+    /// RMS of the cross-track error.
+    pub xte_rms_m: Option<f64>,
+    /// Max−min of the cross-track error.
+    pub xte_max_min_m: Option<f64>,
+    /// RMS of the true offset.
+    pub true_rms_m: Option<f64>,
+    /// Max−min of the true offset.
+    pub true_max_min_m: Option<f64>,
+    /// Whether the run left the track ([`OFF_TRACK_M`]).
+    pub off_track: bool,
+}
+
+impl SeedRun {
+    /// The seed's metrics from its run's summary.
+    pub fn of(seed: u64, s: &Summary) -> SeedRun {
+        SeedRun {
+            seed,
+            xte_rms_m: s.metrics.xte_gps.rms_m,
+            xte_max_min_m: s.metrics.xte_gps.max_min_m,
+            true_rms_m: s.metrics.true_offset.rms_m,
+            true_max_min_m: s.metrics.true_offset.max_min_m,
+            off_track: s.events.diverged.is_some()
+                || s.metrics
+                    .true_offset
+                    .max_abs_m
+                    .is_none_or(|m| m > OFF_TRACK_M),
+        }
+    }
 }
 
 impl CellSummary {
+    /// The share of the cell's runs off the track (`None` without runs).
+    pub fn off_track_share(&self) -> Option<f64> {
+        (!self.seeds.is_empty()).then(|| self.off_track_runs as f64 / self.seeds.len() as f64)
+    }
+
     /// The cell's mean XTE RMS for ranking cells: `None` unless every seed of the cell has
     /// the metric, so a cell whose runs gave no samples (all fixes lost, a machine that
     /// never reached its row), or only some of them, is never "best".
@@ -677,7 +751,13 @@ pub fn summarise(plan: &SweepPlan, results: &[JobResult]) -> Vec<CellSummary> {
             let pick = |f: &dyn Fn(&Summary) -> Option<f64>| -> SeedStat {
                 SeedStat::of_present(&rs.iter().map(|r| f(&r.summary)).collect::<Vec<_>>())
             };
+            let mut per_seed: Vec<SeedRun> =
+                rs.iter().map(|r| SeedRun::of(r.seed, &r.summary)).collect();
+            per_seed.sort_by_key(|r| r.seed);
             Some(CellSummary {
+                off_track_runs: per_seed.iter().filter(|r| r.off_track).count(),
+                off_track_m: OFF_TRACK_M,
+                per_seed,
                 cell: cell.index,
                 values: cell.values.clone(),
                 seeds: rs.iter().map(|r| r.seed).collect(),
@@ -827,6 +907,56 @@ mod tests {
         )
         .unwrap_err();
         assert!(e.contains("[5]"));
+    }
+
+    /// Quantiles, the prediction interval and the bootstrap interval of a bimodal cell
+    /// (caught: mean ± t gave a negative lower end for a cell of 1.2 m/s).
+    #[test]
+    fn seed_statistics_of_a_bimodal_cell() {
+        let mut v: Vec<f64> = (0..13).map(|i| 0.04 + 0.001 * f64::from(i)).collect();
+        v.extend([0.30, 0.32, 0.34]);
+        let s = SeedStat::of(&v);
+        let t_low = s.mean_m.unwrap() - s.ci95_m.unwrap();
+        let (lo, hi) = s.mean_ci95_boot_m.unwrap();
+        assert!(lo > 0.04 && lo > t_low && hi < 0.34, "{lo} {hi} {t_low}");
+        assert!((s.median_m.unwrap() - 0.0475).abs() < 1e-12);
+        assert!((s.q25_m.unwrap() - 0.04375).abs() < 1e-12);
+        assert!(s.q75_m.unwrap() > 0.05 && s.q75_m.unwrap() < 0.30);
+        // Type 7 over 16 values: p05 = v(1) + 0.75·(v(2) − v(1)), p95 = v(15) + 0.25·(v(16) − v(15)).
+        assert!((s.p05_m.unwrap() - 0.04075).abs() < 1e-12);
+        assert!((s.p95_m.unwrap() - 0.325).abs() < 1e-12);
+        let one = SeedStat::of(&[0.02]);
+        assert_eq!(
+            (one.median_m, one.p05_m, one.mean_ci95_boot_m),
+            (Some(0.02), None, None)
+        );
+    }
+
+    /// The per-seed rows are the runs' own metrics, keyed by seed, and a run off the track
+    /// is counted.
+    #[test]
+    fn a_cells_summary_keeps_each_seed() {
+        let f = file(r#"{"base": "paper-row-0.7", "set": {"run.duration_s": 30.0}, "seeds": 2}"#);
+        let p = plan(&f, Path::new(".")).unwrap();
+        let mut results: Vec<JobResult> = (0..2).map(|j| run_job(&p, j).unwrap()).collect();
+        results[1].summary.metrics.true_offset.max_abs_m = Some(OFF_TRACK_M + 0.01);
+        results.reverse();
+        let cells = summarise(&p, &results);
+        let c = &cells[0];
+        assert_eq!(
+            c.per_seed.iter().map(|r| r.seed).collect::<Vec<_>>(),
+            [1, 2]
+        );
+        assert_eq!(
+            c.per_seed[0].xte_rms_m,
+            results[1].summary.metrics.xte_gps.rms_m
+        );
+        assert_eq!(
+            c.per_seed[1].true_rms_m,
+            results[0].summary.metrics.true_offset.rms_m
+        );
+        assert_eq!((c.off_track_runs, c.off_track_m), (1, OFF_TRACK_M));
+        assert_eq!(c.off_track_share(), Some(0.5));
     }
 
     #[test]

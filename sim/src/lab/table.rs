@@ -4,7 +4,7 @@
 //! `paddysim.table()` give the same records.
 
 use crate::lab::sweep::{CellSummary, SeedStat, SweepFile};
-use reports::table::{SimCell, SimStat, Table};
+use reports::table::{SeedMetrics, SimCell, SimStat, Table};
 
 /// The built-in table sweep ([`scenarios::builtin::TABLE1_SWEEP`]) with `seeds` seeds per
 /// cell (a count of 0 is refused when it is planned).
@@ -21,6 +21,12 @@ fn stat(s: &SeedStat) -> SimStat {
         mean_m: s.mean_m,
         std_m: s.std_m,
         ci95_m: s.ci95_m,
+        mean_ci95_boot_m: s.mean_ci95_boot_m,
+        median_m: s.median_m,
+        q25_m: s.q25_m,
+        q75_m: s.q75_m,
+        p05_m: s.p05_m,
+        p95_m: s.p95_m,
     }
 }
 
@@ -46,6 +52,19 @@ pub fn build(cells: &[CellSummary]) -> Table {
             max_min: stat(&c.xte_max_min),
             true_rms: stat(&c.true_rms),
             true_max_min: stat(&c.true_max_min),
+            off_track_share: c.off_track_share(),
+            off_track_m: c.off_track_m,
+            per_seed: c
+                .per_seed
+                .iter()
+                .map(|r| SeedMetrics {
+                    seed: r.seed,
+                    rms_m: r.xte_rms_m,
+                    max_min_m: r.xte_max_min_m,
+                    true_rms_m: r.true_rms_m,
+                    true_max_min_m: r.true_max_min_m,
+                })
+                .collect(),
         })
         .collect();
     reports::table::build(&sim_cells, &reports::paper::table1())
