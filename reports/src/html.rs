@@ -50,6 +50,9 @@ pub struct Page {
     pub subtitle: String,
     /// Sections in order.
     pub sections: Vec<Section>,
+    /// Lines of the footer: where the results came from (the output directory's
+    /// provenance), empty for none.
+    pub footer: Vec<String>,
 }
 
 /// Escape text for HTML element content and attribute values.
@@ -113,6 +116,8 @@ const STYLE: &str =
 h1{margin-bottom:0.2em}.sub{color:#666;margin-top:0}\
 figure{margin:1.5em 0}figure img{max-width:100%;border:1px solid #ddd}\
 figcaption{color:#444;font-size:0.95em;margin-top:0.4em}\
+.wide{max-width:100%;overflow-x:auto}\
+footer{margin-top:3em;border-top:1px solid #ddd;color:#666;font-size:0.85em;overflow-wrap:anywhere}\
 table{border-collapse:collapse;margin:1em 0;font-size:0.9em}\
 th,td{border:1px solid #ccc;padding:0.25em 0.6em;text-align:right}\
 th{background:#f3f3f3}td:first-child,th:first-child{text-align:left}\
@@ -146,7 +151,7 @@ pub fn render(page: &Page) -> String {
                     );
                 }
                 Block::Table { header, rows } => {
-                    s.push_str("<table>\n<tr>");
+                    s.push_str("<div class=\"wide\"><table>\n<tr>");
                     for h in header {
                         let _ = write!(s, "<th>{}</th>", escape(h));
                     }
@@ -158,7 +163,7 @@ pub fn render(page: &Page) -> String {
                         }
                         s.push_str("</tr>\n");
                     }
-                    s.push_str("</table>\n");
+                    s.push_str("</table></div>\n");
                 }
                 Block::Code { caption, text } => {
                     let _ = writeln!(
@@ -170,6 +175,13 @@ pub fn render(page: &Page) -> String {
                 }
             }
         }
+    }
+    if !page.footer.is_empty() {
+        s.push_str("<footer>");
+        for line in &page.footer {
+            let _ = write!(s, "<p>{}</p>", escape(line));
+        }
+        s.push_str("</footer>\n");
     }
     s.push_str("</body>\n</html>\n");
     s
@@ -223,8 +235,10 @@ mod tests {
                     },
                 ],
             }],
+            footer: vec!["paddysim 0.1 <commit>".into()],
         };
         let html = render(&page);
+        assert!(html.contains("<footer><p>paddysim 0.1 &lt;commit&gt;</p></footer>"));
         assert!(html.contains("<title>a &lt;b&gt; &amp; c</title>"));
         assert!(html.contains("<p>x &lt; y</p>"));
         assert!(html.contains("src=\"data:image/png;base64,iVBORw==\""));

@@ -200,6 +200,9 @@ pub fn run(args: &CheckArgs<'_>) -> Result<Outcome> {
             format!("{}\n", serde_json::to_string_pretty(&baseline)?),
         )
         .with_context(|| format!("cannot write {}", args.baseline.display()))?;
+        // The baseline's directory records which build wrote it.
+        let dir = args.baseline.parent().filter(|d| !d.as_os_str().is_empty());
+        super::provenance::write(dir.unwrap_or(std::path::Path::new(".")))?;
         eprintln!("baseline written to {}", args.baseline.display());
         return Ok(Outcome::Pass);
     };

@@ -10,6 +10,7 @@ pub mod figures;
 pub mod format;
 pub mod outdir;
 pub mod progress;
+pub mod provenance;
 pub mod replay;
 pub mod report;
 pub mod run;

@@ -13,7 +13,8 @@ pub struct DirLock {
     _file: File,
 }
 
-/// Create `dir` if needed and take its lock.
+/// Create `dir` if needed, take its lock and record who holds it: the directory's
+/// `provenance.json` ([`super::provenance`]) is this process's from then on.
 pub fn lock(dir: &Path) -> Result<DirLock> {
     std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
     let path = dir.join(".paddysim.lock");
@@ -24,7 +25,10 @@ pub fn lock(dir: &Path) -> Result<DirLock> {
         .open(&path)
         .with_context(|| format!("cannot open the lock file {}", path.display()))?;
     match file.try_lock() {
-        Ok(()) => Ok(DirLock { _file: file }),
+        Ok(()) => {
+            super::provenance::write(dir)?;
+            Ok(DirLock { _file: file })
+        }
         Err(TryLockError::WouldBlock) => bail!(
             "{} is in use by another paddysim process (lock {}): wait for it to finish, or use another --out",
             dir.display(),

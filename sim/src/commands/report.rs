@@ -219,6 +219,7 @@ fn run_page(dir: &Path) -> Result<Page> {
                 }],
             },
         ],
+        footer: Vec::new(),
     })
 }
 
@@ -334,6 +335,7 @@ fn sweep_page(dir: &Path) -> Result<Page> {
         ),
         subtitle: format!("{} cells, {} seeds each", plan.cells.len(), plan.seeds),
         sections: sweep_sections(dir, &plan, &cells)?,
+        footer: Vec::new(),
     })
 }
 
@@ -379,6 +381,7 @@ fn table_page(dir: &Path) -> Result<Page> {
         title: "paddysim: the paper's Table 1".into(),
         subtitle: format!("{} cells, {seeds} seeds each", table.rows.len()),
         sections,
+        footer: Vec::new(),
     })
 }
 
@@ -416,6 +419,7 @@ fn tune_page(dir: &Path) -> Result<Page> {
                 blocks: code,
             },
         ],
+        footer: Vec::new(),
     })
 }
 
@@ -458,18 +462,22 @@ fn validate_page(dir: &Path) -> Result<Page> {
                 blocks: figures,
             },
         ],
+        footer: Vec::new(),
     })
 }
 
 /// Write `dir/report.html` and return its path.
 pub fn run(dir: &Path) -> Result<PathBuf> {
-    let page = match kind(dir)? {
+    let mut page = match kind(dir)? {
         Kind::Run => run_page(dir)?,
         Kind::Sweep => sweep_page(dir)?,
         Kind::Table => table_page(dir)?,
         Kind::Tune => tune_page(dir)?,
         Kind::Validate => validate_page(dir)?,
     };
+    if let Some(p) = super::provenance::read(dir)? {
+        page.footer.push(format!("Produced by {}", p.footer()));
+    }
     let path = dir.join("report.html");
     std::fs::write(&path, reports::html::render(&page))
         .with_context(|| format!("cannot write {}", path.display()))?;

@@ -136,6 +136,7 @@ pub fn run(args: &RunArgs<'_>) -> Result<()> {
     // the scenario again with the schedule in it), then the output directory.
     scenarios::validate(&s).with_context(|| format!("scenario {}", args.scenario))?;
     prepare_out_dir(&out)?;
+    super::provenance::write(&out)?;
     let started = std::time::Instant::now();
     let output = sim::world::run::run(&s, seed, true)?;
     let wall_s = started.elapsed().as_secs_f64();
