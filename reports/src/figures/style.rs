@@ -49,6 +49,12 @@ pub enum Mark {
     Dot(RGBColor),
     /// A hollow square (the marker of a chosen cell).
     Square(RGBColor),
+    /// A filled triangle (a published single trial).
+    Triangle(RGBColor),
+    /// A small hollow circle (one seed's run).
+    Ring(RGBColor),
+    /// A diagonal cross (a sample drawn as a marker).
+    Cross(RGBColor),
 }
 
 /// Map any plotters error into a figure's error.
@@ -110,6 +116,11 @@ pub fn legend<DB: DrawingBackend>(
                 [(x + mark_w / 2 - 7, y - 7), (x + mark_w / 2 + 7, y + 7)],
                 c.stroke_width(3),
             )),
+            Mark::Triangle(c) => {
+                area.draw(&TriangleMarker::new((x + mark_w / 2, y), 6, c.filled()))
+            }
+            Mark::Ring(c) => area.draw(&Circle::new((x + mark_w / 2, y), 3, c.stroke_width(1))),
+            Mark::Cross(c) => area.draw(&Cross::new((x + mark_w / 2, y), 4, c.stroke_width(1))),
         }
         .map_err(fail(figure))?;
         area.draw(&Text::new(
@@ -119,6 +130,96 @@ pub fn legend<DB: DrawingBackend>(
         ))
         .map_err(fail(figure))?;
         x += mark_w + 6 + tw + gap;
+    }
+    Ok(())
+}
+
+/// A polyline of `width_px` drawn as one filled quadrilateral per segment with round
+/// joints, in pixels: plotters' bitmap backend thins a wide line to 1 px on steep
+/// segments, this keeps the width whatever the slope. `pixels` are the area's own
+/// coordinates (see [`to_area_px`]).
+pub fn thick_polyline<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    figure: &str,
+    pixels: &[(i32, i32)],
+    width_px: u32,
+    color: RGBColor,
+) -> Result<(), FigureError> {
+    // Half a pixel more on each side: the polygon fill leaves out its right edge.
+    let half = (f64::from(width_px) + 1.0) / 2.0;
+    for w in pixels.windows(2) {
+        let (x0, y0) = (f64::from(w[0].0), f64::from(w[0].1));
+        let (x1, y1) = (f64::from(w[1].0), f64::from(w[1].1));
+        let len = (x1 - x0).hypot(y1 - y0);
+        if len < 1e-9 {
+            continue;
+        }
+        let (nx, ny) = (-(y1 - y0) / len * half, (x1 - x0) / len * half);
+        let corner = |x: f64, y: f64| (x.round() as i32, y.round() as i32);
+        area.draw(&Polygon::new(
+            vec![
+                corner(x0 + nx, y0 + ny),
+                corner(x1 + nx, y1 + ny),
+                corner(x1 - nx, y1 - ny),
+                corner(x0 - nx, y0 - ny),
+            ],
+            color.filled(),
+        ))
+        .map_err(fail(figure))?;
+    }
+    for &p in pixels {
+        area.draw(&Circle::new(
+            p,
+            (half.floor() as i32).max(1) as u32,
+            color.filled(),
+        ))
+        .map_err(fail(figure))?;
+    }
+    Ok(())
+}
+
+/// Data coordinates of `chart` as pixels of its own plotting area (for
+/// [`thick_polyline`] on `chart.plotting_area().strip_coord_spec()`).
+pub fn to_area_px<DB: DrawingBackend>(
+    chart: &plotters::chart::ChartContext<
+        '_,
+        DB,
+        Cartesian2d<plotters::coord::types::RangedCoordf64, plotters::coord::types::RangedCoordf64>,
+    >,
+    points: &[(f64, f64)],
+) -> Vec<(i32, i32)> {
+    let (bx, by) = chart.plotting_area().get_base_pixel();
+    points
+        .iter()
+        .map(|p| {
+            let (x, y) = chart.backend_coord(p);
+            (x - bx, y - by)
+        })
+        .collect()
+}
+
+/// An axis description with a subscript (`L` with `T` below: the paper's L_T), drawn
+/// centred at `(x, y)` of `area`: `base`, `sub` smaller and lowered, then `rest`.
+pub fn subscripted<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    figure: &str,
+    (x, y): (i32, i32),
+    (base, sub, rest): (&str, &str, &str),
+) -> Result<(), FigureError> {
+    let big = text(AXIS_PX);
+    let small = text(AXIS_PX * 3 / 4);
+    let width = |s: &TextStyle, t: &str| s.font.box_size(t).map_or(0, |(w, _)| w as i32);
+    let (wb, ws, wr) = (width(&big, base), width(&small, sub), width(&big, rest));
+    let mut cx = x - (wb + ws + wr) / 2;
+    let left = |s: TextStyle<'static>| s.pos(Pos::new(HPos::Left, VPos::Center));
+    for (t, style, dy, w) in [
+        (base, left(big.clone()), 0, wb),
+        (sub, left(small), AXIS_PX as i32 / 3, ws),
+        (rest, left(big), 0, wr),
+    ] {
+        area.draw(&Text::new(t.to_string(), (cx, y + dy), style))
+            .map_err(fail(figure))?;
+        cx += w;
     }
     Ok(())
 }
@@ -253,6 +354,24 @@ mod tests {
         let ((x0, x1), (y0, y1)) = equal_aspect((0.0, 30.0), (0.0, 10.0), (600, 300));
         assert!(((x1 - x0) / 600.0 - (y1 - y0) / 300.0).abs() < 1e-12);
         assert!(y0 <= 0.0 && y1 >= 10.0 && x0 <= 0.0 && x1 >= 30.0);
+    }
+
+    /// Caught: a 3-px line drawn by plotters was 1 px wide on a steep segment.
+    #[test]
+    fn a_thick_line_keeps_its_width_when_steep() {
+        let (w, h) = (60u32, 60u32);
+        let mut buf = vec![255u8; (w * h * 3) as usize];
+        {
+            let area = BitMapBackend::with_buffer(&mut buf, (w, h)).into_drawing_area();
+            thick_polyline(&area, "t", &[(28, 2), (32, 58)], 3, RGBColor(0, 0, 0)).unwrap();
+            area.present().unwrap();
+        }
+        for y in [10u32, 30, 50] {
+            let dark = (0..w)
+                .filter(|&x| buf[((y * w + x) * 3) as usize] < 128)
+                .count();
+            assert!((3..=5).contains(&dark), "row {y}: {dark} px");
+        }
     }
 
     #[test]

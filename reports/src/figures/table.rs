@@ -1,9 +1,11 @@
-//! Table 1 as a figure: a metric against L_T, one panel per speed, the simulated mean with
-//! its 95 % confidence band beside the paper's points.
+//! Table 1 as a figure: a metric against L_T, one panel per speed, the simulated median
+//! with its single-trial 90 % prediction interval and each seed's run, beside the paper's
+//! single trials as points (a prediction interval, since each of the paper's cells is one
+//! trial: the question is whether such a trial could come from the simulation).
 
 use super::style::{self, fail, Mark};
 use crate::render::{Figure, FigureError};
-use crate::table::{SimStat, Table, TableRow};
+use crate::table::{SeedMetrics, SimStat, Table, TableRow};
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
@@ -54,15 +56,25 @@ impl<'a> TableFigure<'a> {
         TableFigure { table, metric }
     }
 
-    /// The top of the y axis, cm: every band and paper point fits under it.
+    /// The top of the y axis, cm: every band, seed and paper point fits under it.
     fn top_cm(&self) -> f64 {
         self.table
             .rows
             .iter()
             .map(|r| {
                 let (xte, truth, paper) = self.metric.of(r);
-                let top = |s: SimStat| s.mean_m.unwrap_or(0.0) + s.ci95_m.unwrap_or(0.0);
-                top(xte).max(top(truth)).max(paper.unwrap_or(0.0)) * 100.0
+                let top = |s: SimStat| s.p95_m.or(s.median_m).or(s.mean_m).unwrap_or(0.0);
+                let seeds = r
+                    .sim
+                    .per_seed
+                    .iter()
+                    .filter_map(|p| self.metric.seed(p))
+                    .fold(0.0, f64::max);
+                top(xte)
+                    .max(top(truth))
+                    .max(paper.unwrap_or(0.0))
+                    .max(seeds)
+                    * 100.0
             })
             .filter(|v| v.is_finite())
             .fold(1.0, f64::max)
@@ -70,21 +82,33 @@ impl<'a> TableFigure<'a> {
     }
 }
 
-/// The mean line and the band of mean ± CI95 of one simulated quantity, in cm.
+impl Metric {
+    /// One seed's XTE value of this metric.
+    fn seed(self, s: &SeedMetrics) -> Option<f64> {
+        match self {
+            Metric::Rms => s.rms_m,
+            Metric::MaxMin => s.max_min_m,
+        }
+    }
+}
+
+/// The median line and the band of the single-trial 90 % prediction interval (the 5th to
+/// 95th percentile over seeds) of one simulated quantity, in cm. Quantiles of values that
+/// are never negative are never negative, so the band stays above zero where mean ± t·s/√n
+/// did not (a bimodal cell at 1.2 m/s). A cell of one seed has no interval: the band
+/// closes onto its value there.
 fn band_and_line(rows: &[&TableRow], pick: impl Fn(&TableRow) -> SimStat) -> BandLine {
     let mut line = Vec::new();
     let mut upper = Vec::new();
     let mut lower = Vec::new();
     for r in rows {
         let s = pick(r);
-        let Some(mean) = s.mean_m.filter(|m| m.is_finite()) else {
+        let Some(mid) = s.median_m.or(s.mean_m).filter(|m| m.is_finite()) else {
             continue;
         };
-        // One seed has no interval: the band closes onto the mean there.
-        let ci = s.ci95_m.unwrap_or(0.0);
-        line.push((r.sim.lt_m, mean * 100.0));
-        upper.push((r.sim.lt_m, (mean + ci) * 100.0));
-        lower.push((r.sim.lt_m, (mean - ci).max(0.0) * 100.0));
+        line.push((r.sim.lt_m, mid * 100.0));
+        upper.push((r.sim.lt_m, s.p95_m.unwrap_or(mid) * 100.0));
+        lower.push((r.sim.lt_m, s.p05_m.unwrap_or(mid) * 100.0));
     }
     lower.reverse();
     upper.extend(lower);
@@ -102,7 +126,7 @@ impl Figure for TableFigure<'_> {
     }
 
     fn size_px(&self) -> (u32, u32) {
-        (1200, 460)
+        (1200, 480)
     }
 
     fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), FigureError> {
@@ -111,17 +135,16 @@ impl Figure for TableFigure<'_> {
             root,
             name,
             &format!(
-                "Table 1: {} against target distance L_T (simulation: mean ± 95 % CI over seeds)",
+                "Table 1: {} against the target distance (simulation: median and single-trial 90 % prediction interval over seeds)",
                 self.metric.label()
             ),
             &[
-                ("paper (Zhang et al. 2013)", Mark::Line(style::PAPER, 2)),
-                (
-                    "simulated XTE (GPS, the paper's metric)",
-                    Mark::Line(style::GPS, 2),
-                ),
-                ("95 % CI", Mark::Band(style::GPS)),
-                ("simulated true offset", Mark::Line(style::TRUTH, 2)),
+                ("paper, single trials", Mark::Triangle(style::PAPER)),
+                ("XTE median (GPS, the paper's metric)", Mark::Line(style::GPS, 3)),
+                ("XTE 90 % PI", Mark::Band(style::GPS)),
+                ("one seed", Mark::Ring(style::GPS)),
+                ("true offset median", Mark::Line(style::TRUTH, 3)),
+                ("true 90 % PI", Mark::Band(style::TRUTH)),
             ],
         )?;
         let top_cm = self.top_cm();
@@ -147,7 +170,7 @@ impl Figure for TableFigure<'_> {
                     style::text(style::CAPTION_PX),
                 )
                 .margin(10)
-                .x_label_area_size(44)
+                .x_label_area_size(50)
                 .y_label_area_size(56)
                 .build_cartesian_2d(
                     style::axis(name, "L_T", (x0, x1))?,
@@ -157,12 +180,22 @@ impl Figure for TableFigure<'_> {
             style::mesh(
                 chart
                     .configure_mesh()
-                    .x_desc("L_T (m)")
                     .y_desc(self.metric.label())
                     .y_label_formatter(&|v| format!("{v:.0}")),
             )
             .draw()
             .map_err(fail(name))?;
+            let (px, _) = panel.get_base_pixel();
+            let (ax, _) = chart.plotting_area().get_base_pixel();
+            let (aw, _) = chart.plotting_area().dim_in_pixel();
+            let (_, ph) = panel.dim_in_pixel();
+            style::subscripted(
+                panel,
+                name,
+                (ax - px + aw as i32 / 2, ph as i32 - 14),
+                ("L", "T", " (m)"),
+            )?;
+            let area = chart.plotting_area().strip_coord_spec();
             for (pick, color) in [(0usize, style::GPS), (1usize, style::TRUTH)] {
                 let bl = band_and_line(&rows, |r| {
                     let (xte, truth, _) = self.metric.of(r);
@@ -178,20 +211,31 @@ impl Figure for TableFigure<'_> {
                         color.mix(0.2).filled(),
                     )))
                     .map_err(fail(name))?;
-                chart
-                    .draw_series(LineSeries::new(bl.line.clone(), color.stroke_width(2)))
-                    .map_err(fail(name))?;
-                chart
-                    .draw_series(bl.line.iter().map(|&p| Circle::new(p, 3, color.filled())))
-                    .map_err(fail(name))?;
+                style::thick_polyline(&area, name, &style::to_area_px(&chart, &bl.line), 3, color)?;
             }
+            // Each seed's XTE, spread a little along L_T so that equal values stay visible.
+            let seeds: Vec<(f64, f64)> = rows
+                .iter()
+                .flat_map(|r| {
+                    let n = r.sim.per_seed.len().max(1) as f64;
+                    r.sim.per_seed.iter().enumerate().filter_map(move |(k, s)| {
+                        let dx = 0.025 * ((k as f64 + 0.5) / n - 0.5);
+                        Some((r.sim.lt_m + dx, self.metric.seed(s)? * 100.0))
+                    })
+                })
+                .filter(|p| p.1.is_finite())
+                .collect();
+            chart
+                .draw_series(
+                    seeds
+                        .iter()
+                        .map(|&p| Circle::new(p, 2, style::GPS.mix(0.6).stroke_width(1))),
+                )
+                .map_err(fail(name))?;
             let paper: Vec<(f64, f64)> = rows
                 .iter()
                 .filter_map(|r| self.metric.of(r).2.map(|p| (r.sim.lt_m, p * 100.0)))
                 .collect();
-            chart
-                .draw_series(LineSeries::new(paper.clone(), style::PAPER.stroke_width(2)))
-                .map_err(fail(name))?;
             chart
                 .draw_series(
                     paper
@@ -218,6 +262,9 @@ mod tests {
             mean_m: Some(m),
             std_m: Some(0.01),
             ci95_m: Some(0.005),
+            median_m: Some(m),
+            p05_m: Some(m * 0.5),
+            p95_m: Some(m * 1.5),
             ..SimStat::default()
         };
         let cells: Vec<SimCell> = paper
@@ -235,7 +282,15 @@ mod tests {
                 true_max_min: stat(0.05),
                 off_track_share: None,
                 off_track_m: 0.25,
-                per_seed: Vec::new(),
+                per_seed: (1..=3)
+                    .map(|seed| SeedMetrics {
+                        seed,
+                        rms_m: Some(0.01 * seed as f64),
+                        max_min_m: Some(0.2),
+                        true_rms_m: None,
+                        true_max_min_m: None,
+                    })
+                    .collect(),
             })
             .collect();
         build(&cells, &paper)
@@ -260,8 +315,35 @@ mod tests {
             assert!(doc.contains(speed), "{speed}");
         }
         assert!(doc.contains("offset RMS (cm)"));
-        // Two simulated series with one dot per cell each (paper points are triangles).
-        let dots = doc.matches("<circle").count();
-        assert_eq!(dots, 2 * t.rows.len(), "{dots}");
+        // One ring per seed's run (three seeds in every cell), none per anything else.
+        let rings = doc
+            .matches(r##"r="2" opacity="0.6" fill="none" stroke="#D62728""##)
+            .count();
+        assert_eq!(rings, 3 * t.rows.len(), "{rings}");
+        // The paper's single trials are points: no line of the paper's colour joins them.
+        assert!(!doc.contains(r##"stroke="#000000" stroke-width="2""##));
+        assert!(doc.contains("90 % PI") && doc.contains("paper, single trials"));
+    }
+
+    /// Caught: the band was mean ± t·CI, below zero for a bimodal cell at 1.2 m/s; the
+    /// prediction interval's band is quantiles of the seeds' values, never below zero.
+    #[test]
+    fn the_band_of_a_bimodal_cell_stays_above_zero() {
+        let mut t = table();
+        for r in &mut t.rows {
+            r.sim.rms = SimStat {
+                n: 16,
+                mean_m: Some(0.0868),
+                ci95_m: Some(0.0897),
+                median_m: Some(0.05),
+                p05_m: Some(0.04),
+                p95_m: Some(0.30),
+                ..SimStat::default()
+            };
+        }
+        let rows: Vec<&TableRow> = t.rows.iter().collect();
+        let bl = band_and_line(&rows, |r| r.sim.rms);
+        assert!(bl.band.iter().all(|p| p.1 >= 4.0 - 1e-9), "{:?}", bl.band);
+        assert!(bl.line.iter().all(|p| (p.1 - 5.0).abs() < 1e-9));
     }
 }
