@@ -143,6 +143,11 @@ fn heatmaps_take_the_sweeps_cells() {
     assert!((kp_kd.z[1][1].unwrap() - 5.0).abs() < 1e-9);
     assert!((kp_kd.z[0][0].unwrap() - (5.0 + 2.0 + 0.6)).abs() < 1e-9);
     assert_eq!(kp_kd.best(), Some((1, 1)));
+    // Axes named as a reader names them, not as field paths.
+    assert_eq!(
+        (kp_kd.x_label.as_str(), kp_kd.y_label.as_str()),
+        ("proportional gain Kp", "derivative gain Kd")
+    );
     assert_eq!(
         png_size(&png(&HeatmapFigure::new(kp_kd)).unwrap()),
         Some((1000, 760))
@@ -207,7 +212,21 @@ fn run_writes_its_figures_and_a_report_and_no_figures_turns_them_off() {
         String::from_utf8_lossy(&out.stderr)
     );
     let again = std::fs::read_to_string(without.join("report.html")).unwrap();
-    assert_eq!(again, html, "the same run gives the same page");
+    // The same run gives the same page, apart from the footer: that shows each output
+    // directory's provenance.json (its own command line and date, issue 15).
+    let body = |page: &str| page[..page.find("<footer>").expect("a footer")].to_string();
+    assert_eq!(
+        body(&again),
+        body(&html),
+        "the same run gives the same page"
+    );
+    // And the page is a function of the directory's files: made again, byte for byte.
+    let out = paddysim().arg("report").arg(&without).output().unwrap();
+    assert!(out.status.success());
+    assert_eq!(
+        std::fs::read_to_string(without.join("report.html")).unwrap(),
+        again
+    );
 
     // A directory with nothing to report says what it looked for.
     let empty = dir.path().join("empty");

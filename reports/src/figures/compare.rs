@@ -6,14 +6,17 @@ use super::style::{self, fail, Mark};
 use crate::render::{Figure, FigureError};
 use plotters::coord::Shift;
 use plotters::prelude::*;
+use plotters::style::text_anchor::{HPos, Pos, VPos};
 
 /// A mean and the half-width of its 95 % interval.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct MeanCi {
     /// Mean.
     pub mean: f64,
     /// Half-width of the 95 % interval.
     pub ci95: f64,
+    /// A count printed above the point, e.g. runs off the track (`off 2/16`).
+    pub note: Option<String>,
 }
 
 /// One configuration: its values per group.
@@ -43,7 +46,7 @@ pub struct Comparison {
     pub x_label: String,
     /// The groups, left to right.
     pub groups: Vec<String>,
-    /// The panels, left to right.
+    /// The panels, left to right, all of one unit: they share one y range.
     pub panels: Vec<Panel>,
 }
 
@@ -86,15 +89,17 @@ impl Figure for CompareFigure<'_> {
         let body = style::frame(root, name, &d.title, &entries)?;
         let n_groups = d.groups.len().max(1);
         let panels = body.split_evenly((1, d.panels.len().max(1)));
+        // One y range for every panel: they show quantities of one unit side by side, and
+        // different ranges made the smaller one look as large.
+        let top = d
+            .panels
+            .iter()
+            .flat_map(|p| p.series.iter().flat_map(|s| s.values.iter().flatten()))
+            .map(|v| v.mean + v.ci95)
+            .filter(|v| v.is_finite())
+            .fold(0.1, f64::max)
+            * 1.2;
         for (area, panel) in panels.iter().zip(&d.panels) {
-            let top = panel
-                .series
-                .iter()
-                .flat_map(|s| s.values.iter().flatten())
-                .map(|v| v.mean + v.ci95)
-                .filter(|v| v.is_finite())
-                .fold(0.1, f64::max)
-                * 1.15;
             let groups = d.groups.clone();
             let fmt = move |v: &f64| {
                 let i = v.round();
@@ -129,7 +134,7 @@ impl Figure for CompareFigure<'_> {
                 let colour = COLOURS[si % COLOURS.len()];
                 let shift = (si as f64 - (k - 1.0) / 2.0) * 0.18;
                 c.draw_series(s.values.iter().enumerate().filter_map(|(g, v)| {
-                    v.map(|v| {
+                    v.as_ref().map(|v| {
                         ErrorBar::new_vertical(
                             g as f64 + shift,
                             (v.mean - v.ci95).max(0.0),
@@ -139,6 +144,17 @@ impl Figure for CompareFigure<'_> {
                             10,
                         )
                     })
+                }))
+                .map_err(fail(name))?;
+                c.draw_series(s.values.iter().enumerate().filter_map(|(g, v)| {
+                    let v = v.as_ref()?;
+                    Some(Text::new(
+                        v.note.clone()?,
+                        (g as f64 + shift, v.mean + v.ci95 + top * 0.03),
+                        style::text(style::TICK_PX - 2)
+                            .color(&colour)
+                            .pos(Pos::new(HPos::Center, VPos::Bottom)),
+                    ))
                 }))
                 .map_err(fail(name))?;
             }
@@ -154,7 +170,13 @@ mod tests {
 
     #[test]
     fn one_point_per_group_and_series() {
-        let v = |m: f64| Some(MeanCi { mean: m, ci95: 0.2 });
+        let v = |m: f64| {
+            Some(MeanCi {
+                mean: m,
+                ci95: 0.2,
+                note: Some(format!("off {}/16", (m * 10.0) as u32 % 7)),
+            })
+        };
         let data = Comparison {
             title: "tuned against the paper".into(),
             x_label: "speed (m/s)".into(),
@@ -193,5 +215,16 @@ mod tests {
         let doc = svg(&fig).unwrap();
         // 11 values drawn, each an error bar with its mean as a dot of radius 5.
         assert_eq!(doc.matches(r#"r="5""#).count(), 11);
+        // Each with its count: `off 3/16` for the paper's 4.5 cm.
+        assert_eq!(doc.matches("off ").count(), 11);
+        assert!(doc.contains("off 3/16"));
+        // Both panels share one y range (to 11 cm): the true-RMS panel, whose values end
+        // at 7.2 cm, has the 10 cm tick too.
+        let texts = crate::render::svg_texts(&doc);
+        assert_eq!(
+            texts.iter().filter(|t| t.as_str() == "10.0").count(),
+            2,
+            "{texts:?}"
+        );
     }
 }

@@ -1,5 +1,6 @@
 //! A sweep as a heatmap over two of its axes (the others held at one value), each cell
-//! labelled with its value and the best cell marked.
+//! labelled with its value, the best cell marked, and every cell within the seeds' noise of
+//! the best (its 95 % CI overlapping the best's) marked too.
 
 use super::style::{self, fail, Mark};
 use crate::render::{Figure, FigureError};
@@ -26,6 +27,9 @@ pub struct Heatmap {
     pub z_label: String,
     /// The values, `z[iy][ix]`; `None` where no run finished.
     pub z: Vec<Vec<Option<f64>>>,
+    /// Each value's 95 % confidence interval `(low, high)` in z's unit, `ci[iy][ix]`
+    /// (empty, or `None` in a cell, where there is none: one seed).
+    pub ci: Vec<Vec<Option<(f64, f64)>>>,
 }
 
 impl Heatmap {
@@ -42,6 +46,27 @@ impl Heatmap {
             }
         }
         best.map(|(ix, iy, _)| (ix, iy))
+    }
+
+    /// The cells other than the best whose CI overlaps the best's: not told apart from it
+    /// by the seeds (empty when the best has no interval).
+    pub fn near_best(&self) -> Vec<(usize, usize)> {
+        let ci = |ix: usize, iy: usize| self.ci.get(iy).and_then(|r| r.get(ix)).copied().flatten();
+        let Some((bx, by)) = self.best() else {
+            return Vec::new();
+        };
+        let Some((_, best_hi)) = ci(bx, by) else {
+            return Vec::new();
+        };
+        let mut out = Vec::new();
+        for (iy, row) in self.z.iter().enumerate() {
+            for ix in 0..row.len() {
+                if (ix, iy) != (bx, by) && ci(ix, iy).is_some_and(|(lo, _)| lo <= best_hi) {
+                    out.push((ix, iy));
+                }
+            }
+        }
+        out
     }
 
     fn z_range(&self) -> (f64, f64) {
@@ -73,6 +98,10 @@ impl<'a> HeatmapFigure<'a> {
         HeatmapFigure { map }
     }
 }
+
+/// The marker of a cell within the noise of the best: white, seen on every colour of the
+/// scale and apart from the best's red.
+const NEAR: RGBColor = WHITE;
 
 /// Low is good: pale yellow to dark purple-blue would read backwards, so the scale runs
 /// from dark (low) to bright (high), viridis-like, by hand to need no colour-map feature.
@@ -119,7 +148,14 @@ impl Figure for HeatmapFigure<'_> {
             ))
             .map_err(fail(name))?;
         let (body, foot) = rest.split_vertically(rest.dim_in_pixel().1 - 36);
-        style::legend(&foot, name, &[("lowest", Mark::Square(RED))])?;
+        style::legend(
+            &foot,
+            name,
+            &[
+                ("lowest mean", Mark::Square(RED)),
+                ("95 % CI overlaps the lowest's", Mark::SquareOnDark(NEAR)),
+            ],
+        )?;
         let (plot, bar) = body.split_horizontally(body.dim_in_pixel().0 - 130);
         let (nx, ny) = (m.x_values.len().max(1), m.y_values.len().max(1));
         let mut c = ChartBuilder::on(&plot)
@@ -190,6 +226,14 @@ impl Figure for HeatmapFigure<'_> {
                 .map_err(fail(name))?;
             }
         }
+        for (ix, iy) in m.near_best() {
+            let (x, y) = (ix as f64, iy as f64);
+            c.draw_series(std::iter::once(Rectangle::new(
+                [(x + 0.06, y + 0.06), (x + 0.94, y + 0.94)],
+                NEAR.stroke_width(3),
+            )))
+            .map_err(fail(name))?;
+        }
         if let Some((ix, iy)) = m.best() {
             let (x, y) = (ix as f64, iy as f64);
             c.draw_series(std::iter::once(Rectangle::new(
@@ -210,6 +254,8 @@ impl Figure for HeatmapFigure<'_> {
         cb.configure_mesh()
             .disable_mesh()
             .disable_x_axis()
+            .y_desc(m.z_label.as_str())
+            .axis_desc_style(style::text(style::TICK_PX))
             .y_labels(6)
             .y_label_formatter(&|v| format!("{v:.1}"))
             .label_style(style::text(style::TICK_PX))
@@ -255,7 +301,33 @@ mod tests {
             y_values: vec!["0".into(), "0.5".into(), "1".into()],
             z_label: "XTE RMS (cm)".into(),
             z,
+            ci: Vec::new(),
         }
+    }
+
+    /// Caught: the best cell was marked alone when its neighbour was within the noise.
+    #[test]
+    fn cells_whose_ci_overlaps_the_best_are_marked() {
+        let mut m = map();
+        // ±0.6 cm around each value: the best (4.0) reaches 4.6, the cells at 5.0 reach
+        // down to 4.4 and overlap; those at 6.0 and above do not.
+        m.ci =
+            m.z.iter()
+                .map(|r| r.iter().map(|v| v.map(|v| (v - 0.6, v + 0.6))).collect())
+                .collect();
+        assert_eq!(m.near_best(), vec![(1, 1), (3, 1)]);
+        let doc = svg(&HeatmapFigure::new(&m)).unwrap();
+        // Two cells and the legend's swatch.
+        assert_eq!(
+            doc.matches(r##"fill="none" stroke="#FFFFFF""##).count(),
+            2 + 1
+        );
+        assert!(
+            svg_texts(&doc).iter().any(|t| t == "XTE RMS (cm)"),
+            "the colour bar's title"
+        );
+        m.ci.clear();
+        assert_eq!(m.near_best(), Vec::<(usize, usize)>::new());
     }
 
     #[test]

@@ -49,6 +49,8 @@ pub enum Mark {
     Dot(RGBColor),
     /// A hollow square (the marker of a chosen cell).
     Square(RGBColor),
+    /// A hollow square on a dark swatch (a light marker meant for dark cells).
+    SquareOnDark(RGBColor),
     /// A filled triangle (a published single trial).
     Triangle(RGBColor),
     /// A small hollow circle (one seed's run).
@@ -116,6 +118,17 @@ pub fn legend<DB: DrawingBackend>(
                 [(x + mark_w / 2 - 7, y - 7), (x + mark_w / 2 + 7, y + 7)],
                 c.stroke_width(3),
             )),
+            Mark::SquareOnDark(c) => area
+                .draw(&Rectangle::new(
+                    [(x + mark_w / 2 - 10, y - 10), (x + mark_w / 2 + 10, y + 10)],
+                    RGBColor(59, 82, 139).filled(),
+                ))
+                .and_then(|()| {
+                    area.draw(&Rectangle::new(
+                        [(x + mark_w / 2 - 7, y - 7), (x + mark_w / 2 + 7, y + 7)],
+                        c.stroke_width(3),
+                    ))
+                }),
             Mark::Triangle(c) => {
                 area.draw(&TriangleMarker::new((x + mark_w / 2, y), 6, c.filled()))
             }

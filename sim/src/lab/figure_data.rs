@@ -138,6 +138,56 @@ fn label(v: &Value) -> String {
     }
 }
 
+/// A parameter's name for an axis: the paper's symbol and unit for the known ones, else
+/// the last part of its path with the unit its suffix names.
+pub fn human_label(path: &str) -> String {
+    let known = [
+        ("controller.guidance.kp", "proportional gain Kp"),
+        ("controller.guidance.ki", "integral gain Ki"),
+        ("controller.guidance.kd", "derivative gain Kd"),
+        ("controller.guidance.lt_m", "target distance L_T (m)"),
+        ("run.speed_mps", "ground speed (m/s)"),
+    ];
+    if let Some((_, name)) = known.iter().find(|(p, _)| *p == path) {
+        return (*name).to_string();
+    }
+    let last = path.rsplit('.').next().unwrap_or(path);
+    for (suffix, unit) in [
+        ("_mps", "m/s"),
+        ("_rad", "rad"),
+        ("_deg", "°"),
+        ("_m", "m"),
+        ("_s", "s"),
+    ] {
+        if let Some(stem) = last.strip_suffix(suffix) {
+            return format!("{} ({unit})", stem.replace('_', " "));
+        }
+    }
+    last.replace('_', " ")
+}
+
+/// Whether numeric `values` (sorted) step evenly; a heatmap draws every value as an equal
+/// cell, so uneven steps (0.1, 0.2, 0.4, 0.8) are said on the axis.
+fn evenly_spaced(values: &[Value]) -> bool {
+    let v: Vec<f64> = values.iter().filter_map(Value::as_f64).collect();
+    if v.len() != values.len() || v.len() < 3 {
+        return true;
+    }
+    let step = v[1] - v[0];
+    v.windows(2)
+        .all(|w| ((w[1] - w[0]) - step).abs() <= 1e-6 * step.abs().max(1e-12))
+}
+
+/// An axis description: the parameter's name, and a note when its cells are not to scale.
+fn axis_label(path: &str, values: &[Value]) -> String {
+    let name = human_label(path);
+    if evenly_spaced(values) {
+        name
+    } else {
+        format!("{name}: uneven steps, cells not to scale")
+    }
+}
+
 /// The parameters that take more than one value over the cells, with their values in
 /// order of first appearance.
 fn varying(cells: &[CellSummary]) -> Vec<(String, Vec<Value>)> {
@@ -202,16 +252,32 @@ pub fn heatmaps(title: &str, cells: &[CellSummary]) -> Vec<(String, Heatmap)> {
                     }
                 })
             };
-            let z: Vec<Vec<Option<f64>>> = ys
+            let grid: Vec<Vec<Option<&CellSummary>>> = ys
                 .iter()
                 .map(|y| {
                     xs.iter()
-                        .map(|x| {
-                            cells
-                                .iter()
-                                .find(|c| matches(c, x, y))
-                                .and_then(CellSummary::rank_xte_rms_m)
-                                .map(|m| m * 100.0)
+                        .map(|x| cells.iter().find(|c| matches(c, x, y)))
+                        .collect()
+                })
+                .collect();
+            let z: Vec<Vec<Option<f64>>> = grid
+                .iter()
+                .map(|r| {
+                    r.iter()
+                        .map(|c| c.and_then(CellSummary::rank_xte_rms_m).map(|m| m * 100.0))
+                        .collect()
+                })
+                .collect();
+            // The bootstrap interval of the mean: it stays within the seeds' values where a
+            // few runs off the line skew a cell. Only ranked cells have one.
+            let ci: Vec<Vec<Option<(f64, f64)>>> = grid
+                .iter()
+                .map(|r| {
+                    r.iter()
+                        .map(|c| {
+                            let c = c.filter(|c| c.rank_xte_rms_m().is_some())?;
+                            let (lo, hi) = c.xte_rms.mean_ci95_boot_m?;
+                            Some((lo * 100.0, hi * 100.0))
                         })
                         .collect()
                 })
@@ -239,12 +305,13 @@ pub fn heatmaps(title: &str, cells: &[CellSummary]) -> Vec<(String, Heatmap)> {
                 Heatmap {
                     title: title.to_string(),
                     held: held_text,
-                    x_label: xp.clone(),
-                    y_label: yp.clone(),
+                    x_label: axis_label(xp, xs),
+                    y_label: axis_label(yp, ys),
                     x_values: xs.iter().map(label).collect(),
                     y_values: ys.iter().map(label).collect(),
                     z_label: "mean XTE RMS over seeds (cm)".into(),
                     z,
+                    ci,
                 },
             ));
         }
@@ -275,6 +342,33 @@ mod tests {
             off_track_m: crate::lab::sweep::OFF_TRACK_M,
             per_seed: Vec::new(),
         }
+    }
+
+    /// Uneven axis steps are said; cells within the seeds' noise of the best are found
+    /// from their bootstrap intervals.
+    #[test]
+    fn uneven_steps_are_said_and_the_noise_of_the_best_is_marked() {
+        let spread = |m: f64| [Some(m - 0.004), Some(m), Some(m + 0.004)];
+        let cells = vec![
+            cell(0, 0.1, 0.2, &spread(0.050)),
+            cell(1, 0.2, 0.2, &spread(0.052)),
+            cell(2, 0.4, 0.2, &spread(0.080)),
+            cell(3, 0.8, 0.2, &spread(0.090)),
+            cell(4, 0.1, 0.5, &spread(0.070)),
+            cell(5, 0.2, 0.5, &spread(0.070)),
+            cell(6, 0.4, 0.5, &spread(0.070)),
+            cell(7, 0.8, 0.5, &spread(0.070)),
+        ];
+        let maps = heatmaps("t", &cells);
+        let map = &maps[0].1;
+        assert_eq!(
+            map.x_label,
+            "proportional gain Kp: uneven steps, cells not to scale"
+        );
+        assert_eq!(map.y_label, "derivative gain Kd");
+        assert_eq!(map.best(), Some((0, 0)));
+        assert_eq!(map.near_best(), vec![(1, 0)]);
+        assert_eq!(human_label("terrain.ditches[0].depth_m"), "depth (m)");
     }
 
     /// Caught: a cell whose runs gave no samples read as 0 cm and was marked best.

@@ -564,12 +564,14 @@ pub fn figures(records: &[Record]) -> Vec<(String, String, Comparison)> {
         r.measured.mean_m.map(|mean| MeanCi {
             mean,
             ci95: r.measured.ci95_m.unwrap_or(0.0),
+            note: None,
         })
     };
     let band = |r: &Record, k: usize| {
         Some(MeanCi {
             mean: r.band[k],
             ci95: 0.0,
+            note: None,
         })
     };
     let mut out = Vec::new();

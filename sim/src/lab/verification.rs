@@ -65,11 +65,15 @@ pub struct GridResult {
 
 /// The verification figure's data.
 pub fn comparison_figure(rows: &[VerifiedTarget]) -> Comparison {
-    let mc = |s: &SeedStat| {
+    let mc = |v: &Verified, s: &SeedStat| {
         Some(MeanCi {
             mean: s.mean_m? * 100.0,
             // One held-out seed gives no interval: the mean is drawn without a bar.
             ci95: s.ci95_m.unwrap_or(0.0) * 100.0,
+            note: Some(format!(
+                "off {}/{}",
+                v.objective.off_track_runs, v.objective.runs
+            )),
         })
     };
     let panel = |label: &str, pick: &dyn Fn(&Verified) -> SeedStat| Panel {
@@ -77,16 +81,22 @@ pub fn comparison_figure(rows: &[VerifiedTarget]) -> Comparison {
         series: vec![
             Series {
                 label: "own (paper's) gains".into(),
-                values: rows.iter().map(|r| mc(&pick(&r.own_gains))).collect(),
+                values: rows
+                    .iter()
+                    .map(|r| mc(&r.own_gains, &pick(&r.own_gains)))
+                    .collect(),
             },
             Series {
                 label: "tuned schedule".into(),
-                values: rows.iter().map(|r| mc(&pick(&r.schedule))).collect(),
+                values: rows
+                    .iter()
+                    .map(|r| mc(&r.schedule, &pick(&r.schedule)))
+                    .collect(),
             },
         ],
     };
     Comparison {
-        title: "Tuned gain schedule against the paper's gains, held-out seeds (mean ± 95 % CI)"
+        title: "Tuned gain schedule against the paper's gains, held-out seeds (mean ± 95 % CI; off: runs off the track)"
             .into(),
         x_label: "target (speed, m/s)".into(),
         groups: rows.iter().map(|r| r.label.clone()).collect(),
