@@ -53,6 +53,22 @@ fn other_spans(tr: &RunTrace) -> Vec<(f64, f64)> {
     spans
 }
 
+/// The legend: the band of stationary steering, and the shading of what is not row
+/// following only where there is some.
+fn legend_entries(band_label: &str, other: bool) -> Vec<(&str, Mark)> {
+    let mut entries = vec![
+        ("true offset", Mark::Line(style::TRUTH, 2)),
+        ("controller's offset", Mark::Line(style::ESTIMATE, 1)),
+        (band_label, Mark::Band(style::SECOND)),
+    ];
+    if other {
+        entries.push(("turn or acquisition", Mark::Band(style::PLAN)));
+    }
+    entries.push(("steering commanded", Mark::Line(style::COMMAND, 2)));
+    entries.push(("steering reached", Mark::Line(style::REACHED, 1)));
+    entries
+}
+
 impl Figure for OffsetFigure<'_> {
     fn name(&self) -> &str {
         "offset"
@@ -66,26 +82,20 @@ impl Figure for OffsetFigure<'_> {
         let name = self.name();
         let tr = self.trace;
         let band_label = format!(
-            "±{:.0} cm: stationary steering beyond",
+            "within ±{:.0} cm the PID steers, beyond it a fixed angle",
             tr.stationary_band_m * 100.0
         );
+        let spans = other_spans(tr);
+        let entries = legend_entries(&band_label, !spans.is_empty());
         let body = style::frame(
             root,
             name,
             &format!("Offset and steering: {}", tr.title),
-            &[
-                ("true offset", Mark::Line(style::TRUTH, 2)),
-                ("controller's offset", Mark::Line(style::ESTIMATE, 1)),
-                (&band_label, Mark::Band(style::SECOND)),
-                ("turn or acquisition", Mark::Band(style::PLAN)),
-                ("steering commanded", Mark::Line(style::COMMAND, 2)),
-                ("steering reached", Mark::Line(style::REACHED, 1)),
-            ],
+            &entries,
         )?;
         let (top, bottom) = body.split_vertically(body.dim_in_pixel().1 * 3 / 5);
         let d_max = tr.samples.last().map_or(1.0, |s| s.distance_m.max(1.0));
         let (y0, y1) = self.offset_range_cm();
-        let spans = other_spans(tr);
         let mut c = ChartBuilder::on(&top)
             .margin(12)
             .x_label_area_size(36)
@@ -97,7 +107,7 @@ impl Figure for OffsetFigure<'_> {
             .map_err(fail(name))?;
         style::mesh(
             c.configure_mesh()
-                .y_desc("offset (cm)")
+                .y_desc("offset (cm), + right of the line")
                 .y_label_formatter(&|v| format!("{v:.0}"))
                 .x_label_formatter(&|v| format!("{v:.0}")),
         )
@@ -147,11 +157,14 @@ impl Figure for OffsetFigure<'_> {
                 style::axis(name, "front wheel", (-steer_peak, steer_peak))?,
             )
             .map_err(fail(name))?;
+        // Decimals enough for the ticks' step (0.5° steps were rounded to whole degrees).
+        // (plotters puts up to 10 labels on the axis: decimals for a step of span / 12.)
+        let steer_decimals = style::decimals(steer_peak);
         style::mesh(
             s.configure_mesh()
                 .x_desc("distance driven (m)")
-                .y_desc("front wheel (°)")
-                .y_label_formatter(&|v| format!("{v:.0}"))
+                .y_desc("front wheel (°), + right")
+                .y_label_formatter(&|v| format!("{v:.steer_decimals$}"))
                 .x_label_formatter(&|v| format!("{v:.0}")),
         )
         .draw()
@@ -203,6 +216,45 @@ mod tests {
         assert!((8.0..9.0).contains(&hi), "{hi}");
         assert!((lo + hi).abs() < 1e-12);
         assert_eq!(other_spans(&t).len(), 1);
+    }
+
+    /// Caught: "turn or acquisition" in the legend of a row that has neither; steering
+    /// ticks of 0.5° printed as whole degrees (`1, 0, 0, -0`).
+    #[test]
+    fn the_legend_lists_what_is_drawn_and_ticks_are_distinct() {
+        let t = synthetic_trace();
+        let mut row = t.clone();
+        row.samples.retain(|s| s.following_row);
+        // Steering within ±2.2°: ticks 0.5° apart.
+        for (i, s) in row.samples.iter_mut().enumerate() {
+            s.steer_cmd_rad = (2.0f64 * (i as f64 * 0.1).sin()).to_radians();
+            s.steer_true_rad = s.steer_cmd_rad;
+        }
+        assert!(other_spans(&row).is_empty());
+        let labels = |other| -> Vec<String> {
+            legend_entries("band", other)
+                .iter()
+                .map(|(l, _)| l.to_string())
+                .collect()
+        };
+        assert!(!labels(false).iter().any(|l| l.contains("turn")));
+        assert!(labels(true).iter().any(|l| l.contains("turn")));
+        let doc = crate::render::svg(&OffsetFigure::new(&row)).unwrap();
+        let texts = crate::render::svg_texts(&doc);
+        assert!(
+            !texts.iter().any(|l| l.contains("turn or acquisition")),
+            "{texts:?}"
+        );
+        assert!(texts.iter().any(|l| l.contains("right of the line")));
+        let ticks: Vec<&String> = texts
+            .iter()
+            .filter(|l| l.parse::<f64>().is_ok() && l.contains('.'))
+            .collect();
+        let distinct: std::collections::BTreeSet<&&String> = ticks.iter().collect();
+        assert!(
+            !ticks.is_empty() && distinct.len() == ticks.len(),
+            "{ticks:?}"
+        );
     }
 
     /// One offset of 1e306 m: the axis arithmetic overflowed and plotters looped for
