@@ -49,6 +49,8 @@ pub enum Mark {
     Dot(RGBColor),
     /// A hollow square (the marker of a chosen cell).
     Square(RGBColor),
+    /// A line with a × on it (samples joined by a line).
+    LineCross(RGBColor, u32),
     /// A hollow square on a dark swatch (a light marker meant for dark cells).
     SquareOnDark(RGBColor),
     /// A filled triangle (a published single trial).
@@ -118,6 +120,12 @@ pub fn legend<DB: DrawingBackend>(
                 [(x + mark_w / 2 - 7, y - 7), (x + mark_w / 2 + 7, y + 7)],
                 c.stroke_width(3),
             )),
+            Mark::LineCross(c, width) => area
+                .draw(&PathElement::new(
+                    vec![(x, y), (x + mark_w, y)],
+                    c.stroke_width(width),
+                ))
+                .and_then(|()| area.draw(&Cross::new((x + mark_w / 2, y), 4, c.stroke_width(2)))),
             Mark::SquareOnDark(c) => area
                 .draw(&Rectangle::new(
                     [(x + mark_w / 2 - 10, y - 10), (x + mark_w / 2 + 10, y + 10)],

@@ -45,6 +45,80 @@ impl<'a> TrackFigure<'a> {
     }
 }
 
+/// The point of segment `a`–`b` nearest to `p`.
+fn nearest_on_segment(a: [f64; 2], b: [f64; 2], p: [f64; 2]) -> [f64; 2] {
+    let (dx, dy) = (b[0] - a[0], b[1] - a[1]);
+    let len2 = dx * dx + dy * dy;
+    let t = if len2 > 0.0 {
+        (((p[0] - a[0]) * dx + (p[1] - a[1]) * dy) / len2).clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
+    [a[0] + t * dx, a[1] + t * dy]
+}
+
+/// The segment of the planned passes nearest to `p`.
+fn nearest_segment(passes: &[[[f64; 2]; 2]], p: [f64; 2]) -> Option<([f64; 2], [f64; 2])> {
+    let d2 = |q: [f64; 2]| (q[0] - p[0]).powi(2) + (q[1] - p[1]).powi(2);
+    passes.iter().map(|s| (s[0], s[1])).min_by(|a, b| {
+        d2(nearest_on_segment(a.0, a.1, p)).total_cmp(&d2(nearest_on_segment(b.0, b.1, p)))
+    })
+}
+
+/// The part of segment `a`–`b` inside the box `xs × ys` (Liang–Barsky), if any.
+fn clip(
+    a: [f64; 2],
+    b: [f64; 2],
+    (x0, x1): (f64, f64),
+    (y0, y1): (f64, f64),
+) -> Option<([f64; 2], [f64; 2])> {
+    let (dx, dy) = (b[0] - a[0], b[1] - a[1]);
+    let (mut t0, mut t1) = (0.0f64, 1.0f64);
+    for (p, q) in [
+        (-dx, a[0] - x0),
+        (dx, x1 - a[0]),
+        (-dy, a[1] - y0),
+        (dy, y1 - a[1]),
+    ] {
+        if p == 0.0 {
+            if q < 0.0 {
+                return None;
+            }
+        } else {
+            let r = q / p;
+            if p < 0.0 {
+                t0 = t0.max(r);
+            } else {
+                t1 = t1.min(r);
+            }
+        }
+    }
+    (t0 <= t1).then(|| {
+        (
+            [a[0] + t0 * dx, a[1] + t0 * dy],
+            [a[0] + t1 * dx, a[1] + t1 * dy],
+        )
+    })
+}
+
+/// The map's panel and the zoom's, fitted to the map's aspect (width over height): a wide
+/// field goes above the zoom at full width (side by side, three quarters of its panel
+/// stayed empty), a single row, tall and thin, gets a narrow strip and the zoom the rest.
+fn layout<DB: DrawingBackend>(
+    body: &DrawingArea<DB, Shift>,
+    aspect: f64,
+) -> (DrawingArea<DB, Shift>, DrawingArea<DB, Shift>) {
+    let (w, h) = body.dim_in_pixel();
+    if aspect > 2.0 {
+        let map_h = (f64::from(w) / aspect + 100.0).clamp(f64::from(h) / 3.0, f64::from(h) / 2.0);
+        body.split_vertically(map_h as u32)
+    } else if aspect < 0.5 {
+        body.split_horizontally(w / 4)
+    } else {
+        body.split_horizontally(w * 11 / 20)
+    }
+}
+
 fn bounds<'p>(points: impl Iterator<Item = &'p [f64; 2]>) -> ((f64, f64), (f64, f64)) {
     points.fold(
         (
@@ -74,12 +148,11 @@ impl Figure for TrackFigure<'_> {
             &[
                 ("planned pass", Mark::Line(BLACK, 1)),
                 ("ground truth", Mark::Line(style::TRUTH, 2)),
-                ("estimate (5 Hz)", Mark::Line(style::ESTIMATE, 2)),
+                ("estimate (5 Hz)", Mark::LineCross(style::ESTIMATE, 1)),
                 ("GPS fix (1 Hz)", Mark::Dot(style::GPS)),
                 ("zoomed window", Mark::Square(style::SECOND)),
             ],
         )?;
-        let (left, right) = body.split_horizontally(body.dim_in_pixel().0 * 11 / 20);
         let fixes = tr.fixes();
         let truth: Vec<(f64, f64)> = tr
             .samples
@@ -101,6 +174,7 @@ impl Figure for TrackFigure<'_> {
         );
         let xr = style::padded(all.0 .0, all.0 .1, 0.05, 2.0);
         let yr = style::padded(all.1 .0, all.1 .1, 0.05, 2.0);
+        let (left, right) = layout(&body, (xr.1 - xr.0) / (yr.1 - yr.0));
         let (lw, lh) = left.dim_in_pixel();
         let (xr, yr) = style::equal_aspect(xr, yr, (lw.saturating_sub(90), lh.saturating_sub(90)));
         let (xs, ys) = (style::axis(name, "x", xr)?, style::axis(name, "y", yr)?);
@@ -153,11 +227,20 @@ impl Figure for TrackFigure<'_> {
             .filter(|(t, _)| *t >= t0 && *t <= t1)
             .map(|(_, p)| *p)
             .collect();
+        // The planned pass beside the zoomed stretch: its nearest points are in view.
+        let on_pass: Vec<[f64; 2]> = z
+            .iter()
+            .filter_map(|s| {
+                let (a, b) = nearest_segment(&tr.passes, s.true_xy_m)?;
+                Some(nearest_on_segment(a, b, s.true_xy_m))
+            })
+            .collect();
         let zb = bounds(
             z.iter()
                 .map(|s| &s.true_xy_m)
                 .chain(z.iter().filter_map(|s| s.est_xy_m.as_ref()))
-                .chain(zfix.iter()),
+                .chain(zfix.iter())
+                .chain(on_pass.iter()),
         );
         let zx = style::padded(zb.0 .0, zb.0 .1, 0.12, 0.02);
         let zy = style::padded(zb.1 .0, zb.1 .1, 0.12, 0.02);
@@ -166,10 +249,30 @@ impl Figure for TrackFigure<'_> {
             style::SECOND.stroke_width(3),
         )))
         .map_err(fail(name))?;
+        // Across the row the ticks are the offset from the pass in cm (the absolute
+        // 4.980 … 5.020 m said nothing); along it, metres of the field.
+        let mid = z.get(z.len() / 2).map(|s| s.true_xy_m);
+        let seg = mid.and_then(|p| nearest_segment(&tr.passes, p));
+        let along_y = seg.is_some_and(|(a, b)| (b[1] - a[1]).abs() >= (b[0] - a[0]).abs());
+        let line_at = |p: [f64; 2]| seg.map(|(a, b)| nearest_on_segment(a, b, p));
+        let across = mid.and_then(line_at);
         let (dx, dy) = (
             style::decimals(zx.1 - zx.0),
             style::decimals((zy.1 - zy.0) * 6.0 / 8.0),
         );
+        let x_fmt = move |v: &f64| match across.filter(|_| along_y) {
+            Some(l) => format!("{:.1}", (v - l[0]) * 100.0),
+            None => format!("{v:.dx$}"),
+        };
+        let y_fmt = move |v: &f64| match across.filter(|_| !along_y) {
+            Some(l) => format!("{:.1}", (v - l[1]) * 100.0),
+            None => format!("{v:.dy$}"),
+        };
+        let (x_desc, y_desc) = match (across, along_y) {
+            (Some(_), true) => ("offset from the planned pass, x (cm)", "field y (m)"),
+            (Some(_), false) => ("field x (m)", "offset from the planned pass, y (cm)"),
+            (None, _) => ("field x (m)", "field y (m)"),
+        };
         let mut zoom = ChartBuilder::on(&right)
             .caption(
                 format!("zoom: t = {t0:.0}-{t1:.0} s (axes not to scale)"),
@@ -185,15 +288,26 @@ impl Figure for TrackFigure<'_> {
             .map_err(fail(name))?;
         style::mesh(
             zoom.configure_mesh()
-                .x_desc("field x (m)")
-                .y_desc("field y (m)")
+                .x_desc(x_desc)
+                .y_desc(y_desc)
                 .x_labels(6)
                 .y_labels(8)
-                .x_label_formatter(&|v| format!("{v:.*}", dx))
-                .y_label_formatter(&|v| format!("{v:.*}", dy)),
+                .x_label_formatter(&x_fmt)
+                .y_label_formatter(&y_fmt),
         )
         .draw()
         .map_err(fail(name))?;
+        for pass in &tr.passes {
+            if let Some((a, b)) = clip(pass[0], pass[1], zx, zy) {
+                zoom.draw_series(DashedLineSeries::new(
+                    [(a[0], a[1]), (b[0], b[1])],
+                    8,
+                    5,
+                    BLACK.stroke_width(2),
+                ))
+                .map_err(fail(name))?;
+            }
+        }
         zoom.draw_series(LineSeries::new(
             z.iter().map(|s| (s.true_xy_m[0], s.true_xy_m[1])),
             style::TRUTH.stroke_width(2),
@@ -254,6 +368,33 @@ mod tests {
         assert_eq!(doc.matches(r#"r="2""#).count(), fixes.len());
         assert_eq!(doc.matches(r#"r="5""#).count(), in_zoom);
         assert!(doc.contains("Track: synthetic"));
+    }
+
+    /// Caught: the zoom showed a grid line where the planned pass should be, and ticks
+    /// like `4.980 … 5.020 m`.
+    #[test]
+    fn the_zoom_shows_the_pass_and_ticks_in_cm_from_it() {
+        let t = synthetic_trace();
+        let doc = svg(&TrackFigure::new(&t)).unwrap();
+        // The pass in the zoom: a dashed black line of width 2 (the map's is width 1).
+        assert!(doc.contains(r##"stroke="#000000" stroke-width="2""##));
+        let texts = crate::render::svg_texts(&doc);
+        assert!(
+            texts
+                .iter()
+                .any(|l| l.starts_with("offset from the planned pass")),
+            "{texts:?}"
+        );
+        let zero = texts.iter().any(|l| l == "0.0" || l == "-0.0");
+        assert!(zero, "the pass itself is the 0 cm tick: {texts:?}");
+        assert_eq!(
+            clip([0.0, -5.0], [0.0, 5.0], (-1.0, 1.0), (-2.0, 2.0)),
+            Some(([0.0, -2.0], [0.0, 2.0]))
+        );
+        assert_eq!(
+            clip([5.0, -5.0], [5.0, 5.0], (-1.0, 1.0), (-2.0, 2.0)),
+            None
+        );
     }
 
     /// An estimate 1e9 m away lies outside the map's bounds (truth and passes): held near
