@@ -90,17 +90,106 @@ impl<'a> FieldFigure<'a> {
     }
 }
 
+/// The colour of a hidden ditch, its fill and outline.
+const DITCH: RGBColor = RGBColor(60, 30, 10);
+/// The start marker and the direction of travel.
+const START: RGBColor = RGBColor(0, 150, 60);
+
+/// Whether pixel `p` lies inside the polygon `poly` (even–odd rule).
+fn inside(poly: &[(i32, i32)], p: (f64, f64)) -> bool {
+    let mut yes = false;
+    let n = poly.len();
+    for i in 0..n {
+        let (a, b) = (poly[i], poly[(i + 1) % n]);
+        let (ax, ay, bx, by) = (
+            f64::from(a.0),
+            f64::from(a.1),
+            f64::from(b.0),
+            f64::from(b.1),
+        );
+        if (ay > p.1) != (by > p.1) && p.0 < ax + (p.1 - ay) * (bx - ax) / (by - ay) {
+            yes = !yes;
+        }
+    }
+    yes
+}
+
+/// Diagonal hatching of a polygon in pixels, `spacing_px` apart: runs of points along
+/// lines x − y = c that lie inside it. A ditch's outline alone read as faint; hatching
+/// marks it on any depth colour and leaves the depth visible between the lines.
+fn hatch(poly: &[(i32, i32)], spacing_px: i32) -> Vec<Vec<(i32, i32)>> {
+    let Some(x0) = poly.iter().map(|p| p.0).min() else {
+        return Vec::new();
+    };
+    let x1 = poly.iter().map(|p| p.0).max().unwrap_or(x0);
+    let (y0, y1) = (
+        poly.iter().map(|p| p.1).min().unwrap_or(0),
+        poly.iter().map(|p| p.1).max().unwrap_or(0),
+    );
+    let mut runs = Vec::new();
+    let mut c = x0 - y1;
+    while c <= x1 - y0 {
+        let mut run: Vec<(i32, i32)> = Vec::new();
+        let mut y = y0;
+        while y <= y1 {
+            let p = (c + y, y);
+            if inside(poly, (f64::from(p.0) + 0.5, f64::from(p.1) + 0.5)) {
+                if run.len() < 2 {
+                    run.push(p);
+                } else {
+                    run[1] = p;
+                }
+            } else if run.len() > 1 {
+                runs.push(std::mem::take(&mut run));
+            } else {
+                run.clear();
+            }
+            y += 1;
+        }
+        if run.len() > 1 {
+            runs.push(run);
+        }
+        c += spacing_px;
+    }
+    runs
+}
+
+/// The depth on 24 levels: the soil's texture in every cell made the PNG large (about
+/// 1 MB of a page for one row); 24 shades still show the ditches and the slopes.
+fn levels(t: f64) -> f64 {
+    (t.clamp(0.0, 1.0) * 24.0).round() / 24.0
+}
+
+/// The legend: only what the map holds (no ditch or slope entry for a field without).
+fn legend_entries(m: &FieldMap) -> Vec<(&'static str, Mark)> {
+    let mut entries = vec![
+        ("planned pass", Mark::Line(BLACK, 1)),
+        ("track driven", Mark::Line(style::TRUTH, 2)),
+    ];
+    if !m.track.is_empty() {
+        entries.push(("start, direction of travel", Mark::Triangle(START)));
+    }
+    if !m.ditches.is_empty() {
+        entries.push(("hidden ditch (hatched)", Mark::Line(DITCH, 4)));
+    }
+    if !m.slopes.is_empty() {
+        entries.push(("slope", Mark::Line(style::SECOND, 2)));
+    }
+    entries
+}
+
 impl Figure for FieldFigure<'_> {
     fn name(&self) -> &str {
         "field"
     }
 
-    /// 1200 pixels wide, and as tall as the field's shape needs (within 520–1400).
+    /// 1200 pixels wide, and as tall as the field's shape needs (within 520–1000: a single
+    /// row's tall map was a megabyte of soil texture).
     fn size_px(&self) -> (u32, u32) {
         let r = &self.map.depth_cm;
         let aspect = (r.ny as f64 / r.nx.max(1) as f64).clamp(0.05, 20.0);
         let plot_w = 1200.0 - 204.0;
-        (1200, (plot_w * aspect + 150.0).clamp(520.0, 1400.0) as u32)
+        (1200, (plot_w * aspect + 150.0).clamp(520.0, 1000.0) as u32)
     }
 
     fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), FigureError> {
@@ -110,12 +199,7 @@ impl Figure for FieldFigure<'_> {
             root,
             name,
             &format!("Field: {}", m.title),
-            &[
-                ("planned pass", Mark::Line(BLACK, 1)),
-                ("track driven", Mark::Line(style::TRUTH, 2)),
-                ("hidden ditch", Mark::Line(RGBColor(60, 30, 10), 2)),
-                ("slope", Mark::Line(style::SECOND, 2)),
-            ],
+            &legend_entries(m),
         )?;
         let (plot, bar) = body.split_horizontally(body.dim_in_pixel().0 - 120);
         let r = &m.depth_cm;
@@ -152,16 +236,29 @@ impl Figure for FieldFigure<'_> {
             let (xa, ya) = (r.x0_m + ix * r.cell_m, r.y0_m + iy * r.cell_m);
             Rectangle::new(
                 [(xa, ya), (xa + r.cell_m, ya + r.cell_m)],
-                mud((v - lo) / (hi - lo)).filled(),
+                mud(levels((v - lo) / (hi - lo))).filled(),
             )
         }))
         .map_err(fail(name))?;
         for d in &m.ditches {
             let mut ring: Vec<(f64, f64)> = d.iter().map(near).collect();
+            let pixels: Vec<(i32, i32)> = ring
+                .iter()
+                .map(|p| c.plotting_area().map_coordinate(p))
+                .collect();
+            let area = c.plotting_area().strip_coord_spec();
+            let (bx, by) = area.get_base_pixel();
+            for run in hatch(&pixels, 9) {
+                area.draw(&PathElement::new(
+                    run.iter().map(|p| (p.0 - bx, p.1 - by)).collect::<Vec<_>>(),
+                    DITCH.stroke_width(2),
+                ))
+                .map_err(fail(name))?;
+            }
             ring.extend(ring.first().copied());
             c.draw_series(std::iter::once(PathElement::new(
                 ring,
-                RGBColor(60, 30, 10).stroke_width(2),
+                DITCH.stroke_width(3),
             )))
             .map_err(fail(name))?;
         }
@@ -200,6 +297,57 @@ impl Figure for FieldFigure<'_> {
                 BLACK.stroke_width(1),
             ))
             .map_err(fail(name))?;
+        }
+        // Where the run starts, and which way it goes (an arrow over its first metres).
+        if let Some(&start) = m.track.first() {
+            let ahead = m
+                .track
+                .iter()
+                .find(|p| (p[0] - start[0]).hypot(p[1] - start[1]) > 2.0)
+                .copied();
+            c.draw_series(std::iter::once(Circle::new(
+                near(&start),
+                7,
+                START.filled(),
+            )))
+            .map_err(fail(name))?;
+            c.draw_series(std::iter::once(Text::new(
+                "start".to_string(),
+                near(&start),
+                style::text(style::TICK_PX)
+                    .color(&START)
+                    .pos(Pos::new(HPos::Left, VPos::Bottom)),
+            )))
+            .map_err(fail(name))?;
+            if let Some(a) = ahead {
+                let to = near(&a);
+                let area = c.plotting_area();
+                let (p0, p1) = (area.map_coordinate(&near(&start)), area.map_coordinate(&to));
+                let (dx, dy) = (f64::from(p1.0 - p0.0), f64::from(p1.1 - p0.1));
+                let len = dx.hypot(dy).max(1e-9);
+                let (ux, uy) = (dx / len, dy / len);
+                let head = |side: f64| {
+                    (
+                        p1.0 - (12.0 * ux - side * 6.0 * uy).round() as i32,
+                        p1.1 - (12.0 * uy + side * 6.0 * ux).round() as i32,
+                    )
+                };
+                let root_area = area.strip_coord_spec();
+                let (bx, by) = root_area.get_base_pixel();
+                let local = |p: (i32, i32)| (p.0 - bx, p.1 - by);
+                root_area
+                    .draw(&PathElement::new(
+                        vec![local(p0), local(p1)],
+                        START.stroke_width(3),
+                    ))
+                    .map_err(fail(name))?;
+                root_area
+                    .draw(&Polygon::new(
+                        vec![local(p1), local(head(1.0)), local(head(-1.0))],
+                        START.filled(),
+                    ))
+                    .map_err(fail(name))?;
+            }
         }
         let mut cb = ChartBuilder::on(&bar)
             .margin_top(12)
@@ -284,6 +432,42 @@ mod tests {
         let (shallow, deep) = (count(mud(0.0)), count(mud(1.0)));
         assert!(deep > 1000, "{deep}");
         assert!(shallow > 5 * deep, "{shallow} {deep}");
+    }
+
+    /// Caught: a field without ditches or slopes listed them in the legend; no start
+    /// marker; a faint ditch.
+    #[test]
+    fn the_legend_lists_what_the_map_holds_and_the_start_is_marked() {
+        let mut m = map();
+        let texts = |m: &FieldMap| {
+            crate::render::svg_texts(&crate::render::svg(&FieldFigure::new(m)).unwrap())
+        };
+        let with = texts(&m);
+        assert!(
+            with.iter().any(|t| t == "hidden ditch (hatched)") && with.iter().any(|t| t == "slope")
+        );
+        assert!(
+            with.iter().any(|t| t == "start")
+                && with.iter().any(|t| t.starts_with("start, direction"))
+        );
+        // The ditch is hatched: lines every 9 px across its 1 m × 20 m.
+        let poly = [(0, 0), (40, 0), (40, 400), (0, 400)];
+        let runs = hatch(&poly, 9);
+        assert!(
+            runs.len() > 40 && runs.iter().all(|r| r.len() == 2),
+            "{}",
+            runs.len()
+        );
+        assert!(hatch(&[], 9).is_empty());
+        m.ditches.clear();
+        m.slopes.clear();
+        let without = texts(&m);
+        assert!(
+            !without
+                .iter()
+                .any(|t| t.starts_with("hidden ditch") || t == "slope"),
+            "{without:?}"
+        );
     }
 
     /// A track point 1e8 m off a 10-m field: plotters' pixel arithmetic overflowed (a
