@@ -126,7 +126,7 @@ impl Figure for TableFigure<'_> {
     }
 
     fn size_px(&self) -> (u32, u32) {
-        (1200, 480)
+        (1200, 460)
     }
 
     fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), FigureError> {
