@@ -15,7 +15,7 @@
 //!   the sentence type; `GGA`, `VTG` and `RMC` are understood, everything else (including
 //!   proprietary `$P...` sentences) is [`NmeaError::UnsupportedSentence`].
 //! - **Length:** NMEA 0183 limits a sentence to 82 characters including `'$'` and `"\r\n"`.
-//!   RTK receivers printing 7–8 decimals of minutes exceed that, so this parser is lenient and
+//!   Real RTK receivers exceed that (see [`MAX_SENTENCE_LEN`]), so this parser is lenient and
 //!   accepts up to [`MAX_SENTENCE_LEN`] bytes (not counting the line ending).
 //! - Fields beyond the ones a sentence defines are ignored (later NMEA versions append fields).
 //!
@@ -37,12 +37,19 @@
 
 use std::str::FromStr;
 
-/// The longest line [`parse`] accepts, in bytes, not counting a trailing `"\r\n"` / `"\n"`.
+/// The longest line [`parse`] accepts, in bytes, not counting a trailing `"\r\n"` / `"\n"`:
+/// twice NMEA 0183's 82 characters.
 ///
-/// NMEA 0183 allows 82 characters (including `'$'` and `"\r\n"`); RTK receivers that print
-/// 7–8 decimals of minutes, plus age of corrections and station id, go beyond that, so the
-/// limit here is deliberately lenient.
-pub const MAX_SENTENCE_LEN: usize = 120;
+/// The standard allows 82 characters (including `'$'` and `"\r\n"`), but real receivers
+/// go beyond it. A GGA of an RTK receiver at 10 decimals of minutes
+/// (`4807.0380001234,N,01131.0000005678,E`) with a 4-decimal altitude and geoid
+/// separation, the age of corrections and a station id is about 101 bytes (gpsd's 102-byte
+/// limit just holds it); receivers that append their own fields (a proprietary tail:
+/// accuracy estimates, the base's id, a course) add 20–60 more. 120 bytes refused such
+/// lines from real captures. The limit is kept as a guard against garbage: two sentences
+/// run together by a lost line ending (the failure gpsd tosses overlong packets for) or a
+/// stretch of binary data are refused here rather than read as one sentence.
+pub const MAX_SENTENCE_LEN: usize = 164;
 
 /// Metres per second in one knot (1852 m per hour).
 const KNOT_MPS: f64 = 1852.0 / 3600.0;

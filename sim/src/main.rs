@@ -17,16 +17,36 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Command {
-    /// Run the controller over a recorded log (NMEA, attitude and potentiometer records).
+    /// Run the controller over a recorded log (NMEA, attitude and potentiometer records),
+    /// or over a raw receiver capture (NMEA as the serial port gave it) into a run directory.
     Replay {
-        /// The log file (format: see the README).
+        /// The replay log or the capture (formats: see the README).
         log: PathBuf,
         /// Controller configuration as JSON (default: the paper's defaults).
         #[arg(long)]
         config: Option<PathBuf>,
-        /// Write one CSV row per controller tick here (default: stdout).
+        /// A replay log: one CSV row per controller tick here (default: stdout). A capture:
+        /// the run directory [default: out/replay/STEM].
         #[arg(long)]
         out: Option<PathBuf>,
+        /// Capture: an attitude CSV (t_s, heading, yaw rate, roll, pitch; see the README).
+        #[arg(long)]
+        attitude: Option<PathBuf>,
+        /// Capture: the AB line, A then B, in degrees.
+        #[arg(long, value_name = "LAT,LON,LAT,LON")]
+        ab_line: Option<String>,
+        /// Capture: the line from the first fix at this heading (degrees clockwise from north).
+        #[arg(long, value_name = "DEG", allow_negative_numbers = true)]
+        heading: Option<f64>,
+        /// Capture: a field plan (the `controller.field` of a scenario) as JSON.
+        #[arg(long)]
+        field: Option<PathBuf>,
+        /// Capture: overlay this `paddysim run` directory's offsets (compare.png).
+        #[arg(long, value_name = "DIR")]
+        compare: Option<PathBuf>,
+        /// Capture: do not draw the figures and the page.
+        #[arg(long)]
+        no_figures: bool,
     },
     /// Run a scenario (a built-in name or a JSON file) through the simulated paddy.
     Run {
@@ -248,9 +268,27 @@ fn run(cli: Cli) -> Result<()> {
                 }
             }
         }
-        Command::Replay { log, config, out } => {
-            commands::replay::run(&log, config.as_deref(), out.as_deref())
-        }
+        Command::Replay {
+            log,
+            config,
+            out,
+            attitude,
+            ab_line,
+            heading,
+            field,
+            compare,
+            no_figures,
+        } => commands::replay::run(&commands::replay::ReplayArgs {
+            log: &log,
+            config: config.as_deref(),
+            out: out.as_deref(),
+            attitude: attitude.as_deref(),
+            ab_line: ab_line.as_deref(),
+            heading_deg: heading,
+            field: field.as_deref(),
+            compare: compare.as_deref(),
+            figures: !no_figures,
+        }),
         Command::Run {
             scenario,
             seed,

@@ -8,11 +8,13 @@
 //! - [`field`]: the whole field with its terrain (the paper's Fig. 6a).
 //! - [`compare`]: configurations side by side per speed (a tuned schedule against the
 //!   paper's gains).
+//! - [`overlay`]: offsets along one line from several sources (a replay against a run).
 
 pub mod compare;
 pub mod field;
 pub mod heatmap;
 pub mod offset;
+pub mod overlay;
 pub mod style;
 pub mod table;
 pub mod track;

@@ -1,19 +1,77 @@
-//! `paddysim replay`: the controller alone over a recorded log.
+//! `paddysim replay`: the controller alone over a recorded log (the replay log format,
+//! `<t_s> NMEA …`, written as one CSV), or over a raw receiver capture (written as a run
+//! directory: log, summary with the XTE against the user's line and the counts, figures,
+//! page).
 
-use anyhow::{Context, Result};
+use super::figures::write_png;
+use super::format::cm;
+use anyhow::{bail, Context, Result};
+use controller::config::FieldConfig;
+use controller::uturn::Mode;
 use controller::Controller;
+use reports::figures::offset::OffsetFigure;
+use reports::figures::overlay::{Overlay, OverlayFigure, OverlaySeries};
+use reports::figures::track::TrackFigure;
+use reports::html::{Block, Page, Section};
+use reports::trace::{RunTrace, TraceSample};
+use sim::replay::capture_replay::{self, CaptureReplay, LineSpec};
 use sim::replay::ReplayEvent;
 use std::io::Write;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
-/// Run `paddysim replay`: the statuses as CSV to `out`, or to stdout, each row written as
+/// What `paddysim replay` was asked.
+pub struct ReplayArgs<'a> {
+    /// The log or capture.
+    pub log: &'a Path,
+    /// A controller configuration.
+    pub config: Option<&'a Path>,
+    /// A replay log: the CSV file (default stdout); a capture: the run directory.
+    pub out: Option<&'a Path>,
+    /// An attitude CSV (captures only).
+    pub attitude: Option<&'a Path>,
+    /// `LAT,LON,LAT,LON` (captures only).
+    pub ab_line: Option<&'a str>,
+    /// The line's heading from the first fix, degrees clockwise from north.
+    pub heading_deg: Option<f64>,
+    /// A field plan file (captures only).
+    pub field: Option<&'a Path>,
+    /// A `paddysim run` directory to overlay.
+    pub compare: Option<&'a Path>,
+    /// Draw the figures and the page.
+    pub figures: bool,
+}
+
+/// Run `paddysim replay`.
+pub fn run(args: &ReplayArgs<'_>) -> Result<()> {
+    let bytes = std::fs::read(args.log)
+        .with_context(|| format!("cannot read log {}", args.log.display()))?;
+    if sim::replay::capture::looks_like_capture(&bytes) {
+        return run_capture(args, &bytes);
+    }
+    let capture_only = [
+        ("--attitude", args.attitude.is_some()),
+        ("--ab-line", args.ab_line.is_some()),
+        ("--heading", args.heading_deg.is_some()),
+        ("--field", args.field.is_some()),
+        ("--compare", args.compare.is_some()),
+    ];
+    if let Some((flag, _)) = capture_only.iter().find(|(_, given)| *given) {
+        bail!(
+            "{flag} is for raw receiver captures; {} is a replay log (`<t_s> NMEA …`), whose \
+             attitude is in its ATT records and whose field plan is the configuration's",
+            args.log.display()
+        );
+    }
+    let text = String::from_utf8(bytes)
+        .with_context(|| format!("log {} is not UTF-8 text", args.log.display()))?;
+    run_log(args.log, &text, args.config, args.out)
+}
+
+/// The replay log format: the statuses as CSV to `out`, or to stdout, each row written as
 /// its tick is made (a long log never sits in memory as statuses).
-pub fn run(log: &Path, config: Option<&Path>, out: Option<&Path>) -> Result<()> {
+fn run_log(log: &Path, text: &str, config: Option<&Path>, out: Option<&Path>) -> Result<()> {
     let cfg = super::config::read_config(config)?;
-    let text = std::fs::read_to_string(log)
-        .with_context(|| format!("cannot read log {}", log.display()))?;
-    let records =
-        sim::replay::parse_log(&text).with_context(|| format!("log {}", log.display()))?;
+    let records = sim::replay::parse_log(text).with_context(|| format!("log {}", log.display()))?;
     let mut ctl = Controller::new(cfg)?;
     let (mut sink, name): (Box<dyn Write>, String) = match out {
         Some(path) => (
@@ -49,4 +107,358 @@ pub fn run(log: &Path, config: Option<&Path>, out: Option<&Path>) -> Result<()> 
         );
     }
     Ok(())
+}
+
+/// `LAT,LON,LAT,LON` as the two points of an AB line.
+fn parse_ab_line(text: &str) -> Result<LineSpec> {
+    let v: Vec<f64> = text
+        .split(',')
+        .map(|p| {
+            p.trim()
+                .parse::<f64>()
+                .with_context(|| format!("--ab-line {text:?}: {p:?} is not a number"))
+        })
+        .collect::<Result<_>>()?;
+    let [a_lat, a_lon, b_lat, b_lon] = v[..] else {
+        bail!(
+            "--ab-line {text:?}: expected LAT,LON,LAT,LON (A then B, degrees), found {} numbers",
+            v.len()
+        );
+    };
+    Ok(LineSpec::AbLine {
+        a: [a_lat, a_lon],
+        b: [b_lat, b_lon],
+    })
+}
+
+/// The line of the command line: at most one of `--ab-line`, `--heading`, `--field`.
+fn line_spec(args: &ReplayArgs<'_>) -> Result<Option<LineSpec>> {
+    let given = [
+        args.ab_line.is_some(),
+        args.heading_deg.is_some(),
+        args.field.is_some(),
+    ];
+    if given.iter().filter(|g| **g).count() > 1 {
+        bail!("give one of --ab-line, --heading and --field, not several");
+    }
+    if let Some(text) = args.ab_line {
+        return parse_ab_line(text).map(Some);
+    }
+    if let Some(heading_deg) = args.heading_deg {
+        return Ok(Some(LineSpec::FirstFixHeading { heading_deg }));
+    }
+    let Some(path) = args.field else {
+        return Ok(None);
+    };
+    let text = std::fs::read_to_string(path)
+        .with_context(|| format!("cannot read field plan {}", path.display()))?;
+    let de = &mut serde_json::Deserializer::from_str(&text);
+    let field: FieldConfig = serde_path_to_error::deserialize(de).map_err(|e| {
+        anyhow::anyhow!("field plan {}: {}: {}", path.display(), e.path(), e.inner())
+    })?;
+    Ok(Some(LineSpec::FieldPlan(field)))
+}
+
+/// Where a capture's replay goes without `--out`: `out/replay/STEM`.
+fn default_dir(log: &Path) -> PathBuf {
+    let stem: String = log
+        .file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_else(|| "capture".into())
+        .chars()
+        .map(|c| {
+            if c.is_ascii_alphanumeric() || c == '-' || c == '.' {
+                c
+            } else {
+                '_'
+            }
+        })
+        .collect();
+    PathBuf::from("out").join("replay").join(stem)
+}
+
+/// A raw capture into a run directory.
+fn run_capture(args: &ReplayArgs<'_>, bytes: &[u8]) -> Result<()> {
+    let cfg = super::config::read_config(args.config)?;
+    let line = line_spec(args)?;
+    let compare = args.compare.map(read_compare).transpose()?;
+    let capture = sim::replay::capture::parse_capture(bytes, cfg.gps.baud)
+        .with_context(|| format!("capture {}", args.log.display()))?;
+    let attitude = match args.attitude {
+        Some(path) => {
+            let text = std::fs::read_to_string(path)
+                .with_context(|| format!("cannot read attitude {}", path.display()))?;
+            sim::replay::attitude::parse_attitude_csv(&text, capture.first_day)
+                .with_context(|| format!("attitude {}", path.display()))?
+        }
+        None => Vec::new(),
+    };
+    let mut done = capture_replay::replay_capture(&cfg, line.as_ref(), &capture, &attitude)
+        .with_context(|| format!("capture {}", args.log.display()))?;
+    done.summary.capture = args
+        .log
+        .file_name()
+        .map_or_else(String::new, |n| n.to_string_lossy().into_owned());
+    let out = args
+        .out
+        .map_or_else(|| default_dir(args.log), Path::to_path_buf);
+    super::run::prepare_out_dir(&out)?;
+    let mut log = capture_replay::ticks_csv_header();
+    log.push('\n');
+    for t in &done.ticks {
+        log.push_str(&capture_replay::tick_csv_row(t));
+    }
+    let files = [
+        ("log.csv", log),
+        (
+            "summary.json",
+            format!("{}\n", serde_json::to_string_pretty(&done.summary)?),
+        ),
+        (
+            "config.json",
+            format!("{}\n", serde_json::to_string_pretty(&done.config)?),
+        ),
+    ];
+    for (name, text) in files {
+        std::fs::write(out.join(name), text)
+            .with_context(|| format!("cannot write {}", out.join(name).display()))?;
+    }
+    if args.figures {
+        write_figures(&out, &done, compare.as_ref())?;
+    }
+    print_summary(&done, &out);
+    Ok(())
+}
+
+/// A simulated run to overlay: its name and its true offsets along its first pass.
+struct Compared {
+    name: String,
+    points_m: Vec<[f64; 2]>,
+    xte_rms_m: Option<f64>,
+}
+
+/// `DIR` of `paddysim run`: its scenario, summary and log, read back.
+fn read_compare(dir: &Path) -> Result<Compared> {
+    let read = |name: &str| {
+        std::fs::read_to_string(dir.join(name)).with_context(|| {
+            format!(
+                "--compare {}: cannot read {name} (give a `paddysim run` directory)",
+                dir.display()
+            )
+        })
+    };
+    let scenario = scenarios::parse(&read("scenario.json")?)
+        .with_context(|| format!("--compare {}: scenario.json", dir.display()))?;
+    let summary: sim::world::run::Summary = serde_json::from_str(&read("summary.json")?)
+        .with_context(|| format!("--compare {}: summary.json", dir.display()))?;
+    let ticks = sim::world::log::parse_ticks_csv(&read("log.csv")?)
+        .with_context(|| format!("--compare {}: log.csv", dir.display()))?;
+    let plan = scenario.controller.field.pass_plan();
+    let points_m = ticks
+        .iter()
+        .filter(|t| t.mode == Some(Mode::RowFollowing) && t.pass == 0)
+        .map(|t| {
+            let p = nalgebra::Vector2::new(t.true_x_m, t.true_y_m);
+            [plan.line(0).along_m(&p), t.true_offset_m]
+        })
+        .collect();
+    Ok(Compared {
+        name: format!("{}, seed {}", summary.scenario, summary.seed),
+        points_m,
+        xte_rms_m: summary.metrics.xte_gps.rms_m,
+    })
+}
+
+/// The replay as the track and offset figures take it. A capture has no ground truth: the
+/// "true" track and offset are the receiver's fix, the steering reached is the
+/// potentiometer's reading where the capture has one, else the command.
+fn trace(done: &CaptureReplay, title: &str) -> RunTrace {
+    let plan = done.config.field.pass_plan();
+    let mut distance_m = 0.0;
+    let mut last: Option<[f64; 2]> = None;
+    let samples = done
+        .ticks
+        .iter()
+        .filter_map(|t| {
+            let p = t.gps_xy_m?;
+            if let Some(q) = last {
+                distance_m += (p[0] - q[0]).hypot(p[1] - q[1]);
+            }
+            last = Some(p);
+            let s = &t.status;
+            Some(TraceSample {
+                t_s: s.t_s,
+                distance_m,
+                true_xy_m: p,
+                gps_xy_m: Some(p),
+                est_xy_m: s.estimate.map(|e| [e[0], e[1]]),
+                following_row: s.mode == Mode::RowFollowing && t.xte_m.is_some(),
+                true_offset_m: t.xte_m.unwrap_or(0.0),
+                est_offset_m: s.offset_m,
+                steer_cmd_rad: s.steer_target_rad,
+                steer_true_rad: s.steer_measured_rad.unwrap_or(s.steer_target_rad),
+            })
+        })
+        .collect();
+    RunTrace {
+        title: title.to_string(),
+        samples,
+        passes: (0..plan.passes)
+            .map(|i| {
+                let (a, b) = (plan.line(i).origin_m, plan.row_end_m(i));
+                [[a.x, a.y], [b.x, b.y]]
+            })
+            .collect(),
+        stationary_band_m: done.config.guidance.offset_limit_m,
+    }
+}
+
+/// `track.png`, `offset.png`, `compare.png` (with `--compare`) and `report.html`.
+fn write_figures(out: &Path, done: &CaptureReplay, compare: Option<&Compared>) -> Result<()> {
+    let s = &done.summary;
+    let title = format!("replay of {}", s.capture);
+    let tr = trace(done, &title);
+    let track = TrackFigure::new(&tr);
+    let offset = OffsetFigure::new(&tr);
+    write_png(out, "track", &track)?;
+    write_png(out, "offset", &offset)?;
+    let mut figures = vec![
+        Block::Figure {
+            caption: "Track: the line, the receiver's fixes (drawn as the truth: a capture has \
+                      none) and the controller's estimate."
+                .into(),
+            png: reports::render::png(&track)?,
+        },
+        Block::Figure {
+            caption: "Cross-track error of the fixes (as \"true offset\") and the controller's \
+                      offset against distance; steering commanded, and reached where the \
+                      capture has potentiometer readings."
+                .into(),
+            png: reports::render::png(&offset)?,
+        },
+    ];
+    if let Some(c) = compare {
+        let plan = done.config.field.pass_plan();
+        let mine = done
+            .ticks
+            .iter()
+            .filter_map(|t| {
+                let p = t.gps_xy_m?;
+                Some([
+                    plan.line(0).along_m(&nalgebra::Vector2::new(p[0], p[1])),
+                    t.xte_m?,
+                ])
+            })
+            .collect();
+        let overlay = Overlay {
+            title: format!("{title} against {}", c.name),
+            series: vec![
+                OverlaySeries {
+                    label: format!(
+                        "capture: XTE of the fixes (RMS {} cm)",
+                        cm(s.metrics.xte_gps.rms_m)
+                    ),
+                    points_m: mine,
+                },
+                OverlaySeries {
+                    label: format!(
+                        "simulated: true offset on its first pass (XTE RMS {} cm)",
+                        cm(c.xte_rms_m)
+                    ),
+                    points_m: c.points_m.clone(),
+                },
+            ],
+        };
+        let fig = OverlayFigure::new(&overlay);
+        write_png(out, "compare", &fig)?;
+        figures.push(Block::Figure {
+            caption: format!(
+                "The capture against {}, along the line: the fixes' XTE and the simulated \
+                 machine's true offset.",
+                c.name
+            ),
+            png: reports::render::png(&fig)?,
+        });
+    }
+    let c = &s.counts;
+    let m = &s.metrics;
+    let row = |a: &str, b: String, u: &str| vec![a.to_string(), b, u.to_string()];
+    let page = Page {
+        title: title.clone(),
+        subtitle: format!(
+            "the line from {}: A {:.7}, {:.7} → B {:.7}, {:.7} ({:.1} m)",
+            s.line.from, s.line.a[0], s.line.a[1], s.line.b[0], s.line.b[1], s.line.length_m
+        ),
+        sections: vec![
+            Section {
+                heading: "Metrics".into(),
+                blocks: vec![Block::Table {
+                    header: vec!["metric".into(), "value".into(), "unit".into()],
+                    rows: vec![
+                        row("XTE of the fixes: RMS", cm(m.xte_gps.rms_m), "cm"),
+                        row("XTE: max − min", cm(m.xte_gps.max_min_m), "cm"),
+                        row("XTE: fixes on the line", m.xte_gps.n.to_string(), ""),
+                        row(
+                            "controller's offset in row mode: RMS",
+                            cm(m.est_offset.rms_m),
+                            "cm",
+                        ),
+                        row("duration", format!("{:.1}", s.duration_s), "s"),
+                        row(
+                            "distance between fixes",
+                            format!("{:.1}", s.distance_m),
+                            "m",
+                        ),
+                        row(
+                            "lines / sentences read / skipped / refused",
+                            format!("{} / {} / {} / {}", c.lines, c.read, c.skipped, c.refused),
+                            "",
+                        ),
+                        row(
+                            "attitude samples (refused)",
+                            format!("{} ({})", c.attitude_samples, c.attitude_refused),
+                            "",
+                        ),
+                    ],
+                }],
+            },
+            Section {
+                heading: "Figures".into(),
+                blocks: figures,
+            },
+            Section {
+                heading: "Summary".into(),
+                blocks: vec![Block::Code {
+                    caption: "summary.json (click to open)".into(),
+                    text: serde_json::to_string_pretty(s)?,
+                }],
+            },
+        ],
+    };
+    let path = out.join("report.html");
+    std::fs::write(&path, reports::html::render(&page))
+        .with_context(|| format!("cannot write {}", path.display()))
+}
+
+fn print_summary(done: &CaptureReplay, out: &Path) {
+    let s = &done.summary;
+    let c = &s.counts;
+    println!(
+        "{}: {} lines, {} sentences read, {} skipped, {} refused; {} fixes over {:.1} s",
+        s.capture, c.lines, c.read, c.skipped, c.refused, c.fixes, s.duration_s
+    );
+    println!(
+        "  XTE of the fixes against the line ({}): RMS {} cm, max-min {} cm over {} fixes",
+        s.line.from,
+        cm(s.metrics.xte_gps.rms_m),
+        cm(s.metrics.xte_gps.max_min_m),
+        s.metrics.xte_gps.n
+    );
+    for r in &c.capture.first_refusals {
+        eprintln!("refused: line {}: {}", r.line, r.reason);
+    }
+    eprintln!(
+        "log, summary, configuration, figures written to {}",
+        out.display()
+    );
 }

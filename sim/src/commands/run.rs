@@ -81,7 +81,7 @@ fn default_run_dir(name: &str, seed: u64) -> PathBuf {
 /// Make sure `dir` can take the run's files before anything runs: create it (with its
 /// parents) and write and remove a probe file in it. An existing file, a parent that is a
 /// file or a directory without write permission is refused here, not after the run.
-fn prepare_out_dir(dir: &Path) -> Result<()> {
+pub fn prepare_out_dir(dir: &Path) -> Result<()> {
     if dir.exists() && !dir.is_dir() {
         bail!("--out {}: not a directory (a file is there)", dir.display());
     }

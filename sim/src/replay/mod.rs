@@ -18,6 +18,10 @@
 //! that tick runs. Each tick's status is handed to the caller as it is made, so a replay
 //! holds no more than one status, however long the log.
 
+pub mod attitude;
+pub mod capture;
+pub mod capture_replay;
+pub mod clock;
 pub mod synthetic;
 
 use controller::controller::{AttitudeSample, Controller, PotentiometerReading, Status};

@@ -1,0 +1,337 @@
+//! `paddysim replay` of raw receiver captures, end to end through the binary: synthetic
+//! captures of a drive along a known AB line with a known weave, written in each format a
+//! logger writes (plain NMEA with CR, LF and CRLF mixed and lines glued by a lone CR, a
+//! seconds prefix, an ISO-8601 prefix, the receiver's UTC time across midnight), with
+//! mixed talkers, proprietary and unknown sentences, long RTK GGA lines and a few bad lines.
+#![allow(clippy::unwrap_used)]
+
+mod common;
+use common::{ok, run, text};
+
+use controller::geodesy::{EnuFrame, Llh};
+use nalgebra::Vector3;
+use serde_json::Value;
+use std::path::Path;
+
+/// Point A of the line, and its azimuth (degrees clockwise from north) and length.
+const A: [f64; 2] = [35.681_2, 139.767_1];
+const AZIMUTH_DEG: f64 = 30.0;
+const LENGTH_M: f64 = 40.0;
+const SPEED_MPS: f64 = 0.7;
+/// GGA rate, Hz.
+const RATE_HZ: f64 = 5.0;
+/// The weave: offset `0.04 sin(2π t / 12 s)`, positive right of A→B.
+fn offset_m(t: f64) -> f64 {
+    0.04 * (2.0 * std::f64::consts::PI * t / 12.0).sin()
+}
+
+fn sentence(body: &str) -> String {
+    format!(
+        "${body}*{:02X}",
+        controller::nmea::checksum(body.as_bytes())
+    )
+}
+
+/// `ddmm.mmmmmmmmmm`, 10 decimals of minutes, as RTK receivers print at their finest.
+fn angle(v: f64, deg_digits: usize) -> String {
+    let a = v.abs();
+    let d = a.floor();
+    let m = (a - d) * 60.0;
+    format!("{:0w$}{:013.10}", d as u32, m, w = deg_digits)
+}
+
+/// A drive: (time since start, GGA sentence, the true XTE of its fix, along-track metres).
+/// The talker changes from sentence to sentence; every GGA carries 10 decimals, a
+/// 4-decimal height and a proprietary tail of two extra fields, so each is longer than 120
+/// bytes.
+fn drive(start_sod: f64) -> (Vec<(f64, String)>, Vec<f64>, B) {
+    let a = Llh::from_deg(A[0], A[1], 40.0);
+    let enu = EnuFrame::new(a);
+    let az = AZIMUTH_DEG.to_radians();
+    let (dir, right) = (
+        Vector3::new(az.sin(), az.cos(), 0.0),
+        Vector3::new(az.cos(), -az.sin(), 0.0),
+    );
+    let b = enu.llh_from_enu(&(dir * LENGTH_M));
+    let talkers = ["GP", "GN", "GL", "GA", "GB"];
+    let mut out = Vec::new();
+    let mut xte = Vec::new();
+    let n = ((LENGTH_M / SPEED_MPS) * RATE_HZ) as usize;
+    for i in 0..n {
+        let t = i as f64 / RATE_HZ;
+        let e = offset_m(t);
+        let p = enu.llh_from_enu(&(dir * (SPEED_MPS * t) + right * e));
+        let cs = ((start_sod + t) * 100.0).round() as u64 % 8_640_000;
+        let (h, m, s) = (cs / 360_000, cs / 6000 % 60, (cs % 6000) as f64 / 100.0);
+        let body = format!(
+            "{}GGA,{:02}{:02}{:05.2},{},N,{},E,4,24,0.60,{:.4},M,0.0000,M,1.2,0031,0.012,0.018,PROPRIETARY-TAIL",
+            talkers[i % talkers.len()],
+            h,
+            m,
+            s,
+            angle(p.lat_deg(), 2),
+            angle(p.lon_deg(), 3),
+            40.0,
+        );
+        let gga = sentence(&body);
+        assert!(gga.len() > 120, "{} bytes: {gga}", gga.len());
+        out.push((t, gga));
+        xte.push(e);
+    }
+    (out, xte, B(b.lat_deg(), b.lon_deg()))
+}
+
+/// Point B.
+struct B(f64, f64);
+
+/// The sentences the capture adds between fixes, skipped (proprietary or unread).
+fn extras(i: usize) -> Vec<String> {
+    match i % 4 {
+        0 => vec![sentence(
+            "GPGSV,3,1,12,01,40,083,46,02,17,308,41,12,07,344,39,14,22,228,45",
+        )],
+        1 => vec![sentence(
+            "PUBX,00,081350.00,4717.113210,N,00833.915187,E,546.589,G3",
+        )],
+        2 => vec![sentence("GNZDA,201530.00,04,07,2002,00,00")],
+        _ => vec![sentence("GNVTG,30.0,T,,M,1.361,N,2.520,K,D")],
+    }
+}
+
+fn expected_rms(xte: &[f64]) -> f64 {
+    (xte.iter().map(|e| e * e).sum::<f64>() / xte.len() as f64).sqrt()
+}
+
+fn ab_arg(b: &B) -> String {
+    format!("{},{},{},{}", A[0], A[1], b.0, b.1)
+}
+
+fn summary(dir: &Path) -> Value {
+    serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap()
+}
+
+/// Replay `capture` with the AB line into a fresh directory and return its summary.
+fn replay(capture: &[u8], b: &B, more: &[&str]) -> (tempfile::TempDir, Value) {
+    let dir = tempfile::tempdir().unwrap();
+    let log = dir.path().join("capture.nmea");
+    std::fs::write(&log, capture).unwrap();
+    let out = dir.path().join("replay");
+    let ab = ab_arg(b);
+    let mut args = vec![
+        "replay",
+        log.to_str().unwrap(),
+        "--ab-line",
+        ab.as_str(),
+        "--out",
+        out.to_str().unwrap(),
+    ];
+    args.extend_from_slice(more);
+    let o = run(&args);
+    ok(&o);
+    let s = summary(&out);
+    (dir, s)
+}
+
+fn check_xte(s: &Value, xte: &[f64]) {
+    let rms = s["metrics"]["xte_gps"]["rms_m"].as_f64().unwrap();
+    let want = expected_rms(xte);
+    assert!((rms - want).abs() < 2e-4, "XTE RMS {rms} m, drawn {want} m");
+    let max_min = s["metrics"]["xte_gps"]["max_min_m"].as_f64().unwrap();
+    let lo = xte.iter().copied().fold(f64::INFINITY, f64::min);
+    let hi = xte.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+    assert!((max_min - (hi - lo)).abs() < 4e-4, "max-min {max_min}");
+}
+
+/// Plain NMEA with every kind of line ending, sentences glued by a lone CR, one sentence
+/// with a bad checksum and a line of garbage: the glued lines are read, the bad ones
+/// refused and named, the rest skipped by kind, and the XTE is the weave drawn.
+#[test]
+fn a_plain_capture_with_glued_lines_replays_into_a_run_directory() {
+    let (ggas, xte, b) = drive(8.0 * 3600.0);
+    let mut text = Vec::new();
+    let endings: [&[u8]; 3] = [b"\r\n", b"\r", b"\n"];
+    let mut extra = 0;
+    for (i, (_, gga)) in ggas.iter().enumerate() {
+        text.extend_from_slice(gga.as_bytes());
+        text.extend_from_slice(endings[i % 3]);
+        for e in extras(i) {
+            text.extend_from_slice(e.as_bytes());
+            text.extend_from_slice(endings[(i + 1) % 3]);
+            extra += 1;
+        }
+    }
+    let bad = sentence("GPGGA,080000.00,3540.8720,N,13946.0260,E,4,12,0.6,40.0,M,0.0,M,,");
+    let bad = bad.replace("*", "*0"); // three checksum characters: refused by the controller
+    text.extend_from_slice(format!("{bad}\r\nthis is no sentence\r\n").as_bytes());
+    let (dir, s) = replay(&text, &b, &[]);
+    let c = &s["counts"];
+    let vtg = extra / 4;
+    assert_eq!(c["read"].as_u64().unwrap() as usize, ggas.len() + vtg);
+    assert_eq!(c["fixes"].as_u64().unwrap() as usize, ggas.len());
+    assert_eq!(c["skipped"].as_u64().unwrap() as usize, extra - vtg);
+    assert_eq!(c["refused"], 2, "{c}");
+    let kinds = &c["capture"]["skipped_by_kind"];
+    assert!(kinds["GPGSV"].as_u64().unwrap() > 0 && kinds["PUBX"].as_u64().unwrap() > 0);
+    assert!(kinds["GNZDA"].as_u64().unwrap() > 0, "{kinds}");
+    let refusals = c["capture"]["first_refusals"].to_string();
+    assert!(
+        refusals.contains("checksum") && refusals.contains("no '$'"),
+        "{refusals}"
+    );
+    assert_eq!(s["time_source"], "utc_field");
+    assert_eq!(s["line"]["from"], "ab_line");
+    assert!((s["line"]["length_m"].as_f64().unwrap() - LENGTH_M).abs() < 1e-3);
+    check_xte(&s, &xte);
+    let out = dir.path().join("replay");
+    for f in [
+        "log.csv",
+        "summary.json",
+        "config.json",
+        "track.png",
+        "offset.png",
+        "report.html",
+    ] {
+        assert!(out.join(f).is_file(), "{f} missing");
+    }
+    let log = std::fs::read_to_string(out.join("log.csv")).unwrap();
+    let ticks = log.lines().count() - 1;
+    let duration_s = ggas.last().unwrap().0;
+    assert!(
+        (ticks as f64 - duration_s * 5.0).abs() <= 2.0,
+        "{ticks} ticks"
+    );
+    // The controller's own offset follows the weave once it has converged.
+    let est = s["metrics"]["est_offset"]["rms_m"].as_f64().unwrap();
+    assert!(est < 0.1, "controller offset RMS {est}");
+}
+
+/// A seconds prefix and an ISO-8601 prefix (across midnight, in another time zone) give
+/// the same sentences read and the same XTE as the plain capture; so does the receiver's
+/// own UTC time across midnight.
+#[test]
+fn time_stamp_prefixes_and_the_day_rollover() {
+    let (ggas, xte, b) = drive(86_400.0 - 20.0);
+    let plain: String = ggas.iter().map(|(_, g)| format!("{g}\r\n")).collect();
+    let seconds: String = ggas
+        .iter()
+        .map(|(t, g)| format!("{:.3} {g}\n", 1000.0 + t + 0.03))
+        .collect();
+    let iso: String = ggas
+        .iter()
+        .map(|(t, g)| {
+            // 23:59:40 UTC is 08:59:40 at +09:00 the next day.
+            let total_ms = (8 * 3600 + 59 * 60 + 40) * 1000 + (t * 1000.0).round() as i64 + 5;
+            let (h, rest) = (total_ms / 3_600_000, total_ms % 3_600_000);
+            let (m, rest) = (rest / 60_000, rest % 60_000);
+            format!(
+                "[2026-01-01T{h:02}:{m:02}:{:02}.{:03}+09:00] {g}\r",
+                rest / 1000,
+                rest % 1000
+            )
+        })
+        .collect();
+    for (name, capture, source) in [
+        ("plain", plain, "utc_field"),
+        ("seconds", seconds, "seconds_prefix"),
+        ("iso", iso, "iso8601_prefix"),
+    ] {
+        let (_dir, s) = replay(capture.as_bytes(), &b, &["--no-figures"]);
+        assert_eq!(s["time_source"], source, "{name}");
+        assert_eq!(
+            s["counts"]["read"].as_u64().unwrap() as usize,
+            ggas.len(),
+            "{name}"
+        );
+        assert_eq!(s["counts"]["refused"], 0, "{name}: {}", s["counts"]);
+        let duration = s["duration_s"].as_f64().unwrap();
+        let want = ggas.last().unwrap().0;
+        assert!(
+            (duration - want).abs() < 0.01,
+            "{name}: {duration} s over midnight"
+        );
+        check_xte(&s, &xte);
+    }
+}
+
+/// An attitude CSV in degrees goes to the controller; the line from the first fix and a
+/// heading gives the same XTE as the AB line; a capture far from the configured field is
+/// refused with the distance, not replayed at millions of metres.
+#[test]
+fn attitude_heading_line_and_a_far_frame() {
+    let (ggas, xte, b) = drive(3600.0);
+    let capture: String = ggas.iter().map(|(_, g)| format!("{g}\n")).collect();
+    let dir = tempfile::tempdir().unwrap();
+    let att = dir.path().join("att.csv");
+    let mut csv = String::from("t_s,heading_deg,yaw_rate_dps,roll_deg,pitch_deg\n");
+    let t0 = 3600.0 + 0.05;
+    for k in 0..(ggas.last().unwrap().0 * 20.0) as usize {
+        csv.push_str(&format!("{:.3},0.0,0.0,0.5,-0.2\n", t0 + k as f64 * 0.05));
+    }
+    std::fs::write(&att, csv).unwrap();
+    let (_d, s) = replay(
+        capture.as_bytes(),
+        &b,
+        &["--attitude", att.to_str().unwrap(), "--no-figures"],
+    );
+    assert!(s["counts"]["attitude_samples"].as_u64().unwrap() > 500);
+    assert_eq!(s["counts"]["attitude_refused"], 0);
+    check_xte(&s, &xte);
+
+    let log = dir.path().join("c.nmea");
+    std::fs::write(&log, &capture).unwrap();
+    let out = dir.path().join("heading");
+    let heading = AZIMUTH_DEG.to_string();
+    ok(&run(&[
+        "replay",
+        log.to_str().unwrap(),
+        "--heading",
+        &heading,
+        "--out",
+        out.to_str().unwrap(),
+        "--no-figures",
+    ]));
+    let s = summary(&out);
+    assert_eq!(s["line"]["from"], "first_fix_heading");
+    check_xte(&s, &xte);
+
+    let far = run(&["replay", log.to_str().unwrap(), "--no-figures"]);
+    assert_eq!(far.status.code(), Some(2), "{}", text(&far));
+    let err = text(&far);
+    assert!(
+        err.contains("km from the field frame's origin") && err.contains("--ab-line"),
+        "{err}"
+    );
+    let bad = run(&["replay", log.to_str().unwrap(), "--ab-line", "35,139,35"]);
+    assert_eq!(bad.status.code(), Some(2));
+    assert!(text(&bad).contains("LAT,LON,LAT,LON"), "{}", text(&bad));
+}
+
+/// `--compare DIR` overlays a simulated run of a line on the capture's.
+#[test]
+fn compare_overlays_a_simulated_run() {
+    let (ggas, _, b) = drive(0.0);
+    let capture: String = ggas.iter().map(|(_, g)| format!("{g}\r\n")).collect();
+    let dir = tempfile::tempdir().unwrap();
+    let sim_dir = dir.path().join("sim");
+    ok(&run(&[
+        "run",
+        "paper-row-0.7",
+        "--out",
+        sim_dir.to_str().unwrap(),
+        "--no-figures",
+    ]));
+    let (d, s) = replay(
+        capture.as_bytes(),
+        &b,
+        &["--compare", sim_dir.to_str().unwrap()],
+    );
+    assert!(s["metrics"]["xte_gps"]["n"].as_u64().unwrap() > 100);
+    let png = std::fs::read(d.path().join("replay/compare.png")).unwrap();
+    assert!(png.starts_with(b"\x89PNG"));
+    let page = std::fs::read_to_string(d.path().join("replay/report.html")).unwrap();
+    assert!(
+        page.contains("against paper-row-0.7, seed 1"),
+        "no overlay on the page"
+    );
+    assert!(s["metrics"]["xte_gps"]["rms_m"].as_f64().unwrap() > 0.0);
+}
