@@ -1,4 +1,5 @@
-//! `paddysim scenarios`: the built-in library, listed or printed in full.
+//! `paddysim scenarios`: the built-in library, listed or printed in full; a scenario file
+//! checked without running it.
 
 use anyhow::{Context, Result};
 
@@ -23,5 +24,13 @@ pub fn show(name: &str) -> Result<()> {
         })?
         .with_context(|| format!("built-in scenario {name}"))?;
     println!("{}", serde_json::to_string_pretty(&s)?);
+    Ok(())
+}
+
+/// Check a scenario file (or a built-in) without running it: the file read with its
+/// field paths, then every range and cross-check of `scenarios::validate`.
+pub fn validate(name_or_path: &str) -> Result<()> {
+    let s = super::run::load_scenario(name_or_path)?;
+    println!("{name_or_path}: valid ({}: {})", s.name, s.description);
     Ok(())
 }
