@@ -48,16 +48,18 @@ enum Command {
         #[arg(long)]
         no_figures: bool,
     },
-    /// Run a scenario (a built-in name or a JSON file) through the simulated paddy.
+    /// Run a scenario (a built-in name or a JSON file) through the simulated paddy, or one
+    /// job of a sweep again.
     Run {
         /// Built-in scenario name (see `paddysim scenarios`) or a scenario file.
-        scenario: String,
-        /// Seed of the noise streams.
-        #[arg(long, default_value_t = 1)]
-        seed: u64,
+        #[arg(required_unless_present = "from_sweep")]
+        scenario: Option<String>,
+        /// Seed of the noise streams [default: 1].
+        #[arg(long)]
+        seed: Option<u64>,
         /// Write the scenario (scenario.json), the log (log.csv), the summary
         /// (summary.json) and the figures (track.png, offset.png, field.png) here
-        /// [default: out/run/NAME-seedK].
+        /// [default: out/run/NAME-seedK, or DIR/runs/job-N with --from-sweep].
         #[arg(long)]
         out: Option<PathBuf>,
         /// Print the summary as JSON on stdout (no wall-clock figure in it).
@@ -70,6 +72,17 @@ enum Command {
         /// of the scenario's fixed gains.
         #[arg(long)]
         schedule: Option<PathBuf>,
+        /// Set a scenario field, e.g. controller.guidance.kp=0.3 (repeatable; the paths
+        /// of sweeps and the gate).
+        #[arg(long, value_name = "PATH=VALUE")]
+        set: Vec<String>,
+        /// Run job N of the sweep whose --out is DIR, as the sweep ran it (its cell and
+        /// seed from DIR/plan.json), into DIR/runs/job-N.
+        #[arg(long, value_name = "DIR", requires = "job")]
+        from_sweep: Option<PathBuf>,
+        /// The job of --from-sweep.
+        #[arg(long, value_name = "N", requires = "from_sweep")]
+        job: Option<usize>,
     },
     /// Run every (cell, seed) of a sweep file in parallel, streaming results to DIR.
     Sweep {
@@ -87,6 +100,13 @@ enum Command {
         /// Do not draw the heatmaps (a shard never draws them: `merge` does).
         #[arg(long)]
         no_figures: bool,
+        /// Keep job N's log, figures and page in OUT/runs/job-N (repeatable; beside the
+        /// sweep file's keep_logs.jobs).
+        #[arg(long, value_name = "N")]
+        keep_job: Vec<usize>,
+        /// Keep the logs of the K runs of the largest true-offset RMS.
+        #[arg(long, value_name = "K")]
+        keep_worst: Option<u32>,
     },
     /// Merge the output directories of shards into what one process gives.
     Merge {
@@ -243,6 +263,12 @@ enum ScenariosAction {
         /// Its name.
         name: String,
     },
+    /// Check a scenario file without running it: exit 0 when valid, 2 with the field's
+    /// path and value when not.
+    Validate {
+        /// The scenario file (or a built-in name).
+        file: String,
+    },
 }
 
 fn run(cli: Cli) -> Result<()> {
@@ -296,13 +322,18 @@ fn run(cli: Cli) -> Result<()> {
             json,
             no_figures,
             schedule,
+            set,
+            from_sweep,
+            job,
         } => commands::run::run(&commands::run::RunArgs {
-            scenario: &scenario,
+            scenario: scenario.as_deref(),
             seed,
             out,
             json,
             figures: !no_figures,
             schedule: schedule.as_deref(),
+            set: &set,
+            from_sweep: from_sweep.as_deref().zip(job),
         }),
         Command::Sweep {
             file,
@@ -310,9 +341,15 @@ fn run(cli: Cli) -> Result<()> {
             shard,
             threads,
             no_figures,
+            keep_job,
+            keep_worst,
         } => {
             let threads = commands::args::threads(threads)?;
-            commands::sweep::run_file(&file, &out, shard.as_deref(), threads, !no_figures)
+            let keep = sim::lab::keep_logs::KeepLogs {
+                jobs: keep_job,
+                worst: keep_worst.unwrap_or(0),
+            };
+            commands::sweep::run_file(&file, &out, shard.as_deref(), threads, !no_figures, &keep)
         }
         Command::Merge {
             dirs,
@@ -377,6 +414,7 @@ fn run(cli: Cli) -> Result<()> {
         Command::Scenarios { action } => match action {
             None => commands::scenarios::list(),
             Some(ScenariosAction::Show { name }) => commands::scenarios::show(&name),
+            Some(ScenariosAction::Validate { file }) => commands::scenarios::validate(&file),
         },
         Command::Config { config } => commands::config::run(config.as_deref()),
         Command::Validate {

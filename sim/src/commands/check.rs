@@ -31,7 +31,8 @@ pub enum Outcome {
     Fail,
 }
 
-fn parse_set(items: &[String]) -> Result<Vec<(String, serde_json::Value)>> {
+/// `--set PATH=VALUE` items as (path, JSON value); also `paddysim run --set`.
+pub fn parse_set(items: &[String]) -> Result<Vec<(String, serde_json::Value)>> {
     items
         .iter()
         .map(|item| {

@@ -7,11 +7,11 @@ use std::path::{Path, PathBuf};
 
 /// What `paddysim run` was asked.
 pub struct RunArgs<'a> {
-    /// A built-in name or a scenario file.
-    pub scenario: &'a str,
-    /// Seed of the noise streams.
-    pub seed: u64,
-    /// The output directory (default: `out/run/NAME-seedK`).
+    /// A built-in name or a scenario file (`None` with `from_sweep`).
+    pub scenario: Option<&'a str>,
+    /// Seed of the noise streams (default 1; the job's with `from_sweep`).
+    pub seed: Option<u64>,
+    /// The output directory (default: `out/run/NAME-seedK`, or `DIR/runs/job-N`).
     pub out: Option<PathBuf>,
     /// Print the summary as JSON.
     pub json: bool,
@@ -19,6 +19,10 @@ pub struct RunArgs<'a> {
     pub figures: bool,
     /// A gain schedule to drive with instead of the fixed gains.
     pub schedule: Option<&'a Path>,
+    /// `PATH=VALUE` overrides of scenario fields, as sweeps and the gate write them.
+    pub set: &'a [String],
+    /// A sweep's output directory and one of its jobs: run exactly that job.
+    pub from_sweep: Option<(&'a Path, usize)>,
 }
 
 /// A built-in scenario by name, or a scenario file.
@@ -117,10 +121,86 @@ fn write_run_files(
     Ok(())
 }
 
-/// Run `paddysim run`.
-pub fn run(args: &RunArgs<'_>) -> Result<()> {
-    let seed = args.seed;
-    let mut s = load_scenario(args.scenario)?;
+/// Run `s` with `seed` into the run directory `out` (which [`prepare_out_dir`] checked):
+/// scenario, log, summary and, with `figures`, the figures and the page. The one writer
+/// of a run directory, so that `paddysim run`, `run --from-sweep` and a sweep's kept logs
+/// give the same bytes for the same scenario and seed (all but `provenance.json`, which
+/// says who made them and when, and the page's footer that shows it). Returns the summary, as JSON too,
+/// and the wall time of the simulation, s.
+pub fn write_run_dir(
+    out: &Path,
+    s: &scenarios::Scenario,
+    seed: u64,
+    figures: bool,
+) -> Result<(Summary, String, f64)> {
+    super::provenance::write(out)?;
+    let started = std::time::Instant::now();
+    let output = sim::world::run::run(s, seed, true)?;
+    let wall_s = started.elapsed().as_secs_f64();
+    let summary_json = serde_json::to_string_pretty(&output.summary)?;
+    let ticks = output.ticks.as_deref().unwrap_or_default();
+    write_run_files(out, s, &summary_json, ticks)?;
+    if figures {
+        super::figures::run_figures(out, s, seed, ticks)?;
+        super::report::run(out)?;
+    }
+    Ok((output.summary, summary_json, wall_s))
+}
+
+/// A job of a sweep's output directory: its scenario (the plan's cell) and seed.
+pub fn sweep_job(dir: &Path, job: usize) -> Result<(scenarios::Scenario, u64)> {
+    let path = dir.join("plan.json");
+    let text = std::fs::read_to_string(&path).with_context(|| {
+        format!(
+            "--from-sweep {}: cannot read {} (give a sweep's --out directory)",
+            dir.display(),
+            path.display()
+        )
+    })?;
+    let plan: sim::lab::sweep::SweepPlan =
+        serde_json::from_str(&text).with_context(|| format!("{}", path.display()))?;
+    plan.check()
+        .with_context(|| format!("{}", path.display()))?;
+    if job >= plan.jobs() {
+        bail!(
+            "--job {job}: the sweep in {} has jobs 0 to {} ({} cells × {} seeds)",
+            dir.display(),
+            plan.jobs().saturating_sub(1),
+            plan.cells.len(),
+            plan.seeds
+        );
+    }
+    let (cell, seed) = plan.job(job);
+    let s = plan
+        .scenario(cell)
+        .with_context(|| format!("{}", path.display()))?;
+    Ok((s, seed))
+}
+
+/// Where a sweep keeps the run directory of job `job`.
+pub fn job_dir(sweep_dir: &Path, job: usize) -> PathBuf {
+    sweep_dir.join("runs").join(format!("job-{job}"))
+}
+
+/// The scenario and seed asked for: a sweep's job, or a scenario with its schedule and
+/// `--set` overrides.
+fn scenario_of(args: &RunArgs<'_>) -> Result<(scenarios::Scenario, u64)> {
+    if let Some((dir, job)) = args.from_sweep {
+        let given = [
+            ("SCENARIO", args.scenario.is_some()),
+            ("--seed", args.seed.is_some()),
+            ("--set", !args.set.is_empty()),
+            ("--schedule", args.schedule.is_some()),
+        ];
+        if let Some((what, _)) = given.iter().find(|(_, g)| *g) {
+            bail!("--from-sweep runs the job as the sweep ran it: {what} cannot be given with it");
+        }
+        return sweep_job(dir, job);
+    }
+    let Some(name) = args.scenario else {
+        bail!("give a SCENARIO (a built-in name or a file), or --from-sweep DIR --job N");
+    };
+    let mut s = load_scenario(name)?;
     if let Some(path) = args.schedule {
         let text = std::fs::read_to_string(path)
             .with_context(|| format!("cannot read schedule {}", path.display()))?;
@@ -128,31 +208,39 @@ pub fn run(args: &RunArgs<'_>) -> Result<()> {
             .with_context(|| format!("schedule {}", path.display()))?;
         s.controller.guidance.schedule = Some(sched);
     }
-    let out = args
-        .out
-        .clone()
-        .unwrap_or_else(|| default_run_dir(&s.name, seed));
+    let set = super::check::parse_set(args.set)?;
+    if !set.is_empty() {
+        let doc = serde_json::to_value(&s)?;
+        s = sim::lab::sweep::scenario_with_values(&doc, &set).map_err(|e| {
+            if e.path.is_empty() {
+                anyhow::anyhow!("--set: scenario {name}: {}", e.message)
+            } else {
+                anyhow::anyhow!("--set {}: {}", e.path, e.message)
+            }
+        })?;
+    }
+    Ok((s, args.seed.unwrap_or(1)))
+}
+
+/// Run `paddysim run`.
+pub fn run(args: &RunArgs<'_>) -> Result<()> {
+    let (s, seed) = scenario_of(args)?;
+    let out = match (&args.out, args.from_sweep) {
+        (Some(out), _) => out.clone(),
+        (None, Some((dir, job))) => job_dir(dir, job),
+        (None, None) => default_run_dir(&s.name, seed),
+    };
     // Every input is checked before the work: the scenario and the schedule (above, and
     // the scenario again with the schedule in it), then the output directory.
-    scenarios::validate(&s).with_context(|| format!("scenario {}", args.scenario))?;
+    scenarios::validate(&s).with_context(|| format!("scenario {}", s.name))?;
     prepare_out_dir(&out)?;
-    super::provenance::write(&out)?;
-    let started = std::time::Instant::now();
-    let output = sim::world::run::run(&s, seed, true)?;
-    let wall_s = started.elapsed().as_secs_f64();
+    let (summary, summary_json, wall_s) = write_run_dir(&out, &s, seed, args.figures)?;
     eprintln!(
         "{:.1} s simulated in {:.3} s of wall time ({:.0}x real time)",
-        output.summary.sim_time_s,
+        summary.sim_time_s,
         wall_s,
-        output.summary.sim_time_s / wall_s.max(1e-9)
+        summary.sim_time_s / wall_s.max(1e-9)
     );
-    let summary_json = serde_json::to_string_pretty(&output.summary)?;
-    let ticks = output.ticks.as_deref().unwrap_or_default();
-    write_run_files(&out, &s, &summary_json, ticks)?;
-    if args.figures {
-        super::figures::run_figures(&out, &s, seed, ticks)?;
-        super::report::run(&out)?;
-    }
     eprintln!(
         "scenario, log, summary{} written to {}",
         if args.figures {
@@ -165,9 +253,9 @@ pub fn run(args: &RunArgs<'_>) -> Result<()> {
     if args.json {
         println!("{summary_json}");
     } else {
-        print_summary(&output.summary);
+        print_summary(&summary);
     }
-    match output.summary.diverged() {
+    match summary.diverged() {
         // A verdict on the run, not an input error: exit 1.
         Some(d) => Err(super::Failed(format!(
             "error: the run diverged {d}; the log up to there and the summary are written"

@@ -11,6 +11,7 @@ use super::format::{cm_ci, csv_m};
 use super::outdir;
 use super::progress::Progress;
 use anyhow::{bail, Context, Result};
+use sim::lab::keep_logs::KeepLogs;
 use sim::lab::sweep::{self, CellSummary, JobResult, SweepPlan};
 use std::collections::BTreeMap;
 use std::io::Write;
@@ -439,13 +440,41 @@ fn print_cells(cells: &[CellSummary]) {
     }
 }
 
-/// Run `paddysim sweep FILE`: plan it, run it (or one shard), draw its figures.
+/// Run the kept jobs of `keep` again with their logs into `dir/runs/job-N` (the same
+/// bytes as `paddysim run --from-sweep dir --job N`), among the results of this process
+/// or shard.
+fn keep_logs(
+    plan: &SweepPlan,
+    dir: &Path,
+    shard: Option<(usize, usize)>,
+    keep: &KeepLogs,
+    figures: bool,
+) -> Result<()> {
+    let _lock = outdir::lock(dir)?;
+    let results = read_results(&dir.join(results_name(shard)), plan, shard)?;
+    for job in keep.select(&results) {
+        let (cell, seed) = plan.job(job);
+        let s = plan.scenario(cell)?;
+        let out = super::run::job_dir(dir, job);
+        super::run::prepare_out_dir(&out)?;
+        super::run::write_run_dir(&out, &s, seed, figures)?;
+        eprintln!(
+            "job {job} (cell {cell}, seed {seed}): log kept in {}",
+            out.display()
+        );
+    }
+    Ok(())
+}
+
+/// Run `paddysim sweep FILE`: plan it, run it (or one shard), keep the logs asked for
+/// (the file's `keep_logs` and `keep` from the command line), draw its figures.
 pub fn run_file(
     file: &Path,
     out: &Path,
     shard: Option<&str>,
     threads: Option<usize>,
     figures: bool,
+    keep: &KeepLogs,
 ) -> Result<()> {
     let shard = shard.map(parse_shard).transpose()?;
     let text = std::fs::read_to_string(file)
@@ -457,8 +486,17 @@ pub fn run_file(
     let base_dir = file.parent().unwrap_or(Path::new("."));
     let plan = sweep::plan(&sweep_file, base_dir)
         .with_context(|| format!("sweep file {}", file.display()))?;
+    let keep = KeepLogs {
+        jobs: [sweep_file.keep_logs.jobs.as_slice(), keep.jobs.as_slice()].concat(),
+        worst: sweep_file.keep_logs.worst.max(keep.worst),
+    };
+    keep.check(&plan)
+        .with_context(|| format!("sweep file {}", file.display()))?;
     let started = std::time::Instant::now();
     let cells = run(&plan, out, shard, threads)?;
+    if !keep.is_empty() {
+        keep_logs(&plan, out, shard, &keep, figures)?;
+    }
     if figures && shard.is_none() {
         let title = format!("sweep of {}", sweep_file.base);
         super::figures::sweep_figures(out, &title, &cells)?;

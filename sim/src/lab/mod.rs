@@ -1,6 +1,7 @@
 //! The lab on top of the world: batches of runs and what is made of them.
 //!
 //! - [`sweep`]: sweep files, plans, jobs, shards, the parallel runner, per-cell statistics;
+//! - [`keep_logs`]: which runs of a sweep keep their run directory;
 //! - [`tune`]: the tune file, the robust objective, the box ↔ gains mapping, the schedule;
 //! - [`optimize`]: CMA-ES on the unit box, ask/tell;
 //! - [`gate`]: the regression gate's suite, metrics, baseline and comparison;
@@ -13,6 +14,7 @@
 pub mod bench;
 pub mod figure_data;
 pub mod gate;
+pub mod keep_logs;
 pub mod optimize;
 pub mod sweep;
 pub mod table;

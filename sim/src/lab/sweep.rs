@@ -79,6 +79,12 @@ pub struct SweepFile {
     /// The first seed.
     #[serde(default = "default_first_seed")]
     pub first_seed: u64,
+    /// Runs that keep their log and figures (`DIR/runs/job-N`); not part of the plan.
+    #[serde(
+        default,
+        skip_serializing_if = "crate::lab::keep_logs::KeepLogs::is_empty"
+    )]
+    pub keep_logs: crate::lab::keep_logs::KeepLogs,
 }
 
 fn default_seeds() -> u32 {
