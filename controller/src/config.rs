@@ -29,6 +29,7 @@ pub struct ConfigError {
     derive(Serialize, Deserialize),
     serde(deny_unknown_fields)
 )]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 pub struct LatLonDeg {
     /// Latitude, degrees, north positive.
     pub lat_deg: f64,
@@ -52,6 +53,7 @@ impl LatLonDeg {
     derive(Serialize, Deserialize),
     serde(rename_all = "snake_case")
 )]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 pub enum TurnSide {
     /// The next pass lies to the right of the current one.
     Right,
@@ -80,6 +82,7 @@ impl TurnSide {
     derive(Serialize, Deserialize),
     serde(deny_unknown_fields, default)
 )]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 pub struct FieldConfig {
     /// South-west corner: the origin of the field frame.
     pub sw: LatLonDeg,
@@ -174,6 +177,7 @@ impl FieldConfig {
     derive(Serialize, Deserialize),
     serde(deny_unknown_fields, default)
 )]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 pub struct AntennaConfig {
     /// Antenna height above the ground. Paper: 2.5 m.
     pub height_m: f64,
@@ -204,6 +208,7 @@ impl Default for AntennaConfig {
     derive(Serialize, Deserialize),
     serde(deny_unknown_fields, default)
 )]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 pub struct GpsConfig {
     /// Serial rate of the receiver link. Paper: 19,200 baud. The fix is taken to be valid
     /// one frame-transmission time (10 bits a byte) before its last byte arrives.
@@ -249,6 +254,7 @@ impl Default for GpsConfig {
     derive(Serialize, Deserialize),
     serde(deny_unknown_fields, default)
 )]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 pub struct EstimatorConfig {
     /// Position process noise, m/√s: side slip and model error of the PV model.
     pub q_pos_m_per_sqrt_s: f64,
@@ -306,6 +312,7 @@ impl Default for EstimatorConfig {
     derive(Serialize, Deserialize),
     serde(deny_unknown_fields, default)
 )]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 pub struct GuidanceConfig {
     /// Target point distance `L_T`, metres. Paper: 0.4–1.6 m, best about 1.0–1.1 m.
     pub lt_m: f64,
@@ -353,6 +360,7 @@ impl Default for GuidanceConfig {
     derive(Serialize, Deserialize),
     serde(deny_unknown_fields, default)
 )]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 pub struct UTurnConfig {
     /// Radius of the planned turn arcs, metres. Must exceed the machine's minimum radius;
     /// in flooded paddy the achievable radius is much larger than the geometric one
@@ -404,6 +412,7 @@ impl Default for UTurnConfig {
     derive(Serialize, Deserialize),
     serde(deny_unknown_fields, default)
 )]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 pub struct VehicleGeometryConfig {
     /// Distance from the front wheel to the rear axle, metres (assumption for the PZ60,
     /// as vehicle-model's default).
@@ -428,6 +437,7 @@ impl Default for VehicleGeometryConfig {
     derive(Serialize, Deserialize),
     serde(deny_unknown_fields, default)
 )]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 pub struct ServoConfig {
     /// Stepper microsteps per radian of front-wheel angle (gear and linkage together).
     pub steps_per_wheel_rad: f64,
@@ -486,6 +496,7 @@ impl Default for ServoConfig {
     derive(Serialize, Deserialize),
     serde(deny_unknown_fields, default)
 )]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 pub struct ControllerConfig {
     /// The field and its passes.
     pub field: FieldConfig,

@@ -59,6 +59,7 @@ const KMH_MPS: f64 = 1.0 / 3.6;
 /// GGA field 6: the quality of the position fix.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 pub enum FixQuality {
     /// 0: no fix; the position fields are usually empty.
     Invalid,
@@ -358,6 +359,7 @@ pub fn parse(line: &[u8]) -> Result<Sentence, NmeaError> {
 /// How [`format_gga`] prints the fields whose resolution a receiver chooses.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 pub struct GgaFormat {
     /// Decimals of the minutes of latitude and longitude, e.g. 7 for an RTK receiver
     /// (`ddmm.mmmmmmm`, 0.2 mm resolution); clamped to [`GgaFormat::MAX_DECIMALS_MINUTES`].

@@ -14,6 +14,7 @@ use serde::{Deserialize, Serialize};
     derive(Serialize, Deserialize),
     serde(deny_unknown_fields)
 )]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 pub struct GainPoint {
     /// Ground speed, m/s.
     pub speed_mps: f64,
@@ -36,6 +37,7 @@ pub struct GainPoint {
     derive(Serialize, Deserialize),
     serde(deny_unknown_fields)
 )]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 pub struct GainSchedule {
     /// Gain sets at strictly increasing speeds.
     pub points: Vec<GainPoint>,

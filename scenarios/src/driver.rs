@@ -16,6 +16,7 @@ use serde::{Deserialize, Serialize};
 /// What drives the machine.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
 #[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
+#[derive(schemars::JsonSchema)]
 pub enum DriverSpec {
     /// The real controller crate, fed by the simulated sensors.
     #[default]
@@ -37,6 +38,7 @@ impl DriverSpec {
 /// An open-loop program.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
+#[derive(schemars::JsonSchema)]
 pub struct OpenLoopSpec {
     /// The front-wheel angle against time (default straight ahead).
     pub steer: SteerProgram,
@@ -75,6 +77,7 @@ impl Default for OpenLoopSpec {
 /// follows it at its own rate, as it follows the controller.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
+#[derive(schemars::JsonSchema)]
 pub enum SteerProgram {
     /// A fixed angle from the start.
     Constant {
@@ -187,6 +190,7 @@ impl SteerProgram {
 /// Which rear wheel a brake acts on.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
+#[derive(schemars::JsonSchema)]
 pub enum RearWheel {
     /// The left rear wheel.
     RearLeft,
@@ -198,6 +202,7 @@ pub enum RearWheel {
 /// transmission gives it (1 holds the wheel still, as a one-side brake lever does).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
+#[derive(schemars::JsonSchema)]
 pub struct BrakeSpec {
     /// The braked wheel.
     pub wheel: RearWheel,
@@ -211,6 +216,7 @@ pub struct BrakeSpec {
 /// A rim-speed program of the driven wheels, m/s.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
+#[derive(schemars::JsonSchema)]
 pub enum SpeedProgram {
     /// A fixed rim speed from the start.
     Constant {
@@ -241,6 +247,7 @@ impl SpeedProgram {
 /// A drawbar (tow) test.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
+#[derive(schemars::JsonSchema)]
 pub struct TowSpec {
     /// The speed the pull holds, m/s.
     pub speed_mps: f64,

@@ -17,6 +17,7 @@ use vehicle_model::vehicle::VehicleParams;
 /// The steering actuator and the front-wheel potentiometer.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
 #[serde(deny_unknown_fields, default)]
+#[derive(schemars::JsonSchema)]
 pub struct ActuatorSpec {
     /// The stepper motor.
     pub stepper: StepperParams,
@@ -29,6 +30,7 @@ pub struct ActuatorSpec {
 /// Where and how the machine starts, relative to the first pass of the field plan.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
+#[derive(schemars::JsonSchema)]
 pub struct StartSpec {
     /// Sideways offset from the first line, positive right, metres.
     pub offset_m: f64,
@@ -51,6 +53,7 @@ impl Default for StartSpec {
 /// What the metrics cover.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
+#[derive(schemars::JsonSchema)]
 pub struct MetricsSpec {
     /// Distance at the start of each row left out of the metrics, metres: the machine
     /// settles onto the line after a start or a turn.
@@ -68,6 +71,7 @@ impl Default for MetricsSpec {
 /// How long, how fast, and at which rates.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
+#[derive(schemars::JsonSchema)]
 pub struct RunSpec {
     /// Commanded ground speed (the rim speed of the driven rear wheels), m/s.
     pub speed_mps: f64,
@@ -119,6 +123,7 @@ impl Default for RunSpec {
 /// One scenario.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
 #[serde(deny_unknown_fields, default)]
+#[derive(schemars::JsonSchema)]
 pub struct Scenario {
     /// Short name.
     pub name: String,

@@ -69,6 +69,7 @@ impl Checker {
 /// epoch lies in the interval is affected.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
+#[derive(schemars::JsonSchema)]
 pub struct TimeWindow {
     /// First affected time, seconds (inclusive).
     pub start_s: f64,
@@ -91,6 +92,7 @@ impl TimeWindow {
 /// measured in the field.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
+#[derive(schemars::JsonSchema)]
 pub struct GpsParams {
     /// Fix rate, Hz. Paper: 1 Hz.
     pub rate_hz: f64,
@@ -283,6 +285,7 @@ pub fn talker_bytes(talker: &str) -> Option<[u8; 2]> {
 /// P(within ±2°) = 0.900**.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
+#[derive(schemars::JsonSchema)]
 pub struct AttitudeParams {
     /// Output rate, Hz. 20 Hz is an assumption (the paper gives no rate; the controller's
     /// local filter runs at 5 Hz, four times per fix).
@@ -352,6 +355,7 @@ impl AttitudeParams {
 /// The sensors of a scenario.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
 #[serde(deny_unknown_fields, default)]
+#[derive(schemars::JsonSchema)]
 pub struct SensorsSpec {
     /// The RTK-GPS receiver.
     pub gps: GpsParams,

@@ -12,6 +12,7 @@ use vehicle_model::soil::Ground;
 /// A rectangle of the field, field frame, metres.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
+#[derive(schemars::JsonSchema)]
 pub struct Rect {
     /// Smallest `x`.
     pub x0_m: f64,
@@ -36,6 +37,7 @@ impl Rect {
 /// the edges the tilt fades out smoothly, so the surface stays continuous.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
+#[derive(schemars::JsonSchema)]
 pub struct Slope {
     /// Where the surface tilts.
     pub region: Rect,
@@ -56,6 +58,7 @@ fn default_blend_m() -> f64 {
 /// section: `depth · cos²(π d / width)` for a distance `d < width / 2` from the line.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
+#[derive(schemars::JsonSchema)]
 pub struct Ditch {
     /// Start of the centre line, field `x`, metres.
     pub x0_m: f64,
@@ -75,6 +78,7 @@ pub struct Ditch {
 /// phase, drawn from the scenario's own terrain seed.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
+#[derive(schemars::JsonSchema)]
 pub struct Roughness {
     /// Standard deviation of the hardpan height, metres (0: none).
     pub sigma_m: f64,
@@ -106,6 +110,7 @@ impl Default for Roughness {
 /// Soil that differs from the default inside a region.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
+#[derive(schemars::JsonSchema)]
 pub struct SoilRegion {
     /// Where.
     pub region: Rect,
@@ -116,6 +121,7 @@ pub struct SoilRegion {
 /// The terrain of a scenario.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
+#[derive(schemars::JsonSchema)]
 pub struct TerrainSpec {
     /// The simulated area, field frame: the hardpan height field covers it.
     pub area: Rect,

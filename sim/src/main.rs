@@ -219,6 +219,16 @@ enum Command {
         /// The output directory.
         dir: PathBuf,
     },
+    /// Print the JSON Schema (draft 7) of scenario, sweep or tune files: each field's
+    /// description, unit and valid range, for an editor (see the README).
+    Schema {
+        /// scenario, sweep or tune.
+        #[arg(default_value = "scenario")]
+        kind: String,
+        /// Write all three here as KIND.schema.json instead.
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
     /// List the built-in scenarios, or print one as JSON.
     Scenarios {
         #[command(subcommand)]
@@ -416,6 +426,7 @@ fn run(cli: Cli) -> Result<()> {
             Some(ScenariosAction::Show { name }) => commands::scenarios::show(&name),
             Some(ScenariosAction::Validate { file }) => commands::scenarios::validate(&file),
         },
+        Command::Schema { kind, out } => commands::schema::run(&kind, out.as_deref()),
         Command::Config { config } => commands::config::run(config.as_deref()),
         Command::Validate {
             json,

@@ -13,6 +13,7 @@ use crate::error::{check, check_finite, check_non_negative, check_positive, Para
 /// Parameters of the potentiometer and its ADC.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 pub struct PotentiometerParams {
     /// ADC resolution, bits (1..=16). Assumption: 10 bits, a typical microcontroller ADC on the
     /// paper's ECU (its resolution is not given).

@@ -25,6 +25,7 @@ use crate::error::{check, check_non_negative, check_positive, ParamError};
 /// Bekker–Wong parameters of a soil.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 pub struct BekkerSoil {
     /// Exponent of deformation `n` (dimensionless), `0 ≤ n < 3`.
     pub n: f64,
@@ -289,6 +290,7 @@ fn default_soft_layer_depth_m() -> f64 {
 /// What a wheel stands on.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case", deny_unknown_fields)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 pub enum Ground {
     /// Firm ground such as the asphalt the paper's preliminary tests ran on: a stiff
     /// spring–damper normal contact and a linear-then-saturating (at `μN`) tyre.

@@ -22,6 +22,7 @@ use crate::stepper::{StepReport, Stepper, StepperParams};
 /// The mechanical chain between the stepper and the front wheel.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 pub struct SteeringLinkage {
     /// Motor revolutions per steering-shaft revolution. Assumption: 10:1, a reduction that lets a
     /// ~1 N·m stepper turn a power-assisted steering wheel (the paper: "a stepping motor with a

@@ -21,6 +21,7 @@ use crate::error::{check, check_positive, ParamError};
 /// Parameters of the stepper and its driver.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 pub struct StepperParams {
     /// Full-step angle, rad. Source: domain-notes, 1.8° per full step (200 per revolution).
     pub full_step_rad: f64,

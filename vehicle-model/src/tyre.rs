@@ -141,6 +141,7 @@ pub struct WheelForces {
 /// Numerical parameters of the contact model.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 pub struct TyreModelParams {
     /// Speed below which slips become linear in the slip velocity, m/s.
     /// Assumption: 0.01 m/s, a thirtieth of the paper's slowest working speed (0.3 m/s), so it

@@ -15,6 +15,7 @@ use crate::tyre::{Tyre, TyreModelParams};
 /// of the rear axle projected onto the undeformed ground.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 pub struct BodyPoint {
     /// Distance ahead of the rear axle, m (negative behind it).
     pub ahead_of_rear_axle_m: f64,
@@ -65,6 +66,7 @@ impl WheelLoads {
 /// Mass properties and geometry of the transplanter (three-wheel model).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 pub struct VehicleParams {
     /// Total mass with a full load of seedlings, kg.
     /// Assumption: 700 kg, the middle of the 600–800 kg that domain-notes gives (itself an

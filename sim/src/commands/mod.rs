@@ -15,6 +15,7 @@ pub mod replay;
 pub mod report;
 pub mod run;
 pub mod scenarios;
+pub mod schema;
 pub mod sweep;
 pub mod table;
 pub mod tune;

@@ -18,7 +18,7 @@ use serde::{Deserialize, Serialize};
 pub const MAX_KEPT: usize = 1000;
 
 /// The runs to keep.
-#[derive(Debug, Clone, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Default, PartialEq, Eq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct KeepLogs {
     /// These jobs.

@@ -35,6 +35,7 @@ use std::path::Path;
 /// A range of axis values: `start, start + step, …` up to `stop` (inclusive within 1e-9).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
+#[derive(schemars::JsonSchema)]
 pub struct RangeSpec {
     /// First value.
     pub start: f64,
@@ -47,6 +48,7 @@ pub struct RangeSpec {
 /// One axis of the sweep.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
+#[derive(schemars::JsonSchema)]
 pub struct AxisSpec {
     /// Path of a numeric field of the scenario.
     pub path: String,
@@ -61,6 +63,7 @@ pub struct AxisSpec {
 /// A sweep file as written.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
+#[derive(schemars::JsonSchema)]
 pub struct SweepFile {
     /// Built-in scenario name, or a scenario file relative to the sweep file.
     pub base: String,

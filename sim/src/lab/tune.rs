@@ -12,6 +12,7 @@ use std::collections::BTreeMap;
 /// One search: a scenario (a speed, and optionally a soil condition).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
+#[derive(schemars::JsonSchema)]
 pub struct TargetSpec {
     /// Its name in files and tables, e.g. `0.7`.
     pub label: String,
@@ -32,6 +33,7 @@ fn default_soil() -> String {
 /// One searched parameter: a numeric scenario field and its bounds.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
+#[derive(schemars::JsonSchema)]
 pub struct ParamSpec {
     /// Field path, e.g. `controller.guidance.kp`.
     pub path: String,
@@ -44,6 +46,7 @@ pub struct ParamSpec {
 /// Which offset the objective measures.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
+#[derive(schemars::JsonSchema)]
 pub enum MetricKind {
     /// The true offset of the reference point: what the planted row shows.
     True,
@@ -58,6 +61,7 @@ pub enum MetricKind {
 /// following a row exceeds `off_track_m`, when a turn fails or when it does not finish.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
+#[derive(schemars::JsonSchema)]
 pub struct ObjectiveSpec {
     /// Which offset.
     pub metric: MetricKind,
@@ -74,6 +78,7 @@ pub struct ObjectiveSpec {
 /// CMA-ES settings.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
+#[derive(schemars::JsonSchema)]
 pub struct SearchSpec {
     /// Most generations.
     pub generations: u32,
@@ -88,6 +93,7 @@ pub struct SearchSpec {
 /// Seeds kept out of the search, for the verification.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
+#[derive(schemars::JsonSchema)]
 pub struct HoldoutSpec {
     /// How many.
     pub seeds: u32,
@@ -98,6 +104,7 @@ pub struct HoldoutSpec {
 /// A tune file.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
+#[derive(schemars::JsonSchema)]
 pub struct TuneFile {
     /// The searches.
     pub targets: Vec<TargetSpec>,
