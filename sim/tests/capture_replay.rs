@@ -335,3 +335,44 @@ fn compare_overlays_a_simulated_run() {
     );
     assert!(s["metrics"]["xte_gps"]["rms_m"].as_f64().unwrap() > 0.0);
 }
+
+/// The bundled capture (`scripts/make_example_capture.py`) replays as the README says:
+/// every GGA, RMC and VTG read, GSA, GSV and PUBX skipped, the bad checksum and the
+/// garbage line refused, across midnight, and the XTE of the weave and noise drawn
+/// (3 cm sine and 1.5 cm white: 2.6 cm RMS).
+#[test]
+fn the_bundled_capture() {
+    let log = format!(
+        "{}/../examples/logs/rtk-capture.nmea",
+        env!("CARGO_MANIFEST_DIR")
+    );
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("out");
+    ok(&run(&[
+        "replay",
+        &log,
+        "--ab-line",
+        "35.8901234,128.6105678,35.890262901,128.611210432",
+        "--out",
+        out.to_str().unwrap(),
+        "--no-figures",
+    ]));
+    let s = summary(&out);
+    let c = &s["counts"];
+    assert_eq!(
+        (
+            c["read"].as_u64(),
+            c["skipped"].as_u64(),
+            c["refused"].as_u64()
+        ),
+        (Some(1029), Some(258), Some(2)),
+        "{c}"
+    );
+    assert_eq!(c["fixes"], 857);
+    let rms = s["metrics"]["xte_gps"]["rms_m"].as_f64().unwrap();
+    assert!((0.023..0.029).contains(&rms), "XTE RMS {rms}");
+    assert!(
+        (s["duration_s"].as_f64().unwrap() - 85.6).abs() < 0.01,
+        "across midnight"
+    );
+}
