@@ -1,6 +1,6 @@
 //! A sweep's kept logs and `paddysim run --from-sweep DIR --job N`: one job's run
 //! directory, written again, byte for byte what the sweep kept and what `paddysim run` of
-//! that cell and seed writes.
+//! that cell and seed writes (all but provenance.json and the page's footer showing it).
 #![allow(clippy::unwrap_used)]
 
 mod common;
@@ -29,12 +29,24 @@ fn assert_same(a: &Path, b: &Path) {
     let names = |f: &[(String, Vec<u8>)]| f.iter().map(|(n, _)| n.clone()).collect::<Vec<_>>();
     assert_eq!(names(&fa), names(&fb), "{} vs {}", a.display(), b.display());
     for ((name, x), (_, y)) in fa.iter().zip(&fb) {
-        assert!(
-            x == y,
-            "{name} differs between {} and {}",
-            a.display(),
-            b.display()
-        );
+        match name.as_str() {
+            // Who made the directory and when: its own command line and date.
+            "provenance.json" => continue,
+            // The page, up to its footer (which shows provenance.json).
+            "report.html" => {
+                let body = |b: &[u8]| {
+                    let t = String::from_utf8(b.to_vec()).unwrap();
+                    t[..t.find("<footer>").expect("a footer")].to_string()
+                };
+                assert!(body(x) == body(y), "report.html differs before its footer");
+            }
+            _ => assert!(
+                x == y,
+                "{name} differs between {} and {}",
+                a.display(),
+                b.display()
+            ),
+        }
     }
 }
 

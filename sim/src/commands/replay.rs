@@ -203,6 +203,7 @@ fn run_capture(args: &ReplayArgs<'_>, bytes: &[u8]) -> Result<()> {
         .out
         .map_or_else(|| default_dir(args.log), Path::to_path_buf);
     super::run::prepare_out_dir(&out)?;
+    super::provenance::write(&out)?;
     let mut log = capture_replay::ticks_csv_header();
     log.push('\n');
     for t in &done.ticks {
@@ -384,6 +385,9 @@ fn write_figures(out: &Path, done: &CaptureReplay, compare: Option<&Compared>) -
     let m = &s.metrics;
     let row = |a: &str, b: String, u: &str| vec![a.to_string(), b, u.to_string()];
     let page = Page {
+        footer: super::provenance::read(out)?
+            .map(|p| vec![p.footer()])
+            .unwrap_or_default(),
         title: title.clone(),
         subtitle: format!(
             "the line from {}: A {:.7}, {:.7} → B {:.7}, {:.7} ({:.1} m)",
