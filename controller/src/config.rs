@@ -257,6 +257,15 @@ impl Default for GpsConfig {
 #[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 pub struct EstimatorConfig {
     /// Position process noise, m/√s: side slip and model error of the PV model.
+    ///
+    /// The trade (issue 13, `go-turn-back`, 16 seeds, RMS of estimate − truth): rows do not
+    /// care (paper-row-0.7's true RMS 1.20 cm at 0.003, 1.19 at 0.006, 1.18 at 0.01, 1.19 at
+    /// 0.03); the turn does: at 0.3 m/s it is 4.4 cm at 0.003, 3.1 at 0.006 and 2.4 at 0.01
+    /// against 2.4–2.5 cm on the rows; at 0.5 m/s 9.0, 6.7 and 4.7 cm against 3.9. From
+    /// 0.01 up the turn is tracked as well as the rows and the paper's Fig. 4 (the estimate
+    /// lags in the U-turn, not on the row) is gone. 0.006 halves the turn error of 0.003
+    /// and keeps the turn's lag above the rows'; the rest of the lag is the PV model's,
+    /// which knows no slip angle and no change of yaw rate.
     pub q_pos_m_per_sqrt_s: f64,
     /// Heading process noise, rad/√s.
     pub q_heading_rad_per_sqrt_s: f64,
@@ -280,16 +289,24 @@ pub struct EstimatorConfig {
     /// Initial standard deviation of speed, m/s.
     pub p0_speed_mps: f64,
     /// Distance of the GPS point ahead of the rear axle used by the motion model, metres.
-    /// 0 is the paper's PV model (the point moves along the heading); the antenna's real
-    /// distance (0.5 m for vehicle-model's default machine) also models its sideways swing
-    /// in a turn, which removes most of the estimate's lag in U-turns.
+    /// 0 is the paper's literal PV model (the point moves along the heading); the default
+    /// is the antenna's real distance on the machine (0.5 m for vehicle-model's default),
+    /// which also models the point's sideways swing `a·ω` when the machine turns.
+    ///
+    /// Why not the paper's 0: with it the estimate lags every change of steering, and the
+    /// stationary steering angle, a bang-bang law, turns that lag into a limit cycle. At
+    /// 0.7 m/s from 30 cm off the line (issue 13) the zigzag's half-amplitude over the
+    /// second half of the row was 11–19 cm at 6–8° with 0, 1.3–3.7 cm with 0.5; at 12° it
+    /// was 63 cm with 0 and 21 cm with 0.5. Only the latter is the paper's finding ("smoothly
+    /// ... from 6° to 8°", larger angles zigzag "greater than 20 cm"). The turn's position
+    /// error (Fig. 4) falls from 23 to 4 cm on `go-turn-back` but stays above the rows'.
     pub gps_ahead_of_rear_axle_m: f64,
 }
 
 impl Default for EstimatorConfig {
     fn default() -> Self {
         EstimatorConfig {
-            q_pos_m_per_sqrt_s: 0.003,
+            q_pos_m_per_sqrt_s: 0.006,
             q_heading_rad_per_sqrt_s: 0.005,
             q_yaw_rate_radps_per_sqrt_s: 0.05,
             q_speed_mps_per_sqrt_s: 0.01,
@@ -300,7 +317,7 @@ impl Default for EstimatorConfig {
             p0_heading_deg: 2.0,
             p0_yaw_rate_dps: 2.0,
             p0_speed_mps: 0.5,
-            gps_ahead_of_rear_axle_m: 0.0,
+            gps_ahead_of_rear_axle_m: 0.5,
         }
     }
 }
@@ -319,12 +336,30 @@ pub struct GuidanceConfig {
     /// Proportional gain, radians of steering per radian of angle error. Paper: 0.5 at 0.3
     /// and 0.7 m/s, 0.2 at 1.2 m/s.
     pub kp: f64,
-    /// Integral gain, 1/s. Paper: 0 except one 1.2 m/s trial at 0.2.
+    /// Integral gain, 1/s, on an angle error in radians integrated over seconds (a
+    /// per-tick sum would be `ki` × 5 at 5 Hz; degrees in and out is the same law). Paper:
+    /// 0 except one 1.2 m/s trial at 0.2, which "turned out to be helpful" against runs off
+    /// the track "for several meters continuously" (Fig. 5c/d).
+    ///
+    /// The reading under which that holds (issue 13): the integral acts only on an
+    /// excursion that stays on one side of the line (`integral_reset_at_crossing`), is
+    /// cleared while the stationary angle replaces the PID (`stationary_integral = reset`)
+    /// and contributes at most `integral_limit_deg` = 1°. A plain integral of the angle
+    /// error is past the loop's stability limit at 1.2 m/s with Kp = Kd = 0.2 (Routh on the
+    /// kinematic loop: Ki < 0.12 /s): it grows a slow oscillation that the stationary angle
+    /// then turns into a zigzag, whatever the clamp or the freezing.
     pub ki: f64,
     /// Derivative gain, s. Paper: equal to `kp`.
     pub kd: f64,
     /// Bound of the integral term's contribution, degrees of steering (anti-windup).
     pub integral_limit_deg: f64,
+    /// What the integral accumulates: the angle error (as P and D) or the target angle.
+    pub integral_input: crate::guidance::IntegralInput,
+    /// What the integral does while the stationary steering angle replaces the PID.
+    pub stationary_integral: crate::guidance::StationaryIntegral,
+    /// Clear the integral whenever the estimated offset changes sign (the machine crosses
+    /// its line), so it acts only on an excursion that stays on one side.
+    pub integral_reset_at_crossing: bool,
     /// The fixed steering angle used instead of the PID while the offset exceeds
     /// `offset_limit_m`, degrees. Paper: 5–20° tried, 6–8° smooth; default 7°.
     pub stationary_angle_deg: f64,
@@ -345,7 +380,10 @@ impl Default for GuidanceConfig {
             kp: 0.5,
             ki: 0.0,
             kd: 0.5,
-            integral_limit_deg: 5.0,
+            integral_limit_deg: 1.0,
+            integral_input: crate::guidance::IntegralInput::AngleError,
+            stationary_integral: crate::guidance::StationaryIntegral::Reset,
+            integral_reset_at_crossing: true,
             stationary_angle_deg: 7.0,
             offset_limit_m: 0.05,
             schedule: None,
@@ -387,8 +425,36 @@ pub struct UTurnConfig {
     /// hold of 2 m (3.3 s at 0.6 m/s) cut the heading error written at the row starts from
     /// 0.9–1.5° to at most 0.6° (over the soil calibrations tried while it was written).
     pub acquire_hold_m: f64,
-    /// Reset the gyro heading to the line's heading at the start of each row (paper).
+    /// Reset the gyro heading at the start of each row (paper).
     pub heading_reset: bool,
+    /// What the reset writes into the gyro heading (see [`HeadingResetTo`]). Default
+    /// `course`: with `line`, `go-turn-back` seed 1 started its return row 1.2° off the
+    /// line's heading, the reset wrote that error into the gyro, and the machine drifted
+    /// from 0.5 to 5.9 cm off while its estimate sat 2.5–3 cm from its own fixes. Over 16
+    /// seeds the return row's largest |true offset| was 4.3 cm on average (worst 5.9, 3 runs
+    /// ending outside ±5 cm) with `line`, 1.5 cm (worst 2.6, none outside) with `course`.
+    pub heading_reset_to: HeadingResetTo,
+}
+
+/// What the row-start heading reset sets the gyro heading to.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[cfg_attr(
+    feature = "serde",
+    derive(Serialize, Deserialize),
+    serde(rename_all = "snake_case")
+)]
+pub enum HeadingResetTo {
+    /// The line's heading (the paper's words: "reset to zero"). Right only when the
+    /// machine runs exactly along the line at that instant; any heading error it has then
+    /// is written into the gyro for the whole row.
+    Line,
+    /// The line's heading plus the machine's course relative to the line, measured from
+    /// the GPS fixes of the acquisition hold (a least-squares slope of offset over
+    /// distance). This removes what the paper's reset is for, the gyro's accumulated
+    /// drift, without taking the machine's heading error at the row start for drift. With
+    /// fewer than three fixes over at least 1 m (the first row, a hold of 0), it falls back
+    /// to [`HeadingResetTo::Line`].
+    Course,
 }
 
 impl Default for UTurnConfig {
@@ -401,6 +467,7 @@ impl Default for UTurnConfig {
             acquire_heading_deg: 3.0,
             acquire_hold_m: 2.0,
             heading_reset: true,
+            heading_reset_to: HeadingResetTo::Course,
         }
     }
 }
@@ -692,6 +759,16 @@ mod tests {
         assert_eq!(cfg.guidance.ki, 0.0);
         assert_eq!(cfg.guidance.stationary_angle_deg, 7.0);
         assert_eq!(cfg.guidance.offset_limit_m, 0.05);
+        // Issue 13's readings: the antenna's real lever arm in the PV model, the course-
+        // based heading reset, the integral that acts on one-sided excursions only.
+        assert_eq!(cfg.estimator.gps_ahead_of_rear_axle_m, 0.5);
+        assert_eq!(cfg.uturn.heading_reset_to, HeadingResetTo::Course);
+        assert_eq!(
+            cfg.guidance.stationary_integral,
+            crate::guidance::StationaryIntegral::Reset
+        );
+        assert!(cfg.guidance.integral_reset_at_crossing);
+        assert_eq!(cfg.guidance.integral_limit_deg, 1.0);
         assert_eq!(cfg.antenna.height_m, 2.5);
         assert_eq!(cfg.gps.baud, 19_200);
         assert!((cfg.field.pass_spacing_m - 6.0 * 0.30).abs() < 1e-12);
@@ -746,6 +823,19 @@ mod tests {
             serde_json::from_str(r#"{"guidance": {"lt_m": 1.4}}"#).unwrap();
         assert_eq!(partial.guidance.lt_m, 1.4);
         assert_eq!(partial.guidance.kp, 0.5);
+        // The paper's literal readings stay one field away.
+        let literal: ControllerConfig = serde_json::from_str(
+            r#"{"estimator": {"gps_ahead_of_rear_axle_m": 0.0},
+                "uturn": {"heading_reset_to": "line"},
+                "guidance": {"stationary_integral": "freeze", "integral_input": "target_angle",
+                             "integral_reset_at_crossing": false}}"#,
+        )
+        .unwrap();
+        assert_eq!(literal.uturn.heading_reset_to, HeadingResetTo::Line);
+        assert_eq!(
+            literal.guidance.integral_input,
+            crate::guidance::IntegralInput::TargetAngle
+        );
         let bad = serde_json::from_str::<ControllerConfig>(r#"{"guidance": {"lt": 1.4}}"#);
         assert!(bad.unwrap_err().to_string().contains("unknown field `lt`"));
     }

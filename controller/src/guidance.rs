@@ -150,6 +150,11 @@ impl Pid {
         self.previous_error = None;
     }
 
+    /// Forget the integral only, keeping the previous error for the derivative.
+    pub fn reset_integral(&mut self) {
+        self.integral = 0.0;
+    }
+
     /// Forget only the previous error, so the next step has no derivative kick.
     pub fn forget_derivative(&mut self) {
         self.previous_error = None;
@@ -157,6 +162,12 @@ impl Pid {
 
     /// One step with `error` after `dt_s` seconds.
     pub fn update(&mut self, error: f64, dt_s: f64) -> PidTerms {
+        self.update_split(error, error, dt_s)
+    }
+
+    /// One step where the integral accumulates `integral_error` while the proportional and
+    /// derivative terms act on `error` (see [`IntegralInput`]).
+    pub fn update_split(&mut self, error: f64, integral_error: f64, dt_s: f64) -> PidTerms {
         let g = self.gains;
         let dt = if dt_s.is_finite() && dt_s > 0.0 {
             dt_s
@@ -171,10 +182,10 @@ impl Pid {
         self.previous_error = Some(error);
         let i_old = g.ki * self.integral;
         let unclamped_before = p + i_old + d;
-        let pushing_further =
-            unclamped_before.abs() >= g.output_limit && error.signum() == unclamped_before.signum();
+        let pushing_further = unclamped_before.abs() >= g.output_limit
+            && integral_error.signum() == unclamped_before.signum();
         if g.ki > 0.0 && !pushing_further {
-            self.integral += error * dt;
+            self.integral += integral_error * dt;
             let max_integral = g.integral_limit / g.ki;
             self.integral = self.integral.clamp(-max_integral, max_integral);
         }
@@ -190,6 +201,42 @@ impl Pid {
             saturated: output != raw,
         }
     }
+}
+
+/// What the PID's integral accumulates. The paper calls its law "a target angle-based PID
+/// controller" and gives no formula, so both readings are kept.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Serialize, serde::Deserialize),
+    serde(rename_all = "snake_case")
+)]
+pub enum IntegralInput {
+    /// The angle error `−θ − ψ_rel`, like the proportional and derivative terms.
+    AngleError,
+    /// The target angle alone, `−θ = −atan(e / L_T)`: an integral of the offset. The
+    /// integral of `−ψ_rel` is `−e / v` plus a constant, a speed-dependent proportional
+    /// term on the offset that the angle-error reading adds without damping.
+    TargetAngle,
+}
+
+/// What becomes of the PID's integral while the stationary steering angle replaces its
+/// output (offset beyond `offset_limit_m`). The paper says only that the fixed angle
+/// "could replace the PID output".
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Serialize, serde::Deserialize),
+    serde(rename_all = "snake_case")
+)]
+pub enum StationaryIntegral {
+    /// The integral keeps its value and resumes when the PID takes over again.
+    Freeze,
+    /// The integral is cleared: each return inside the band starts the PID afresh, so an
+    /// integral grown on one side of the line cannot push the machine out on the other.
+    Reset,
+    /// The PID keeps running (and integrating) underneath; only its output is replaced.
+    Run,
 }
 
 /// The stationary steering rule: beyond `offset_limit_m` a fixed angle replaces the PID
@@ -347,6 +394,19 @@ mod tests {
         assert!((t.i - 0.3).abs() < 1e-12);
         pid.reset();
         assert_eq!(pid.update(0.0, 0.2).i, 0.0);
+    }
+
+    #[test]
+    fn the_integral_can_run_on_another_error_and_be_cleared_alone() {
+        let mut pid = Pid::new(gains());
+        let t = pid.update_split(0.1, -0.05, 0.2);
+        assert!((t.p - 0.05).abs() < 1e-15);
+        assert!((t.i - 0.2 * -0.05 * 0.2).abs() < 1e-15);
+        pid.reset_integral();
+        let t = pid.update_split(0.2, 0.0, 0.2);
+        assert_eq!(t.i, 0.0);
+        // The previous error survived: the derivative acts.
+        assert!((t.d - 0.5 * (0.2 - 0.1) / 0.2).abs() < 1e-12);
     }
 
     #[test]
