@@ -77,6 +77,13 @@ pub fn default_tolerances() -> BTreeMap<String, Tolerance> {
         // Longest time to come within the stationary band after a row's start, over the
         // rows that did: the time to acquire the line.
         ("settle_max_s", t(1.0, 0.25)),
+        // After settling, per run its worst row (mean over the seeds): the share of the
+        // distance beyond the band and the largest |true offset|; and the longest stretch
+        // beyond the band over every row and seed. A row that comes in once and then
+        // zigzags passes `settle_max_s` but not these.
+        ("outside_share_after_settle", t(0.02, 0.25)),
+        ("max_after_settle_m", t(0.005, 0.10)),
+        ("longest_outside_after_settle_m", t(0.5, 0.25)),
         // Longest U-turn, from its start to row following on the next pass.
         ("turn_max_s", t(2.0, 0.10)),
         // Counts over the seeds: none may appear that the baseline does not have.
@@ -210,6 +217,11 @@ pub fn run_one(s: &scenarios::Scenario, seed: u64) -> Result<SuiteRun, RunError>
     })
 }
 
+/// The largest value of `f` over a run's rows (0 without a row).
+fn worst_row(r: &SuiteRun, f: impl Fn(&crate::world::events::RowStat) -> f64) -> f64 {
+    r.summary.events.rows.iter().map(f).fold(0.0, f64::max)
+}
+
 /// The gate's metrics of one scenario's runs.
 pub fn metrics(runs: &[&SuiteRun]) -> BTreeMap<String, f64> {
     let n = runs.len().max(1) as f64;
@@ -239,6 +251,20 @@ pub fn metrics(runs: &[&SuiteRun]) -> BTreeMap<String, f64> {
             mean(&|r| r.summary.metrics.true_offset.max_min_m),
         ),
         ("settle_max_s", settle_max_s),
+        (
+            "outside_share_after_settle",
+            mean(&|r| Some(worst_row(r, |row| row.outside_share_after_settle))),
+        ),
+        (
+            "max_after_settle_m",
+            mean(&|r| Some(worst_row(r, |row| row.max_abs_after_settle_m))),
+        ),
+        (
+            "longest_outside_after_settle_m",
+            runs.iter()
+                .map(|r| worst_row(r, |row| row.longest_outside_after_settle_m))
+                .fold(0.0, f64::max),
+        ),
         (
             "turn_max_s",
             runs.iter()

@@ -19,6 +19,13 @@ pub struct RowStat {
     pub settle_s: Option<f64>,
     /// Largest |true offset| after settling, m (how far it strayed once on the line).
     pub max_abs_after_settle_m: f64,
+    /// Share of the distance driven after settling with |true offset| beyond the band,
+    /// 0–1: `settle_s` alone says nothing of a row that comes in once and then zigzags.
+    #[serde(default)]
+    pub outside_share_after_settle: f64,
+    /// The longest stretch driven beyond the band after settling, m.
+    #[serde(default)]
+    pub longest_outside_after_settle_m: f64,
 }
 
 /// One U-turn.
@@ -67,6 +74,13 @@ pub struct EventTracker {
     events: Events,
     last_mode: Option<Mode>,
     band_m: f64,
+    /// The reference point at the last tick, m.
+    last_pos_m: Option<[f64; 2]>,
+    /// The current row after settling: distance driven, beyond the band, and the stretch
+    /// beyond the band now running, m.
+    after_settle_m: f64,
+    outside_m: f64,
+    stretch_m: f64,
 }
 
 impl EventTracker {
@@ -78,8 +92,13 @@ impl EventTracker {
         }
     }
 
-    /// One controller tick: its time, mode, pass and the true offset from that pass.
-    pub fn tick(&mut self, t_s: f64, mode: Mode, pass: u32, true_offset_m: f64) {
+    /// One controller tick: its time, mode, pass, the true offset from that pass and the
+    /// true reference point (field frame, m), whose path gives the distances.
+    pub fn tick(&mut self, t_s: f64, mode: Mode, pass: u32, true_offset_m: f64, pos_m: [f64; 2]) {
+        let step_m = self
+            .last_pos_m
+            .map_or(0.0, |[x, y]| (pos_m[0] - x).hypot(pos_m[1] - y));
+        self.last_pos_m = Some(pos_m);
         let entering = self.last_mode != Some(mode);
         match mode {
             Mode::RowFollowing if entering => {
@@ -96,7 +115,12 @@ impl EventTracker {
                     start_s: t_s,
                     settle_s: None,
                     max_abs_after_settle_m: 0.0,
+                    outside_share_after_settle: 0.0,
+                    longest_outside_after_settle_m: 0.0,
                 });
+                self.after_settle_m = 0.0;
+                self.outside_m = 0.0;
+                self.stretch_m = 0.0;
             }
             Mode::UTurn if entering => self.events.turns.push(TurnStat {
                 to_pass: pass,
@@ -114,6 +138,18 @@ impl EventTracker {
                     Some(_) => {
                         row.max_abs_after_settle_m =
                             row.max_abs_after_settle_m.max(true_offset_m.abs());
+                        self.after_settle_m += step_m;
+                        if true_offset_m.abs() > self.band_m {
+                            self.outside_m += step_m;
+                            self.stretch_m += step_m;
+                            row.longest_outside_after_settle_m =
+                                row.longest_outside_after_settle_m.max(self.stretch_m);
+                        } else {
+                            self.stretch_m = 0.0;
+                        }
+                        if self.after_settle_m > 0.0 {
+                            row.outside_share_after_settle = self.outside_m / self.after_settle_m;
+                        }
                     }
                     None => {}
                 }
@@ -138,16 +174,16 @@ mod tests {
         // Row 0 starts 20 cm off and comes in at 2 s; a turn at 10 s; row 1 at 25 s.
         for k in 0..=50 {
             let t = 0.2 * f64::from(k);
-            e.tick(t, Mode::RowFollowing, 0, 0.2 - 0.08 * t);
+            e.tick(t, Mode::RowFollowing, 0, 0.2 - 0.08 * t, [0.0, t]);
         }
         for k in 51..125 {
-            e.tick(0.2 * f64::from(k), Mode::UTurn, 0, 1.0);
+            e.tick(0.2 * f64::from(k), Mode::UTurn, 0, 1.0, [0.0, 0.0]);
         }
-        e.tick(25.0, Mode::Acquire, 1, 0.3);
-        e.tick(25.2, Mode::RowFollowing, 1, 0.01);
-        e.tick(25.4, Mode::RowFollowing, 1, -0.03);
+        e.tick(25.0, Mode::Acquire, 1, 0.3, [0.0, 0.0]);
+        e.tick(25.2, Mode::RowFollowing, 1, 0.01, [0.0, 0.2]);
+        e.tick(25.4, Mode::RowFollowing, 1, -0.03, [0.0, 0.4]);
         // A second turn that the run does not finish.
-        e.tick(40.0, Mode::UTurn, 1, 0.5);
+        e.tick(40.0, Mode::UTurn, 1, 0.5, [0.0, 10.0]);
         let ev = e.finish();
         assert_eq!(ev.rows.len(), 2);
         let settle0 = ev.rows[0].settle_s.unwrap();
@@ -164,8 +200,36 @@ mod tests {
     #[test]
     fn a_row_that_never_settles_counts_as_infinite() {
         let mut e = EventTracker::new(0.05);
-        e.tick(0.0, Mode::RowFollowing, 0, 0.3);
-        e.tick(0.2, Mode::RowFollowing, 0, 0.2);
+        e.tick(0.0, Mode::RowFollowing, 0, 0.3, [0.0, 0.0]);
+        e.tick(0.2, Mode::RowFollowing, 0, 0.2, [0.0, 0.1]);
         assert_eq!(e.finish().settle_max_s(), f64::INFINITY);
+    }
+
+    #[test]
+    fn a_row_that_settles_then_zigzags_shows_its_distance_outside_the_band() {
+        let mut e = EventTracker::new(0.05);
+        // 1 m per tick: settled at once, then 3 m beyond the band, 2 m in, 4 m beyond
+        // (12 cm at most), 1 m in.
+        let offsets = [
+            0.0, 0.08, 0.1, 0.09, 0.0, 0.01, -0.06, -0.12, -0.07, -0.08, 0.02,
+        ];
+        for (k, off) in offsets.iter().enumerate() {
+            let y = k as f64;
+            e.tick(0.2 * y, Mode::RowFollowing, 0, *off, [0.0, y]);
+        }
+        let row = e.finish().rows[0];
+        assert_eq!(row.settle_s, Some(0.0));
+        assert!((row.longest_outside_after_settle_m - 4.0).abs() < 1e-12);
+        assert!((row.outside_share_after_settle - 7.0 / 10.0).abs() < 1e-12);
+        assert!((row.max_abs_after_settle_m - 0.12).abs() < 1e-12);
+        // A row that stays in its band after settling has neither.
+        let mut e = EventTracker::new(0.05);
+        for k in 0..20 {
+            let y = f64::from(k);
+            e.tick(0.2 * y, Mode::RowFollowing, 0, 0.03, [0.0, y]);
+        }
+        let row = e.finish().rows[0];
+        assert_eq!(row.outside_share_after_settle, 0.0);
+        assert_eq!(row.longest_outside_after_settle_m, 0.0);
     }
 }

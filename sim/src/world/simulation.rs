@@ -420,7 +420,7 @@ impl Simulation {
             self.wheel_stats.push(&p, &wheels, tow_n);
         }
         if let Some(st) = status {
-            self.events.tick(t, st.mode, st.pass, offset);
+            self.events.tick(t, st.mode, st.pass, offset, [p.x, p.y]);
             if st.mode == Mode::Finished {
                 self.finished = true;
             }
