@@ -412,7 +412,19 @@ pub struct UTurnConfig {
     pub lead_out_m: f64,
     /// The next pass is acquired once the offset is below this, metres.
     pub acquire_offset_m: f64,
-    /// ... and the heading error below this, degrees.
+    /// ... and the heading error below this, degrees. The row start resets the gyro
+    /// heading to the line's (paper), so whatever heading error the machine has at that
+    /// instant is written into the gyro for the whole row and holds it `L_T · tan(error)`
+    /// off the line. With 3°, `go-turn-back` seed 1 started its return row 1.2° off, and
+    /// the machine drifted from 0.5 to 5.9 cm off while its estimate sat 2.5–3 cm from its
+    /// own fixes (issue 13). Over 16 seeds of `go-turn-back`, the return row's largest
+    /// |true offset| was 4.3 cm on average (worst 5.9, 3 runs ending beyond ±5 cm) with 3°
+    /// and the paper's PV model, 2.3 cm (worst 4.1) with 3° and the default model, 1.65 cm
+    /// (worst 3.2, the heading's error on the row 0.17°) with 1°. The price is time: the
+    /// turn and acquisition took 63 → 69 s on `go-turn-back`, 35 → 46 s on `paddy-field`.
+    /// (A reset that only takes out the gyro's disagreement with the GPS course over the
+    /// acquisition was tried: from 1.5-cm fixes over a few metres the course is itself
+    /// 0.3–1° off, and `paddy-field`'s true RMS came out 3.6 cm against 2.7 cm with 1°.)
     pub acquire_heading_deg: f64,
     /// ... both without a break over this much travel along the new line, metres; 0 starts
     /// the row at the first aligned tick. The row start resets the gyro heading to the
@@ -425,36 +437,8 @@ pub struct UTurnConfig {
     /// hold of 2 m (3.3 s at 0.6 m/s) cut the heading error written at the row starts from
     /// 0.9–1.5° to at most 0.6° (over the soil calibrations tried while it was written).
     pub acquire_hold_m: f64,
-    /// Reset the gyro heading at the start of each row (paper).
+    /// Reset the gyro heading to the line's heading at the start of each row (paper).
     pub heading_reset: bool,
-    /// What the reset writes into the gyro heading (see [`HeadingResetTo`]). Default
-    /// `course`: with `line`, `go-turn-back` seed 1 started its return row 1.2° off the
-    /// line's heading, the reset wrote that error into the gyro, and the machine drifted
-    /// from 0.5 to 5.9 cm off while its estimate sat 2.5–3 cm from its own fixes. Over 16
-    /// seeds the return row's largest |true offset| was 4.3 cm on average (worst 5.9, 3 runs
-    /// ending outside ±5 cm) with `line`, 1.5 cm (worst 2.6, none outside) with `course`.
-    pub heading_reset_to: HeadingResetTo,
-}
-
-/// What the row-start heading reset sets the gyro heading to.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-#[cfg_attr(
-    feature = "serde",
-    derive(Serialize, Deserialize),
-    serde(rename_all = "snake_case")
-)]
-pub enum HeadingResetTo {
-    /// The line's heading (the paper's words: "reset to zero"). Right only when the
-    /// machine runs exactly along the line at that instant; any heading error it has then
-    /// is written into the gyro for the whole row.
-    Line,
-    /// The line's heading plus the machine's course relative to the line, measured from
-    /// the GPS fixes of the acquisition hold (a least-squares slope of offset over
-    /// distance). This removes what the paper's reset is for, the gyro's accumulated
-    /// drift, without taking the machine's heading error at the row start for drift. With
-    /// fewer than three fixes over at least 1 m (the first row, a hold of 0), it falls back
-    /// to [`HeadingResetTo::Line`].
-    Course,
 }
 
 impl Default for UTurnConfig {
@@ -464,10 +448,9 @@ impl Default for UTurnConfig {
             lookahead_m: 1.2,
             lead_out_m: 2.0,
             acquire_offset_m: 0.05,
-            acquire_heading_deg: 3.0,
+            acquire_heading_deg: 1.0,
             acquire_hold_m: 2.0,
             heading_reset: true,
-            heading_reset_to: HeadingResetTo::Course,
         }
     }
 }
@@ -759,10 +742,10 @@ mod tests {
         assert_eq!(cfg.guidance.ki, 0.0);
         assert_eq!(cfg.guidance.stationary_angle_deg, 7.0);
         assert_eq!(cfg.guidance.offset_limit_m, 0.05);
-        // Issue 13's readings: the antenna's real lever arm in the PV model, the course-
-        // based heading reset, the integral that acts on one-sided excursions only.
+        // Issue 13's readings: the antenna's real lever arm in the PV model, a row start
+        // only once aligned within 1°, the integral that acts on one-sided excursions only.
         assert_eq!(cfg.estimator.gps_ahead_of_rear_axle_m, 0.5);
-        assert_eq!(cfg.uturn.heading_reset_to, HeadingResetTo::Course);
+        assert_eq!(cfg.uturn.acquire_heading_deg, 1.0);
         assert_eq!(
             cfg.guidance.stationary_integral,
             crate::guidance::StationaryIntegral::Reset
@@ -826,12 +809,12 @@ mod tests {
         // The paper's literal readings stay one field away.
         let literal: ControllerConfig = serde_json::from_str(
             r#"{"estimator": {"gps_ahead_of_rear_axle_m": 0.0},
-                "uturn": {"heading_reset_to": "line"},
+                "uturn": {"acquire_heading_deg": 3.0},
                 "guidance": {"stationary_integral": "freeze", "integral_input": "target_angle",
                              "integral_reset_at_crossing": false}}"#,
         )
         .unwrap();
-        assert_eq!(literal.uturn.heading_reset_to, HeadingResetTo::Line);
+        assert_eq!(literal.uturn.acquire_heading_deg, 3.0);
         assert_eq!(
             literal.guidance.integral_input,
             crate::guidance::IntegralInput::TargetAngle

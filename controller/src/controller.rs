@@ -24,7 +24,7 @@
 //! - Speed from consecutive fixes only when both are RTK fixed and at most
 //!   `gps.max_speed_baseline_s` apart; a VTG/RMC speed, when sent, replaces it.
 
-use crate::config::{ConfigError, ControllerConfig, HeadingResetTo};
+use crate::config::{ConfigError, ControllerConfig};
 use crate::estimator::{
     self, wrap_angle_rad, Estimate, LeverArm, Measurement, ProcessNoise, PvModel, StateCovariance,
     StateVector, IOMEGA, IPSI, IV, IX, IY, STATE_DIM,
@@ -169,68 +169,9 @@ pub struct Controller {
     nmea_errors: u64,
     fixes_used: u64,
     last_status: Option<Status>,
-    /// The fixes fused while acquiring a line, for the course-based heading reset.
-    course: CourseFixes,
-    /// Side of the line at the last row or acquisition tick (+1 right, −1 left).
+    /// Side of the line at the last row or acquisition tick (+1 right, −1 left), for
+    /// `guidance.integral_reset_at_crossing`.
     last_offset_sign: Option<f64>,
-}
-
-/// One fix seen from the line being acquired.
-#[derive(Debug, Clone, Copy, PartialEq)]
-struct CourseFix {
-    along_m: f64,
-    offset_m: f64,
-    /// The gyro heading (with the current reset applied) relative to the line, radians.
-    gyro_relative_rad: f64,
-}
-
-/// The fixes of the last `baseline_m` of travel along the line being acquired (at most
-/// [`CourseFixes::MAX`], so a machine standing still cannot grow it).
-#[derive(Debug, Clone, Default)]
-struct CourseFixes {
-    fixes: Vec<CourseFix>,
-}
-
-impl CourseFixes {
-    const MAX: usize = 64;
-    /// Shortest span of travel over which a course is trusted, metres.
-    const MIN_SPAN_M: f64 = 1.0;
-
-    fn push(&mut self, fix: CourseFix, baseline_m: f64) {
-        if self.fixes.len() == Self::MAX {
-            self.fixes.remove(0);
-        }
-        self.fixes.push(fix);
-        let keep_from_m = fix.along_m - baseline_m;
-        self.fixes.retain(|f| f.along_m >= keep_from_m);
-    }
-
-    /// The gyro's mean disagreement with the GPS course over the fixes, radians (gyro minus
-    /// course), or `None` with fewer than three fixes or a span under `MIN_SPAN_M`.
-    fn gyro_minus_course_rad(&self) -> Option<f64> {
-        let n = self.fixes.len();
-        if n < 3 {
-            return None;
-        }
-        let nf = n as f64;
-        let mean_s = self.fixes.iter().map(|f| f.along_m).sum::<f64>() / nf;
-        let mean_e = self.fixes.iter().map(|f| f.offset_m).sum::<f64>() / nf;
-        let (mut sxx, mut sxy) = (0.0, 0.0);
-        for f in &self.fixes {
-            sxx += (f.along_m - mean_s).powi(2);
-            sxy += (f.along_m - mean_s) * (f.offset_m - mean_e);
-        }
-        let (lo, hi) = self.fixes.iter().fold((f64::MAX, f64::MIN), |(lo, hi), f| {
-            (lo.min(f.along_m), hi.max(f.along_m))
-        });
-        if hi - lo < Self::MIN_SPAN_M || sxx <= 0.0 {
-            return None;
-        }
-        // Offset grows by tan(ψ_rel) per metre along the line.
-        let course_rad = (sxy / sxx).atan();
-        let gyro_rad = self.fixes.iter().map(|f| f.gyro_relative_rad).sum::<f64>() / nf;
-        Some(wrap_angle_rad(gyro_rad - course_rad))
-    }
 }
 
 impl Controller {
@@ -298,7 +239,6 @@ impl Controller {
             nmea_errors: 0,
             fixes_used: 0,
             last_status: None,
-            course: CourseFixes::default(),
             last_offset_sign: None,
         })
     }
@@ -496,17 +436,6 @@ impl Controller {
             pos_m: pos,
             rtk_fixed,
         });
-        if let (Mode::Acquire, Some(h)) = (self.supervisor.mode(), heading_meas) {
-            let line = self.supervisor.line();
-            self.course.push(
-                CourseFix {
-                    along_m: line.along_m(&pos),
-                    offset_m: line.offset_m(&pos),
-                    gyro_relative_rad: line.relative_heading_rad(h),
-                },
-                self.cfg.uturn.acquire_hold_m.max(CourseFixes::MIN_SPAN_M),
-            );
-        }
 
         let e = &self.cfg.estimator;
         let omega_meas = self.attitude.map(|a| a.yaw_rate_radps);
@@ -742,37 +671,28 @@ impl Controller {
         match event {
             Event::RowStarted { .. } => {
                 self.pid.reset();
+                self.last_offset_sign = None;
                 if self.cfg.uturn.heading_reset {
                     self.reset_heading();
                 }
-                self.course = CourseFixes::default();
-                self.last_offset_sign = None;
             }
             Event::TurnStarted { .. } | Event::TurnDone { .. } => {
                 self.pid.reset();
-                self.course = CourseFixes::default();
+                self.last_offset_sign = None;
             }
             Event::Finished => {}
         }
     }
 
     /// The paper's heading reset at a row start: from now on the gyro heading reads the
-    /// line's heading (`uturn.heading_reset_to = line`), or its drift against the GPS
-    /// course of the acquisition hold is taken out (`course`); the estimates are shifted by
-    /// the same amount, so the filters see one consistent heading stream.
+    /// line's heading; the estimates are shifted by the same amount, so the filters see
+    /// one consistent heading stream.
     fn reset_heading(&mut self) {
         let Some(a) = self.attitude else {
             return;
         };
         let line_heading = self.supervisor.line().heading_rad;
-        let drift = match self.cfg.uturn.heading_reset_to {
-            HeadingResetTo::Course => self.course.gyro_minus_course_rad(),
-            HeadingResetTo::Line => None,
-        };
-        let new_offset = match drift {
-            Some(drift_rad) => wrap_angle_rad(self.heading_offset_rad - drift_rad),
-            None => wrap_angle_rad(line_heading - a.heading_rad),
-        };
+        let new_offset = wrap_angle_rad(line_heading - a.heading_rad);
         let shift = wrap_angle_rad(new_offset - self.heading_offset_rad);
         self.heading_offset_rad = new_offset;
         for est in [self.global.as_mut(), self.local.as_mut()]
@@ -781,52 +701,5 @@ impl Controller {
         {
             est.x[IPSI] = wrap_angle_rad(est.x[IPSI] + shift);
         }
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    fn fixes(course_deg: f64, gyro_deg: f64, n: usize, step_m: f64) -> CourseFixes {
-        let mut c = CourseFixes::default();
-        for k in 0..n {
-            let along_m = step_m * k as f64;
-            c.push(
-                CourseFix {
-                    along_m,
-                    offset_m: 0.02 + along_m * course_deg.to_radians().tan(),
-                    gyro_relative_rad: gyro_deg.to_radians(),
-                },
-                2.0,
-            );
-        }
-        c
-    }
-
-    #[test]
-    fn the_course_reset_takes_out_the_gyros_disagreement_with_the_gps_course() {
-        // The machine crabs 1.2° right of the line and its gyro says 1.5°: 0.3° of drift.
-        let drift = fixes(1.2, 1.5, 8, 0.3).gyro_minus_course_rad().unwrap();
-        assert!(
-            (drift.to_degrees() - 0.3).abs() < 1e-9,
-            "{}",
-            drift.to_degrees()
-        );
-        // A gyro that agrees with the course has no drift, whatever the heading error.
-        let none = fixes(-2.0, -2.0, 8, 0.3).gyro_minus_course_rad().unwrap();
-        assert!(none.abs() < 1e-12);
-    }
-
-    #[test]
-    fn the_course_needs_three_fixes_over_a_metre_and_keeps_only_the_baseline() {
-        assert_eq!(fixes(1.0, 1.0, 2, 0.6).gyro_minus_course_rad(), None);
-        assert_eq!(fixes(1.0, 1.0, 5, 0.2).gyro_minus_course_rad(), None);
-        // 20 fixes 0.3 m apart: only those of the last 2 m are kept.
-        let c = fixes(1.0, 1.0, 20, 0.3);
-        assert!(c.fixes.iter().all(|f| f.along_m >= 5.7 - 2.0 - 1e-9));
-        // A machine standing still cannot grow the buffer.
-        let c = fixes(0.0, 0.0, 500, 0.0);
-        assert_eq!(c.fixes.len(), CourseFixes::MAX);
     }
 }
