@@ -342,12 +342,16 @@ pub struct GuidanceConfig {
     /// the track "for several meters continuously" (Fig. 5c/d).
     ///
     /// The reading under which that holds (issue 13): the integral acts only on an
-    /// excursion that stays on one side of the line (`integral_reset_at_crossing`), is
-    /// cleared while the stationary angle replaces the PID (`stationary_integral = reset`)
-    /// and contributes at most `integral_limit_deg` = 1°. A plain integral of the angle
-    /// error is past the loop's stability limit at 1.2 m/s with Kp = Kd = 0.2 (Routh on the
-    /// kinematic loop: Ki < 0.12 /s): it grows a slow oscillation that the stationary angle
-    /// then turns into a zigzag, whatever the clamp or the freezing.
+    /// excursion that stays on one side of the line (`integral_reset_at_crossing`) and
+    /// contributes at most `integral_limit_deg` = 0.5° of steering, about the servo's
+    /// deadband and the soil's steering bias. A plain integral of the angle error is past
+    /// the loop's stability limit at 1.2 m/s with Kp = Kd = 0.2 (Routh on the kinematic
+    /// loop: Ki < 0.12 /s); it grows a slow oscillation that the stationary angle then
+    /// turns into a zigzag, whatever the clamp (1–5°), the input (angle error or target
+    /// angle) or what it does while the stationary angle acts (freeze, reset, run).
+    /// Measured on `paper-row-1.2` before the paddy physics of issue 12, 64 seeds paired,
+    /// Ki 0 → 0.2: XTE RMS 5.83 → 4.86 cm (−0.97 ± 0.81), runs beyond 25 cm 6 → 0; with
+    /// the plain integral 8.2 → 21.2 cm and 4 → 30 of 32.
     pub ki: f64,
     /// Derivative gain, s. Paper: equal to `kp`.
     pub kd: f64,
@@ -380,9 +384,9 @@ impl Default for GuidanceConfig {
             kp: 0.5,
             ki: 0.0,
             kd: 0.5,
-            integral_limit_deg: 1.0,
+            integral_limit_deg: 0.5,
             integral_input: crate::guidance::IntegralInput::AngleError,
-            stationary_integral: crate::guidance::StationaryIntegral::Reset,
+            stationary_integral: crate::guidance::StationaryIntegral::Freeze,
             integral_reset_at_crossing: true,
             stationary_angle_deg: 7.0,
             offset_limit_m: 0.05,
@@ -746,12 +750,8 @@ mod tests {
         // only once aligned within 1°, the integral that acts on one-sided excursions only.
         assert_eq!(cfg.estimator.gps_ahead_of_rear_axle_m, 0.5);
         assert_eq!(cfg.uturn.acquire_heading_deg, 1.0);
-        assert_eq!(
-            cfg.guidance.stationary_integral,
-            crate::guidance::StationaryIntegral::Reset
-        );
         assert!(cfg.guidance.integral_reset_at_crossing);
-        assert_eq!(cfg.guidance.integral_limit_deg, 1.0);
+        assert_eq!(cfg.guidance.integral_limit_deg, 0.5);
         assert_eq!(cfg.antenna.height_m, 2.5);
         assert_eq!(cfg.gps.baud, 19_200);
         assert!((cfg.field.pass_spacing_m - 6.0 * 0.30).abs() < 1e-12);
