@@ -105,12 +105,15 @@ fn read_baseline(path: &Path) -> Result<Baseline> {
         .map_err(|e| anyhow::anyhow!("baseline {}: {}: {}", path.display(), e.path(), e.inner()))
 }
 
-/// A value as the table prints it: offsets in cm, times in s, counts as integers.
+/// A value as the table prints it: offsets in cm, times in s, shares in %, counts as
+/// integers.
 fn shown(metric: &str, v: f64) -> String {
     if metric.ends_with("_m") {
         format!("{:.2} cm", v * 100.0)
     } else if metric.ends_with("_s") {
         format!("{v:.1} s")
+    } else if metric.ends_with("_pct") {
+        format!("{v:.1} %")
     } else {
         format!("{v:.0}")
     }

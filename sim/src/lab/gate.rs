@@ -65,7 +65,7 @@ pub struct Tolerance {
 }
 
 /// The metrics the gate compares, with their default tolerances. Offsets in metres,
-/// times in seconds, the rest counts.
+/// times in seconds, shares (`_pct`) in percent, the rest counts.
 pub fn default_tolerances() -> BTreeMap<String, Tolerance> {
     let t = |abs, rel| Tolerance { abs, rel };
     [
@@ -81,7 +81,7 @@ pub fn default_tolerances() -> BTreeMap<String, Tolerance> {
         // distance beyond the band and the largest |true offset|; and the longest stretch
         // beyond the band over every row and seed. A row that comes in once and then
         // zigzags passes `settle_max_s` but not these.
-        ("outside_share_after_settle", t(0.02, 0.25)),
+        ("outside_after_settle_pct", t(2.0, 0.25)),
         ("max_after_settle_m", t(0.005, 0.10)),
         ("longest_outside_after_settle_m", t(0.5, 0.25)),
         // Longest U-turn, from its start to row following on the next pass.
@@ -252,8 +252,8 @@ pub fn metrics(runs: &[&SuiteRun]) -> BTreeMap<String, f64> {
         ),
         ("settle_max_s", settle_max_s),
         (
-            "outside_share_after_settle",
-            mean(&|r| Some(worst_row(r, |row| row.outside_share_after_settle))),
+            "outside_after_settle_pct",
+            mean(&|r| Some(100.0 * worst_row(r, |row| row.outside_share_after_settle))),
         ),
         (
             "max_after_settle_m",
