@@ -42,9 +42,11 @@ fn go_turn_back_seed_1() {
     check("go-turn-back", 1);
 }
 
-/// The log's columns before the wheels' were added are the bytes they were: the SHA-256
-/// of the first 27 columns of `paper-row-0.7` seed 1's `log.csv` equals that of the whole
-/// log written by the code before the wheels were logged (commit 12389bf).
+/// The log's first 27 columns (those before the wheels' were added) are pinned: the
+/// SHA-256 of the first 27 columns of `paper-row-0.7` seed 1's `log.csv`. It equalled that
+/// of the whole log written by the code before the wheels were logged (commit 12389bf),
+/// until issue 13 moved the controller's defaults on purpose (the PV model's lever arm, the
+/// position process noise); it is now the digest of those columns after that change.
 #[test]
 fn the_logs_old_columns_are_byte_identical() {
     use sha2::{Digest, Sha256};
@@ -61,7 +63,7 @@ fn the_logs_old_columns_are_byte_identical() {
         .collect();
     assert_eq!(
         digest,
-        "509a98b63ee3ca950b765c7d10fbb5ac864b86291e016bf7e9ad2c07fbd4a751"
+        "c268a8246c32d7a5c7d5c11365f13286b2f18bf8e90369177b36f2b581aeeda9"
     );
     assert_eq!(
         csv.lines().next().unwrap().split(',').count(),
