@@ -206,6 +206,7 @@ impl Pid {
 /// What the PID's integral accumulates. The paper calls its law "a target angle-based PID
 /// controller" and gives no formula, so both readings are kept.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 #[cfg_attr(
     feature = "serde",
     derive(serde::Serialize, serde::Deserialize),
@@ -224,6 +225,7 @@ pub enum IntegralInput {
 /// output (offset beyond `offset_limit_m`). The paper says only that the fixed angle
 /// "could replace the PID output".
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 #[cfg_attr(
     feature = "serde",
     derive(serde::Serialize, serde::Deserialize),
