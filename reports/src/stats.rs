@@ -2,6 +2,8 @@
 //! Student's t, a seeded bootstrap of the mean, and rank correlation. Plain functions of
 //! numbers, so the sweep's per-cell summaries and the table use one definition.
 
+use serde::{Deserialize, Serialize};
+
 /// Ranks (1-based) with ties given their average rank.
 fn ranks(v: &[f64]) -> Vec<f64> {
     let mut idx: Vec<usize> = (0..v.len()).collect();
@@ -198,5 +200,90 @@ mod tests {
         assert_eq!(ranks(&[5.0, 1.0, 5.0]), vec![2.5, 1.0, 2.5]);
         assert_eq!(spearman(&[1.0, 1.0], &[1.0, 2.0]), None);
         assert_eq!(spearman(&[1.0], &[1.0]), None);
+    }
+}
+
+/// A metric over the seeds that have it: the mean with two intervals, and the spread as
+/// quantiles. A figure that the data cannot give is `None` (`null` in JSON), never 0: no
+/// mean without a seed, no spread or interval from one seed.
+///
+/// Which to use: `ci95_m` (Student t) and `mean_ci95_boot_m` (bootstrap) are intervals of
+/// the *mean*; the bootstrap one stays inside the values' range, so it is the one to show
+/// for a skewed or bimodal cell. `median_m` with `q25_m`–`q75_m` describe a typical run.
+/// `p05_m`–`p95_m` is the single-trial 90 % prediction interval: where one more run would
+/// fall, the interval to set a single published trial against.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+pub struct SeedStat {
+    /// Number of seeds with the metric (a run without samples has none).
+    pub n: usize,
+    /// Mean, metres.
+    pub mean_m: Option<f64>,
+    /// Sample standard deviation, metres (`None` below two seeds).
+    pub std_m: Option<f64>,
+    /// Half-width of the 95 % confidence interval of the mean (Student t), metres (`None`
+    /// below two seeds).
+    pub ci95_m: Option<f64>,
+    /// The percentile bootstrap 95 % confidence interval of the mean, `[low, high]`, metres
+    /// ([`bootstrap_mean_ci95`], seeded; `None` below two seeds).
+    #[serde(default)]
+    pub mean_ci95_boot_m: Option<(f64, f64)>,
+    /// Median, metres.
+    #[serde(default)]
+    pub median_m: Option<f64>,
+    /// First quartile, metres (`None` below two seeds, as are the other quantiles).
+    #[serde(default)]
+    pub q25_m: Option<f64>,
+    /// Third quartile, metres.
+    #[serde(default)]
+    pub q75_m: Option<f64>,
+    /// 5th percentile: the low end of the single-trial 90 % prediction interval, metres.
+    #[serde(default)]
+    pub p05_m: Option<f64>,
+    /// 95th percentile: its high end, metres.
+    #[serde(default)]
+    pub p95_m: Option<f64>,
+}
+
+impl SeedStat {
+    /// Statistics of samples.
+    pub fn of(samples: &[f64]) -> SeedStat {
+        let n = samples.len();
+        if n == 0 {
+            return SeedStat::default();
+        }
+        let mean = samples.iter().sum::<f64>() / n as f64;
+        let median = quantile(samples, 0.5);
+        if n == 1 {
+            return SeedStat {
+                n,
+                mean_m: Some(mean),
+                median_m: median,
+                ..SeedStat::default()
+            };
+        }
+        let var = samples.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / (n - 1) as f64;
+        SeedStat {
+            n,
+            mean_m: Some(mean),
+            std_m: Some(var.sqrt()),
+            ci95_m: mean_t_ci95(samples).map(|(_, half)| half),
+            mean_ci95_boot_m: bootstrap_mean_ci95(samples),
+            median_m: median,
+            q25_m: quantile(samples, 0.25),
+            q75_m: quantile(samples, 0.75),
+            p05_m: quantile(samples, 0.05),
+            p95_m: quantile(samples, 0.95),
+        }
+    }
+
+    /// Statistics of the samples that exist (a run without samples gives `None`).
+    pub fn of_present(samples: &[Option<f64>]) -> SeedStat {
+        SeedStat::of(&samples.iter().flatten().copied().collect::<Vec<_>>())
+    }
+
+    /// Whether a single trial's `value` falls inside the 90 % prediction interval (ends
+    /// included); `None` without an interval.
+    pub fn in_pi90(&self, value: f64) -> Option<bool> {
+        Some(self.p05_m? <= value && value <= self.p95_m?)
     }
 }

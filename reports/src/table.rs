@@ -1,52 +1,10 @@
 //! The simulated Table 1 beside the paper's, and how well they agree.
 
 use crate::paper::PaperCell;
+pub use crate::stats::SeedStat;
 use crate::stats::{mean_t_ci95, spearman};
 use serde::{Deserialize, Serialize};
 use std::fmt::Write as _;
-
-/// A metric over seeds, metres: the mean with its intervals and the spread as quantiles
-/// (the sweep's per-cell statistics, `sim::lab::sweep::SeedStat`; see there which interval
-/// answers which question).
-#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
-pub struct SimStat {
-    /// Seeds.
-    pub n: usize,
-    /// Mean over the seeds with the metric, m (`None` without one).
-    pub mean_m: Option<f64>,
-    /// Standard deviation over seeds, m (`None` below two seeds).
-    pub std_m: Option<f64>,
-    /// Half-width of the 95 % confidence interval of the mean, m (`None` below two seeds:
-    /// one trial has no interval).
-    pub ci95_m: Option<f64>,
-    /// Percentile bootstrap 95 % confidence interval of the mean, `[low, high]`, m.
-    #[serde(default)]
-    pub mean_ci95_boot_m: Option<(f64, f64)>,
-    /// Median, m.
-    #[serde(default)]
-    pub median_m: Option<f64>,
-    /// First quartile, m.
-    #[serde(default)]
-    pub q25_m: Option<f64>,
-    /// Third quartile, m.
-    #[serde(default)]
-    pub q75_m: Option<f64>,
-    /// 5th percentile of the seeds' values: the single-trial 90 % prediction interval's
-    /// low end, m.
-    #[serde(default)]
-    pub p05_m: Option<f64>,
-    /// 95th percentile: its high end, m.
-    #[serde(default)]
-    pub p95_m: Option<f64>,
-}
-
-impl SimStat {
-    /// Whether a single trial's `value` falls inside the 90 % prediction interval (ends
-    /// included); `None` without an interval.
-    pub fn in_pi90(&self, value: f64) -> Option<bool> {
-        Some(self.p05_m? <= value && value <= self.p95_m?)
-    }
-}
 
 /// One seed's run of a simulated cell, m.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -77,13 +35,13 @@ pub struct SimCell {
     /// Derivative gain.
     pub kd: f64,
     /// RMS of the cross-track error (GPS position to track: the paper's metric).
-    pub rms: SimStat,
+    pub rms: SeedStat,
     /// Max−min of the cross-track error.
-    pub max_min: SimStat,
+    pub max_min: SeedStat,
     /// RMS of the true offset of the reference point.
-    pub true_rms: SimStat,
+    pub true_rms: SeedStat,
     /// Max−min of the true offset.
-    pub true_max_min: SimStat,
+    pub true_max_min: SeedStat,
     /// Share of the runs off the track (`None` without runs).
     #[serde(default)]
     pub off_track_share: Option<f64>,
@@ -427,7 +385,7 @@ fn opt_cm(v: Option<f64>) -> String {
 }
 
 /// Mean ± interval, or the mean with its seed count where one seed gives no interval.
-fn cm_ci(s: &SimStat) -> String {
+fn cm_ci(s: &SeedStat) -> String {
     match (s.mean_m, s.ci95_m) {
         (Some(m), Some(ci)) => format!("{} ± {}", cm(m), cm(ci)),
         (Some(m), None) => format!("{} (n = {})", cm(m), s.n),
@@ -523,7 +481,7 @@ fn opt_yes(b: Option<bool>) -> &'static str {
 }
 
 /// `median [q25–q75]` in cm.
-fn cm_median(s: &SimStat) -> String {
+fn cm_median(s: &SeedStat) -> String {
     match (s.median_m, s.q25_m, s.q75_m) {
         (Some(m), Some(a), Some(b)) => format!("{} [{}–{}]", cm(m), cm(a), cm(b)),
         (Some(m), _, _) => cm(m),
@@ -536,7 +494,7 @@ fn cm_range(r: Option<(f64, f64)>) -> String {
     r.map_or_else(|| "–".into(), |(a, b)| format!("[{}, {}]", cm(a), cm(b)))
 }
 
-fn pi90(s: &SimStat) -> Option<(f64, f64)> {
+fn pi90(s: &SeedStat) -> Option<(f64, f64)> {
     Some((s.p05_m?, s.p95_m?))
 }
 
@@ -690,28 +648,28 @@ mod tests {
     use super::*;
     use crate::paper::table1;
 
-    fn stat(m: f64) -> SimStat {
-        SimStat {
+    fn stat(m: f64) -> SeedStat {
+        SeedStat {
             n: 4,
             mean_m: Some(m),
             std_m: Some(0.001),
             ci95_m: Some(0.0016),
-            ..SimStat::default()
+            ..SeedStat::default()
         }
     }
 
     /// The statistics of `values` as the sweep computes them (mean, t interval, quantiles).
-    fn stat_of(values: &[f64]) -> SimStat {
+    fn stat_of(values: &[f64]) -> SeedStat {
         use crate::stats::quantile;
         let (mean, half) = mean_t_ci95(values).unwrap();
-        SimStat {
+        SeedStat {
             n: values.len(),
             mean_m: Some(mean),
             ci95_m: Some(half),
             median_m: quantile(values, 0.5),
             p05_m: quantile(values, 0.05),
             p95_m: quantile(values, 0.95),
-            ..SimStat::default()
+            ..SeedStat::default()
         }
     }
 

@@ -5,7 +5,7 @@
 
 use super::style::{self, fail, Mark};
 use crate::render::{Figure, FigureError};
-use crate::table::{SeedMetrics, SimStat, Table, TableRow};
+use crate::table::{SeedMetrics, SeedStat, Table, TableRow};
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
@@ -36,7 +36,7 @@ impl Metric {
     }
 
     /// The simulated XTE, simulated true offset and the paper's value of `row`.
-    fn of(self, row: &TableRow) -> (SimStat, SimStat, Option<f64>) {
+    fn of(self, row: &TableRow) -> (SeedStat, SeedStat, Option<f64>) {
         match self {
             Metric::Rms => (row.sim.rms, row.sim.true_rms, row.paper_rms_m),
             Metric::MaxMin => (row.sim.max_min, row.sim.true_max_min, row.paper_max_min_m),
@@ -63,7 +63,7 @@ impl<'a> TableFigure<'a> {
             .iter()
             .map(|r| {
                 let (xte, truth, paper) = self.metric.of(r);
-                let top = |s: SimStat| s.p95_m.or(s.median_m).or(s.mean_m).unwrap_or(0.0);
+                let top = |s: SeedStat| s.p95_m.or(s.median_m).or(s.mean_m).unwrap_or(0.0);
                 let seeds = r
                     .sim
                     .per_seed
@@ -97,7 +97,7 @@ impl Metric {
 /// are never negative are never negative, so the band stays above zero where mean ± t·s/√n
 /// did not (a bimodal cell at 1.2 m/s). A cell of one seed has no interval: the band
 /// closes onto its value there.
-fn band_and_line(rows: &[&TableRow], pick: impl Fn(&TableRow) -> SimStat) -> BandLine {
+fn band_and_line(rows: &[&TableRow], pick: impl Fn(&TableRow) -> SeedStat) -> BandLine {
     let mut line = Vec::new();
     let mut upper = Vec::new();
     let mut lower = Vec::new();
@@ -257,7 +257,7 @@ mod tests {
 
     fn table() -> Table {
         let paper = table1();
-        let stat = |m: f64| SimStat {
+        let stat = |m: f64| SeedStat {
             n: 4,
             mean_m: Some(m),
             std_m: Some(0.01),
@@ -265,7 +265,7 @@ mod tests {
             median_m: Some(m),
             p05_m: Some(m * 0.5),
             p95_m: Some(m * 1.5),
-            ..SimStat::default()
+            ..SeedStat::default()
         };
         let cells: Vec<SimCell> = paper
             .iter()
@@ -331,14 +331,14 @@ mod tests {
     fn the_band_of_a_bimodal_cell_stays_above_zero() {
         let mut t = table();
         for r in &mut t.rows {
-            r.sim.rms = SimStat {
+            r.sim.rms = SeedStat {
                 n: 16,
                 mean_m: Some(0.0868),
                 ci95_m: Some(0.0897),
                 median_m: Some(0.05),
                 p05_m: Some(0.04),
                 p95_m: Some(0.30),
-                ..SimStat::default()
+                ..SeedStat::default()
             };
         }
         let rows: Vec<&TableRow> = t.rows.iter().collect();

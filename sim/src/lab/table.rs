@@ -3,8 +3,8 @@
 //! Python package both build the table here, so `paddysim table --json` and
 //! `paddysim.table()` give the same records.
 
-use crate::lab::sweep::{CellSummary, SeedStat, SweepFile};
-use reports::table::{SeedMetrics, SimCell, SimStat, Table};
+use crate::lab::sweep::{CellSummary, SweepFile};
+use reports::table::{SeedMetrics, SimCell, Table};
 
 /// The built-in table sweep ([`scenarios::builtin::TABLE1_SWEEP`]) with `seeds` seeds per
 /// cell (a count of 0 is refused when it is planned).
@@ -13,21 +13,6 @@ pub fn sweep_file(seeds: u32) -> Result<SweepFile, String> {
         .map_err(|e| format!("built-in table sweep: {e}"))?;
     file.seeds = seeds;
     Ok(file)
-}
-
-fn stat(s: &SeedStat) -> SimStat {
-    SimStat {
-        n: s.n,
-        mean_m: s.mean_m,
-        std_m: s.std_m,
-        ci95_m: s.ci95_m,
-        mean_ci95_boot_m: s.mean_ci95_boot_m,
-        median_m: s.median_m,
-        q25_m: s.q25_m,
-        q75_m: s.q75_m,
-        p05_m: s.p05_m,
-        p95_m: s.p95_m,
-    }
 }
 
 fn value(c: &CellSummary, path: &str) -> f64 {
@@ -48,10 +33,10 @@ pub fn build(cells: &[CellSummary]) -> Table {
             kp: value(c, "controller.guidance.kp"),
             ki: value(c, "controller.guidance.ki"),
             kd: value(c, "controller.guidance.kd"),
-            rms: stat(&c.xte_rms),
-            max_min: stat(&c.xte_max_min),
-            true_rms: stat(&c.true_rms),
-            true_max_min: stat(&c.true_max_min),
+            rms: c.xte_rms,
+            max_min: c.xte_max_min,
+            true_rms: c.true_rms,
+            true_max_min: c.true_max_min,
             off_track_share: c.off_track_share(),
             off_track_m: c.off_track_m,
             per_seed: c
