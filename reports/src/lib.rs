@@ -6,13 +6,15 @@
 //!   CSV and JSON.
 //! - [`trace`]: a run as plain numbers, for the figures.
 //! - [`figures`]: track, offset, Table 1, sweep heatmaps, field map.
-//! - [`render`]: a figure to PNG bytes or an SVG string, with the [`font`] embedded.
+//! - [`render`]: a figure to PNG bytes or an SVG string, with the [`font`] embedded (in
+//!   SVGs as glyph outlines, [`glyphs`]).
 //! - [`html`]: a self-contained report page.
 //!
 //! This crate only formats data it is given; it runs nothing and touches no files.
 
 pub mod figures;
 pub mod font;
+pub mod glyphs;
 pub mod html;
 pub mod paper;
 pub mod render;

@@ -1,8 +1,10 @@
 //! Drawing a figure to PNG bytes or an SVG string: one drawing routine, two backends.
 
 use crate::font;
+use crate::glyphs::{self, GlyphSheet, GlyphSvg};
 use plotters::coord::Shift;
 use plotters::prelude::*;
+use std::cell::RefCell;
 
 /// A figure that could not be drawn.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -56,17 +58,20 @@ pub fn png<F: Figure>(fig: &F) -> Result<Vec<u8>, FigureError> {
     Ok(bytes)
 }
 
-/// Draw `fig` as an SVG document (text stays text).
+/// Draw `fig` as an SVG document, its text as the embedded font's glyph outlines laid out
+/// as in the PNG (a viewer's `font-family` would differ from machine to machine).
 pub fn svg<F: Figure>(fig: &F) -> Result<String, FigureError> {
     font::register();
     let mut out = String::new();
+    let sheet = RefCell::new(GlyphSheet::default());
     {
-        let root = SVGBackend::with_string(&mut out, fig.size_px()).into_drawing_area();
+        let root = GlyphSvg::new(&mut out, fig.size_px(), &sheet).into_drawing_area();
         fig.draw(&root)?;
         root.present()
             .map_err(|e| FigureError::new(fig.name(), e))?;
     }
-    Ok(out)
+    glyphs::finish(&out, sheet.into_inner())
+        .ok_or_else(|| FigureError::new(fig.name(), "SVG text placeholders out of order"))
 }
 
 /// Width and height of a PNG file's bytes, from its header; `None` if they are not a PNG.
@@ -90,14 +95,19 @@ pub fn png_rgb(bytes: &[u8]) -> Option<(u32, u32, Vec<u8>)> {
     Some((frame.width, frame.height, buf))
 }
 
-/// The text of every `<text>` element of an SVG document, trimmed (for tests that check
-/// what a figure says).
+/// The text of every text drawn in an SVG document of [`svg`] (the `aria-label` of its
+/// glyph group), trimmed and unescaped (for tests that check what a figure says).
 pub fn svg_texts(doc: &str) -> Vec<String> {
-    doc.split("<text")
+    doc.split("<g aria-label=\"")
         .skip(1)
         .filter_map(|chunk| {
-            let body = &chunk[chunk.find('>')? + 1..];
-            Some(body[..body.find("</text>")?].trim().to_string())
+            let label = &chunk[..chunk.find('"')?];
+            let plain = label
+                .replace("&quot;", "\"")
+                .replace("&lt;", "<")
+                .replace("&gt;", ">")
+                .replace("&amp;", "&");
+            Some(plain.trim().to_string())
         })
         .collect()
 }

@@ -5,9 +5,11 @@
 mod common;
 use common::paddysim;
 
+use reports::figures::field::FieldFigure;
 use reports::figures::heatmap::HeatmapFigure;
+use reports::figures::offset::OffsetFigure;
 use reports::figures::track::TrackFigure;
-use reports::render::{png, png_size, svg};
+use reports::render::{png, png_size, svg, svg_texts};
 use serde_json::json;
 use sim::lab::sweep::{CellSummary, SeedStat};
 use std::path::Path;
@@ -64,6 +66,82 @@ fn the_track_figure_shows_the_runs_fixes() {
     assert_eq!(png_size(&png(&fig).unwrap()), Some((1300, 820)));
     let doc = svg(&fig).unwrap();
     assert_eq!(doc.matches(r#"r="2""#).count(), fixes.len());
+}
+
+/// Caught (issue 15): the SVGs named `font-family="sans-serif"` and so drew in whatever
+/// font the viewer had. Every SVG's text is now the embedded font's outlines, shared per
+/// glyph, and the PNGs are drawn as before.
+#[test]
+fn every_svg_draws_its_text_as_shared_glyph_outlines() {
+    let s = short_row();
+    let out = sim::world::run::run(&s, 3, true).unwrap();
+    let ticks = out.ticks.unwrap();
+    let trace = sim::lab::figure_data::run_trace(&s, "short", &ticks);
+    let map = sim::lab::figure_data::field_map(&s, 3, "short", &ticks);
+    let cells: Vec<CellSummary> = [0.6, 1.0]
+        .iter()
+        .flat_map(|&lt| [0.2, 0.4].map(move |kp| (lt, kp)))
+        .enumerate()
+        .map(|(i, (lt, kp))| {
+            let values = vec![
+                ("controller.guidance.lt_m", json!(lt)),
+                ("controller.guidance.kp", json!(kp)),
+            ];
+            cell(i, values, 0.05 + 0.01 * i as f64)
+        })
+        .collect();
+    let maps = sim::lab::figure_data::heatmaps("t", &cells);
+    let docs = [
+        ("track", svg(&TrackFigure::new(&trace)).unwrap()),
+        ("offset", svg(&OffsetFigure::new(&trace)).unwrap()),
+        ("field", svg(&FieldFigure::new(&map)).unwrap()),
+        ("heatmap", svg(&HeatmapFigure::new(&maps[0].1)).unwrap()),
+    ];
+    for (name, doc) in &docs {
+        assert!(!doc.contains("<text"), "{name} holds a <text> element");
+        assert!(!doc.contains("font-family"), "{name} names a font family");
+        assert!(
+            doc.contains("<defs><path id=\"g0\" d=\"M"),
+            "{name}: no glyph outlines"
+        );
+        // Each glyph is defined once per size and placed by reference: the outlines are
+        // far fewer than the glyphs drawn.
+        let (outlines, uses) = (
+            doc.matches("<path id=\"g").count(),
+            doc.matches("<use ").count(),
+        );
+        assert!(
+            outlines > 10 && uses > 2 * outlines,
+            "{name}: {outlines} outlines for {uses} glyphs"
+        );
+        // The text's share of the file stays small: the outlines and the groups placing
+        // them (the field map's raster is most of its file, and is not text).
+        let defs = doc.find("<defs>").unwrap();
+        let defs_len = doc[defs..].find("</defs>").unwrap();
+        let groups_len: usize = doc
+            .split("<g aria-label=")
+            .skip(1)
+            .map(|g| g.find("</g>").unwrap())
+            .sum();
+        let text_bytes = defs_len + groups_len;
+        assert!(text_bytes < 60_000, "{name}: text takes {text_bytes} bytes");
+    }
+    // A known label: the title's first glyph, "T", placed at the group's origin, is an
+    // outline of one contour of straight lines (no curves: it is that letter).
+    let track = &docs[0].1;
+    let title = &track[track.find(r#"<g aria-label="Track: short""#).unwrap()..];
+    let title = &title[..title.find("</g>").unwrap()];
+    let first = title.split("<use ").nth(1).unwrap();
+    assert!(first.ends_with(r#" x="0"/>"#), "{first}");
+    let id = &first[first.find("#g").unwrap() + 1..first.find("\" x=").unwrap()];
+    let def = &track[track.find(&format!(r#"<path id="{id}" d=""#)).unwrap()..];
+    let d = &def[def.find(" d=\"").unwrap() + 4..];
+    let d = &d[..d.find('"').unwrap()];
+    assert!(
+        d.starts_with('M') && d.ends_with('z') && d.matches('M').count() == 1,
+        "{d}"
+    );
+    assert!(d.contains('l') && !d.contains('q'), "{d}");
 }
 
 #[test]
