@@ -8,7 +8,7 @@ use common::paddysim;
 use reports::figures::field::FieldFigure;
 use reports::figures::heatmap::HeatmapFigure;
 use reports::figures::offset::OffsetFigure;
-use reports::figures::track::TrackFigure;
+use reports::figures::track::{Layout, TrackFigure};
 use reports::render::{png, png_size, svg, svg_texts};
 use serde_json::json;
 use sim::lab::sweep::{CellSummary, SeedStat};
@@ -66,6 +66,65 @@ fn the_track_figure_shows_the_runs_fixes() {
     assert_eq!(png_size(&png(&fig).unwrap()), Some((1300, 820)));
     let doc = svg(&fig).unwrap();
     assert_eq!(doc.matches(r#"r="2""#).count(), fixes.len());
+}
+
+/// Caught (issue 15): a single row's track was a strip a few centimetres wide at 1:1 and
+/// showed nothing. Its whole row is drawn as offset against distance along it, with the
+/// truth, the estimate and every fix.
+#[test]
+fn a_single_rows_track_shows_the_whole_row_as_offset_along_it() {
+    let s = short_row();
+    let out = sim::world::run::run(&s, 3, true).unwrap();
+    let trace = sim::lab::figure_data::run_trace(&s, "short", &out.ticks.unwrap());
+    assert_eq!(trace.passes.len(), 1);
+    let fig = TrackFigure::new(&trace);
+    assert_eq!(fig.layout(), Layout::Row);
+    let doc = svg(&fig).unwrap();
+    let texts = svg_texts(&doc);
+    assert!(
+        texts.iter().any(|t| t.starts_with("whole row: offset"))
+            && texts
+                .iter()
+                .any(|t| t == "distance along the planned pass (m)")
+            && !texts.iter().any(|t| t == "whole run (1:1)"),
+        "{texts:?}"
+    );
+    // The row panel's series: the truth (blue, 2 px), the estimate (orange, 1 px) as
+    // lines there, in the zoom and in the legend, every fix once as a dot of r = 2.
+    assert_eq!(doc.matches(r#"r="2""#).count(), trace.fixes().len());
+    let lines = |stroke: &str| {
+        doc.matches(&format!(
+            "<polyline fill=\"none\" opacity=\"1\" stroke=\"{stroke}"
+        ))
+        .count()
+    };
+    assert_eq!(lines(r##"#1F77B4" stroke-width="2"##), 3, "truth");
+    assert_eq!(lines(r##"#FF7F0E" stroke-width="1"##), 3, "estimate");
+    // The zoom below, in the same coordinates: its fixes as dots of r = 5.
+    assert!(
+        texts.iter().any(|t| t.starts_with("zoom: t = ")),
+        "{texts:?}"
+    );
+    let z = &trace.samples[fig.zoom()];
+    let (t0, t1) = (z[0].t_s, z[z.len() - 1].t_s);
+    let in_zoom = trace
+        .fixes()
+        .iter()
+        .filter(|(t, _)| *t >= t0 && *t <= t1)
+        .count();
+    assert!(in_zoom >= 3, "{in_zoom} fixes in the zoom");
+    assert_eq!(doc.matches(r#"r="5""#).count(), in_zoom);
+    // The whole row is in view: its x axis reaches the row's length (8 m).
+    assert!(texts.iter().any(|t| t == "8" || t == "8.0"), "{texts:?}");
+
+    // A field of several passes keeps the 1:1 map.
+    let field = scenarios::builtin::get("paddy-field").unwrap().unwrap();
+    let mut field = field;
+    field.run.duration_s = 5.0;
+    let out = sim::world::run::run(&field, 1, true).unwrap();
+    let trace = sim::lab::figure_data::run_trace(&field, "field", &out.ticks.unwrap());
+    assert!(trace.passes.len() > 1);
+    assert_eq!(TrackFigure::new(&trace).layout(), Layout::Map);
 }
 
 /// Caught (issue 15): the SVGs named `font-family="sans-serif"` and so drew in whatever

@@ -1,6 +1,8 @@
 //! A run's track, as in the paper's Figs. 4 and 5: the planned passes, the ground truth,
 //! the controller's estimate and the GPS fixes, U-turns included; beside it a zoom where
-//! the 1 Hz fixes and the 5 Hz estimates can be told apart.
+//! the 1 Hz fixes and the 5 Hz estimates can be told apart. A run of a single row has no
+//! map worth drawing at 1:1 (a strip a few centimetres wide): its whole row is drawn as
+//! the offset from the line against the distance along it instead, above the zoom.
 
 use super::style::{self, fail, Mark};
 use crate::render::{Figure, FigureError};
@@ -43,6 +45,25 @@ impl<'a> TrackFigure<'a> {
     pub fn zoom(&self) -> std::ops::Range<usize> {
         self.zoom.clone()
     }
+
+    /// The layout this run gets: [`Layout::Row`] for a run of one pass.
+    pub fn layout(&self) -> Layout {
+        if self.trace.passes.len() == 1 {
+            Layout::Row
+        } else {
+            Layout::Map
+        }
+    }
+}
+
+/// Distance along the pass `a`–`b` from `a` and offset from it, positive to the right of
+/// the direction of travel (the controller's sign), both in m.
+fn along_and_offset(a: [f64; 2], b: [f64; 2], p: [f64; 2]) -> (f64, f64) {
+    let (dx, dy) = (b[0] - a[0], b[1] - a[1]);
+    let len = (dx * dx + dy * dy).sqrt().max(f64::MIN_POSITIVE);
+    let (ux, uy) = (dx / len, dy / len);
+    let (px, py) = (p[0] - a[0], p[1] - a[1]);
+    (px * ux + py * uy, px * uy - py * ux)
 }
 
 /// The point of segment `a`–`b` nearest to `p`.
@@ -101,9 +122,28 @@ fn clip(
     })
 }
 
+/// How the track is shown.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Layout {
+    /// The field at 1:1 beside (or above) the zoom: several passes.
+    Map,
+    /// One pass: the whole row as offset (cm) against distance along it (m), above the
+    /// zoom (at 1:1 it was a strip a few centimetres wide that showed nothing).
+    Row,
+}
+
+/// Which part of a one-pass run a row panel shows.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum RowPart {
+    /// The whole row, the zoomed stretch marked.
+    Whole,
+    /// The zoomed stretch.
+    Zoom,
+}
+
 /// The map's panel and the zoom's, fitted to the map's aspect (width over height): a wide
 /// field goes above the zoom at full width (side by side, three quarters of its panel
-/// stayed empty), a single row, tall and thin, gets a narrow strip and the zoom the rest.
+/// stayed empty), a tall one gets a narrow strip and the zoom the rest.
 fn layout<DB: DrawingBackend>(
     body: &DrawingArea<DB, Shift>,
     aspect: f64,
@@ -129,30 +169,16 @@ fn bounds<'p>(points: impl Iterator<Item = &'p [f64; 2]>) -> ((f64, f64), (f64, 
     )
 }
 
-impl Figure for TrackFigure<'_> {
-    fn name(&self) -> &str {
-        "track"
-    }
-
-    fn size_px(&self) -> (u32, u32) {
-        (1300, 820)
-    }
-
-    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), FigureError> {
+impl TrackFigure<'_> {
+    /// The whole track at 1:1 on `left`, with the zoomed window `zx × zy` marked.
+    fn draw_map<DB: DrawingBackend>(
+        &self,
+        left: &DrawingArea<DB, Shift>,
+        (xr, yr): ((f64, f64), (f64, f64)),
+        (zx, zy): ((f64, f64), (f64, f64)),
+    ) -> Result<(), FigureError> {
         let name = self.name();
         let tr = self.trace;
-        let body = style::frame(
-            root,
-            name,
-            &format!("Track: {}", tr.title),
-            &[
-                ("planned pass", Mark::Line(BLACK, 1)),
-                ("ground truth", Mark::Line(style::TRUTH, 2)),
-                ("estimate (5 Hz)", Mark::LineCross(style::ESTIMATE, 1)),
-                ("GPS fix (1 Hz)", Mark::Dot(style::GPS)),
-                ("zoomed window", Mark::Square(style::SECOND)),
-            ],
-        )?;
         let fixes = tr.fixes();
         let truth: Vec<(f64, f64)> = tr
             .samples
@@ -164,21 +190,10 @@ impl Figure for TrackFigure<'_> {
             .iter()
             .filter_map(|s| s.est_xy_m.map(|p| (p[0], p[1])))
             .collect();
-
-        // The whole track, one metre as long on both axes.
-        let all = bounds(
-            tr.samples
-                .iter()
-                .map(|s| &s.true_xy_m)
-                .chain(tr.passes.iter().flatten()),
-        );
-        let xr = style::padded(all.0 .0, all.0 .1, 0.05, 2.0);
-        let yr = style::padded(all.1 .0, all.1 .1, 0.05, 2.0);
-        let (left, right) = layout(&body, (xr.1 - xr.0) / (yr.1 - yr.0));
         let (lw, lh) = left.dim_in_pixel();
         let (xr, yr) = style::equal_aspect(xr, yr, (lw.saturating_sub(90), lh.saturating_sub(90)));
         let (xs, ys) = (style::axis(name, "x", xr)?, style::axis(name, "y", yr)?);
-        let mut map = ChartBuilder::on(&left)
+        let mut map = ChartBuilder::on(left)
             .caption("whole run (1:1)", style::text(style::CAPTION_PX))
             .margin(12)
             .x_label_area_size(44)
@@ -216,6 +231,202 @@ impl Figure for TrackFigure<'_> {
         }))
         .map_err(fail(name))?;
 
+        map.draw_series(std::iter::once(Rectangle::new(
+            [(zx.0, zy.0), (zx.1, zy.1)],
+            style::SECOND.stroke_width(3),
+        )))
+        .map_err(fail(name))?;
+        Ok(())
+    }
+
+    /// A panel of a one-pass run in the row's own coordinates: offset from the pass (cm)
+    /// against the distance along it (m), the pass at 0. `part` is the whole row (with the
+    /// zoomed stretch marked) or the zoom (estimates as × and larger fixes).
+    fn draw_row<DB: DrawingBackend>(
+        &self,
+        area: &DrawingArea<DB, Shift>,
+        pass: [[f64; 2]; 2],
+        part: RowPart,
+    ) -> Result<(), FigureError> {
+        let name = self.name();
+        let tr = self.trace;
+        let row = |p: [f64; 2]| {
+            let (a, o) = along_and_offset(pass[0], pass[1], p);
+            (a, o * 100.0)
+        };
+        let samples = match part {
+            RowPart::Whole => &tr.samples[..],
+            RowPart::Zoom => &tr.samples[self.zoom.clone()],
+        };
+        let (t0, t1) = (
+            samples.first().map_or(0.0, |s| s.t_s),
+            samples.last().map_or(0.0, |s| s.t_s),
+        );
+        let caption = match part {
+            RowPart::Whole => "whole row: offset from the planned pass (axes not to scale)".into(),
+            RowPart::Zoom => format!("zoom: t = {t0:.0}-{t1:.0} s (axes not to scale)"),
+        };
+        let truth: Vec<(f64, f64)> = samples.iter().map(|s| row(s.true_xy_m)).collect();
+        let est: Vec<(f64, f64)> = samples.iter().filter_map(|s| s.est_xy_m.map(row)).collect();
+        let fixes: Vec<(f64, f64)> = tr
+            .fixes()
+            .iter()
+            .filter(|(t, _)| *t >= t0 && *t <= t1)
+            .map(|(_, p)| row(*p))
+            .collect();
+        // The ranges of the truth, the line itself and whatever else lies within a metre of
+        // it (an estimate far off is held at the edge rather than shrinking the row to a
+        // line); the whole row shows the whole pass.
+        let (len_m, _) = along_and_offset(pass[0], pass[1], pass[1]);
+        let ends = match part {
+            RowPart::Whole => vec![(0.0, 0.0), (len_m, 0.0)],
+            RowPart::Zoom => Vec::new(),
+        };
+        let range = |points: &mut dyn Iterator<Item = &(f64, f64)>| {
+            points.fold(
+                (
+                    (f64::INFINITY, f64::NEG_INFINITY),
+                    (f64::INFINITY, f64::NEG_INFINITY),
+                ),
+                |((a0, a1), (o0, o1)), p| ((a0.min(p.0), a1.max(p.0)), (o0.min(p.1), o1.max(p.1))),
+            )
+        };
+        let near_line = |p: &&(f64, f64)| p.1.abs() <= 100.0;
+        let ((a0, a1), (o0, o1)) = range(
+            &mut truth
+                .iter()
+                .chain(est.iter().chain(fixes.iter()).filter(near_line))
+                .chain(ends.iter())
+                .chain([(truth.first().map_or(0.0, |p| p.0), 0.0)].iter()),
+        );
+        let (along_pad, offset_pad) = match part {
+            RowPart::Whole => (0.02, 0.08),
+            RowPart::Zoom => (0.03, 0.12),
+        };
+        let xs = style::axis(name, "along the row", style::padded(a0, a1, along_pad, 0.5))?;
+        let ys = style::axis(name, "row offset", style::padded(o0, o1, offset_pad, 2.0))?;
+        let mut chart = ChartBuilder::on(area)
+            .caption(caption, style::text(style::CAPTION_PX))
+            .margin(12)
+            .x_label_area_size(44)
+            .y_label_area_size(64)
+            .build_cartesian_2d(xs.clone(), ys.clone())
+            .map_err(fail(name))?;
+        // Ten ticks along, six across (`decimals` reckons with six).
+        let dx = style::decimals((xs.end - xs.start) * 6.0 / 10.0);
+        let dy = style::decimals(ys.end - ys.start);
+        style::mesh(
+            chart
+                .configure_mesh()
+                .x_desc("distance along the planned pass (m)")
+                .y_desc("offset (cm), + right of the pass")
+                .x_labels(10)
+                .y_labels(6)
+                .x_label_formatter(&|v| format!("{v:.dx$}"))
+                .y_label_formatter(&|v| format!("{v:.dy$}")),
+        )
+        .draw()
+        .map_err(fail(name))?;
+        let (dash_w, fix_r) = match part {
+            RowPart::Whole => (1, 2),
+            RowPart::Zoom => (2, 5),
+        };
+        chart
+            .draw_series(DashedLineSeries::new(
+                [(xs.start.max(0.0), 0.0), (xs.end.min(len_m), 0.0)],
+                8,
+                5,
+                BLACK.stroke_width(dash_w),
+            ))
+            .map_err(fail(name))?;
+        if let (RowPart::Whole, Some((zx, zy))) = (part, self.row_zoom_box(pass)) {
+            chart
+                .draw_series(std::iter::once(Rectangle::new(
+                    [
+                        style::near(&xs, &ys, (zx.0, zy.0)),
+                        style::near(&xs, &ys, (zx.1, zy.1)),
+                    ],
+                    style::SECOND.stroke_width(3),
+                )))
+                .map_err(fail(name))?;
+        }
+        chart
+            .draw_series(LineSeries::new(truth, style::TRUTH.stroke_width(2)))
+            .map_err(fail(name))?;
+        let est: Vec<(f64, f64)> = est.into_iter().map(|p| style::near(&xs, &ys, p)).collect();
+        chart
+            .draw_series(LineSeries::new(
+                est.clone(),
+                style::ESTIMATE.stroke_width(1),
+            ))
+            .map_err(fail(name))?;
+        if part == RowPart::Zoom {
+            chart
+                .draw_series(
+                    est.into_iter()
+                        .map(|p| Cross::new(p, 4, style::ESTIMATE.stroke_width(2))),
+                )
+                .map_err(fail(name))?;
+        }
+        chart
+            .draw_series(
+                fixes
+                    .into_iter()
+                    .map(|p| Circle::new(style::near(&xs, &ys, p), fix_r, style::GPS.filled())),
+            )
+            .map_err(fail(name))?;
+        Ok(())
+    }
+
+    /// The zoomed stretch of a one-pass run in the row's coordinates (m along, cm across).
+    fn row_zoom_box(&self, pass: [[f64; 2]; 2]) -> Option<((f64, f64), (f64, f64))> {
+        let z = &self.trace.samples[self.zoom.clone()];
+        let points: Vec<(f64, f64)> = z
+            .iter()
+            .flat_map(|s| std::iter::once(s.true_xy_m).chain(s.est_xy_m))
+            .map(|p| along_and_offset(pass[0], pass[1], p))
+            .filter(|p| p.1.abs() <= 1.0)
+            .collect();
+        let first = points.first()?;
+        let ((a0, a1), (o0, o1)) = points.iter().fold(
+            ((first.0, first.0), (first.1, first.1)),
+            |((a0, a1), (o0, o1)), p| ((a0.min(p.0), a1.max(p.0)), (o0.min(p.1), o1.max(p.1))),
+        );
+        Some(((a0, a1), style::padded(o0 * 100.0, o1 * 100.0, 0.12, 0.5)))
+    }
+}
+
+impl Figure for TrackFigure<'_> {
+    fn name(&self) -> &str {
+        "track"
+    }
+
+    fn size_px(&self) -> (u32, u32) {
+        (1300, 820)
+    }
+
+    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), FigureError> {
+        let name = self.name();
+        let tr = self.trace;
+        let body = style::frame(
+            root,
+            name,
+            &format!("Track: {}", tr.title),
+            &[
+                ("planned pass", Mark::Line(BLACK, 1)),
+                ("ground truth", Mark::Line(style::TRUTH, 2)),
+                ("estimate (5 Hz)", Mark::LineCross(style::ESTIMATE, 1)),
+                ("GPS fix (1 Hz)", Mark::Dot(style::GPS)),
+                ("zoomed window", Mark::Square(style::SECOND)),
+            ],
+        )?;
+        if let (Layout::Row, Some(&pass)) = (self.layout(), tr.passes.first()) {
+            let (whole, zoom) = body.split_vertically(body.dim_in_pixel().1 * 9 / 20);
+            self.draw_row(&whole, pass, RowPart::Whole)?;
+            return self.draw_row(&zoom, pass, RowPart::Zoom);
+        }
+
+        let fixes = tr.fixes();
         // The zoom: a few seconds of one row, axes not to scale.
         let z = &tr.samples[self.zoom.clone()];
         let (t0, t1) = (
@@ -244,11 +455,17 @@ impl Figure for TrackFigure<'_> {
         );
         let zx = style::padded(zb.0 .0, zb.0 .1, 0.12, 0.02);
         let zy = style::padded(zb.1 .0, zb.1 .1, 0.12, 0.02);
-        map.draw_series(std::iter::once(Rectangle::new(
-            [(zx.0, zy.0), (zx.1, zy.1)],
-            style::SECOND.stroke_width(3),
-        )))
-        .map_err(fail(name))?;
+        // The whole track, one metre as long on both axes.
+        let all = bounds(
+            tr.samples
+                .iter()
+                .map(|s| &s.true_xy_m)
+                .chain(tr.passes.iter().flatten()),
+        );
+        let xr = style::padded(all.0 .0, all.0 .1, 0.05, 2.0);
+        let yr = style::padded(all.1 .0, all.1 .1, 0.05, 2.0);
+        let (left, right) = layout(&body, (xr.1 - xr.0) / (yr.1 - yr.0));
+        self.draw_map(&left, (xr, yr), (zx, zy))?;
         // Across the row the ticks are the offset from the pass in cm (the absolute
         // 4.980 … 5.020 m said nothing); along it, metres of the field.
         let mid = z.get(z.len() / 2).map(|s| s.true_xy_m);
@@ -395,6 +612,30 @@ mod tests {
             clip([5.0, -5.0], [5.0, 5.0], (-1.0, 1.0), (-2.0, 2.0)),
             None
         );
+    }
+
+    /// A run of one pass gets the row layout, whose panels hold a far-off estimate near
+    /// the chart too; the row's offsets are positive to the right of travel.
+    #[test]
+    fn one_pass_gets_the_row_layout() {
+        let mut t = synthetic_trace();
+        t.samples.truncate(150);
+        t.passes.truncate(1);
+        assert_eq!(TrackFigure::new(&t).layout(), Layout::Row);
+        assert_eq!(TrackFigure::new(&synthetic_trace()).layout(), Layout::Map);
+        // Travel along +y: +x is to the right.
+        assert_eq!(
+            along_and_offset([0.0, 0.0], [0.0, 15.0], [0.04, 3.0]),
+            (3.0, 0.04)
+        );
+        let texts = crate::render::svg_texts(&svg(&TrackFigure::new(&t)).unwrap());
+        assert!(
+            texts.iter().any(|l| l.starts_with("whole row")),
+            "{texts:?}"
+        );
+        t.samples[100].est_xy_m = Some([1e9, -1e9]);
+        t.samples[100].gps_xy_m = Some([-1e9, 1e9]);
+        assert!(png(&TrackFigure::new(&t)).is_ok());
     }
 
     /// An estimate 1e9 m away lies outside the map's bounds (truth and passes): held near
