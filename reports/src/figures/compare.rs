@@ -213,6 +213,8 @@ mod tests {
         let fig = CompareFigure::new(&data);
         assert_eq!(png_size(&png(&fig).unwrap()), Some((1040, 480)));
         let doc = svg(&fig).unwrap();
+        // The verification's SVG names no font: its text is outlines.
+        assert!(!doc.contains("<text") && !doc.contains("font-family"));
         // 11 values drawn, each an error bar with its mean as a dot of radius 5.
         assert_eq!(doc.matches(r#"r="5""#).count(), 11);
         // Each with its count: `off 3/16` for the paper's 4.5 cm.

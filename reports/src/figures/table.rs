@@ -311,6 +311,8 @@ mod tests {
         let t = table();
         let doc = svg(&TableFigure::new(&t, Metric::Rms)).unwrap();
         assert!(doc.starts_with("<svg"));
+        // The table's SVG names no font: its text is outlines.
+        assert!(!doc.contains("<text") && !doc.contains("font-family"));
         for speed in ["v = 0.3 m/s", "v = 0.7 m/s", "v = 1.2 m/s"] {
             assert!(doc.contains(speed), "{speed}");
         }
