@@ -446,7 +446,32 @@ fn run(cli: Cli) -> Result<()> {
     }
 }
 
+/// Exit code of a process whose reader closed the pipe, as a shell reports one killed by
+/// SIGPIPE (128 + 13).
+const BROKEN_PIPE_EXIT: i32 = 141;
+
+/// `paddysim … | head` closes the pipe early. Rust ignores SIGPIPE, so the next print fails
+/// and `println!` panics; a reader that closed the pipe wants no more output, so exit
+/// quietly with [`BROKEN_PIPE_EXIT`], as a Unix tool killed by SIGPIPE does. Every other
+/// panic keeps the default report.
+fn quiet_on_broken_pipe() {
+    let default = std::panic::take_hook();
+    std::panic::set_hook(Box::new(move |info| {
+        let payload = info.payload();
+        let msg = payload
+            .downcast_ref::<String>()
+            .map(String::as_str)
+            .or_else(|| payload.downcast_ref::<&str>().copied())
+            .unwrap_or("");
+        if msg.starts_with("failed printing to std") && msg.contains("Broken pipe") {
+            std::process::exit(BROKEN_PIPE_EXIT);
+        }
+        default(info);
+    }));
+}
+
 fn main() -> ExitCode {
+    quiet_on_broken_pipe();
     match run(Cli::parse()) {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) if e.downcast_ref::<commands::Failed>().is_some() => {

@@ -313,3 +313,25 @@ fn names_are_listed_and_the_built_in_sweep_prints() {
     let o = run(&["report", "--help"]);
     assert!(text(&o).contains("a tune"), "{}", text(&o));
 }
+
+#[test]
+fn a_reader_that_closes_the_pipe_early_ends_the_output_quietly_not_with_a_panic() {
+    // `paddysim schema | head -1`: the schema is far longer than a pipe's buffer, so the
+    // write after the reader is gone fails.
+    let mut child = paddysim()
+        .arg("schema")
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .expect("spawn paddysim");
+    let mut first = [0u8; 16];
+    {
+        use std::io::Read;
+        let mut out = child.stdout.take().expect("stdout");
+        out.read_exact(&mut first).expect("the first bytes");
+    } // the read end closes here
+    let output = child.wait_with_output().expect("wait");
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert!(!stderr.contains("panicked"), "{stderr}");
+    assert_eq!(output.status.code(), Some(141), "{stderr}");
+}
