@@ -243,7 +243,9 @@ impl Figure for HeatmapFigure<'_> {
             .map_err(fail(name))?;
         }
 
-        // The colour bar.
+        // The colour bar, its 6 ticks with the decimals their step needs (a range of a few
+        // millimetres printed with one decimal repeats its labels).
+        let bar_decimals = style::decimals(hi - lo);
         let mut cb = ChartBuilder::on(&bar)
             .margin_top(12)
             .margin_bottom(62)
@@ -257,7 +259,7 @@ impl Figure for HeatmapFigure<'_> {
             .y_desc(m.z_label.as_str())
             .axis_desc_style(style::text(style::TICK_PX))
             .y_labels(6)
-            .y_label_formatter(&|v| format!("{v:.1}"))
+            .y_label_formatter(&|v| format!("{v:.bar_decimals$}"))
             .label_style(style::text(style::TICK_PX))
             .draw()
             .map_err(fail(name))?;
@@ -328,6 +330,30 @@ mod tests {
         );
         m.ci.clear();
         assert_eq!(m.near_best(), Vec::<(usize, usize)>::new());
+    }
+
+    /// Caught: a sweep whose cells lie within 2 mm printed its colour bar as `4.4, 4.3, 4.3`.
+    #[test]
+    fn the_colour_bar_labels_stay_distinct_over_a_narrow_range() {
+        let mut m = map();
+        m.z = vec![
+            vec![Some(4.29), Some(4.44), Some(4.40), Some(4.41)],
+            vec![Some(4.35), Some(4.38), Some(4.33), Some(4.36)],
+            vec![Some(4.30), Some(4.31), Some(4.42), Some(4.39)],
+        ];
+        let texts = svg_texts(&svg(&HeatmapFigure::new(&m)).unwrap());
+        // The colour bar is drawn last: its labels follow its title.
+        let title = texts
+            .iter()
+            .rposition(|t| *t == m.z_label)
+            .expect("the colour bar's title");
+        let labels: Vec<&String> = texts[title + 1..]
+            .iter()
+            .filter(|t| t.parse::<f64>().is_ok())
+            .collect();
+        assert!(labels.len() >= 3, "{labels:?} of {texts:?}");
+        let distinct: std::collections::HashSet<_> = labels.iter().collect();
+        assert_eq!(distinct.len(), labels.len(), "repeated labels {labels:?}");
     }
 
     #[test]
