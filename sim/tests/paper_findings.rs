@@ -73,25 +73,13 @@ fn assert_sign_test(what: &str, better: u64, worse: u64) {
     );
 }
 
-/// Runs of `s` over `seeds`, two threads at a time, with their ticks.
-fn runs(
-    s: &scenarios::Scenario,
-    seeds: &[u64],
-) -> Vec<(sim::world::run::Summary, Vec<TickRecord>)> {
+/// `f` of each seed, the seeds split over two threads, in the seeds' order.
+fn on_two_threads<T: Send>(seeds: &[u64], f: impl Fn(u64) -> T + Sync) -> Vec<T> {
+    let f = &f;
     std::thread::scope(|scope| {
         let handles: Vec<_> = seeds
             .chunks(seeds.len().div_ceil(2))
-            .map(|chunk| {
-                scope.spawn(move || {
-                    chunk
-                        .iter()
-                        .map(|&seed| {
-                            let out = run(s, seed, true).unwrap();
-                            (out.summary, out.ticks.unwrap())
-                        })
-                        .collect::<Vec<_>>()
-                })
-            })
+            .map(|chunk| scope.spawn(move || chunk.iter().map(|&seed| f(seed)).collect::<Vec<_>>()))
             .collect();
         handles
             .into_iter()
@@ -100,25 +88,20 @@ fn runs(
     })
 }
 
+/// Runs of `s` over `seeds`, two threads at a time, with their ticks.
+fn runs(
+    s: &scenarios::Scenario,
+    seeds: &[u64],
+) -> Vec<(sim::world::run::Summary, Vec<TickRecord>)> {
+    on_two_threads(seeds, |seed| {
+        let out = run(s, seed, true).unwrap();
+        (out.summary, out.ticks.unwrap())
+    })
+}
+
 /// The summaries of runs of `s` over `seeds`, without their ticks.
 fn summaries(s: &scenarios::Scenario, seeds: &[u64]) -> Vec<Summary> {
-    std::thread::scope(|scope| {
-        let handles: Vec<_> = seeds
-            .chunks(seeds.len().div_ceil(2))
-            .map(|chunk| {
-                scope.spawn(move || {
-                    chunk
-                        .iter()
-                        .map(|&seed| run(s, seed, false).unwrap().summary)
-                        .collect::<Vec<_>>()
-                })
-            })
-            .collect();
-        handles
-            .into_iter()
-            .flat_map(|h| h.join().unwrap())
-            .collect()
-    })
+    on_two_threads(seeds, |seed| run(s, seed, false).unwrap().summary)
 }
 
 /// Root mean square.

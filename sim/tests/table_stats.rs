@@ -4,7 +4,7 @@
 #![allow(clippy::unwrap_used)]
 
 mod common;
-use common::paddysim;
+use common::{ok, paddysim};
 use serde_json::Value;
 
 /// Type-7 quantile (numpy's default), written out again so the test does not trust the
@@ -38,11 +38,7 @@ fn the_tables_statistics_follow_from_its_seeds() {
         .arg(dir.path())
         .output()
         .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    ok(&out);
     let printed = String::from_utf8(out.stdout).unwrap();
     let table: Value =
         serde_json::from_str(&std::fs::read_to_string(dir.path().join("table.json")).unwrap())
