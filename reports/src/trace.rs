@@ -31,6 +31,36 @@ pub struct TraceSample {
 /// A straight line segment in the field frame, m.
 pub type Segment = [[f64; 2]; 2];
 
+/// What a trace's "truth" is: a simulated run knows where the machine really was; a replayed
+/// capture has only its receiver's fixes, which the figures then draw in the truth's place
+/// and must name as such.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Truth {
+    /// The simulator's true reference point and its true offset.
+    #[default]
+    Simulated,
+    /// A capture's fixes and their cross-track error against the line.
+    Fixes,
+}
+
+impl Truth {
+    /// The legend's name of the truth's track.
+    pub fn track_label(self) -> &'static str {
+        match self {
+            Truth::Simulated => "ground truth",
+            Truth::Fixes => "receiver fixes (a capture has no truth)",
+        }
+    }
+
+    /// The legend's name of the truth's offset.
+    pub fn offset_label(self) -> &'static str {
+        match self {
+            Truth::Simulated => "true offset",
+            Truth::Fixes => "XTE of the fixes",
+        }
+    }
+}
+
 /// A whole run.
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct RunTrace {
@@ -42,6 +72,8 @@ pub struct RunTrace {
     pub passes: Vec<Segment>,
     /// Offset beyond which the stationary steering angle takes over, m.
     pub stationary_band_m: f64,
+    /// What `true_xy_m` and `true_offset_m` hold.
+    pub truth: Truth,
 }
 
 impl RunTrace {
@@ -124,6 +156,7 @@ pub(crate) mod tests {
             samples,
             passes: vec![[[0.0, 0.0], [0.0, 15.0]], [[3.0, 15.0], [3.0, 0.0]]],
             stationary_band_m: 0.05,
+            truth: Truth::Simulated,
         }
     }
 

@@ -4,7 +4,7 @@
 
 use super::style::{self, fail, Mark};
 use crate::render::{Figure, FigureError};
-use crate::trace::RunTrace;
+use crate::trace::{RunTrace, Truth};
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
@@ -55,9 +55,9 @@ fn other_spans(tr: &RunTrace) -> Vec<(f64, f64)> {
 
 /// The legend: the band of stationary steering, and the shading of what is not row
 /// following only where there is some.
-fn legend_entries(band_label: &str, other: bool) -> Vec<(&str, Mark)> {
+fn legend_entries(truth: Truth, band_label: &str, other: bool) -> Vec<(&str, Mark)> {
     let mut entries = vec![
-        ("true offset", Mark::Line(style::TRUTH, 2)),
+        (truth.offset_label(), Mark::Line(style::TRUTH, 2)),
         ("controller's offset", Mark::Line(style::ESTIMATE, 1)),
         (band_label, Mark::Band(style::SECOND)),
     ];
@@ -86,7 +86,7 @@ impl Figure for OffsetFigure<'_> {
             tr.stationary_band_m * 100.0
         );
         let spans = other_spans(tr);
-        let entries = legend_entries(&band_label, !spans.is_empty());
+        let entries = legend_entries(tr.truth, &band_label, !spans.is_empty());
         let body = style::frame(
             root,
             name,
@@ -197,8 +197,25 @@ impl Figure for OffsetFigure<'_> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::render::{png, png_size};
+    use crate::render::{png, png_size, svg, svg_texts};
     use crate::trace::tests::synthetic_trace;
+
+    #[test]
+    fn a_capture_s_fixes_are_not_called_the_truth() {
+        let mut t = synthetic_trace();
+        let texts = svg_texts(&svg(&OffsetFigure::new(&t)).unwrap());
+        assert!(texts.iter().any(|l| l == "true offset"), "{texts:?}");
+        t.truth = Truth::Fixes;
+        let texts = svg_texts(&svg(&OffsetFigure::new(&t)).unwrap());
+        assert!(texts.iter().any(|l| l == "XTE of the fixes"), "{texts:?}");
+        assert!(!texts.iter().any(|l| l.contains("true")), "{texts:?}");
+        let texts = svg_texts(&svg(&crate::figures::track::TrackFigure::new(&t)).unwrap());
+        assert!(
+            texts.iter().any(|l| l.starts_with("receiver fixes")),
+            "{texts:?}"
+        );
+        assert!(!texts.iter().any(|l| l == "ground truth"), "{texts:?}");
+    }
 
     #[test]
     fn png_of_its_size() {
@@ -232,7 +249,7 @@ mod tests {
         }
         assert!(other_spans(&row).is_empty());
         let labels = |other| -> Vec<String> {
-            legend_entries("band", other)
+            legend_entries(Truth::Simulated, "band", other)
                 .iter()
                 .map(|(l, _)| l.to_string())
                 .collect()

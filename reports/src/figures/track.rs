@@ -414,7 +414,7 @@ impl Figure for TrackFigure<'_> {
             &format!("Track: {}", tr.title),
             &[
                 ("planned pass", Mark::Line(BLACK, 1)),
-                ("ground truth", Mark::Line(style::TRUTH, 2)),
+                (tr.truth.track_label(), Mark::Line(style::TRUTH, 2)),
                 ("estimate (5 Hz)", Mark::LineCross(style::ESTIMATE, 1)),
                 ("GPS fix (1 Hz)", Mark::Dot(style::GPS)),
                 ("zoomed window", Mark::Square(style::SECOND)),

@@ -311,6 +311,7 @@ fn trace(done: &CaptureReplay, title: &str) -> RunTrace {
             })
             .collect(),
         stationary_band_m: done.config.guidance.offset_limit_m,
+        truth: reports::trace::Truth::Fixes,
     }
 }
 
@@ -325,13 +326,13 @@ fn write_figures(out: &Path, done: &CaptureReplay, compare: Option<&Compared>) -
     write_png(out, "offset", &offset)?;
     let mut figures = vec![
         Block::Figure {
-            caption: "Track: the line, the receiver's fixes (drawn as the truth: a capture has \
-                      none) and the controller's estimate."
+            caption: "Track: the line, the receiver's fixes (drawn where a simulated run draws \
+                      the truth: a capture has none) and the controller's estimate."
                 .into(),
             png: reports::render::png(&track)?,
         },
         Block::Figure {
-            caption: "Cross-track error of the fixes (as \"true offset\") and the controller's \
+            caption: "Cross-track error of the fixes and the controller's \
                       offset against distance; steering commanded, and reached where the \
                       capture has potentiometer readings."
                 .into(),
