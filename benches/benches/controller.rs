@@ -10,7 +10,7 @@ use criterion::{black_box, criterion_group, criterion_main, Criterion};
 
 fn filter_step(c: &mut Criterion) {
     let est = Estimate {
-        x: StateVector::from([1.0, 2.0, 0.1, 0.01, 0.7]),
+        x: StateVector::from([1.0, 2.0, 0.1, 0.01, 0.7, 0.01]),
         p: StateCovariance::identity() * 0.01,
         t_s: 0.0,
     };
@@ -20,6 +20,7 @@ fn filter_step(c: &mut Criterion) {
             heading: 0.005,
             yaw_rate: 0.05,
             speed: 0.01,
+            crab: 0.002,
         },
         ahead_of_rear_axle_m: 0.0,
     };

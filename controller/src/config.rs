@@ -243,7 +243,8 @@ impl Default for GpsConfig {
     }
 }
 
-/// Noise models of the two Kalman filters (state `[x, y, ψ, ω, v]`).
+/// Noise models of the two Kalman filters (state `[x, y, ψ, ω, v, β]`, see
+/// [`crate::estimator`]).
 ///
 /// Process noise is white in the derivative of each state: over a step of `T` seconds the
 /// covariance grows by `q² · T` for each state (a random walk). Increase a `q_*` if the filter
@@ -301,6 +302,28 @@ pub struct EstimatorConfig {
     /// ... from 6° to 8°", larger angles zigzag "greater than 20 cm"). The turn's position
     /// error (Fig. 4) falls from 23 to 4 cm on `go-turn-back` but stays above the rows'.
     pub gps_ahead_of_rear_axle_m: f64,
+    /// Estimate the crab angle `β` (course over ground minus heading: the side slip
+    /// downhill on a cross slope) and move the position along `ψ + β`. `false` is the
+    /// paper's literal PV model (`β ≡ 0`, the 5-state filter's numbers): on a 3 % cross
+    /// slope its estimate sat 1.9 cm uphill of the truth (issue 11).
+    pub estimate_crab: bool,
+    /// Crab-angle process noise, rad/√s: how fast the side slip can change. `β` is seen
+    /// only through the fixes, so this and `p0_crab_deg` set how fast it is learnt.
+    ///
+    /// The trade (issue 11): on the 3 % cross slope (`paddysim validate --only
+    /// tilt-corrected-estimate`) the estimate's bias is 1.90 cm without `β`, 0.05 cm with
+    /// 0.001 and 0.5° (0.3 cm 8 s into the row, after eight fixes); 0.16 cm with 0.25°,
+    /// 0.02 cm with 1°. Flat rows at 0.3 and 0.7 m/s do not care (48 seeds paired, true
+    /// RMS −0.01 ± 0.02 and +0.01 ± 0.03 cm). The 1.2 m/s row does: its zigzag (about 8 s
+    /// a period) has a real side slip of its own, and a `β` quick enough to follow it
+    /// follows it late, which feeds the zigzag. Over 128 seeds paired, true RMS
+    /// +0.01 ± 0.42 cm with 0.001 and 0.5°, +0.43 ± 0.38 with 0.0003, +0.43 ± 0.49 with
+    /// 0.003, +0.40 ± 0.54 with 0.001 and 1°, +0.55 ± 0.52 with 0.002 and 2°.
+    pub q_crab_rad_per_sqrt_s: f64,
+    /// Initial standard deviation of the crab angle, degrees, also restored at each row
+    /// start (the turn changed the heading against the slope). 0.5°: half the crab of a
+    /// 3 % cross slope; see `q_crab_rad_per_sqrt_s` for the trade.
+    pub p0_crab_deg: f64,
 }
 
 impl Default for EstimatorConfig {
@@ -318,6 +341,9 @@ impl Default for EstimatorConfig {
             p0_yaw_rate_dps: 2.0,
             p0_speed_mps: 0.5,
             gps_ahead_of_rear_axle_m: 0.5,
+            estimate_crab: true,
+            q_crab_rad_per_sqrt_s: 0.001,
+            p0_crab_deg: 0.5,
         }
     }
 }
@@ -652,6 +678,8 @@ impl ControllerConfig {
             -5.0,
             5.0,
         )?;
+        c.positive("q_crab_rad_per_sqrt_s", e.q_crab_rad_per_sqrt_s, 10.0)?;
+        c.positive("p0_crab_deg", e.p0_crab_deg, 90.0)?;
 
         let c = Checker { prefix: "guidance" };
         let g = &self.guidance;
@@ -749,6 +777,8 @@ mod tests {
         // Issue 13's readings: the antenna's real lever arm in the PV model, a row start
         // only once aligned within 1°, the integral that acts on one-sided excursions only.
         assert_eq!(cfg.estimator.gps_ahead_of_rear_axle_m, 0.5);
+        // Issue 11: the crab angle is estimated; `false` is the paper's PV model.
+        assert!(cfg.estimator.estimate_crab);
         assert_eq!(cfg.uturn.acquire_heading_deg, 1.0);
         assert!(cfg.guidance.integral_reset_at_crossing);
         assert_eq!(cfg.guidance.integral_limit_deg, 0.5);
@@ -765,6 +795,18 @@ mod tests {
         assert_eq!(err.field, "guidance.kp");
         assert_eq!(err.value, "NaN");
         assert!(err.to_string().contains("guidance.kp = NaN"));
+    }
+
+    #[test]
+    fn bad_crab_noise_is_named_with_its_value() {
+        let mut cfg = ControllerConfig::default();
+        cfg.estimator.q_crab_rad_per_sqrt_s = -0.001;
+        let err = cfg.validate().unwrap_err();
+        assert_eq!(err.field, "estimator.q_crab_rad_per_sqrt_s");
+        assert_eq!(err.value, "-0.001");
+        let mut cfg = ControllerConfig::default();
+        cfg.estimator.p0_crab_deg = f64::INFINITY;
+        assert_eq!(cfg.validate().unwrap_err().field, "estimator.p0_crab_deg");
     }
 
     #[test]
@@ -808,13 +850,14 @@ mod tests {
         assert_eq!(partial.guidance.kp, 0.5);
         // The paper's literal readings stay one field away.
         let literal: ControllerConfig = serde_json::from_str(
-            r#"{"estimator": {"gps_ahead_of_rear_axle_m": 0.0},
+            r#"{"estimator": {"gps_ahead_of_rear_axle_m": 0.0, "estimate_crab": false},
                 "uturn": {"acquire_heading_deg": 3.0},
                 "guidance": {"stationary_integral": "freeze", "integral_input": "target_angle",
                              "integral_reset_at_crossing": false}}"#,
         )
         .unwrap();
         assert_eq!(literal.uturn.acquire_heading_deg, 3.0);
+        assert!(!literal.estimator.estimate_crab);
         assert_eq!(
             literal.guidance.integral_input,
             crate::guidance::IntegralInput::TargetAngle

@@ -1,22 +1,33 @@
-//! The paper's two Kalman filters on one position-velocity (PV) model.
+//! The paper's two Kalman filters on one position-velocity (PV) model, with a crab angle.
 //!
-//! State `X = [x, y, ψ, ω, v]` in the field frame (see the crate docs for signs): position
-//! of the GPS reference point (m), heading from `+y` clockwise (rad), yaw rate (rad/s) and
-//! ground speed (m/s).
+//! State `X = [x, y, ψ, ω, v, β]` in the field frame (see the crate docs for signs): position
+//! of the GPS reference point (m), heading from `+y` clockwise (rad), yaw rate (rad/s),
+//! ground speed (m/s) and the crab (side-slip) angle `β` (rad): the course over ground minus
+//! the heading, positive when the machine moves to the right of where it points.
 //!
 //! The motion model over `T` seconds (the paper's equation (2), whose printed matrix is
-//! garbled; this is the placement the kinematics needs):
+//! garbled; this is the placement the kinematics needs), for a point `a` ahead of the rear
+//! axle:
 //!
 //! ```text
-//! x ← x + T·v·sinψ      y ← y + T·v·cosψ      ψ ← ψ + T·ω      ω ← ω      v ← v
+//! x ← x + T·(v·sin(ψ+β) + a·ω·cosψ)      y ← y + T·(v·cos(ψ+β) − a·ω·sinψ)
+//! ψ ← ψ + T·ω      ω ← ω      v ← v      β ← β
 //! ```
 //!
-//! It is nonlinear in `ψ`, so the covariance is propagated with its Jacobian (an extended
-//! Kalman filter); the paper's matrix, which treats `T·sinψ` as a coefficient of `v`, is the
-//! same mean propagation without the `∂/∂ψ` terms.
+//! It is nonlinear in `ψ` and `β`, so the covariance is propagated with its Jacobian (an
+//! extended Kalman filter); the paper's matrix, which treats `T·sinψ` as a coefficient of
+//! `v`, is the same mean propagation without the `∂/∂ψ` terms.
+//!
+//! Why `β`: on a cross slope the machine slips downhill, so it moves about 1° off its
+//! heading (3 % slope, issue 11). A model that moves the point along `ψ` predicts
+//! `v·T·sin β` (1.2 cm per second at 0.7 m/s) to the uphill side between fixes, and a small
+//! position process noise keeps that as a steady bias of the estimate. `β` is observed only
+//! through the positions (no sensor measures it). The paper's model is `β ≡ 0`: an estimate
+//! that starts with `β = 0` and zero `β` variance, under zero `β` process noise, keeps them
+//! and gives the 5-state filter's numbers (configuration `estimator.estimate_crab: false`).
 //!
 //! - The **global filter** runs at each GPS fix (`T ≈ 1 s`) from its own previous estimate,
-//!   with `Z = [x_GPS, y_GPS, ψ_gyro, ω_gyro, v_GPS]` and `H = I5`.
+//!   with `Z = [x_GPS, y_GPS, ψ_gyro, ω_gyro, v_GPS]`.
 //! - The **local filter** restarts from each new global estimate and runs every 200 ms
 //!   with `Z = [ψ_gyro, ω_gyro, v_GPS]` (four steps between fixes).
 //!
@@ -27,7 +38,7 @@
 use nalgebra::{SMatrix, SVector, Vector3};
 
 /// Number of states.
-pub const STATE_DIM: usize = 5;
+pub const STATE_DIM: usize = 6;
 /// Index of `x` (m) in the state.
 pub const IX: usize = 0;
 /// Index of `y` (m) in the state.
@@ -38,10 +49,12 @@ pub const IPSI: usize = 2;
 pub const IOMEGA: usize = 3;
 /// Index of the speed `v` (m/s) in the state.
 pub const IV: usize = 4;
+/// Index of the crab angle `β` (rad, course over ground minus heading) in the state.
+pub const ICRAB: usize = 5;
 
-/// A state vector `[x_m, y_m, ψ_rad, ω_radps, v_mps]`.
+/// A state vector `[x_m, y_m, ψ_rad, ω_radps, v_mps, β_rad]`.
 pub type StateVector = SVector<f64, STATE_DIM>;
-/// A 5×5 state covariance.
+/// A 6×6 state covariance.
 pub type StateCovariance = SMatrix<f64, STATE_DIM, STATE_DIM>;
 
 /// Wrap an angle to (−π, π].
@@ -59,7 +72,7 @@ pub fn wrap_angle_rad(a: f64) -> f64 {
 /// An estimate: the state, its covariance and the time it is valid for.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Estimate {
-    /// The state `[x, y, ψ, ω, v]`.
+    /// The state `[x, y, ψ, ω, v, β]`.
     pub x: StateVector,
     /// Its covariance.
     pub p: StateCovariance,
@@ -85,6 +98,8 @@ pub struct ProcessNoise {
     pub yaw_rate: f64,
     /// Speed, m/s/√s.
     pub speed: f64,
+    /// Crab angle, rad/√s (0 for the paper's model, with `β` held at 0).
+    pub crab: f64,
 }
 
 /// One scalar measurement: which state it observes, its value and its standard deviation.
@@ -121,22 +136,26 @@ pub struct PvModel {
     pub ahead_of_rear_axle_m: f64,
 }
 
-/// The state transition over `dt` and its Jacobian: `x += dt·(v sinψ + a ω cosψ)`,
-/// `y += dt·(v cosψ − a ω sinψ)`, `ψ += dt·ω`.
+/// The state transition over `dt` and its Jacobian: `x += dt·(v sin(ψ+β) + a ω cosψ)`,
+/// `y += dt·(v cos(ψ+β) − a ω sinψ)`, `ψ += dt·ω`, `β` held.
 fn transition(s: &StateVector, dt: f64, a: f64) -> (StateVector, StateCovariance) {
     let (sin_psi, cos_psi) = s[IPSI].sin_cos();
+    // The course over ground: where the speed moves the point.
+    let (sin_course, cos_course) = (s[IPSI] + s[ICRAB]).sin_cos();
     let (v, omega) = (s[IV], s[IOMEGA]);
     let mut x = *s;
-    x[IX] += dt * (v * sin_psi + a * omega * cos_psi);
-    x[IY] += dt * (v * cos_psi - a * omega * sin_psi);
+    x[IX] += dt * (v * sin_course + a * omega * cos_psi);
+    x[IY] += dt * (v * cos_course - a * omega * sin_psi);
     x[IPSI] = wrap_angle_rad(s[IPSI] + dt * omega);
     let mut f = StateCovariance::identity();
-    f[(IX, IPSI)] = dt * (v * cos_psi - a * omega * sin_psi);
+    f[(IX, IPSI)] = dt * (v * cos_course - a * omega * sin_psi);
     f[(IX, IOMEGA)] = dt * a * cos_psi;
-    f[(IX, IV)] = dt * sin_psi;
-    f[(IY, IPSI)] = -dt * (v * sin_psi + a * omega * cos_psi);
+    f[(IX, IV)] = dt * sin_course;
+    f[(IX, ICRAB)] = dt * v * cos_course;
+    f[(IY, IPSI)] = -dt * (v * sin_course + a * omega * cos_psi);
     f[(IY, IOMEGA)] = -dt * a * sin_psi;
-    f[(IY, IV)] = dt * cos_psi;
+    f[(IY, IV)] = dt * cos_course;
+    f[(IY, ICRAB)] = -dt * v * sin_course;
     f[(IPSI, IOMEGA)] = dt;
     (x, f)
 }
@@ -153,6 +172,7 @@ pub fn predict(est: &Estimate, dt_s: f64, model: &PvModel) -> Estimate {
         q.heading * q.heading * dt,
         q.yaw_rate * q.yaw_rate * dt,
         q.speed * q.speed * dt,
+        q.crab * q.crab * dt,
     ]));
     let p = f * est.p * f.transpose() + qd;
     Estimate {
@@ -270,12 +290,13 @@ mod tests {
                 heading: 0.005,
                 yaw_rate: 0.05,
                 speed: 0.05,
+                crab: 0.002,
             },
             ahead_of_rear_axle_m: 0.0,
         }
     }
 
-    fn est(x: [f64; 5], sd: [f64; 5]) -> Estimate {
+    fn est(x: [f64; STATE_DIM], sd: [f64; STATE_DIM]) -> Estimate {
         Estimate {
             x: StateVector::from(x),
             p: StateCovariance::from_diagonal(&StateVector::from(sd.map(|s| s * s))),
@@ -299,22 +320,131 @@ mod tests {
     #[test]
     fn prediction_moves_along_the_heading_convention() {
         // Heading 90° from +y clockwise is +x; 1 m/s for 2 s.
-        let e = est([0.0, 0.0, std::f64::consts::FRAC_PI_2, 0.0, 1.0], [0.1; 5]);
+        let e = est(
+            [0.0, 0.0, std::f64::consts::FRAC_PI_2, 0.0, 1.0, 0.0],
+            [0.1; 6],
+        );
         let p = predict(&e, 2.0, &noise());
         assert!((p.x[IX] - 2.0).abs() < 1e-12);
         assert!(p.x[IY].abs() < 1e-12);
         assert_eq!(p.t_s, 2.0);
         // Heading 0 is +y.
-        let e = est([0.0, 0.0, 0.0, 0.1, 0.5], [0.1; 5]);
+        let e = est([0.0, 0.0, 0.0, 0.1, 0.5, 0.0], [0.1; 6]);
         let p = predict(&e, 1.0, &noise());
         assert!((p.x[IY] - 0.5).abs() < 1e-12);
         assert!((p.x[IPSI] - 0.1).abs() < 1e-12);
     }
 
     #[test]
+    fn prediction_moves_along_the_course() {
+        // Heading 0 (+y), crab 0.1 rad to the right: the point moves along ψ + β.
+        let e = est([0.0, 0.0, 0.0, 0.0, 1.0, 0.1], [0.1; 6]);
+        let p = predict(&e, 2.0, &noise());
+        assert!((p.x[IX] - 2.0 * 0.1f64.sin()).abs() < 1e-12);
+        assert!((p.x[IY] - 2.0 * 0.1f64.cos()).abs() < 1e-12);
+        assert_eq!(p.x[IPSI], 0.0, "the crab does not turn the heading");
+        assert_eq!(p.x[ICRAB], 0.1);
+    }
+
+    /// The paper's 5-state filter written out on its own (x, y, ψ, ω, v), to check that a
+    /// crab held at 0 with zero variance and zero process noise changes nothing.
+    mod five_state {
+        use nalgebra::{SMatrix, SVector};
+        pub type X = SVector<f64, 5>;
+        pub type P = SMatrix<f64, 5, 5>;
+
+        pub fn predict(x: &X, p: &P, dt: f64, a: f64, q: [f64; 5]) -> (X, P) {
+            let (s, c) = x[2].sin_cos();
+            let (v, w) = (x[4], x[3]);
+            let mut xn = *x;
+            xn[0] += dt * (v * s + a * w * c);
+            xn[1] += dt * (v * c - a * w * s);
+            xn[2] = super::wrap_angle_rad(x[2] + dt * w);
+            let mut f = P::identity();
+            f[(0, 2)] = dt * (v * c - a * w * s);
+            f[(0, 3)] = dt * a * c;
+            f[(0, 4)] = dt * s;
+            f[(1, 2)] = -dt * (v * s + a * w * c);
+            f[(1, 3)] = -dt * a * s;
+            f[(1, 4)] = dt * c;
+            f[(2, 3)] = dt;
+            let qd = P::from_diagonal(&X::from(q.map(|q| q * q * dt)));
+            (xn, f * p * f.transpose() + qd)
+        }
+
+        pub fn update(x: &X, p: &P, i: usize, z: f64, sigma: f64) -> (X, P) {
+            let r = sigma * sigma;
+            let mut innov = z - x[i];
+            if i == 2 {
+                innov = super::wrap_angle_rad(innov);
+            }
+            let k: X = p.column(i) / (p[(i, i)] + r);
+            let mut xn = x + k * innov;
+            xn[2] = super::wrap_angle_rad(xn[2]);
+            let mut ikh = P::identity();
+            for row in 0..5 {
+                ikh[(row, i)] -= k[row];
+            }
+            (xn, ikh * p * ikh.transpose() + k * k.transpose() * r)
+        }
+    }
+
+    #[test]
+    fn a_crab_held_at_zero_is_the_five_state_filter() {
+        let model = PvModel {
+            noise: ProcessNoise {
+                crab: 0.0,
+                ..noise().noise
+            },
+            ahead_of_rear_axle_m: 0.5,
+        };
+        let q = model.noise;
+        let q5 = [q.pos, q.pos, q.heading, q.yaw_rate, q.speed];
+        let mut e = est(
+            [1.0, 2.0, 0.3, 0.02, 0.7, 0.0],
+            [0.05, 0.05, 0.03, 0.01, 0.2, 0.0],
+        );
+        let mut x5 = five_state::X::from([1.0, 2.0, 0.3, 0.02, 0.7]);
+        let mut p5 = five_state::P::from_diagonal(&five_state::X::from(
+            [0.05f64, 0.05, 0.03, 0.01, 0.2].map(|s| s * s),
+        ));
+        for k in 0..50 {
+            let dt = if k % 5 == 0 { 1.0 } else { 0.2 };
+            e = predict(&e, dt, &model);
+            (x5, p5) = five_state::predict(&x5, &p5, dt, 0.5, q5);
+            let z = 0.01 * f64::from(k);
+            let meas = [
+                (IX, 1.0 + z, 0.015),
+                (IPSI, 0.3 + 0.1 * z, 0.005),
+                (IV, 0.7, 0.03),
+            ];
+            for (i, value, sigma) in meas {
+                e = update(
+                    &e,
+                    &[Measurement {
+                        index: i,
+                        value,
+                        sigma,
+                    }],
+                )
+                .0;
+                (x5, p5) = five_state::update(&x5, &p5, i, value, sigma);
+            }
+        }
+        assert_eq!(e.x[ICRAB], 0.0);
+        assert_eq!(e.p.row(ICRAB).abs().max(), 0.0);
+        for i in 0..5 {
+            assert!((e.x[i] - x5[i]).abs() < 1e-12, "x[{i}]");
+            for j in 0..5 {
+                assert!((e.p[(i, j)] - p5[(i, j)]).abs() < 1e-15, "P[{i},{j}]");
+            }
+        }
+    }
+
+    #[test]
     fn jacobian_matches_finite_differences() {
-        for a in [0.0, 0.5] {
-            let s = StateVector::from([1.0, 2.0, 0.7, 0.05, 0.8]);
+        for (a, crab) in [(0.0, 0.0), (0.5, 0.0), (0.5, 0.03), (0.0, -0.2)] {
+            let s = StateVector::from([1.0, 2.0, 0.7, 0.05, 0.8, crab]);
             let (base, f) = transition(&s, 0.2, a);
             for j in 0..STATE_DIM {
                 let h = 1e-6;
@@ -322,7 +452,10 @@ mod tests {
                 sj[j] += h;
                 let col = (transition(&sj, 0.2, a).0 - base) / h;
                 for i in 0..STATE_DIM {
-                    assert!((col[i] - f[(i, j)]).abs() < 1e-5, "a {a}: F[{i},{j}]");
+                    assert!(
+                        (col[i] - f[(i, j)]).abs() < 1e-5,
+                        "a {a}, crab {crab}: F[{i},{j}]"
+                    );
                 }
             }
         }
@@ -341,7 +474,7 @@ mod tests {
         // Start: rear axle at the origin heading north, centre at (R, 0); the point ahead
         // is at (0, a).
         // 10 s in 1 ms steps: the Euler steps' own outward drift stays under 0.6 mm.
-        let mut e = est([0.0, a, 0.0, omega, v], [0.01; 5]);
+        let mut e = est([0.0, a, 0.0, omega, v, 0.0], [0.01; 6]);
         for _ in 0..10_000 {
             e = predict(&e, 0.001, &model);
         }
@@ -349,7 +482,7 @@ mod tests {
         assert!((d - (r * r + a * a).sqrt()).abs() < 1e-3, "radius {d}");
         // The paper's model (a = 0) drifts outward for the same point: radius R about a
         // centre that is not the turn's.
-        let mut e0 = est([0.0, a, 0.0, omega, v], [0.01; 5]);
+        let mut e0 = est([0.0, a, 0.0, omega, v, 0.0], [0.01; 6]);
         for _ in 0..10_000 {
             e0 = predict(&e0, 0.001, &noise());
         }
@@ -363,7 +496,7 @@ mod tests {
     #[test]
     fn scalar_update_is_the_textbook_gain() {
         // One state observed: K = P/(P+R), P' = P R /(P+R).
-        let e = est([0.0, 0.0, 0.0, 0.0, 0.0], [0.2, 1.0, 1.0, 1.0, 1.0]);
+        let e = est([0.0; 6], [0.2, 1.0, 1.0, 1.0, 1.0, 1.0]);
         let (u, inn) = update(
             &e,
             &[Measurement {
@@ -380,7 +513,7 @@ mod tests {
 
     #[test]
     fn heading_innovation_wraps() {
-        let e = est([0.0, 0.0, 3.1, 0.0, 0.0], [1.0; 5]);
+        let e = est([0.0, 0.0, 3.1, 0.0, 0.0, 0.0], [1.0; 6]);
         let (u, inn) = update(
             &e,
             &[Measurement {
@@ -395,7 +528,7 @@ mod tests {
 
     #[test]
     fn bad_measurements_are_skipped() {
-        let e = est([0.0; 5], [1.0; 5]);
+        let e = est([0.0; 6], [1.0; 6]);
         let (u, inn) = update(
             &e,
             &[
@@ -461,9 +594,10 @@ mod tests {
         #[test]
         fn covariance_stays_symmetric_positive_definite(
             psi in -3.2f64..3.2, v in 0.0f64..2.0, omega in -0.5f64..0.5,
+            crab in -0.1f64..0.1,
             zs in proptest::collection::vec((-5.0f64..5.0, 0usize..5, 1e-3f64..2.0), 1..20),
         ) {
-            let mut e = est([0.0, 0.0, psi, omega, v], [0.5, 0.5, 0.2, 0.1, 0.3]);
+            let mut e = est([0.0, 0.0, psi, omega, v, crab], [0.5, 0.5, 0.2, 0.1, 0.3, 0.05]);
             for (k, (z, i, sigma)) in zs.into_iter().enumerate() {
                 e = predict(&e, if k % 5 == 0 { 1.0 } else { 0.2 }, &noise());
                 e = update(&e, &[Measurement { index: i, value: z, sigma }]).0;

@@ -6,7 +6,7 @@
 
 use controller::config::ControllerConfig;
 use controller::controller::{AttitudeSample, Controller};
-use controller::estimator::{self, IPSI, IV, IX, IY};
+use controller::estimator::{self, ICRAB, IPSI, IV, IX, IY};
 use controller::nmea::{format_gga, FixQuality, Gga, GgaFormat, UtcTime};
 use nalgebra::Vector3;
 
@@ -281,4 +281,79 @@ fn a_broken_sentence_is_refused_and_changes_nothing() {
     // Time going backwards is refused too.
     assert!(ctl.tick(0.1).is_err());
     assert!(ctl.tick(f64::NAN).is_err());
+}
+
+/// A machine crabbing along a straight course: it moves due north (the field's `+y`, the
+/// first line) while it points `crab` to the left of it, as on a cross slope falling to
+/// the right. The gyro reads the true heading `−crab` (0.1° noise), the fixes the course
+/// (1.5 cm noise). Returns the mean and RMS over `t ≥ 30 s` of the estimate's cross-track
+/// error (m) and the last crab estimate (rad).
+fn crabbing_run(crab_rad: f64, estimate_crab: bool) -> (f64, f64, f64) {
+    let mut cfg = ControllerConfig::default();
+    cfg.field.row_length_m = 1000.0;
+    cfg.estimator.estimate_crab = estimate_crab;
+    // The row start's heading reset would write the course into the gyro's heading.
+    cfg.uturn.heading_reset = false;
+    let mut ctl = Controller::new(cfg.clone()).unwrap();
+    let mut noise = Normal(11);
+    let speed_mps = 0.7;
+    let start = Vector3::new(cfg.field.first_line_x_m, cfg.field.first_line_y_m, 0.0);
+    let (mut sum, mut sq, mut n) = (0.0, 0.0, 0);
+    let mut last_crab = f64::NAN;
+    for k in 0..=600u32 {
+        let t = f64::from(k) * 0.2;
+        let attitude = AttitudeSample {
+            heading_rad: -crab_rad + 0.1f64.to_radians() * noise.sample(),
+            yaw_rate_radps: 0.1f64.to_radians() * noise.sample(),
+            roll_rad: 0.0,
+            pitch_rad: 0.0,
+        };
+        ctl.on_attitude(t, attitude).unwrap();
+        if k % 5 == 0 {
+            let truth = start + Vector3::new(0.0, speed_mps * t, 0.0);
+            let antenna = truth + Vector3::new(0.015 * noise.sample(), 0.015 * noise.sample(), 2.5);
+            let line = gga_line(&ctl, antenna, t, FixQuality::RtkFixed);
+            ctl.on_nmea(t + line.len() as f64 * 10.0 / 19_200.0, &line)
+                .unwrap();
+        }
+        let tick_t = t + 0.05;
+        let est = ctl.tick(tick_t).unwrap().estimate.unwrap();
+        last_crab = est[ICRAB];
+        if t >= 30.0 {
+            let err = est[IX] - start.x;
+            sum += err;
+            sq += err * err;
+            n += 1;
+        }
+    }
+    let n = f64::from(n);
+    (sum / n, (sq / n).sqrt(), last_crab)
+}
+
+#[test]
+fn a_crabbing_machine_is_tracked_along_its_course() {
+    let crab = 1f64.to_radians();
+    let (mean, rms, est_crab) = crabbing_run(crab, true);
+    eprintln!(
+        "crab 1°, estimated: cross-track mean {:.2} cm, RMS {:.2} cm, β {:.3}°",
+        mean * 100.0,
+        rms * 100.0,
+        est_crab.to_degrees()
+    );
+    // The estimate converges to the true course and its crab: no bias sideways, and the
+    // crab within a tenth of its size.
+    assert!(mean.abs() < 0.002, "cross-track bias {mean} m");
+    assert!(rms < 0.01, "cross-track RMS {rms} m");
+    assert!((est_crab - crab).abs() < 0.1 * crab, "β {est_crab} rad");
+
+    // The paper's model moves the point along the heading, 1° off the course: between
+    // fixes the prediction runs v·T·sin(1°) = 1.2 cm a second to the left, and the small
+    // position process noise keeps part of it as a bias.
+    let (mean0, _, crab0) = crabbing_run(crab, false);
+    eprintln!(
+        "crab 1°, paper's model: cross-track mean {:.2} cm",
+        mean0 * 100.0
+    );
+    assert_eq!(crab0, 0.0, "β stays 0 in the paper's model");
+    assert!(mean0 < -0.005, "the paper's model's bias {mean0} m");
 }
