@@ -48,6 +48,10 @@ enum Measure {
     /// The machine standing on a 3 % cross slope: the antenna's lateral offset over
     /// `h · sin(roll)`.
     LeverArm,
+    /// The controller driving a row along a 3 % cross slope with every noise off: the mean
+    /// of its tilt-corrected estimate's offset minus the true offset of the reference
+    /// point over the row's second half, cm.
+    TiltEstimate,
     /// The rear wheels' sinkage over the soft layer's depth along a row.
     Sinkage,
 }
@@ -209,8 +213,18 @@ pub fn suite() -> Vec<Experiment> {
         tier: Tier::Sanity,
         band: [0.95, 1.05],
         source: "geometry",
-        note: "the machine standing on the slope; the tilt-corrected estimate's half is not in the suite yet (measured 3.0 cm across the row against 1 cm: under investigation)",
+        note: "the machine standing on the slope",
         measure: Measure::LeverArm,
+    });
+    out.push(Experiment {
+        name: "tilt-corrected-estimate".into(),
+        quantity: "controller's tilt-corrected offset minus the reference point's true offset, 3 % cross slope",
+        unit: "cm",
+        tier: Tier::Sanity,
+        band: [-1.0, 1.0],
+        source: "geometry",
+        note: "paper-row-0.7 on a 3 % slope across the row, every noise off; the mean over the row's second half (the uncorrected antenna is h·sin(roll) = 7.5 cm off)",
+        measure: Measure::TiltEstimate,
     });
     out.push(Experiment {
         name: "steering-step".into(),
@@ -439,6 +453,29 @@ fn measure(m: Measure, seed: u64) -> Result<f64, String> {
             .dot(&across);
             let expected = h * st.chassis.roll_rad.sin();
             Ok(d.abs() / expected.abs())
+        }
+        Measure::TiltEstimate => {
+            let mut s = builtin("paper-row-0.7")?;
+            let psi = s.controller.field.pass_plan().line(0).heading_rad;
+            s.terrain.slopes.clear();
+            s.terrain.ditches.clear();
+            s.terrain.base_grade_x = 0.03 * psi.cos();
+            s.terrain.base_grade_y = -0.03 * psi.sin();
+            s.terrain.roughness.sigma_m = 0.0;
+            s.sensors.gps.noise_enabled = false;
+            s.sensors.attitude.noise_enabled = false;
+            s.actuator.potentiometer.noise_std_counts = 0.0;
+            let out = run(&s, seed, true).map_err(|e| e.to_string())?;
+            let ticks = out.ticks.unwrap_or_default();
+            let end_s = ticks.last().map_or(0.0, |t| t.t_s);
+            let diffs: Vec<f64> = ticks
+                .iter()
+                .filter(|t| t.t_s >= 0.5 * end_s)
+                .filter_map(|t| t.est_offset_m.map(|e| e - t.true_offset_m))
+                .collect();
+            (!diffs.is_empty())
+                .then(|| 100.0 * diffs.iter().sum::<f64>() / diffs.len() as f64)
+                .ok_or_else(|| "no estimate on the row".into())
         }
         Measure::Sinkage => {
             let s = builtin("paper-row-0.7")?;
