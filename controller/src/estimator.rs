@@ -25,6 +25,9 @@
 //! through the positions (no sensor measures it). The paper's model is `β ≡ 0`: an estimate
 //! that starts with `β = 0` and zero `β` variance, under zero `β` process noise, keeps them
 //! and gives the 5-state filter's numbers (configuration `estimator.estimate_crab: false`).
+//! What the fixes see is the course `ψ + β`; the gyro's heading error is not told apart
+//! from a side slip, so `β` also takes up the heading's error (the course stays right).
+//! Guidance steers on `ψ`, so on a slope it sees the crab as its relative heading.
 //!
 //! - The **global filter** runs at each GPS fix (`T ≈ 1 s`) from its own previous estimate,
 //!   with `Z = [x_GPS, y_GPS, ψ_gyro, ω_gyro, v_GPS]`.

@@ -12,6 +12,9 @@
 //! - **Heading** `ψ`: from the field `+y` axis, positive clockwise (to the right, as a compass),
 //!   radians, wrapped to (−π, π]. A vehicle moving at speed `v` with heading `ψ` moves by
 //!   `dx = v·sinψ·T`, `dy = v·cosψ·T`. The yaw rate `ω = dψ/dt` is positive turning right.
+//! - **Crab angle** `β`: course over ground minus heading, positive when the machine moves
+//!   to the right of where it points (sliding down a slope falling to the right); the
+//!   estimator's state is `[x, y, ψ, ω, v, β]` (see [`estimator`]).
 //! - **Body frame**: forward, right, down (FRD). Roll positive right side down, pitch positive
 //!   nose up.
 //! - **Offset** `e`: signed distance from the guidance line, positive to the *right* of the
