@@ -321,8 +321,9 @@ pub struct EstimatorConfig {
     /// 0.003, +0.40 ± 0.54 with 0.001 and 1°, +0.55 ± 0.52 with 0.002 and 2°.
     pub q_crab_rad_per_sqrt_s: f64,
     /// Initial standard deviation of the crab angle, degrees, also restored at each row
-    /// start (the turn changed the heading against the slope). 0.5°: half the crab of a
-    /// 3 % cross slope; see `q_crab_rad_per_sqrt_s` for the trade.
+    /// start (a turn holds `β` at 0 until then: it changed the heading against the
+    /// slope). 0.5°: half the crab of a 3 % cross slope; see `q_crab_rad_per_sqrt_s` for
+    /// the trade.
     pub p0_crab_deg: f64,
 }
 

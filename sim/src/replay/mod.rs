@@ -289,6 +289,7 @@ fn opt(v: Option<f64>) -> String {
 /// no value yet.
 pub fn status_csv_row(st: &Status) -> String {
     let mut s = String::with_capacity(160);
+    // The paper's five states; the crab angle (issue 11) is left out to keep the format.
     let est: [Option<f64>; 5] = std::array::from_fn(|i| st.estimate.map(|e| e[i]));
     let var: [Option<f64>; 5] = std::array::from_fn(|i| st.covariance.map(|p| p[i][i]));
     let _ = write!(s, "{:.3}", st.t_s);
