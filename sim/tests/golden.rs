@@ -46,7 +46,8 @@ fn go_turn_back_seed_1() {
 /// SHA-256 of the first 27 columns of `paper-row-0.7` seed 1's `log.csv`. It equalled that
 /// of the whole log written by the code before the wheels were logged (commit 12389bf),
 /// until issue 13 moved the controller's defaults on purpose (the PV model's lever arm, the
-/// position process noise); it is now the digest of those columns after that change.
+/// position process noise), and again when issue 11 added the estimator's crab angle; it
+/// is now the digest of those columns after that change.
 #[test]
 fn the_logs_old_columns_are_byte_identical() {
     use sha2::{Digest, Sha256};
@@ -63,7 +64,7 @@ fn the_logs_old_columns_are_byte_identical() {
         .collect();
     assert_eq!(
         digest,
-        "c268a8246c32d7a5c7d5c11365f13286b2f18bf8e90369177b36f2b581aeeda9"
+        "59c74de08a28b94f0f868adcfa7c426ccb6401b7239b77c9c0e551bc5ef68cde"
     );
     assert_eq!(
         csv.lines().next().unwrap().split(',').count(),
