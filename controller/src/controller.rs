@@ -27,7 +27,7 @@
 use crate::config::{ConfigError, ControllerConfig};
 use crate::estimator::{
     self, wrap_angle_rad, Estimate, LeverArm, Measurement, ProcessNoise, PvModel, StateCovariance,
-    StateVector, IOMEGA, IPSI, IV, IX, IY, STATE_DIM,
+    StateVector, ICRAB, IOMEGA, IPSI, IV, IX, IY, STATE_DIM,
 };
 use crate::geodesy::{FieldFrame, Llh};
 use crate::guidance::{self, IntegralInput, Pid, PidGains, PidTerms, StationaryIntegral};
@@ -98,7 +98,7 @@ pub struct Status {
     pub mode: Mode,
     /// Pass being followed (or turned into).
     pub pass: u32,
-    /// Estimate `[x_m, y_m, ψ_rad, ω_radps, v_mps]`, if there is one.
+    /// Estimate `[x_m, y_m, ψ_rad, ω_radps, v_mps, β_rad]`, if there is one.
     pub estimate: Option<[f64; STATE_DIM]>,
     /// Its covariance, row by row.
     pub covariance: Option<[[f64; STATE_DIM]; STATE_DIM]>,
@@ -205,6 +205,12 @@ impl Controller {
                 heading: e.q_heading_rad_per_sqrt_s,
                 yaw_rate: e.q_yaw_rate_radps_per_sqrt_s,
                 speed: e.q_speed_mps_per_sqrt_s,
+                // The paper's model: β held at 0 (its variance starts at 0 too).
+                crab: if e.estimate_crab {
+                    e.q_crab_rad_per_sqrt_s
+                } else {
+                    0.0
+                },
             },
             ahead_of_rear_axle_m: e.gps_ahead_of_rear_axle_m,
         };
@@ -449,6 +455,7 @@ impl Controller {
                     heading_meas.unwrap_or(0.0),
                     omega_meas.unwrap_or(0.0),
                     speed_meas.unwrap_or(0.0),
+                    0.0,
                 ]),
                 p: StateCovariance::from_diagonal(&StateVector::from([
                     e.p0_pos_m.powi(2),
@@ -456,6 +463,11 @@ impl Controller {
                     e.p0_heading_deg.to_radians().powi(2),
                     e.p0_yaw_rate_dps.to_radians().powi(2),
                     e.p0_speed_mps.powi(2),
+                    if e.estimate_crab {
+                        e.p0_crab_deg.to_radians().powi(2)
+                    } else {
+                        0.0
+                    },
                 ])),
                 t_s: t_fix_s,
             },
@@ -675,8 +687,14 @@ impl Controller {
                 if self.cfg.uturn.heading_reset {
                     self.reset_heading();
                 }
+                self.reopen_crab();
             }
-            Event::TurnStarted { .. } | Event::TurnDone { .. } => {
+            Event::TurnStarted { .. } => {
+                self.hold_crab();
+                self.pid.reset();
+                self.last_offset_sign = None;
+            }
+            Event::TurnDone { .. } => {
                 self.pid.reset();
                 self.last_offset_sign = None;
             }
@@ -700,6 +718,53 @@ impl Controller {
             .flatten()
         {
             est.x[IPSI] = wrap_angle_rad(est.x[IPSI] + shift);
+        }
+    }
+
+    /// A row start reopens the crab estimate, held at 0 through the turn and the
+    /// acquisition: its variance back to the initial one, its process noise back on. The
+    /// crab belongs to the heading against the slope, which the turn changed (on a cross
+    /// slope the return row crabs the other way).
+    ///
+    /// The crab is not shifted with the heading reset: that shift re-zeroes the gyro (the
+    /// first one by the whole angle between the sensor's zero and the field), not the
+    /// machine's motion; shifting `β` with it sent `paddy-field` 14 cm RMS off its rows.
+    fn reopen_crab(&mut self) {
+        if !self.cfg.estimator.estimate_crab {
+            return;
+        }
+        self.model.noise.crab = self.cfg.estimator.q_crab_rad_per_sqrt_s;
+        let p0 = self.cfg.estimator.p0_crab_deg.to_radians().powi(2);
+        for est in [self.global.as_mut(), self.local.as_mut()]
+            .into_iter()
+            .flatten()
+        {
+            // Adding to a diagonal element keeps the covariance positive definite.
+            est.p[(ICRAB, ICRAB)] += (p0 - est.p[(ICRAB, ICRAB)]).max(0.0);
+        }
+    }
+
+    /// A turn holds the crab at 0 (zero variance, no correlation, no process noise) until
+    /// the next row starts: through the turn and the acquisition the filters are the
+    /// paper's 5-state ones. A turn sweeps the heading through 180° against the slope and
+    /// slips with its curvature, which a slowly wandering `β` follows late. Measured with
+    /// `β` left free through the turn: `go-turn-back`'s estimate error in the turn fell to
+    /// that on the rows (16 seeds paired, turn − row 0.15 ± 0.38 cm against 0.64 ± 0.40
+    /// with the paper's model: the Fig. 4 lag of `paper_findings` gone), and on
+    /// `paddy-field` (seed 22) `β` swung to −3° in a turn and the acquisition after it
+    /// unlearnt it for 40 s. Held, that lag is 0.61 ± 0.39 cm; `paddy-field` over 48
+    /// seeds: true RMS −0.31 ± 0.07 cm, 2 failed turns against the paper model's 4.
+    fn hold_crab(&mut self) {
+        self.model.noise.crab = 0.0;
+        for est in [self.global.as_mut(), self.local.as_mut()]
+            .into_iter()
+            .flatten()
+        {
+            est.x[ICRAB] = 0.0;
+            for k in 0..STATE_DIM {
+                est.p[(ICRAB, k)] = 0.0;
+                est.p[(k, ICRAB)] = 0.0;
+            }
         }
     }
 }
