@@ -411,8 +411,28 @@ fn check_ground(prefix: &str, g: &Ground) -> Result<(), ScenarioError> {
             hardpan_damping_n_s_per_m,
             hardpan_friction_coeff,
             hardpan_lateral_friction_coeff,
+            slurry_unit_weight_n_per_m3,
+            hardpan_lug_cohesion_pa,
             ..
         } => {
+            within(
+                "hardpan_lug_cohesion_pa",
+                *hardpan_lug_cohesion_pa,
+                (
+                    0.0,
+                    200_000.0,
+                    "a hard clay's undrained strength is at most about 200 kPa",
+                ),
+            )?;
+            within(
+                "slurry_unit_weight_n_per_m3",
+                *slurry_unit_weight_n_per_m3,
+                (
+                    9_000.0,
+                    25_000.0,
+                    "a slurry weighs at least as much as water (9.8 kN/m³) and no soil more than about 25 kN/m³",
+                ),
+            )?;
             within(
                 "soft_layer_depth_m",
                 *soft_layer_depth_m,

@@ -10,6 +10,7 @@
 //! - [`soil`]: Bekker pressure–sinkage, compaction resistance and Janosi–Hanamoto shear for the
 //!   published soils, and the [`soil::Ground`] a wheel stands on (firm asphalt or puddled paddy over
 //!   a hardpan).
+//! - [`float`]: the planting unit's floats, sliding on the mud behind the rear axle.
 //! - [`tyre`]: the force element the simulator calls once per wheel and physics step.
 //! - [`stepper`]: the steering stepper motor (microsteps, ramp, speed–torque curve, lost steps).
 //! - [`steering`]: reduction gear, steering box and backlash between the stepper and the front
@@ -30,6 +31,7 @@
 //! JSON may override any subset of the fields, and `validate()` to reject impossible values.
 
 pub mod error;
+pub mod float;
 pub mod potentiometer;
 pub mod soil;
 pub mod steering;
@@ -38,6 +40,7 @@ pub mod tyre;
 pub mod vehicle;
 
 pub use error::ParamError;
+pub use float::FloatParams;
 pub use potentiometer::PotentiometerParams;
 pub use soil::{BekkerSoil, Ground};
 pub use steering::{SteeringActuator, SteeringLinkage};

@@ -202,6 +202,80 @@ impl BekkerSoil {
         (self.width_modulus(width_m) * sinkage_m.powf(self.n + 1.0) / (self.n + 1.0)).min(f64::MAX)
     }
 
+    /// The same soil with its strength scaled by `factor` (`k_c`, `k_φ` and `c`; `n`, `φ` and
+    /// `K` kept): the soft layer's spatial variability is a field of such factors (the
+    /// cone index of a puddled layer varies by 20–40 % across a field, paddy-physics notes
+    /// §4). A non-finite or negative factor is taken as 1.
+    pub fn scaled(&self, factor: f64) -> Self {
+        let f = if factor.is_finite() && factor >= 0.0 {
+            factor
+        } else {
+            1.0
+        };
+        BekkerSoil {
+            k_c: self.k_c * f,
+            k_phi: self.k_phi * f,
+            cohesion_pa: self.cohesion_pa * f,
+            ..self.clone()
+        }
+    }
+
+    /// Bekker's bulldozing resistance of a rigid wheel of diameter `diameter_m` and width
+    /// `width_m` pushing the soil ahead of it at sinkage `sinkage_m`, in soil of unit weight
+    /// `unit_weight_n_per_m3`, N (Bekker 1956/1969, as given by Wong, *Theory of Ground
+    /// Vehicles*, 4th ed. 2008, §2.7; the same form in Li and Bingham, NASA terramechanics
+    /// white paper 2022):
+    ///
+    /// `R_b = b sin(α+φ)/(2 sin α cos φ) · (2 z c K_c + γ z² K_γ) + γ l₀³ (π/2 − φ)/3
+    ///        + π c l₀²/180 + c l₀² tan(π/4 + φ/2)`
+    ///
+    /// with the entry angle `α = arccos(1 − 2z/D)`, the rupture distance
+    /// `l₀ = z tan²(π/4 − φ/2)`, `K_c = (N_c − tan φ) cos² φ`,
+    /// `K_γ = (2 N_γ / tan φ + 1) cos² φ` and the bearing-capacity factors
+    /// `N_q = e^(π tan φ) tan²(π/4 + φ/2)`, `N_c = (N_q − 1) cot φ`, `N_γ = 2 (N_q + 1) tan φ`
+    /// (Vesić). At `φ → 0` the limits `N_c = 2 + π`, `K_γ = 4 (N_q + 1) + 1 = 9` are used.
+    /// Why it matters here: in a puddled field the slurry ahead of a wheel that runs on the
+    /// hardpan is as deep as the soft layer, and pushing it aside costs several times the
+    /// compaction resistance — the term that brings the wheels' motion resistance to the
+    /// 0.30–0.68 of its load measured by Ichikawa et al. (1972). 0 for `z ≤ 0`; `z` is
+    /// clamped to `D/2`.
+    pub fn bulldozing_resistance_n(
+        &self,
+        sinkage_m: f64,
+        diameter_m: f64,
+        width_m: f64,
+        unit_weight_n_per_m3: f64,
+    ) -> f64 {
+        let d = diameter_m.max(1e-6);
+        if sinkage_m <= 0.0 || !sinkage_m.is_finite() || !d.is_finite() {
+            return 0.0;
+        }
+        let z = sinkage_m.min(d / 2.0);
+        let b = width_m.max(0.0);
+        let c = self.cohesion_pa.max(0.0);
+        let gamma = unit_weight_n_per_m3.max(0.0);
+        let phi = self.friction_angle_rad.clamp(0.0, 1.5);
+        let (quarter, half_phi) = (std::f64::consts::FRAC_PI_4, phi / 2.0);
+        let tan_phi = phi.tan();
+        let cos2 = phi.cos().powi(2);
+        let n_q = (std::f64::consts::PI * tan_phi).exp() * (quarter + half_phi).tan().powi(2);
+        let (n_c, k_gamma) = if tan_phi < 1e-9 {
+            (2.0 + std::f64::consts::PI, 4.0 * (n_q + 1.0) + 1.0)
+        } else {
+            let n_gamma = 2.0 * (n_q + 1.0) * tan_phi;
+            ((n_q - 1.0) / tan_phi, (2.0 * n_gamma / tan_phi + 1.0) * cos2)
+        };
+        let k_c = (n_c - tan_phi) * cos2;
+        let alpha = (1.0 - 2.0 * z / d).clamp(-1.0, 1.0).acos().max(1e-9);
+        let l0 = z * (quarter - half_phi).tan().powi(2);
+        let front = b * (alpha + phi).sin() / (2.0 * alpha.sin() * phi.cos())
+            * (2.0 * z * c * k_c + gamma * z * z * k_gamma);
+        let wedge = gamma * l0.powi(3) * (std::f64::consts::FRAC_PI_2 - phi) / 3.0
+            + std::f64::consts::PI * c * l0 * l0 / 180.0
+            + c * l0 * l0 * (quarter + half_phi).tan();
+        (front + wedge).max(0.0).min(f64::MAX)
+    }
+
     /// Mohr–Coulomb shear strength at normal pressure `p`: `τ_max = c + p tan φ`, Pa.
     pub fn shear_strength_pa(&self, normal_pressure_pa: f64) -> f64 {
         self.cohesion_pa + normal_pressure_pa.max(0.0) * self.friction_angle_rad.tan()
@@ -353,7 +427,28 @@ pub enum Ground {
         /// transplanter turn wide in flooded paddy (Weise, Nagasaka and Taniwaki 2000).
         #[serde(default = "default_hardpan_lateral_friction_coeff")]
         hardpan_lateral_friction_coeff: f64,
+        /// Unit weight `γ` of the puddled slurry, N/m³, for the bulldozing resistance
+        /// ([`BekkerSoil::bulldozing_resistance_n`]). Assumption: 15 kN/m³, a saturated
+        /// puddled clay of bulk density ≈ 1.5 t/m³ (water content near the liquid limit;
+        /// not measured for a particular field).
+        #[serde(default = "default_slurry_unit_weight_n_per_m3")]
+        slurry_unit_weight_n_per_m3: f64,
+        /// Cohesion of the hardpan that the lugs shear when they bite into it, Pa: the
+        /// driving wheel's thrust gains `c_pan · b · l` while the pan carries load (the lugs'
+        /// action on the hardpan; sideways the transverse lugs slide and gain nothing).
+        /// Assumption: 10 kPa, well below the 25–50 kPa of a stiff intact clay because the
+        /// pan's top is wetted by the slurry; no measurement for a plough pan was found.
+        #[serde(default = "default_hardpan_lug_cohesion_pa")]
+        hardpan_lug_cohesion_pa: f64,
     },
+}
+
+fn default_hardpan_lug_cohesion_pa() -> f64 {
+    10_000.0
+}
+
+fn default_slurry_unit_weight_n_per_m3() -> f64 {
+    15_000.0
 }
 
 fn default_hardpan_friction_coeff() -> f64 {
@@ -393,6 +488,8 @@ impl Ground {
             hardpan_damping_n_s_per_m: default_contact_damping_n_s_per_m(),
             hardpan_friction_coeff: default_hardpan_friction_coeff(),
             hardpan_lateral_friction_coeff: default_hardpan_lateral_friction_coeff(),
+            slurry_unit_weight_n_per_m3: default_slurry_unit_weight_n_per_m3(),
+            hardpan_lug_cohesion_pa: default_hardpan_lug_cohesion_pa(),
         }
     }
 
@@ -431,8 +528,12 @@ impl Ground {
                 hardpan_damping_n_s_per_m,
                 hardpan_friction_coeff,
                 hardpan_lateral_friction_coeff,
+                slurry_unit_weight_n_per_m3,
+                hardpan_lug_cohesion_pa,
             } => {
                 soil.validate()?;
+                check_non_negative("hardpan_lug_cohesion_pa", *hardpan_lug_cohesion_pa)?;
+                check_non_negative("slurry_unit_weight_n_per_m3", *slurry_unit_weight_n_per_m3)?;
                 check_non_negative(
                     "hardpan_lateral_friction_coeff",
                     *hardpan_lateral_friction_coeff,

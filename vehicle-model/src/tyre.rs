@@ -42,7 +42,9 @@
 //! including the hardpan's share (assumption: the hardpan is covered by the same puddled
 //! slurry, so the shear plane stays in the soft soil).
 //!
-//! **Rolling resistance.** On paddy, Bekker's compaction resistance `R_c(z)` of the soil sinkage;
+//! **Rolling (motion) resistance.** On paddy, Bekker's compaction resistance `R_c(z)` of the soil
+//! sinkage plus his bulldozing resistance `R_b(z)` of the slurry pushed ahead of the wheel
+//! ([`BekkerSoil::bulldozing_resistance_n`], with the slurry's unit weight);
 //! on firm ground `f_r N`. It opposes `v_long`, regularised as `R · clamp(v_long / v_reg, −1, 1)`,
 //! and is included in `long_n` (it is also reported as a magnitude in `rolling_resistance_n`).
 //! A free wheel gets rolling resistance only, longitudinally.
@@ -125,8 +127,13 @@ pub struct WheelForces {
     pub slip: f64,
     /// Regularised slip angle `atan(v_lat / max(|u|, |v|, v_reg))`, rad.
     pub slip_angle_rad: f64,
-    /// Magnitude of the rolling (compaction) resistance, N; its signed value is in `long_n`.
+    /// Magnitude of the rolling resistance (compaction and bulldozing on paddy), N; its
+    /// signed value is in `long_n`.
     pub rolling_resistance_n: f64,
+    /// Gross thrust along the heading, N: the shear (traction) part of `long_n`, before the
+    /// rolling resistance. The drive torque is `thrust_n · r`, so an open differential
+    /// shares it equally between the rear wheels.
+    pub thrust_n: f64,
     /// Shear-force limit used: `A c + N_soil tan φ + μ_h N_hardpan` on paddy, `μ N` on
     /// firm ground, N.
     pub shear_limit_n: f64,
@@ -222,6 +229,18 @@ impl Tyre {
     /// Forces from the ground `ground` on a wheel in contact state `state` (see the module
     /// documentation for the laws). Never panics; finite for any finite input.
     pub fn forces(&self, ground: &Ground, state: &WheelContactState) -> WheelForces {
+        self.forces_in(ground, state, 1.0)
+    }
+
+    /// [`Self::forces`] where the soft layer's strength is `soil_strength` times the
+    /// ground's (the field's spatial variability at the wheel's contact point; see
+    /// [`BekkerSoil::scaled`]). Ignored on firm ground.
+    pub fn forces_in(
+        &self,
+        ground: &Ground,
+        state: &WheelContactState,
+        soil_strength: f64,
+    ) -> WheelForces {
         let d = self.diameter_m();
         let b = self.width();
         let v_reg = if self.model.low_speed_regularisation_mps.is_finite() {
@@ -273,6 +292,7 @@ impl Tyre {
                 let rr = rolling_resistance_coeff.max(0.0) * normal;
                 out.normal_n = normal;
                 out.long_n = fx - rr * motion;
+                out.thrust_n = fx;
                 out.lat_n = fy;
                 out.rolling_resistance_n = rr;
                 out.shear_limit_n = limit;
@@ -284,8 +304,17 @@ impl Tyre {
                 hardpan_damping_n_s_per_m,
                 hardpan_friction_coeff,
                 hardpan_lateral_friction_coeff,
+                slurry_unit_weight_n_per_m3,
+                hardpan_lug_cohesion_pa,
                 ..
             } => {
+                let scaled;
+                let soil = if soil_strength == 1.0 {
+                    soil
+                } else {
+                    scaled = soil.scaled(soil_strength);
+                    &scaled
+                };
                 let p = sanitize(state.hardpan_penetration_m, -d, d);
                 let p_rate = speed(state.hardpan_penetration_rate_mps);
                 let on_hardpan = p > 0.0;
@@ -307,7 +336,14 @@ impl Tyre {
 
                 let l = contact_length_m(s, d);
                 let soil_limit = soil.max_thrust_n(b * l, n_soil);
-                let limit = soil_limit + hardpan_friction_coeff.max(0.0) * n_hardpan;
+                // The lugs that reach the pan shear it over the contact: its cohesion on the
+                // lug tips' plane, as long as the pan carries load.
+                let lug = if n_hardpan > 0.0 {
+                    hardpan_lug_cohesion_pa.max(0.0) * b * l
+                } else {
+                    0.0
+                };
+                let limit = soil_limit + hardpan_friction_coeff.max(0.0) * n_hardpan + lug;
                 let side_limit = soil_limit + hardpan_lateral_friction_coeff.max(0.0) * n_hardpan;
                 let (fx, fy) = paddy_shear(soil, limit, l, slip, tan_alpha);
                 // A friction ellipse: sideways the weaker support of the pan bounds the force.
@@ -316,9 +352,11 @@ impl Tyre {
                 } else {
                     0.0
                 };
-                let rr = soil.compaction_resistance_n(z, b);
+                let rr = soil.compaction_resistance_n(z, b)
+                    + soil.bulldozing_resistance_n(z, d, b, *slurry_unit_weight_n_per_m3);
                 out.normal_n = normal;
                 out.long_n = fx - rr * motion;
+                out.thrust_n = fx;
                 out.lat_n = fy;
                 out.rolling_resistance_n = rr;
                 out.shear_limit_n = limit;

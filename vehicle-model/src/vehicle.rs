@@ -9,6 +9,7 @@
 use serde::{Deserialize, Serialize};
 
 use crate::error::{check, check_finite, check_non_negative, check_positive, ParamError};
+use crate::float::FloatParams;
 use crate::tyre::{Tyre, TyreModelParams};
 
 /// A point fixed on the machine, in the body frame used by this crate: the origin is the centre
@@ -134,6 +135,8 @@ pub struct VehicleParams {
     pub max_steer_rad: f64,
     /// Numerical parameters of the tyre–ground contact, shared by the three wheels.
     pub tyre: TyreModelParams,
+    /// The planting unit's floats (lowered on paddy ground, lifted on firm ground).
+    pub floats: FloatParams,
 }
 
 /// Moments of inertia `(yaw, roll, pitch)` of a uniform box of mass `mass_kg`, length `l`
@@ -175,6 +178,7 @@ impl Default for VehicleParams {
             antenna_right_of_centre_m: 0.0,
             max_steer_rad: 40.0_f64.to_radians(),
             tyre: TyreModelParams::default(),
+            floats: FloatParams::default(),
         }
     }
 }
@@ -218,6 +222,7 @@ impl VehicleParams {
                 && self.max_steer_rad < std::f64::consts::FRAC_PI_2,
             "must be in (0, π/2)",
         )?;
+        self.floats.validate()?;
         self.tyre.validate()
     }
 

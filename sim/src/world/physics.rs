@@ -112,7 +112,19 @@ pub struct World {
     dt_s: f64,
     /// The pull at the hitch in the last step, N.
     tow_n: f64,
+    /// The rear differential's state: half the rim-speed difference of the rear wheels
+    /// (left minus right), m/s, carried from step to step.
+    diff_half_mps: f64,
+    /// The centre differential's state: how much faster than the carrier the front rim
+    /// turns (the rear axle's mean as much slower), m/s.
+    centre_diff_mps: f64,
+    /// The floats' drag in the last step, N (0 while lifted).
+    float_drag_n: f64,
 }
+
+/// Rim-speed perturbation for the differential's slip stiffness, m/s (a finite difference;
+/// assumption: small against working speeds, large against rounding).
+const DIFF_EPS_MPS: f64 = 1e-4;
 
 impl World {
     /// Build the world with the machine at rest at `(x, y)` with `heading_rad`, its wheels
@@ -193,6 +205,9 @@ impl World {
             wheels: [WheelReport::default(); 3],
             dt_s,
             tow_n: 0.0,
+            diff_half_mps: 0.0,
+            centre_diff_mps: 0.0,
+            float_drag_n: 0.0,
         })
     }
 
@@ -288,6 +303,11 @@ impl World {
         self.tow_n
     }
 
+    /// The floats' drag in the last step, N (0 while the planting unit is lifted).
+    pub fn float_drag_n(&self) -> f64 {
+        self.float_drag_n
+    }
+
     /// One physics step with the drive train's input: steering, rim speed, a brake on a
     /// rear wheel, free-rolling rear wheels and a pull at the hitch.
     pub fn step_input(&mut self, input: &StepInput) {
@@ -298,9 +318,6 @@ impl World {
             return;
         };
         let pose = *body.position();
-        let kinematic_yaw = self
-            .vehicle
-            .kinematic_yaw_rate_radps(rim_speed_mps, steer_rad);
         let rot = pose.rotation;
         let forward_body = from_rapier(rot * Vector::new(0.0, 0.0, -1.0));
         let up_body = from_rapier(rot * Vector::new(0.0, 1.0, 0.0));
@@ -315,6 +332,34 @@ impl World {
             Vector3::zeros(),
         ); 3];
         let mut stick: [Option<[(f64, f64); 2]>; 3] = [None; 3];
+        // The drive train: four-wheel drive through open differentials. The centre
+        // differential turns the front rim at `u + ε` and the rear axle's carrier at
+        // `u − ε` (`u` the commanded rim speed) with `ε` such that the front wheel gets the
+        // drive torque of one rear wheel (a split of a third, about its share of the load); the
+        // rear differential turns them at `u_r ± δ` with `δ` such that both get the same
+        // torque. `ε` and `δ` are found by a Newton step per physics step (below). A brake
+        // takes its share of its rear wheel's rim speed and the rear differential gives the
+        // difference to the other wheel (one held still, the other turns at twice the
+        // carrier).
+        let u_front = rim_speed_mps + self.centre_diff_mps;
+        let u_rear = rim_speed_mps - self.centre_diff_mps;
+        let braked = input.brake[0] > 0.0 || input.brake[1] > 0.0;
+        let rims = if braked {
+            let left = u_rear * (1.0 - input.brake[0]);
+            let right = u_rear * (1.0 - input.brake[1]);
+            if input.brake[0] >= input.brake[1] {
+                [left, 2.0 * u_rear - left]
+            } else {
+                [2.0 * u_rear - right, right]
+            }
+        } else {
+            let d = self.diff_half_mps;
+            [u_rear + d, u_rear - d]
+        };
+        let driven = !input.free_rolling;
+        let open_diff = !braked && driven;
+        // Per wheel: the gross thrust and its slope in the rim speed.
+        let mut thrust = [(0.0, 0.0); 3];
 
         for (k, wheel) in WheelId::ALL.into_iter().enumerate() {
             let tyre = &self.tyres[k];
@@ -353,7 +398,10 @@ impl World {
             let v_long = v_contact.dot(&long_dir);
             let v_lat = v_contact.dot(&lat_dir);
             let drive = match wheel {
-                WheelId::Front => Drive::Free,
+                WheelId::Front if input.free_rolling => Drive::Free,
+                WheelId::Front => Drive::Speed {
+                    rim_speed_mps: u_front,
+                },
                 // The rear wheels' rims follow the tracks of the kinematic turn the steering
                 // asks for (outer wheel faster). Taken from the steering angle, not from the
                 // measured yaw rate: driving the outer wheel faster whenever the machine
@@ -362,14 +410,10 @@ impl World {
                 // wheel's rim speed (1 holds it still).
                 WheelId::RearLeft | WheelId::RearRight if input.free_rolling => Drive::Free,
                 WheelId::RearLeft => Drive::Speed {
-                    rim_speed_mps: (rim_speed_mps
-                        + 0.5 * self.vehicle.rear_track_m * kinematic_yaw)
-                        * (1.0 - input.brake[0]),
+                    rim_speed_mps: rims[0],
                 },
                 WheelId::RearRight => Drive::Speed {
-                    rim_speed_mps: (rim_speed_mps
-                        - 0.5 * self.vehicle.rear_track_m * kinematic_yaw)
-                        * (1.0 - input.brake[1]),
+                    rim_speed_mps: rims[1],
                 },
             };
             // On firm ground the surface the wheel presses into is the hardpan itself.
@@ -386,7 +430,20 @@ impl World {
                 v_lat_mps: v_lat,
                 drive,
             };
-            let mut f = tyre.forces(ground, &state);
+            let strength = self.terrain.soil_strength_at(centre.x, centre.y);
+            let mut f = tyre.forces_in(ground, &state, strength);
+            if driven {
+                if let Drive::Speed { rim_speed_mps } = drive {
+                    let nudged = WheelContactState {
+                        drive: Drive::Speed {
+                            rim_speed_mps: rim_speed_mps + DIFF_EPS_MPS,
+                        },
+                        ..state
+                    };
+                    let up = tyre.forces_in(ground, &nudged, strength).thrust_n;
+                    thrust[k] = (f.thrust_n, (up - f.thrust_n) / DIFF_EPS_MPS);
+                }
+            }
             let g_long = gravity.dot(&long_dir) * dt;
             let g_lat = gravity.dot(&lat_dir) * dt;
             let (slide_long, rim) = match drive {
@@ -421,6 +478,29 @@ impl World {
                 forces: f,
             };
         }
+
+        // The differential's Newton step for the next physics step: the torque difference
+        // `T_L − T_R` over its slope in `δ` (`u_L = u + δ`, `u_R = u − δ`); `δ` stays within
+        // the carrier's speed (neither wheel turns backwards against a forward carrier).
+        let [(t_f, k_f), (t_l, k_l), (t_r, k_r)] = thrust;
+        let limit = rim_speed_mps.abs();
+        let newton = |x: f64, residual: f64, slope: f64| {
+            if slope > 1e-9 {
+                (x - residual / slope).clamp(-limit, limit)
+            } else {
+                0.0
+            }
+        };
+        self.diff_half_mps = if open_diff {
+            newton(self.diff_half_mps, t_l - t_r, k_l + k_r)
+        } else {
+            0.0
+        };
+        self.centre_diff_mps = if driven {
+            newton(self.centre_diff_mps, t_f - 0.5 * (t_l + t_r), k_f + 0.5 * (k_l + k_r))
+        } else {
+            0.0
+        };
 
         // Static friction: wheels at rest hold with whatever force stops the machine within
         // the step, each up to its soil's strength; what a saturated wheel cannot hold the
@@ -459,10 +539,12 @@ impl World {
                 from_rapier(pose * local(&hitch_pt)),
             )
         });
+        let floats = self.float_force(&pose, &forward_body, mass_share_kg, dt);
+        self.float_drag_n = floats.map_or(0.0, |(f, _)| f.xy().norm());
         if let Some(body) = self.bodies.get_mut(self.chassis) {
             body.reset_forces(false);
             body.reset_torques(false);
-            for (force, point) in applied.into_iter().chain(tow) {
+            for (force, point) in applied.into_iter().chain(tow).chain(floats) {
                 body.add_force_at_point(to_rapier(&force), to_rapier(&point), true);
             }
         }
@@ -481,6 +563,53 @@ impl World {
             &(),
             &(),
         );
+    }
+}
+
+impl World {
+    /// The floats' force and where it acts: on paddy ground the lowered planting unit's
+    /// floats carry their share of the weight at the soil surface behind the rear axle, and
+    /// drag on the mud against their horizontal velocity (vehicle-model's `float`); on firm
+    /// ground the unit is lifted (`None`).
+    fn float_force(
+        &self,
+        pose: &Pose,
+        forward: &Vector3<f64>,
+        mass_share_kg: f64,
+        dt: f64,
+    ) -> Option<(Vector3<f64>, Vector3<f64>)> {
+        let floats = &self.vehicle.floats;
+        if floats.load_share <= 0.0 {
+            return None;
+        }
+        let body = self.bodies.get(self.chassis)?;
+        let point = BodyPoint {
+            ahead_of_rear_axle_m: -floats.behind_rear_axle_m,
+            right_of_centre_m: 0.0,
+            above_ground_m: 0.0,
+        };
+        let at = from_rapier(*pose * local(&point));
+        if !matches!(
+            self.terrain.ground_at(at.x, at.y),
+            vehicle_model::soil::Ground::Paddy { .. }
+        ) {
+            return None;
+        }
+        let contact = Vector3::new(at.x, at.y, self.terrain.soil_height_m(at.x, at.y));
+        let v = from_rapier(body.velocity_at_point(to_rapier(&contact)));
+        let load = floats.load_n(self.vehicle.mass_kg * STANDARD_GRAVITY_MPS2);
+        let v_reg = self.vehicle.tyre.low_speed_regularisation_mps;
+        let (fx, fy) = floats.drag_n(load, v.x, v.y, v_reg);
+        // Along and across the heading, each capped so it cannot reverse the sliding.
+        let ahead = Vector3::new(forward.x, forward.y, 0.0).normalize();
+        let across = Vector3::new(ahead.y, -ahead.x, 0.0);
+        let drag = Vector3::new(fx, fy, 0.0);
+        let f_long = cap_force_to_stop(drag.dot(&ahead), v.dot(&ahead), mass_share_kg, dt);
+        let f_lat = cap_force_to_stop(drag.dot(&across), v.dot(&across), mass_share_kg, dt);
+        Some((
+            ahead * f_long + across * f_lat + Vector3::new(0.0, 0.0, load),
+            contact,
+        ))
     }
 }
 

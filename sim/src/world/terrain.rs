@@ -76,6 +76,12 @@ impl Terrain {
         }
     }
 
+    /// The soft layer's strength at a point, as a factor of its ground's nominal soil
+    /// (1 everywhere until the field's variability is drawn).
+    pub fn soil_strength_at(&self, _x_m: f64, _y_m: f64) -> f64 {
+        1.0
+    }
+
     /// The specification it was built from.
     pub fn spec(&self) -> &TerrainSpec {
         &self.spec
