@@ -77,6 +77,12 @@ pub struct RunSpec {
     pub speed_mps: f64,
     /// Time to reach it from rest, seconds.
     pub speed_ramp_s: f64,
+    /// Time constant of the ground-speed hold, seconds: the transmission's setting follows
+    /// the wheels' slip so that the ground speed, not the rim speed, is `speed_mps` (the
+    /// operator sets the hydrostatic lever for the speed the machine makes; the paper's
+    /// speeds are ground speeds). 0 drives the rims at `speed_mps`. Assumption: 3 s, slow
+    /// against the steering, quick against a 30 m row.
+    pub ground_speed_hold_s: f64,
     /// Longest run, seconds.
     pub duration_s: f64,
     /// End the run as soon as the controller reports the last row finished.
@@ -107,6 +113,7 @@ impl Default for RunSpec {
         RunSpec {
             speed_mps: 0.7,
             speed_ramp_s: 1.0,
+            ground_speed_hold_s: 3.0,
             duration_s: 120.0,
             stop_when_finished: true,
             physics_hz: 200.0,

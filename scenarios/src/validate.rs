@@ -201,6 +201,12 @@ pub fn validate(s: &Scenario) -> Result<(), ScenarioError> {
     let run = &s.run;
     check_range("run.speed_mps", run.speed_mps, 0.01, 5.0)?;
     check_range("run.speed_ramp_s", run.speed_ramp_s, 0.0, 60.0)?;
+    check_range(
+        "run.ground_speed_hold_s",
+        run.ground_speed_hold_s,
+        0.0,
+        600.0,
+    )?;
     check_range("run.duration_s", run.duration_s, 0.1, 86_400.0)?;
     check_range("run.physics_hz", run.physics_hz, 20.0, 5000.0)?;
     check_range("run.control_hz", run.control_hz, 0.5, run.physics_hz)?;

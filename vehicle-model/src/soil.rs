@@ -263,7 +263,10 @@ impl BekkerSoil {
             (2.0 + std::f64::consts::PI, 4.0 * (n_q + 1.0) + 1.0)
         } else {
             let n_gamma = 2.0 * (n_q + 1.0) * tan_phi;
-            ((n_q - 1.0) / tan_phi, (2.0 * n_gamma / tan_phi + 1.0) * cos2)
+            (
+                (n_q - 1.0) / tan_phi,
+                (2.0 * n_gamma / tan_phi + 1.0) * cos2,
+            )
         };
         let k_c = (n_c - tan_phi) * cos2;
         let alpha = (1.0 - 2.0 * z / d).clamp(-1.0, 1.0).acos().max(1e-9);

@@ -122,6 +122,11 @@ pub struct World {
     float_drag_n: f64,
 }
 
+/// A wheel's rotating mass referred to its rim, `I / r²`, kg, with its share of the drive
+/// line. Assumption: 20 kg, a lugged 0.9 m wheel of about 30 kg (`I ≈ m r²/2`) plus the
+/// final drive; it only sets how fast the differentials follow a torque difference.
+const WHEEL_RIM_MASS_KG: f64 = 20.0;
+
 /// Rim-speed perturbation for the differential's slip stiffness, m/s (a finite difference;
 /// assumption: small against working speeds, large against rounding).
 const DIFF_EPS_MPS: f64 = 1e-4;
@@ -482,14 +487,14 @@ impl World {
         // The differential's Newton step for the next physics step: the torque difference
         // `T_L − T_R` over its slope in `δ` (`u_L = u + δ`, `u_R = u − δ`); `δ` stays within
         // the carrier's speed (neither wheel turns backwards against a forward carrier).
+        // A backward-Euler step of the wheels' spin: the rim-equivalent mass of a wheel
+        // `m_w` over the step adds `m_w / dt` to each slope, so a saturated tyre (slope 0)
+        // spins up at the rate its torque surplus gives instead of jumping.
         let [(t_f, k_f), (t_l, k_l), (t_r, k_r)] = thrust;
         let limit = rim_speed_mps.abs();
+        let inertia = WHEEL_RIM_MASS_KG / dt;
         let newton = |x: f64, residual: f64, slope: f64| {
-            if slope > 1e-9 {
-                (x - residual / slope).clamp(-limit, limit)
-            } else {
-                0.0
-            }
+            (x - residual / (slope.max(0.0) + inertia)).clamp(-limit, limit)
         };
         self.diff_half_mps = if open_diff {
             newton(self.diff_half_mps, t_l - t_r, k_l + k_r)
@@ -497,7 +502,11 @@ impl World {
             0.0
         };
         self.centre_diff_mps = if driven {
-            newton(self.centre_diff_mps, t_f - 0.5 * (t_l + t_r), k_f + 0.5 * (k_l + k_r))
+            newton(
+                self.centre_diff_mps,
+                t_f - 0.5 * (t_l + t_r),
+                k_f + 0.5 * (k_l + k_r),
+            )
         } else {
             0.0
         };

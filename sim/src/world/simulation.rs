@@ -80,6 +80,8 @@ pub struct Simulation {
     last_gyro: Option<f64>,
     last_status: Option<Status>,
     distance_m: f64,
+    /// The ground-speed hold's slip allowance: the rims turn `1 + a` times the planned speed.
+    slip_allowance: f64,
     finished: bool,
     prev_origin: nalgebra::Vector3<f64>,
     diverged: Option<Divergence>,
@@ -174,6 +176,7 @@ impl Simulation {
             last_gyro: None,
             last_status: None,
             distance_m: 0.0,
+            slip_allowance: 0.0,
             finished: false,
             prev_origin,
             stopped: diverged.is_some(),
@@ -339,15 +342,24 @@ impl Simulation {
         } else {
             1.0
         };
+        let heading = nalgebra::Vector2::new(state.heading_rad.sin(), state.heading_rad.cos());
+        let ground_mps = state.velocity_mps.xy().dot(&heading);
+        let planned_mps = self.s.run.speed_mps * ramp;
+        let hold_s = self.s.run.ground_speed_hold_s;
+        if hold_s > 0.0 && planned_mps > 0.0 && !self.finished {
+            // The slip allowance follows the relative speed deficit (an integrator with
+            // time constant `hold_s`), between no allowance and a doubled rim speed.
+            let deficit = (planned_mps - ground_mps) / planned_mps.max(0.05);
+            self.slip_allowance = (self.slip_allowance + dt / hold_s * deficit).clamp(0.0, 1.0);
+        }
         let planned_rim_mps = if self.finished {
             0.0
         } else {
-            self.s.run.speed_mps * ramp
+            planned_mps * (1.0 + self.slip_allowance)
         };
-        let heading = nalgebra::Vector2::new(state.heading_rad.sin(), state.heading_rad.cos());
         let rig = RigState {
             t_s: t,
-            speed_mps: state.velocity_mps.xy().dot(&heading),
+            speed_mps: ground_mps,
             wheel_angle_rad: self.actuator.wheel_angle_rad(),
             planned_rim_mps,
         };
