@@ -107,6 +107,38 @@ impl Default for Roughness {
     }
 }
 
+/// A seeded two-dimensional Gaussian random field over the field, for the spatial
+/// variability of the paddy: the sum of `waves` plane waves of amplitude
+/// `sigma·√(2/waves)` and random phase whose wave vectors are drawn from a normal
+/// distribution of standard deviation `1/correlation_m` per axis (random Fourier
+/// features), so that its covariance is `sigma² exp(−r²/(2 ℓ²))` with `ℓ = correlation_m`.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct RandomField {
+    /// Standard deviation of the field (its unit is the quantity's; 0: no field).
+    pub sigma: f64,
+    /// Correlation length `ℓ` of the Gaussian covariance, metres.
+    pub correlation_m: f64,
+    /// Number of plane waves summed.
+    pub waves: u32,
+    /// Seed of the field (part of the terrain, not of the run's noise).
+    pub seed: u64,
+    /// Draw a new field for every run seed (mixed with the run's seed, as the roughness).
+    pub per_run: bool,
+}
+
+impl Default for RandomField {
+    fn default() -> Self {
+        RandomField {
+            sigma: 0.0,
+            correlation_m: 8.0,
+            waves: 16,
+            seed: 0,
+            per_run: false,
+        }
+    }
+}
+
 /// Soil that differs from the default inside a region.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -139,6 +171,17 @@ pub struct TerrainSpec {
     pub ditches: Vec<Ditch>,
     /// Micro-relief of the hardpan.
     pub roughness: Roughness,
+    /// Variability of the hardpan's depth: a random field (metres) added to the hardpan's
+    /// height, so the soft layer is shallower where it is positive. The paddy-physics
+    /// notes' priors (§4): SD 2–4 cm, correlation 5–15 m (an inference from an upland
+    /// field's plough pan and an EM38 survey of a paddy's compacted layer; no paired
+    /// paddy variogram was found).
+    pub hardpan_depth_field: RandomField,
+    /// Variability of the soft layer's strength: a random field `g` (dimensionless) giving
+    /// the factor `exp(g − sigma²/2)` (log-normal, mean 1) on the soil's `k_c`, `k_φ` and
+    /// `c` at each wheel's contact point. The notes' prior: a cone-index CV of 20–40 % in
+    /// the puddled layer (§4, an inference).
+    pub soil_strength_field: RandomField,
     /// The ground (soil, or firm ground) everywhere outside the soil regions.
     pub ground: Ground,
     /// Regions with another ground.
@@ -164,6 +207,8 @@ impl Default for TerrainSpec {
             slopes: Vec::new(),
             ditches: Vec::new(),
             roughness: Roughness::default(),
+            hardpan_depth_field: RandomField::default(),
+            soil_strength_field: RandomField::default(),
             ground: Ground::default(),
             soil_regions: Vec::new(),
             water_depth_m: 0.03,

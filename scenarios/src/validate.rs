@@ -1,7 +1,7 @@
 //! Reading and checking scenarios, with the field path in every error.
 
 use crate::scenario::Scenario;
-use crate::terrain::Rect;
+use crate::terrain::{RandomField, Rect};
 use vehicle_model::soil::Ground;
 use vehicle_model::vehicle::VehicleParams;
 use vehicle_model::STANDARD_GRAVITY_MPS2;
@@ -164,6 +164,18 @@ pub fn validate(s: &Scenario) -> Result<(), ScenarioError> {
             "must be at most 64",
         ));
     }
+    check_field(
+        "terrain.hardpan_depth_field",
+        &t.hardpan_depth_field,
+        0.1,
+        "a soft layer whose depth varies by more than 10 cm (SD) is not one layer over one pan",
+    )?;
+    check_field(
+        "terrain.soil_strength_field",
+        &t.soil_strength_field,
+        1.0,
+        "a log-normal SD of 1 already spans a factor of 7 between ±1 SD",
+    )?;
     t.ground
         .validate()
         .map_err(|e| param("terrain.ground", e))?;
@@ -466,6 +478,32 @@ fn check_ground(prefix: &str, g: &Ground) -> Result<(), ScenarioError> {
             )
         }
     }
+}
+
+/// A random field's parameters: `sigma` within `[0, max_sigma]` (`why` says why),
+/// a correlation length of 0.5–1000 m, at most 64 waves.
+fn check_field(
+    path: &str,
+    f: &RandomField,
+    max_sigma: f64,
+    why: &str,
+) -> Result<(), ScenarioError> {
+    check_within(&format!("{path}.sigma"), f.sigma, 0.0, max_sigma, why)?;
+    check_within(
+        &format!("{path}.correlation_m"),
+        f.correlation_m,
+        0.5,
+        1000.0,
+        "below half a metre the field varies within a wheel's contact; above a kilometre it is a constant",
+    )?;
+    if f.waves == 0 || f.waves > 64 {
+        return Err(invalid(
+            format!("{path}.waves"),
+            f.waves,
+            "must be 1 to 64",
+        ));
+    }
+    Ok(())
 }
 
 /// Physical ranges of the machine (vehicle-model checks only "finite and > 0").

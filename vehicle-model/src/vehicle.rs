@@ -137,6 +137,12 @@ pub struct VehicleParams {
     pub tyre: TyreModelParams,
     /// The planting unit's floats (lowered on paddy ground, lifted on firm ground).
     pub floats: FloatParams,
+    /// The rear differential is locked while the rear axle is on paddy ground (open on firm
+    /// ground). Assumption: the operator engages the differential lock in the field, as is
+    /// done in mud, where an open differential lets the wheel in the softer spot spin; on
+    /// the road it is released. A locked axle resists yaw, and in the soft layer's poor
+    /// lateral support that is what widens the machine's circles (Weise et al. 2000).
+    pub rear_diff_locked_in_field: bool,
 }
 
 /// Moments of inertia `(yaw, roll, pitch)` of a uniform box of mass `mass_kg`, length `l`
@@ -179,6 +185,7 @@ impl Default for VehicleParams {
             max_steer_rad: 40.0_f64.to_radians(),
             tyre: TyreModelParams::default(),
             floats: FloatParams::default(),
+            rear_diff_locked_in_field: true,
         }
     }
 }

@@ -337,7 +337,7 @@ impl World {
             Vector3::zeros(),
         ); 3];
         let mut stick: [Option<[(f64, f64); 2]>; 3] = [None; 3];
-        // The drive train: four-wheel drive through open differentials. The centre
+        // The drive train: four-wheel drive through differentials. The centre
         // differential turns the front rim at `u + ε` and the rear axle's carrier at
         // `u − ε` (`u` the commanded rim speed) with `ε` such that the front wheel gets the
         // drive torque of one rear wheel (a split of a third, about its share of the load); the
@@ -349,20 +349,35 @@ impl World {
         let u_front = rim_speed_mps + self.centre_diff_mps;
         let u_rear = rim_speed_mps - self.centre_diff_mps;
         let braked = input.brake[0] > 0.0 || input.brake[1] > 0.0;
+        // In the field the rear differential is locked (both rims at the carrier's speed);
+        // a brake then declutches its wheel and the other keeps the carrier's speed.
+        let axle = self.vehicle.wheel_centre(WheelId::RearLeft);
+        let axle_at = from_rapier(pose * local(&BodyPoint {
+            right_of_centre_m: 0.0,
+            ..axle
+        }));
+        let locked = self.vehicle.rear_diff_locked_in_field
+            && matches!(
+                self.terrain.ground_at(axle_at.x, axle_at.y),
+                vehicle_model::soil::Ground::Paddy { .. }
+            );
         let rims = if braked {
             let left = u_rear * (1.0 - input.brake[0]);
             let right = u_rear * (1.0 - input.brake[1]);
+            let other = |braked_rim: f64| if locked { u_rear } else { 2.0 * u_rear - braked_rim };
             if input.brake[0] >= input.brake[1] {
-                [left, 2.0 * u_rear - left]
+                [left, other(left)]
             } else {
-                [2.0 * u_rear - right, right]
+                [other(right), right]
             }
+        } else if locked {
+            [u_rear, u_rear]
         } else {
             let d = self.diff_half_mps;
             [u_rear + d, u_rear - d]
         };
         let driven = !input.free_rolling;
-        let open_diff = !braked && driven;
+        let open_diff = !braked && !locked && driven;
         // Per wheel: the gross thrust and its slope in the rim speed.
         let mut thrust = [(0.0, 0.0); 3];
 

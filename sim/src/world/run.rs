@@ -274,13 +274,19 @@ pub struct RunOutput {
 /// The terrain a run of `s` with `seed` drives on: the scenario's, with the roughness
 /// drawn afresh for each seed where the scenario asks for it.
 pub fn terrain_of(s: &Scenario, seed: u64) -> Terrain {
-    if s.terrain.roughness.per_run {
-        let mut spec = s.terrain.clone();
+    let mut spec = s.terrain.clone();
+    if spec.roughness.per_run {
         spec.roughness.seed = rng::derive_seed(spec.roughness.seed, seed, "terrain.roughness");
-        Terrain::new(&spec)
-    } else {
-        Terrain::new(&s.terrain)
     }
+    for (field, name) in [
+        (&mut spec.hardpan_depth_field, "terrain.hardpan_depth_field"),
+        (&mut spec.soil_strength_field, "terrain.soil_strength_field"),
+    ] {
+        if field.per_run {
+            field.seed = rng::derive_seed(field.seed, seed, name);
+        }
+    }
+    Terrain::new(&spec)
 }
 
 /// Run a scenario with a seed, driven as its `run.driver` says.

@@ -4,7 +4,8 @@
 
 use crate::world::rng;
 use rand::Rng;
-use scenarios::terrain::{Rect, Slope, TerrainSpec};
+use rand_distr::{Distribution, StandardNormal};
+use scenarios::terrain::{RandomField, Rect, Slope, TerrainSpec};
 use vehicle_model::soil::Ground;
 
 /// One plane wave of the hardpan roughness.
@@ -21,6 +22,62 @@ struct Wave {
 pub struct Terrain {
     spec: TerrainSpec,
     waves: Vec<Wave>,
+    depth_waves: Vec<Wave>,
+    strength: Option<StrengthGrid>,
+}
+
+/// The soft layer's strength factor sampled on the hardpan's grid (bilinear between the
+/// nodes): evaluating its waves at every wheel and physics step would cost more than the
+/// rest of the wheel's force.
+#[derive(Debug, Clone, PartialEq)]
+struct StrengthGrid {
+    x0_m: f64,
+    y0_m: f64,
+    step_m: f64,
+    nx: usize,
+    ny: usize,
+    factors: Vec<f64>,
+}
+
+impl StrengthGrid {
+    fn at(&self, x_m: f64, y_m: f64) -> f64 {
+        let fx = ((x_m - self.x0_m) / self.step_m).clamp(0.0, (self.nx - 1) as f64);
+        let fy = ((y_m - self.y0_m) / self.step_m).clamp(0.0, (self.ny - 1) as f64);
+        let (i, j) = ((fx as usize).min(self.nx - 2), (fy as usize).min(self.ny - 2));
+        let (u, v) = (fx - i as f64, fy - j as f64);
+        let f = |i: usize, j: usize| self.factors[j * self.nx + i];
+        (1.0 - v) * ((1.0 - u) * f(i, j) + u * f(i + 1, j))
+            + v * ((1.0 - u) * f(i, j + 1) + u * f(i + 1, j + 1))
+    }
+}
+
+/// The plane waves of a Gaussian random field (see [`RandomField`]).
+fn field_waves(f: &RandomField, stream_name: &str) -> Vec<Wave> {
+    if f.sigma <= 0.0 || f.waves == 0 {
+        return Vec::new();
+    }
+    let mut stream = rng::stream(f.seed, stream_name);
+    let amplitude = f.sigma * (2.0 / f64::from(f.waves)).sqrt();
+    let per_axis = 1.0 / f.correlation_m.max(1e-3);
+    (0..f.waves)
+        .map(|_| {
+            let kx: f64 = StandardNormal.sample(&mut stream);
+            let ky: f64 = StandardNormal.sample(&mut stream);
+            Wave {
+                kx_per_m: kx * per_axis,
+                ky_per_m: ky * per_axis,
+                phase_rad: stream.random_range(0.0..std::f64::consts::TAU),
+                amplitude_m: amplitude,
+            }
+        })
+        .collect()
+}
+
+fn waves_at(waves: &[Wave], x_m: f64, y_m: f64) -> f64 {
+    waves
+        .iter()
+        .map(|w| w.amplitude_m * (w.kx_per_m * x_m + w.ky_per_m * y_m + w.phase_rad).sin())
+        .sum()
 }
 
 /// Smooth step from 0 at `edge0` to 1 at `edge1` (cubic Hermite), for blending slopes.
@@ -70,16 +127,42 @@ impl Terrain {
                 });
             }
         }
+        let depth_waves = field_waves(&spec.hardpan_depth_field, "terrain.hardpan_depth_field");
+        let strength_waves = field_waves(&spec.soil_strength_field, "terrain.soil_strength_field");
+        let strength = (!strength_waves.is_empty()).then(|| {
+            let a = spec.area;
+            let step_m = spec.grid_m.max(0.05);
+            let nx = (((a.x1_m - a.x0_m) / step_m).ceil() as usize).max(1) + 1;
+            let ny = (((a.y1_m - a.y0_m) / step_m).ceil() as usize).max(1) + 1;
+            let half_var = 0.5 * spec.soil_strength_field.sigma.powi(2);
+            let mut factors = Vec::with_capacity(nx * ny);
+            for j in 0..ny {
+                for i in 0..nx {
+                    let (x, y) = (a.x0_m + i as f64 * step_m, a.y0_m + j as f64 * step_m);
+                    factors.push((waves_at(&strength_waves, x, y) - half_var).exp());
+                }
+            }
+            StrengthGrid {
+                x0_m: a.x0_m,
+                y0_m: a.y0_m,
+                step_m,
+                nx,
+                ny,
+                factors,
+            }
+        });
         Terrain {
             spec: spec.clone(),
             waves,
+            depth_waves,
+            strength,
         }
     }
 
     /// The soft layer's strength at a point, as a factor of its ground's nominal soil
-    /// (1 everywhere until the field's variability is drawn).
-    pub fn soil_strength_at(&self, _x_m: f64, _y_m: f64) -> f64 {
-        1.0
+    /// (`terrain.soil_strength_field`; 1 without one).
+    pub fn soil_strength_at(&self, x_m: f64, y_m: f64) -> f64 {
+        self.strength.as_ref().map_or(1.0, |g| g.at(x_m, y_m))
     }
 
     /// The specification it was built from.
@@ -135,10 +218,7 @@ impl Terrain {
     }
 
     fn roughness_m(&self, x_m: f64, y_m: f64) -> f64 {
-        self.waves
-            .iter()
-            .map(|w| w.amplitude_m * (w.kx_per_m * x_m + w.ky_per_m * y_m + w.phase_rad).sin())
-            .sum()
+        waves_at(&self.waves, x_m, y_m) + waves_at(&self.depth_waves, x_m, y_m)
     }
 
     /// Height of the hardpan (the firm floor under the soft layer), metres. On firm ground
@@ -161,7 +241,7 @@ impl Terrain {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use scenarios::terrain::{Ditch, Roughness};
+    use scenarios::terrain::{Ditch, RandomField, Roughness};
 
     fn flat() -> TerrainSpec {
         TerrainSpec::default()
@@ -218,6 +298,68 @@ mod tests {
             assert!((h - prev).abs() < 2e-3, "jump at {k}");
             prev = h;
         }
+    }
+
+    #[test]
+    fn the_depth_field_has_its_sigma_and_its_correlation() {
+        let mut spec = flat();
+        spec.area = Rect {
+            x0_m: 0.0,
+            y0_m: 0.0,
+            x1_m: 400.0,
+            y1_m: 400.0,
+        };
+        spec.hardpan_depth_field = RandomField {
+            sigma: 0.03,
+            correlation_m: 8.0,
+            waves: 64,
+            seed: 3,
+            per_run: false,
+        };
+        let t = Terrain::new(&spec);
+        let depth = spec.ground.hardpan_depth_m().unwrap();
+        let at = |x: f64, y: f64| t.hardpan_height_m(x, y) + depth;
+        // Over a field 50 correlation lengths wide: the SD, and the correlation at one ℓ,
+        // exp(−1/2) = 0.61 for the Gaussian covariance.
+        let (mut s2, mut c, mut n) = (0.0, 0.0, 0.0);
+        for i in 0..150 {
+            for j in 0..150 {
+                let (x, y) = (f64::from(i) * 2.3 + 10.0, f64::from(j) * 2.3 + 10.0);
+                s2 += at(x, y).powi(2);
+                c += at(x, y) * at(x + 8.0, y);
+                n += 1.0;
+            }
+        }
+        let sd = (s2 / n).sqrt();
+        assert!((sd - 0.03).abs() < 0.006, "sd {sd}");
+        let rho = c / s2;
+        assert!((rho - (-0.5f64).exp()).abs() < 0.15, "correlation at ℓ {rho}");
+    }
+
+    #[test]
+    fn the_strength_field_is_log_normal_about_one() {
+        let mut spec = flat();
+        spec.soil_strength_field = RandomField {
+            sigma: 0.3,
+            correlation_m: 3.0,
+            waves: 64,
+            seed: 9,
+            per_run: false,
+        };
+        let t = Terrain::new(&spec);
+        let (mut sum, mut logs2, mut n) = (0.0, 0.0, 0.0);
+        for i in 0..100 {
+            for j in 0..250 {
+                let f = t.soil_strength_at(f64::from(i) * 0.29 - 4.0, f64::from(j) * 0.31 - 4.0);
+                assert!(f > 0.0);
+                sum += f;
+                logs2 += (f.ln() + 0.045).powi(2);
+                n += 1.0;
+            }
+        }
+        assert!((sum / n - 1.0).abs() < 0.1, "mean {}", sum / n);
+        assert!(((logs2 / n).sqrt() - 0.3).abs() < 0.08);
+        assert_eq!(Terrain::new(&flat()).soil_strength_at(1.0, 2.0), 1.0);
     }
 
     #[test]
