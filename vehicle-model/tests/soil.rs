@@ -196,3 +196,55 @@ fn ground_serde() {
     assert_eq!(Ground::asphalt().hardpan_depth_m(), None);
     assert_eq!(Ground::default().hardpan_depth_m(), Some(0.175));
 }
+
+#[test]
+fn bulldozing_of_a_frictionless_slurry_has_bekkers_limit_form() {
+    // φ = 0: N_c = 2 + π, K_c = N_c, K_γ = 9, l₀ = z, sin(α+φ)/(2 sin α cos φ) = 1/2:
+    // R_b = b/2 (2 z c (2+π) + 9 γ z²) + γ z³ π/6 + π c z²/180 + c z².
+    let soil = BekkerSoil::from_table(0.7, 0.4, 31.6, 2.0, 0.0);
+    let (z, d, b, gamma) = (0.15, 0.9, 0.1, 15_000.0);
+    let c = 2_000.0;
+    let pi = std::f64::consts::PI;
+    let expected = b / 2.0 * (2.0 * z * c * (2.0 + pi) + 9.0 * gamma * z * z)
+        + gamma * z.powi(3) * pi / 6.0
+        + pi * c * z * z / 180.0
+        + c * z * z;
+    let got = soil.bulldozing_resistance_n(z, d, b, gamma);
+    assert!(close(got, expected, 1e-9 * expected), "{got} vs {expected}");
+}
+
+#[test]
+fn bulldozing_grows_with_sinkage_friction_and_width_and_vanishes_above_the_soil() {
+    let soil = BekkerSoil::puddled_paddy();
+    let r = |z: f64, b: f64| soil.bulldozing_resistance_n(z, 0.9, b, 15_000.0);
+    assert_eq!(r(0.0, 0.1), 0.0);
+    assert_eq!(r(-0.1, 0.1), 0.0);
+    let mut prev = 0.0;
+    for k in 1..=45 {
+        let now = r(f64::from(k) * 0.01, 0.1);
+        assert!(now > prev, "not growing at {k} cm");
+        prev = now;
+    }
+    assert!(r(0.15, 0.2) > r(0.15, 0.1));
+    // A wheel on the default paddy's hardpan (17.5 cm of slurry) pushes about a third of
+    // a rear wheel's load (2.3 kN) ahead of it: Ichikawa et al.'s 0.30-0.68 with compaction.
+    let share = r(0.175, 0.1) / 2340.0;
+    assert!((0.25..0.45).contains(&share), "{share}");
+    let frictional = BekkerSoil {
+        friction_angle_rad: 0.3,
+        ..soil.clone()
+    };
+    assert!(frictional.bulldozing_resistance_n(0.1, 0.9, 0.1, 15_000.0) > r(0.1, 0.1));
+}
+
+#[test]
+fn a_scaled_soil_scales_its_moduli_and_cohesion_only() {
+    let soil = BekkerSoil::puddled_paddy();
+    let s = soil.scaled(1.5);
+    assert_eq!(s.k_c, soil.k_c * 1.5);
+    assert_eq!(s.k_phi, soil.k_phi * 1.5);
+    assert_eq!(s.cohesion_pa, soil.cohesion_pa * 1.5);
+    assert_eq!((s.n, s.friction_angle_rad), (soil.n, soil.friction_angle_rad));
+    assert_eq!(soil.scaled(f64::NAN), soil);
+    assert_eq!(soil.scaled(-1.0), soil);
+}

@@ -224,12 +224,20 @@ fn airborne_wheel_has_no_force() {
 }
 
 #[test]
-fn free_wheel_has_compaction_resistance_only() {
+fn free_wheel_has_compaction_and_bulldozing_resistance_only() {
     let (t, w) = rear_tyre_and_load();
     for soil in soils() {
         let g = Ground::paddy(soil.clone());
         let z0 = soil.sinkage_at_load_m(w, 2.0 * t.radius_m, t.width_m);
-        let rc = (soil.k_c + t.width_m * soil.k_phi) * z0.powf(soil.n + 1.0) / (soil.n + 1.0);
+        let gamma = match &g {
+            Ground::Paddy {
+                slurry_unit_weight_n_per_m3,
+                ..
+            } => *slurry_unit_weight_n_per_m3,
+            Ground::Firm { .. } => unreachable!(),
+        };
+        let rc = (soil.k_c + t.width_m * soil.k_phi) * z0.powf(soil.n + 1.0) / (soil.n + 1.0)
+            + soil.bulldozing_resistance_n(z0, 2.0 * t.radius_m, t.width_m, gamma);
         let f = t.forces(&g, &moving(&t, &g, w, 0.7, 0.0, Drive::Free));
         assert!(close(f.long_n, -rc, 1e-9), "{f:?} vs {rc}");
         assert!(close(f.rolling_resistance_n, rc, 1e-9));
