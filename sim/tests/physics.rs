@@ -136,12 +136,15 @@ fn sinkage_on_flat_soil_matches_bekkers_closed_form() {
         hardpan_damping_n_s_per_m: 5e3,
         hardpan_friction_coeff: 0.6,
         hardpan_lateral_friction_coeff: 0.25,
+        slurry_unit_weight_n_per_m3: 15_000.0,
+        hardpan_lug_cohesion_pa: 10_000.0,
     };
     let spec = terrain(ground);
     let mut w = world(&spec, 0.0, 0.0, 0.0);
     run(&mut w, 3.0, 0.0, 0.0);
     let v = VehicleParams::default();
-    let loads = v.static_wheel_loads_n(STANDARD_GRAVITY_MPS2);
+    // The floats are lowered on paddy and carry their share.
+    let loads = v.static_wheel_loads_with_floats_n(STANDARD_GRAVITY_MPS2);
     for (k, wheel) in WheelId::ALL.into_iter().enumerate() {
         let tyre = v.tyre(wheel);
         let load = if wheel == WheelId::Front {

@@ -269,6 +269,20 @@ impl VehicleParams {
         self.static_wheel_loads_on_slope_n(g_mps2, 0.0)
     }
 
+    /// Static wheel loads on level ground with the planting unit's floats lowered (on a
+    /// paddy): the floats carry `F = share · m g` at `d` behind the rear axle, so
+    /// `F_front = (m g a + F d) / L` and `F_rear,each = (m g − F − F_front) / 2`.
+    pub fn static_wheel_loads_with_floats_n(&self, g_mps2: f64) -> WheelLoads {
+        let l = self.wheelbase_m.max(f64::MIN_POSITIVE);
+        let w = self.mass_kg * g_mps2;
+        let f = self.floats.load_n(w);
+        let front_n = (w * self.cg_ahead_of_rear_axle_m + f * self.floats.behind_rear_axle_m) / l;
+        WheelLoads {
+            front_n,
+            rear_each_n: 0.5 * (w - f - front_n),
+        }
+    }
+
     /// Static wheel loads (normal to the ground) standing on a slope of `pitch_rad`, nose up
     /// positive, held still by the wheels: the weight component `m g cos θ` is shared by the axles
     /// and the component along the slope, acting at the CG height `h`, transfers `m g h sin θ / L`

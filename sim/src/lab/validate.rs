@@ -416,6 +416,8 @@ fn measure(m: Measure, seed: u64) -> Result<f64, String> {
             s.sensors.attitude.noise_enabled = false;
             s.actuator.potentiometer.noise_std_counts = 0.0;
             s.terrain.roughness.sigma_m = 0.0;
+            s.terrain.hardpan_depth_field.sigma = 0.0;
+            s.terrain.soil_strength_field.sigma = 0.0;
             let out = run(&s, seed, false).map_err(|e| e.to_string())?;
             let m = out
                 .summary
@@ -432,6 +434,8 @@ fn measure(m: Measure, seed: u64) -> Result<f64, String> {
             s.terrain.base_grade_x = 0.03 * psi.cos();
             s.terrain.base_grade_y = -0.03 * psi.sin();
             s.terrain.roughness.sigma_m = 0.0;
+            s.terrain.hardpan_depth_field.sigma = 0.0;
+            s.terrain.soil_strength_field.sigma = 0.0;
             s.run.duration_s = 3.0;
             s.run.driver = DriverSpec::OpenLoop(OpenLoopSpec {
                 rim_speed: Some(scenarios::driver::SpeedProgram::Constant { mps: 0.0 }),

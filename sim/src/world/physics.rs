@@ -151,7 +151,14 @@ impl World {
 
         // Start at the static sinkage of the rear wheels on the ground under the start.
         let ground = terrain.ground_at(x_m, y_m);
-        let loads = vehicle.static_wheel_loads_n(STANDARD_GRAVITY_MPS2);
+        let loads = match ground {
+            vehicle_model::soil::Ground::Paddy { .. } => {
+                vehicle.static_wheel_loads_with_floats_n(STANDARD_GRAVITY_MPS2)
+            }
+            vehicle_model::soil::Ground::Firm { .. } => {
+                vehicle.static_wheel_loads_n(STANDARD_GRAVITY_MPS2)
+            }
+        };
         let rear = vehicle.tyre(WheelId::RearLeft);
         let sink = rear.static_sinkage_m(ground, loads.rear_each_n);
         let z0 = terrain.soil_height_m(x_m, y_m) - sink;
