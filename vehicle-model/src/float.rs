@@ -13,6 +13,7 @@ use serde::{Deserialize, Serialize};
 use crate::error::{check, check_non_negative, ParamError};
 
 /// The floats of the planting unit.
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct FloatParams {
