@@ -470,6 +470,21 @@ pub struct UTurnConfig {
     pub acquire_hold_m: f64,
     /// Reset the gyro heading to the line's heading at the start of each row (paper).
     pub heading_reset: bool,
+    /// Brake on the inner rear wheel in a U-turn while the turn path asks for full lock or
+    /// the machine drifts outside an arc: the share of its rim speed taken away (1 holds
+    /// it; 0 never brakes). The paper does not say how its machine turned; riding
+    /// transplanters brake the inner rear wheel at the headland (Nagasaka et al. 2004,
+    /// 40° and the inner wheel braked: a radius of about 2 m). Neither gives the brake's
+    /// strength. Chosen: 0.5, on the `paddy-field` turns (seeds 1, 2): with 1 the held
+    /// wheel anchors the machine in the slurry, the outer wheel spins and the machine pivots
+    /// at 0.02 m/s (one turn took 140 s, another never ended); with 0.5 and 0.7 every turn
+    /// took 45–59 s. 0.5 turns the machine on 1.7 m at 40° and 0.3 m/s (`paddysim validate
+    /// --only brake-turn-40deg`), 0.7 on 1.3 m.
+    pub inner_brake_fraction: f64,
+    /// ... and while the machine is this far outside an arc of the turn path, metres
+    /// (besides whenever the path asks for full lock). Assumption: 0.1 m, twice the fixes'
+    /// noise, so the brake acts on a drift, not on noise.
+    pub inner_brake_outside_m: f64,
 }
 
 impl Default for UTurnConfig {
@@ -482,6 +497,8 @@ impl Default for UTurnConfig {
             acquire_heading_deg: 1.0,
             acquire_hold_m: 2.0,
             heading_reset: true,
+            inner_brake_fraction: 0.5,
+            inner_brake_outside_m: 0.1,
         }
     }
 }
@@ -718,6 +735,8 @@ impl ControllerConfig {
         c.positive("acquire_offset_m", u.acquire_offset_m, 10.0)?;
         c.positive("acquire_heading_deg", u.acquire_heading_deg, 90.0)?;
         c.range("acquire_hold_m", u.acquire_hold_m, 0.0, 100.0)?;
+        c.range("inner_brake_fraction", u.inner_brake_fraction, 0.0, 1.0)?;
+        c.range("inner_brake_outside_m", u.inner_brake_outside_m, 0.0, 100.0)?;
 
         let c = Checker { prefix: "servo" };
         let s = &self.servo;

@@ -33,7 +33,7 @@ use crate::geodesy::{FieldFrame, Llh};
 use crate::guidance::{self, IntegralInput, Pid, PidGains, PidTerms, StationaryIntegral};
 use crate::nmea::{self, FixQuality, NmeaError, Sentence};
 use crate::servo::{SteeringServo, StepperCommand};
-use crate::uturn::{self, Event, Mode, Supervisor, TurnParams};
+use crate::uturn::{self, Event, Mode, PathErrors, Supervisor, TurnParams};
 use nalgebra::Vector2;
 
 /// One sample of the attitude sensor.
@@ -118,6 +118,9 @@ pub struct Status {
     pub steer_measured_rad: Option<f64>,
     /// The command given to the stepper.
     pub command: StepperCommand,
+    /// The brake on the inner rear wheel in a U-turn, if applied at this tick (see
+    /// [`crate::config::UTurnConfig::inner_brake_fraction`]).
+    pub brake: Option<BrakeCommand>,
     /// GGA quality digit of the last fix received, if any.
     pub fix_quality: Option<u8>,
     /// Seconds since the last fused fix.
@@ -130,6 +133,33 @@ pub struct Status {
     pub nmea_errors: u64,
     /// Fixes fused so far.
     pub fixes_used: u64,
+}
+
+/// How close to full lock the U-turn's steering demand must come for the inner rear wheel's
+/// brake, radians (1°): a demand at the lock means the arc is at least as tight as the
+/// machine can steer, and pure pursuit asks for no more than the lock however far the
+/// machine has drifted outside the arc.
+pub const INNER_BRAKE_LOCK_MARGIN_RAD: f64 = 0.017_453_292_519_943_295;
+
+/// Which rear wheel.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize))]
+#[cfg_attr(feature = "serde", serde(rename_all = "snake_case"))]
+pub enum RearWheel {
+    /// The left rear wheel.
+    Left,
+    /// The right rear wheel.
+    Right,
+}
+
+/// A brake on one rear wheel: the share of its rim speed taken away (1 holds it still).
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize))]
+pub struct BrakeCommand {
+    /// The braked wheel: the inner one of the turn.
+    pub wheel: RearWheel,
+    /// Share of the wheel's rim speed taken away, 0–1.
+    pub fraction: f64,
 }
 
 /// The last fused fix.
@@ -532,6 +562,8 @@ impl Controller {
         let mut target_angle_rad = None;
         let mut pid_terms = PidTerms::default();
         let mut stationary_active = false;
+        let mut brake = None;
+        let mut path_errors = None;
 
         if let Some(est) = self.local.clone() {
             let p = Vector2::new(est.x[IX], est.x[IY]);
@@ -551,7 +583,7 @@ impl Controller {
                 }
                 None => (g.lt_m, g.stationary_angle_deg),
             };
-            self.steer_target_rad = match self.supervisor.mode() {
+            let demand_rad = match self.supervisor.mode() {
                 Mode::WaitingForFix | Mode::Finished => 0.0,
                 Mode::RowFollowing | Mode::Acquire => {
                     let line = self.supervisor.line();
@@ -608,6 +640,7 @@ impl Controller {
                             if let Some(errs) = tracker.update(&p, heading) {
                                 offset_m = Some(errs.offset_m);
                                 relative_heading_rad = Some(errs.relative_heading_rad);
+                                path_errors = Some(errs);
                             }
                             tracker.point_ahead_m(lookahead_m).map_or(0.0, |target| {
                                 uturn::pure_pursuit_steer_rad(&p, heading, &target, wheelbase_m)
@@ -616,8 +649,9 @@ impl Controller {
                         None => 0.0,
                     }
                 }
-            }
-            .clamp(-self.max_steer_rad, self.max_steer_rad);
+            };
+            brake = self.inner_brake(demand_rad, path_errors);
+            self.steer_target_rad = demand_rad.clamp(-self.max_steer_rad, self.max_steer_rad);
         }
 
         if let Some(angle) = self.pot_angle_rad {
@@ -641,6 +675,7 @@ impl Controller {
             steer_target_rad: self.steer_target_rad,
             steer_measured_rad: self.pot_angle_rad,
             command: self.command,
+            brake,
             fix_quality: self.fix_quality,
             fix_age_s,
             degraded: fix_age_s.is_none_or(|age| age > self.cfg.gps.max_coast_s),
@@ -700,6 +735,41 @@ impl Controller {
             }
             Event::Finished => {}
         }
+    }
+
+    /// The U-turn's brake on the inner rear wheel: while the path's demand is at full lock
+    /// (within [`INNER_BRAKE_LOCK_MARGIN_RAD`]), or while the machine is outside an arc of
+    /// the path by more than [`crate::config::UTurnConfig::inner_brake_outside_m`]. In
+    /// flooded paddy the machine turns much wider than its geometry at full lock (Weise,
+    /// Nagasaka and Taniwaki 2000), so steering alone cannot hold a turn arc, and pure
+    /// pursuit asks for less steering the farther outside the arc the machine drifts (its
+    /// target point recedes); braking the inner wheel is how riding transplanters turn at
+    /// the headland (Nagasaka et al. 2004: 40° and the inner rear wheel braked). On firm
+    /// ground the arc is within the geometry and the brake stays off.
+    fn inner_brake(&self, demand_rad: f64, path: Option<PathErrors>) -> Option<BrakeCommand> {
+        let u = &self.cfg.uturn;
+        if self.supervisor.mode() != Mode::UTurn || u.inner_brake_fraction <= 0.0 {
+            return None;
+        }
+        let at_lock = demand_rad.abs() >= self.max_steer_rad - INNER_BRAKE_LOCK_MARGIN_RAD;
+        // Positive curvature turns right; outside a right-hand arc is to the left.
+        let outside = path.filter(|e| {
+            e.curvature_per_m != 0.0
+                && -e.offset_m * e.curvature_per_m.signum() > u.inner_brake_outside_m
+        });
+        let turn_sign = match (outside, at_lock) {
+            (Some(e), _) => e.curvature_per_m.signum(),
+            (None, true) => demand_rad.signum(),
+            (None, false) => return None,
+        };
+        Some(BrakeCommand {
+            wheel: if turn_sign > 0.0 {
+                RearWheel::Right
+            } else {
+                RearWheel::Left
+            },
+            fraction: u.inner_brake_fraction,
+        })
     }
 
     /// The paper's heading reset at a row start: from now on the gyro heading reads the

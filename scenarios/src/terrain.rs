@@ -112,8 +112,7 @@ impl Default for Roughness {
 /// `sigma·√(2/waves)` and random phase whose wave vectors are drawn from a normal
 /// distribution of standard deviation `1/correlation_m` per axis (random Fourier
 /// features), so that its covariance is `sigma² exp(−r²/(2 ℓ²))` with `ℓ = correlation_m`.
-#[derive(schemars::JsonSchema)]
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[derive(schemars::JsonSchema, Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct RandomField {
     /// Standard deviation of the field (its unit is the quantity's; 0: no field).

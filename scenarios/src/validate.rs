@@ -497,11 +497,7 @@ fn check_field(
         "below half a metre the field varies within a wheel's contact; above a kilometre it is a constant",
     )?;
     if f.waves == 0 || f.waves > 64 {
-        return Err(invalid(
-            format!("{path}.waves"),
-            f.waves,
-            "must be 1 to 64",
-        ));
+        return Err(invalid(format!("{path}.waves"), f.waves, "must be 1 to 64"));
     }
     Ok(())
 }

@@ -182,7 +182,10 @@ fn a_simulation_stepped_by_hand_is_the_run() {
 /// metrics of the first row, past its first metre.
 #[test]
 fn an_external_driver_without_a_mode_is_measured_on_the_first_row() {
-    let s = scenarios::builtin::get("paper-row-0.7").unwrap().unwrap();
+    let mut s = scenarios::builtin::get("paper-row-0.7").unwrap().unwrap();
+    // A uniform soil: in the soil fields a machine held straight yaws with every patch.
+    s.terrain.hardpan_depth_field.sigma = 0.0;
+    s.terrain.soil_strength_field.sigma = 0.0;
     let driver = Box::new(sim::world::driver::ProgramDriver::new(&s));
     let out = Simulation::with_driver(&s, 1, false, driver)
         .unwrap()

@@ -3,6 +3,7 @@
 
 use controller::uturn::Mode;
 use sim::world::run::{run, TickRecord};
+use sim::world::terrain::Terrain;
 
 /// Pass of the ditch (0-based, as in the log), the slope's pass, the undisturbed passes.
 const DITCH_PASS: u32 = 2;
@@ -45,10 +46,22 @@ fn the_paddy_field_is_finished_and_the_ditch_shows_in_the_track() {
     let [ditch] = s.terrain.ditches.as_slice() else {
         panic!("one ditch");
     };
+    // How far the front wheel sinks below the hardpan the field would have without the
+    // ditch: the hardpan's depth varies over the field (its random field, 3 cm SD), so the
+    // sinkage itself is deepest wherever the pan is; below the ditch-free pan only the
+    // groove lets the wheel drop.
+    let mut plain_spec = s.terrain.clone();
+    plain_spec.ditches.clear();
+    let plain = Terrain::new(&plain_spec);
+    let ahead_m = s.vehicle.wheelbase_m - s.vehicle.antenna_ahead_of_rear_axle_m;
     let sink_front = |pass: u32| {
         row_ticks(&ticks, pass)
-            .map(|t| t.sinkage_m[0])
-            .fold(0.0, f64::max)
+            .map(|t| {
+                let (sin, cos) = t.true_heading_rad.sin_cos();
+                let (x, y) = (t.true_x_m + ahead_m * sin, t.true_y_m + ahead_m * cos);
+                t.sinkage_m[0] - (plain.soil_height_m(x, y) - plain.hardpan_height_m(x, y))
+            })
+            .fold(f64::MIN, f64::max)
     };
     let clean_sink = CLEAN_PASSES.map(sink_front).into_iter().fold(0.0, f64::max);
     let ditch_sink = sink_front(DITCH_PASS);
@@ -61,8 +74,8 @@ fn the_paddy_field_is_finished_and_the_ditch_shows_in_the_track() {
     eprintln!(
         "paddy-field seed 1: {:.1} s, {:.1} m; true offset RMS {:.2} cm, XTE RMS {:.2} cm; \
          largest |offset| on the undisturbed passes {:?} cm, on the ditch pass {:.1} cm before \
-         the ditch and {:.1} cm from it on; front sinkage {:.1} cm in the ditch, at most {:.1} cm \
-         elsewhere",
+         the ditch and {:.1} cm from it on; front wheel {:.1} cm below the ditch-free hardpan in the \
+         ditch, at most {:.1} cm elsewhere",
         summary.sim_time_s,
         summary.distance_m,
         summary.metrics.true_offset.rms_m.unwrap() * 100.0,

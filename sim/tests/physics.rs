@@ -94,12 +94,12 @@ fn on_paddy_soil_the_circle_is_wider() {
     eprintln!(
         "20° steering at 0.3 m/s: firm {firm:.3} m, paddy {paddy:.3} m, kinematic {kinematic:.3} m"
     );
-    // The puddled soil's weaker side support lets the tyres run at larger slip angles, so
-    // the circle is wider. In the calibrated model only slightly (1 % at 20°, 0.3 m/s;
-    // the wheels run on the hardpan): far from the "much larger" radius Weise et al.
-    // (2000) measured — a known gap, see CALIBRATION.md. The Janosi–Hanamoto modulus K of
-    // the slurry is the lever (K = 0.1 m gives 5 %).
-    assert!(paddy > 1.004 * firm, "paddy {paddy} vs firm {firm}");
+    // In the field the rear differential is locked: the locked axle's wheels scrub in the
+    // turn, and turning against that couple asks the front wheel for a side force the
+    // slurry over the pan gives poorly (its lateral friction 0.45, fitted on the 20°
+    // circle), so the machine runs at large slip angles on a circle much wider than the
+    // geometry (Weise et al. 2000): 2.6 × on the uniform default paddy (7.84 m).
+    assert!(paddy > 1.5 * firm, "paddy {paddy} vs firm {firm}");
 }
 
 #[test]

@@ -426,8 +426,11 @@ pub enum Ground {
         hardpan_friction_coeff: f64,
         /// The same sideways: the lugs are transverse bars, which bite into the pan when
         /// the wheel drives but slide over it, lubricated by the slurry, when the wheel is
-        /// pushed sideways. Assumption: 0.25. This weak side support is what makes a
-        /// transplanter turn wide in flooded paddy (Weise, Nagasaka and Taniwaki 2000).
+        /// pushed sideways. This weak side support is what makes a transplanter turn wide in
+        /// flooded paddy (Weise, Nagasaka and Taniwaki 2000). Fitted: 0.45, on the 20° circle
+        /// at 0.7 m/s (8 seeds), to the middle of the inferred band 1.5–3 × the geometric
+        /// radius (the source says only "much larger"): 0.25 gave 3.6 ×, 0.35 about 3 ×, 0.45
+        /// 2.45 × (with the lugs' 30 kPa; CALIBRATION.md).
         #[serde(default = "default_hardpan_lateral_friction_coeff")]
         hardpan_lateral_friction_coeff: f64,
         /// Unit weight `γ` of the puddled slurry, N/m³, for the bulldozing resistance
@@ -439,15 +442,19 @@ pub enum Ground {
         /// Cohesion of the hardpan that the lugs shear when they bite into it, Pa: the
         /// driving wheel's thrust gains `c_pan · b · l` while the pan carries load (the lugs'
         /// action on the hardpan; sideways the transverse lugs slide and gain nothing).
-        /// Assumption: 10 kPa, well below the 25–50 kPa of a stiff intact clay because the
-        /// pan's top is wetted by the slurry; no measurement for a plough pan was found.
+        /// Fitted: 30 kPa, within the 25–50 kPa of a stiff intact clay (no measurement for a
+        /// plough pan was found). Fitted on one observation: machines finish their rows in
+        /// working fields. At 10 and 20 kPa the paper's rows stall in deep or strong patches
+        /// of the soil fields (7 and 1 of 16 seeds at every speed, where the slurry's
+        /// bulldozing resistance outgrows the pan's friction); at 30 kPa none of 48 does
+        /// (CALIBRATION.md).
         #[serde(default = "default_hardpan_lug_cohesion_pa")]
         hardpan_lug_cohesion_pa: f64,
     },
 }
 
 fn default_hardpan_lug_cohesion_pa() -> f64 {
-    10_000.0
+    30_000.0
 }
 
 fn default_slurry_unit_weight_n_per_m3() -> f64 {
@@ -459,7 +466,7 @@ fn default_hardpan_friction_coeff() -> f64 {
 }
 
 fn default_hardpan_lateral_friction_coeff() -> f64 {
-    0.25
+    0.45
 }
 
 impl Default for Ground {

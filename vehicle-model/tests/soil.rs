@@ -244,7 +244,10 @@ fn a_scaled_soil_scales_its_moduli_and_cohesion_only() {
     assert_eq!(s.k_c, soil.k_c * 1.5);
     assert_eq!(s.k_phi, soil.k_phi * 1.5);
     assert_eq!(s.cohesion_pa, soil.cohesion_pa * 1.5);
-    assert_eq!((s.n, s.friction_angle_rad), (soil.n, soil.friction_angle_rad));
+    assert_eq!(
+        (s.n, s.friction_angle_rad),
+        (soil.n, soil.friction_angle_rad)
+    );
     assert_eq!(soil.scaled(f64::NAN), soil);
     assert_eq!(soil.scaled(-1.0), soil);
 }

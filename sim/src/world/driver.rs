@@ -66,6 +66,8 @@ pub trait Driver: Send {
 /// The real controller as the driver: the scenario's `controller` configuration.
 pub struct ControllerDriver {
     ctl: Controller,
+    /// The brake of the controller's last tick, held until the next.
+    brake: Option<controller::controller::BrakeCommand>,
 }
 
 impl ControllerDriver {
@@ -73,6 +75,7 @@ impl ControllerDriver {
     pub fn new(cfg: ControllerConfig) -> Result<Self, controller::config::ConfigError> {
         Ok(ControllerDriver {
             ctl: Controller::new(cfg)?,
+            brake: None,
         })
     }
 }
@@ -95,21 +98,36 @@ impl Driver for ControllerDriver {
 
     fn tick(&mut self, t_s: f64) -> Result<DriverTick, String> {
         let status = self.ctl.tick(t_s).map_err(|e| e.to_string())?;
+        self.brake = status.brake;
         Ok(DriverTick {
             steer_target_rad: status.steer_target_rad,
             step_rate_hz: status.command.signed_rate_hz(),
             status: Some(status),
         })
     }
+
+    fn drive_train(&mut self, rig: &RigState) -> StepInput {
+        let mut input = StepInput::driven(0.0, rig.planned_rim_mps);
+        if let Some(b) = self.brake {
+            let k = match b.wheel {
+                controller::controller::RearWheel::Left => 0,
+                controller::controller::RearWheel::Right => 1,
+            };
+            input.brake[k] = b.fraction;
+        }
+        input
+    }
 }
 
 /// Gains of the tow's speed hold, per unit of the machine's mass: a PI on the speed error,
-/// `F = m (K_P e + K_I ∫e)`. Assumption: `K_P` = 2 /s and `K_I` = 1 /s² settle a step of
-/// resistance in about 3 s without overshoot for the default 700 kg machine; the
-/// measurement averages the steady part after that.
-const TOW_KP_PER_S: f64 = 2.0;
+/// `F = m (K_P e + K_I ∫e)`, a critically damped hold with its double pole at 5 /s (a drawbar
+/// test's towing vehicle holds its speed firmly). Assumption: `K_P` = 10 /s and `K_I` =
+/// 25 /s² settle a step of resistance in about 1 s, fast enough to hold the speed within
+/// 2 cm/s while the resistance changes by a third over a few metres of the soil fields (the
+/// earlier 2 /s and 1 /s² let it sag to 0.53 m/s there).
+const TOW_KP_PER_S: f64 = 10.0;
 /// See [`TOW_KP_PER_S`].
-const TOW_KI_PER_S2: f64 = 1.0;
+const TOW_KI_PER_S2: f64 = 25.0;
 /// The largest pull, as a share of the machine's weight: a machine needing more is stuck,
 /// not towed (and the integral must not wind up without bound).
 const TOW_MAX_PULL_PER_WEIGHT: f64 = 2.0;

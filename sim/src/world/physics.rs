@@ -359,10 +359,12 @@ impl World {
         // In the field the rear differential is locked (both rims at the carrier's speed);
         // a brake then declutches its wheel and the other keeps the carrier's speed.
         let axle = self.vehicle.wheel_centre(WheelId::RearLeft);
-        let axle_at = from_rapier(pose * local(&BodyPoint {
-            right_of_centre_m: 0.0,
-            ..axle
-        }));
+        let axle_at = from_rapier(
+            pose * local(&BodyPoint {
+                right_of_centre_m: 0.0,
+                ..axle
+            }),
+        );
         let locked = self.vehicle.rear_diff_locked_in_field
             && matches!(
                 self.terrain.ground_at(axle_at.x, axle_at.y),
@@ -371,7 +373,13 @@ impl World {
         let rims = if braked {
             let left = u_rear * (1.0 - input.brake[0]);
             let right = u_rear * (1.0 - input.brake[1]);
-            let other = |braked_rim: f64| if locked { u_rear } else { 2.0 * u_rear - braked_rim };
+            let other = |braked_rim: f64| {
+                if locked {
+                    u_rear
+                } else {
+                    2.0 * u_rear - braked_rim
+                }
+            };
             if input.brake[0] >= input.brake[1] {
                 [left, other(left)]
             } else {
@@ -637,8 +645,12 @@ impl World {
         let drag = Vector3::new(fx, fy, 0.0);
         let f_long = cap_force_to_stop(drag.dot(&ahead), v.dot(&ahead), mass_share_kg, dt);
         let f_lat = cap_force_to_stop(drag.dot(&across), v.dot(&across), mass_share_kg, dt);
+        // The mud carries the floats normal to its surface: a vertical support would push a
+        // machine standing on a slope uphill with `load · sin(slope)`.
+        let (gx, gy) = self.terrain.soil_gradient(at.x, at.y);
+        let normal = Vector3::new(-gx, -gy, 1.0).normalize();
         Some((
-            ahead * f_long + across * f_lat + Vector3::new(0.0, 0.0, load),
+            ahead * f_long + across * f_lat + normal * (load / normal.z),
             contact,
         ))
     }

@@ -43,7 +43,10 @@ impl StrengthGrid {
     fn at(&self, x_m: f64, y_m: f64) -> f64 {
         let fx = ((x_m - self.x0_m) / self.step_m).clamp(0.0, (self.nx - 1) as f64);
         let fy = ((y_m - self.y0_m) / self.step_m).clamp(0.0, (self.ny - 1) as f64);
-        let (i, j) = ((fx as usize).min(self.nx - 2), (fy as usize).min(self.ny - 2));
+        let (i, j) = (
+            (fx as usize).min(self.nx - 2),
+            (fy as usize).min(self.ny - 2),
+        );
         let (u, v) = (fx - i as f64, fy - j as f64);
         let f = |i: usize, j: usize| self.factors[j * self.nx + i];
         (1.0 - v) * ((1.0 - u) * f(i, j) + u * f(i + 1, j))
@@ -333,7 +336,10 @@ mod tests {
         let sd = (s2 / n).sqrt();
         assert!((sd - 0.03).abs() < 0.006, "sd {sd}");
         let rho = c / s2;
-        assert!((rho - (-0.5f64).exp()).abs() < 0.15, "correlation at ℓ {rho}");
+        assert!(
+            (rho - (-0.5f64).exp()).abs() < 0.15,
+            "correlation at ℓ {rho}"
+        );
     }
 
     #[test]
