@@ -255,27 +255,16 @@ impl BekkerSoil {
         let c = self.cohesion_pa.max(0.0);
         let gamma = unit_weight_n_per_m3.max(0.0);
         let phi = self.friction_angle_rad.clamp(0.0, 1.5);
-        let (quarter, half_phi) = (std::f64::consts::FRAC_PI_4, phi / 2.0);
-        let tan_phi = phi.tan();
-        let cos2 = phi.cos().powi(2);
-        let n_q = (std::f64::consts::PI * tan_phi).exp() * (quarter + half_phi).tan().powi(2);
-        let (n_c, k_gamma) = if tan_phi < 1e-9 {
-            (2.0 + std::f64::consts::PI, 4.0 * (n_q + 1.0) + 1.0)
-        } else {
-            let n_gamma = 2.0 * (n_q + 1.0) * tan_phi;
-            (
-                (n_q - 1.0) / tan_phi,
-                (2.0 * n_gamma / tan_phi + 1.0) * cos2,
-            )
-        };
-        let k_c = (n_c - tan_phi) * cos2;
+        let f = BulldozingFactors::of(phi);
         let alpha = (1.0 - 2.0 * z / d).clamp(-1.0, 1.0).acos().max(1e-9);
-        let l0 = z * (quarter - half_phi).tan().powi(2);
-        let front = b * (alpha + phi).sin() / (2.0 * alpha.sin() * phi.cos())
-            * (2.0 * z * c * k_c + gamma * z * z * k_gamma);
+        let l0 = z * f.rupture_per_m;
+        let (sin_alpha, cos_alpha) = alpha.sin_cos();
+        // sin(α + φ) / (2 sin α cos φ), with sin(α + φ) = sin α cos φ + cos α sin φ.
+        let entry = (sin_alpha * f.cos_phi + cos_alpha * f.sin_phi) / (2.0 * sin_alpha * f.cos_phi);
+        let front = b * entry * (2.0 * z * c * f.k_c + gamma * z * z * f.k_gamma);
         let wedge = gamma * l0.powi(3) * (std::f64::consts::FRAC_PI_2 - phi) / 3.0
             + std::f64::consts::PI * c * l0 * l0 / 180.0
-            + c * l0 * l0 * (quarter + half_phi).tan();
+            + c * l0 * l0 * f.tan_wedge;
         (front + wedge).max(0.0).min(f64::MAX)
     }
 
@@ -303,6 +292,66 @@ impl BekkerSoil {
     ) -> f64 {
         self.max_thrust_n(area_m2, load_n)
             * janosi_hanamoto_factor(slip * contact_length_m.max(0.0), self.shear_modulus_k_m)
+    }
+}
+
+/// The terms of [`BekkerSoil::bulldozing_resistance_n`] that depend on the friction angle
+/// alone (bearing-capacity factors, the rupture distance's ratio, the wedge's tangent): one
+/// soil's are computed once and reused, since the force law asks for them every physics
+/// step of every wheel.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct BulldozingFactors {
+    phi_bits: u64,
+    sin_phi: f64,
+    cos_phi: f64,
+    k_c: f64,
+    k_gamma: f64,
+    rupture_per_m: f64,
+    tan_wedge: f64,
+}
+
+impl BulldozingFactors {
+    fn compute(phi: f64) -> Self {
+        let (quarter, half_phi) = (std::f64::consts::FRAC_PI_4, phi / 2.0);
+        let tan_phi = phi.tan();
+        let (sin_phi, cos_phi) = phi.sin_cos();
+        let cos2 = cos_phi * cos_phi;
+        let n_q = (std::f64::consts::PI * tan_phi).exp() * (quarter + half_phi).tan().powi(2);
+        let (n_c, k_gamma) = if tan_phi < 1e-9 {
+            (2.0 + std::f64::consts::PI, 4.0 * (n_q + 1.0) + 1.0)
+        } else {
+            let n_gamma = 2.0 * (n_q + 1.0) * tan_phi;
+            (
+                (n_q - 1.0) / tan_phi,
+                (2.0 * n_gamma / tan_phi + 1.0) * cos2,
+            )
+        };
+        BulldozingFactors {
+            phi_bits: phi.to_bits(),
+            sin_phi,
+            cos_phi,
+            k_c: (n_c - tan_phi) * cos2,
+            k_gamma,
+            rupture_per_m: (quarter - half_phi).tan().powi(2),
+            tan_wedge: (quarter + half_phi).tan(),
+        }
+    }
+
+    /// The factors of `phi`, from this thread's last computation when the angle is the
+    /// same (a pure function of `phi`: the memo changes no result, only the time).
+    fn of(phi: f64) -> Self {
+        thread_local! {
+            static LAST: std::cell::Cell<Option<BulldozingFactors>> =
+                const { std::cell::Cell::new(None) };
+        }
+        LAST.with(|last| match last.get() {
+            Some(f) if f.phi_bits == phi.to_bits() => f,
+            _ => {
+                let f = Self::compute(phi);
+                last.set(Some(f));
+                f
+            }
+        })
     }
 }
 

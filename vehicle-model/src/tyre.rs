@@ -241,6 +241,23 @@ impl Tyre {
         state: &WheelContactState,
         soil_strength: f64,
     ) -> WheelForces {
+        self.forces_of(ground, state, soil_strength, true)
+    }
+
+    /// The gross thrust alone ([`WheelForces::thrust_n`] of [`Self::forces_in`], bit for
+    /// bit): what a differential needs to find its split, without the motion resistance,
+    /// whose bulldozing term is the costliest part of the force law.
+    pub fn thrust_in(&self, ground: &Ground, state: &WheelContactState, soil_strength: f64) -> f64 {
+        self.forces_of(ground, state, soil_strength, false).thrust_n
+    }
+
+    fn forces_of(
+        &self,
+        ground: &Ground,
+        state: &WheelContactState,
+        soil_strength: f64,
+        with_resistance: bool,
+    ) -> WheelForces {
         let d = self.diameter_m();
         let b = self.width();
         let v_reg = if self.model.low_speed_regularisation_mps.is_finite() {
@@ -352,8 +369,12 @@ impl Tyre {
                 } else {
                     0.0
                 };
-                let rr = soil.compaction_resistance_n(z, b)
-                    + soil.bulldozing_resistance_n(z, d, b, *slurry_unit_weight_n_per_m3);
+                let rr = if with_resistance {
+                    soil.compaction_resistance_n(z, b)
+                        + soil.bulldozing_resistance_n(z, d, b, *slurry_unit_weight_n_per_m3)
+                } else {
+                    0.0
+                };
                 out.normal_n = normal;
                 out.long_n = fx - rr * motion;
                 out.thrust_n = fx;

@@ -22,6 +22,7 @@ fn ground() -> impl Strategy<Value = Ground> {
         Just(Ground::paddy(BekkerSoil::clayey_thailand_55pct())),
         Just(Ground::paddy(BekkerSoil::heavy_clay_40pct())),
         Just(Ground::paddy(BekkerSoil::lean_clay_32pct())),
+        Just(Ground::default()),
     ]
 }
 
@@ -52,6 +53,12 @@ proptest! {
             drive,
         };
         let f = t.forces(&g, &st);
+        // The differential's thrust-only evaluation is the full law's thrust, bit for bit.
+        prop_assert_eq!(t.thrust_in(&g, &st, 1.0).to_bits(), f.thrust_n.to_bits());
+        prop_assert_eq!(
+            t.thrust_in(&g, &st, 1.3).to_bits(),
+            t.forces_in(&g, &st, 1.3).thrust_n.to_bits()
+        );
         for x in [f.normal_n, f.long_n, f.lat_n, f.slip, f.slip_angle_rad,
                   f.rolling_resistance_n, f.shear_limit_n, f.contact_length_m, f.soil_sinkage_m] {
             prop_assert!(x.is_finite(), "{f:?} for {st:?}");

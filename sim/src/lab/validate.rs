@@ -466,6 +466,8 @@ fn measure(m: Measure, seed: u64) -> Result<f64, String> {
             s.terrain.base_grade_x = 0.03 * psi.cos();
             s.terrain.base_grade_y = -0.03 * psi.sin();
             s.terrain.roughness.sigma_m = 0.0;
+            s.terrain.hardpan_depth_field.sigma = 0.0;
+            s.terrain.soil_strength_field.sigma = 0.0;
             s.sensors.gps.noise_enabled = false;
             s.sensors.attitude.noise_enabled = false;
             s.actuator.potentiometer.noise_std_counts = 0.0;

@@ -475,7 +475,7 @@ impl World {
                         },
                         ..state
                     };
-                    let up = tyre.forces_in(ground, &nudged, strength).thrust_n;
+                    let up = tyre.thrust_in(ground, &nudged, strength);
                     thrust[k] = (f.thrust_n, (up - f.thrust_n) / DIFF_EPS_MPS);
                 }
             }
