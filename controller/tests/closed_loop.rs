@@ -60,6 +60,11 @@ struct Trace {
     stationary_at_start: bool,
     /// The PID's proportional gain at the row-following ticks after 5 s on the first row.
     kp_in_use: Vec<f64>,
+    /// The ticks at which the U-turn braked a rear wheel: which, and whether the front
+    /// wheel was steered to that side.
+    brakes: Vec<(controller::controller::RearWheel, bool)>,
+    /// Time of the last tick, s.
+    end_s: f64,
 }
 
 /// Run the go-turn-back plan.
@@ -68,7 +73,19 @@ fn go_turn_back(speed_mps: f64, initial_offset_m: f64) -> Trace {
 }
 
 /// Run the go-turn-back plan with `cfg` (its field shortened to two 10 m rows).
-fn go_turn_back_with(mut cfg: ControllerConfig, speed_mps: f64, initial_offset_m: f64) -> Trace {
+fn go_turn_back_with(cfg: ControllerConfig, speed_mps: f64, initial_offset_m: f64) -> Trace {
+    go_turn_back_on(cfg, speed_mps, initial_offset_m, 1.0)
+}
+
+/// The same on ground where the machine turns `widening` times wider than its geometry
+/// unless a rear wheel is braked, when it turns on 0.7 of the geometric radius (a soft
+/// paddy, in the simplest form that has its two behaviours).
+fn go_turn_back_on(
+    mut cfg: ControllerConfig,
+    speed_mps: f64,
+    initial_offset_m: f64,
+    widening: f64,
+) -> Trace {
     cfg.field.row_length_m = 10.0;
     cfg.field.passes = 2;
     let mut ctl = Controller::new(cfg.clone()).unwrap();
@@ -88,10 +105,14 @@ fn go_turn_back_with(mut cfg: ControllerConfig, speed_mps: f64, initial_offset_m
     let mut first_within_limit_s = None;
     let mut stationary_at_start = None;
     let mut kp_in_use = Vec::new();
-    for k in 0..20_000u32 {
+    let mut brakes = Vec::new();
+    let mut braked = false;
+    let mut end_s = 0.0;
+    for k in 0..40_000u32 {
         let t = f64::from(k) * dt;
         // Ideal kinematics: rear-axle bicycle; the reference point is on the rear axle.
-        let omega = speed_mps * m.wheel_rad.tan() / wheelbase;
+        let curvature = m.wheel_rad.tan() / wheelbase;
+        let omega = speed_mps * curvature * if braked { 1.0 / 0.7 } else { 1.0 / widening };
         m.x_m += speed_mps * m.heading_rad.sin() * dt;
         m.y_m += speed_mps * m.heading_rad.cos() * dt;
         m.heading_rad += omega * dt;
@@ -126,7 +147,14 @@ fn go_turn_back_with(mut cfg: ControllerConfig, speed_mps: f64, initial_offset_m
         }
         if k % 20 == 5 {
             let s = ctl.tick(t).unwrap();
+            end_s = t;
             rate_hz = s.command.signed_rate_hz();
+            braked = s.brake.is_some();
+            if let Some(b) = s.brake {
+                assert_eq!(s.mode, Mode::UTurn, "a brake outside a U-turn");
+                let right = b.wheel == controller::controller::RearWheel::Right;
+                brakes.push((b.wheel, right == (s.steer_target_rad > 0.0)));
+            }
             if modes.last() != Some(&s.mode) {
                 modes.push(s.mode);
             }
@@ -157,6 +185,8 @@ fn go_turn_back_with(mut cfg: ControllerConfig, speed_mps: f64, initial_offset_m
         first_within_limit_s,
         stationary_at_start: stationary_at_start.unwrap_or(false),
         kp_in_use,
+        brakes,
+        end_s,
     }
 }
 
@@ -180,6 +210,40 @@ fn go_turn_back_turns_acquires_and_finishes() {
     // With exact sensors the rows are followed to within the stationary-steering limit.
     assert!(worst[0] < 0.02, "row 1 worst offset {} m", worst[0]);
     assert!(worst[1] < 0.06, "row 2 worst offset {} m", worst[1]);
+}
+
+#[test]
+fn the_u_turn_brakes_the_inner_wheel_only_where_steering_cannot_hold_the_arc() {
+    // Geometric turning: the 2.5 m arcs are within full lock, no brake.
+    let t = go_turn_back(0.3, 0.0);
+    assert_eq!(t.last, Mode::Finished);
+    assert!(t.brakes.is_empty(), "{} braked ticks", t.brakes.len());
+    // Turning 2.5 times wider than the geometry (full lock: 3.3 m > 2.5 m): the U-turn
+    // brakes the inner wheel of its turn and still ends on the next row.
+    let t = go_turn_back_on(ControllerConfig::default(), 0.3, 0.0, 2.5);
+    assert_eq!(t.last, Mode::Finished, "{:?}", t.modes);
+    assert!(t.brakes.len() > 5, "{} braked ticks", t.brakes.len());
+    // The braked wheel is the inner one of the arc: the side the wheel is steered to (all
+    // but a few ticks where the steering already turns towards the next arc).
+    let inner = t.brakes.iter().filter(|(_, inner)| *inner).count();
+    assert!(
+        inner * 20 >= t.brakes.len() * 19,
+        "{inner} of {} on the inner wheel",
+        t.brakes.len()
+    );
+    assert!(t.worst[1] < 0.06, "row 2 worst offset {} m", t.worst[1]);
+    // Without the brake the same machine drifts off its arcs: the turn ends later, if at all.
+    let mut cfg = ControllerConfig::default();
+    cfg.uturn.inner_brake_fraction = 0.0;
+    let unbraked = go_turn_back_on(cfg, 0.3, 0.0, 2.5);
+    assert!(unbraked.brakes.is_empty());
+    assert!(
+        unbraked.last != Mode::Finished || unbraked.end_s > t.end_s + 5.0,
+        "unbraked {:?} at {} s, braked at {} s",
+        unbraked.last,
+        unbraked.end_s,
+        t.end_s
+    );
 }
 
 #[test]
