@@ -46,8 +46,9 @@ fn go_turn_back_seed_1() {
 /// SHA-256 of the first 27 columns of `paper-row-0.7` seed 1's `log.csv`. It equalled that
 /// of the whole log written by the code before the wheels were logged (commit 12389bf),
 /// until issue 13 moved the controller's defaults on purpose (the PV model's lever arm, the
-/// position process noise), and again when issue 11 added the estimator's crab angle; it
-/// is now the digest of those columns after that change.
+/// position process noise), again when issue 11 added the estimator's crab angle, and when
+/// issue 12 rebuilt the paddy (wheel–soil forces, soil fields, floats, drive train); it is
+/// now the digest of those columns after that change.
 #[test]
 fn the_logs_old_columns_are_byte_identical() {
     use sha2::{Digest, Sha256};
@@ -64,7 +65,7 @@ fn the_logs_old_columns_are_byte_identical() {
         .collect();
     assert_eq!(
         digest,
-        "59c74de08a28b94f0f868adcfa7c426ccb6401b7239b77c9c0e551bc5ef68cde"
+        "784ff63f79885187971c4a51e65f0ed929d8cc6eddf59c3bbbf9092e0772585a"
     );
     assert_eq!(
         csv.lines().next().unwrap().split(',').count(),
