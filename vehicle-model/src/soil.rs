@@ -265,7 +265,13 @@ impl BekkerSoil {
         let wedge = gamma * l0.powi(3) * (std::f64::consts::FRAC_PI_2 - phi) / 3.0
             + std::f64::consts::PI * c * l0 * l0 / 180.0
             + c * l0 * l0 * f.tan_wedge;
-        (front + wedge).max(0.0).min(f64::MAX)
+        // NaN → 0 (`max` drops it), +∞ → the largest finite force.
+        let r = (front + wedge).max(0.0);
+        if r > f64::MAX {
+            f64::MAX
+        } else {
+            r
+        }
     }
 
     /// Mohr–Coulomb shear strength at normal pressure `p`: `τ_max = c + p tan φ`, Pa.
