@@ -202,6 +202,78 @@ impl BekkerSoil {
         (self.width_modulus(width_m) * sinkage_m.powf(self.n + 1.0) / (self.n + 1.0)).min(f64::MAX)
     }
 
+    /// The same soil with its strength scaled by `factor` (`k_c`, `k_φ` and `c`; `n`, `φ` and
+    /// `K` kept): the soft layer's spatial variability is a field of such factors (the
+    /// cone index of a puddled layer varies by 20–40 % across a field, paddy-physics notes
+    /// §4). A non-finite or negative factor is taken as 1.
+    pub fn scaled(&self, factor: f64) -> Self {
+        let f = if factor.is_finite() && factor >= 0.0 {
+            factor
+        } else {
+            1.0
+        };
+        BekkerSoil {
+            k_c: self.k_c * f,
+            k_phi: self.k_phi * f,
+            cohesion_pa: self.cohesion_pa * f,
+            ..self.clone()
+        }
+    }
+
+    /// Bekker's bulldozing resistance of a rigid wheel of diameter `diameter_m` and width
+    /// `width_m` pushing the soil ahead of it at sinkage `sinkage_m`, in soil of unit weight
+    /// `unit_weight_n_per_m3`, N (Bekker 1956/1969, as given by Wong, *Theory of Ground
+    /// Vehicles*, 4th ed. 2008, §2.7; the same form in Li and Bingham, NASA terramechanics
+    /// white paper 2022):
+    ///
+    /// `R_b = b sin(α+φ)/(2 sin α cos φ) · (2 z c K_c + γ z² K_γ) + γ l₀³ (π/2 − φ)/3
+    ///        + π c l₀²/180 + c l₀² tan(π/4 + φ/2)`
+    ///
+    /// with the entry angle `α = arccos(1 − 2z/D)`, the rupture distance
+    /// `l₀ = z tan²(π/4 − φ/2)`, `K_c = (N_c − tan φ) cos² φ`,
+    /// `K_γ = (2 N_γ / tan φ + 1) cos² φ` and the bearing-capacity factors
+    /// `N_q = e^(π tan φ) tan²(π/4 + φ/2)`, `N_c = (N_q − 1) cot φ`, `N_γ = 2 (N_q + 1) tan φ`
+    /// (Vesić). At `φ → 0` the limits `N_c = 2 + π`, `K_γ = 4 (N_q + 1) + 1 = 9` are used.
+    /// Why it matters here: in a puddled field the slurry ahead of a wheel that runs on the
+    /// hardpan is as deep as the soft layer, and pushing it aside costs several times the
+    /// compaction resistance — the term that brings the wheels' motion resistance to the
+    /// 0.30–0.68 of its load measured by Ichikawa et al. (1972). 0 for `z ≤ 0`; `z` is
+    /// clamped to `D/2`.
+    pub fn bulldozing_resistance_n(
+        &self,
+        sinkage_m: f64,
+        diameter_m: f64,
+        width_m: f64,
+        unit_weight_n_per_m3: f64,
+    ) -> f64 {
+        let d = diameter_m.max(1e-6);
+        if sinkage_m <= 0.0 || !sinkage_m.is_finite() || !d.is_finite() {
+            return 0.0;
+        }
+        let z = sinkage_m.min(d / 2.0);
+        let b = width_m.max(0.0);
+        let c = self.cohesion_pa.max(0.0);
+        let gamma = unit_weight_n_per_m3.max(0.0);
+        let phi = self.friction_angle_rad.clamp(0.0, 1.5);
+        let f = BulldozingFactors::of(phi);
+        let alpha = (1.0 - 2.0 * z / d).clamp(-1.0, 1.0).acos().max(1e-9);
+        let l0 = z * f.rupture_per_m;
+        let (sin_alpha, cos_alpha) = alpha.sin_cos();
+        // sin(α + φ) / (2 sin α cos φ), with sin(α + φ) = sin α cos φ + cos α sin φ.
+        let entry = (sin_alpha * f.cos_phi + cos_alpha * f.sin_phi) / (2.0 * sin_alpha * f.cos_phi);
+        let front = b * entry * (2.0 * z * c * f.k_c + gamma * z * z * f.k_gamma);
+        let wedge = gamma * l0.powi(3) * (std::f64::consts::FRAC_PI_2 - phi) / 3.0
+            + std::f64::consts::PI * c * l0 * l0 / 180.0
+            + c * l0 * l0 * f.tan_wedge;
+        // NaN → 0 (`max` drops it), +∞ → the largest finite force.
+        let r = (front + wedge).max(0.0);
+        if r > f64::MAX {
+            f64::MAX
+        } else {
+            r
+        }
+    }
+
     /// Mohr–Coulomb shear strength at normal pressure `p`: `τ_max = c + p tan φ`, Pa.
     pub fn shear_strength_pa(&self, normal_pressure_pa: f64) -> f64 {
         self.cohesion_pa + normal_pressure_pa.max(0.0) * self.friction_angle_rad.tan()
@@ -226,6 +298,66 @@ impl BekkerSoil {
     ) -> f64 {
         self.max_thrust_n(area_m2, load_n)
             * janosi_hanamoto_factor(slip * contact_length_m.max(0.0), self.shear_modulus_k_m)
+    }
+}
+
+/// The terms of [`BekkerSoil::bulldozing_resistance_n`] that depend on the friction angle
+/// alone (bearing-capacity factors, the rupture distance's ratio, the wedge's tangent): one
+/// soil's are computed once and reused, since the force law asks for them every physics
+/// step of every wheel.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct BulldozingFactors {
+    phi_bits: u64,
+    sin_phi: f64,
+    cos_phi: f64,
+    k_c: f64,
+    k_gamma: f64,
+    rupture_per_m: f64,
+    tan_wedge: f64,
+}
+
+impl BulldozingFactors {
+    fn compute(phi: f64) -> Self {
+        let (quarter, half_phi) = (std::f64::consts::FRAC_PI_4, phi / 2.0);
+        let tan_phi = phi.tan();
+        let (sin_phi, cos_phi) = phi.sin_cos();
+        let cos2 = cos_phi * cos_phi;
+        let n_q = (std::f64::consts::PI * tan_phi).exp() * (quarter + half_phi).tan().powi(2);
+        let (n_c, k_gamma) = if tan_phi < 1e-9 {
+            (2.0 + std::f64::consts::PI, 4.0 * (n_q + 1.0) + 1.0)
+        } else {
+            let n_gamma = 2.0 * (n_q + 1.0) * tan_phi;
+            (
+                (n_q - 1.0) / tan_phi,
+                (2.0 * n_gamma / tan_phi + 1.0) * cos2,
+            )
+        };
+        BulldozingFactors {
+            phi_bits: phi.to_bits(),
+            sin_phi,
+            cos_phi,
+            k_c: (n_c - tan_phi) * cos2,
+            k_gamma,
+            rupture_per_m: (quarter - half_phi).tan().powi(2),
+            tan_wedge: (quarter + half_phi).tan(),
+        }
+    }
+
+    /// The factors of `phi`, from this thread's last computation when the angle is the
+    /// same (a pure function of `phi`: the memo changes no result, only the time).
+    fn of(phi: f64) -> Self {
+        thread_local! {
+            static LAST: std::cell::Cell<Option<BulldozingFactors>> =
+                const { std::cell::Cell::new(None) };
+        }
+        LAST.with(|last| match last.get() {
+            Some(f) if f.phi_bits == phi.to_bits() => f,
+            _ => {
+                let f = Self::compute(phi);
+                last.set(Some(f));
+                f
+            }
+        })
     }
 }
 
@@ -349,11 +481,39 @@ pub enum Ground {
         hardpan_friction_coeff: f64,
         /// The same sideways: the lugs are transverse bars, which bite into the pan when
         /// the wheel drives but slide over it, lubricated by the slurry, when the wheel is
-        /// pushed sideways. Assumption: 0.25. This weak side support is what makes a
-        /// transplanter turn wide in flooded paddy (Weise, Nagasaka and Taniwaki 2000).
+        /// pushed sideways. This weak side support is what makes a transplanter turn wide in
+        /// flooded paddy (Weise, Nagasaka and Taniwaki 2000). Fitted: 0.45, on the 20° circle
+        /// at 0.7 m/s (8 seeds), to the middle of the inferred band 1.5–3 × the geometric
+        /// radius (the source says only "much larger"): 0.25 gave 3.6 ×, 0.35 about 3 ×, 0.45
+        /// 2.45 × (with the lugs' 30 kPa; CALIBRATION.md).
         #[serde(default = "default_hardpan_lateral_friction_coeff")]
         hardpan_lateral_friction_coeff: f64,
+        /// Unit weight `γ` of the puddled slurry, N/m³, for the bulldozing resistance
+        /// ([`BekkerSoil::bulldozing_resistance_n`]). Assumption: 15 kN/m³, a saturated
+        /// puddled clay of bulk density ≈ 1.5 t/m³ (water content near the liquid limit;
+        /// not measured for a particular field).
+        #[serde(default = "default_slurry_unit_weight_n_per_m3")]
+        slurry_unit_weight_n_per_m3: f64,
+        /// Cohesion of the hardpan that the lugs shear when they bite into it, Pa: the
+        /// driving wheel's thrust gains `c_pan · b · l` while the pan carries load (the lugs'
+        /// action on the hardpan; sideways the transverse lugs slide and gain nothing).
+        /// Fitted: 30 kPa, within the 25–50 kPa of a stiff intact clay (no measurement for a
+        /// plough pan was found). Fitted on one observation: machines finish their rows in
+        /// working fields. At 10 and 20 kPa the paper's rows stall in deep or strong patches
+        /// of the soil fields (7 and 1 of 16 seeds at every speed, where the slurry's
+        /// bulldozing resistance outgrows the pan's friction); at 30 kPa none of 48 does
+        /// (CALIBRATION.md).
+        #[serde(default = "default_hardpan_lug_cohesion_pa")]
+        hardpan_lug_cohesion_pa: f64,
     },
+}
+
+fn default_hardpan_lug_cohesion_pa() -> f64 {
+    30_000.0
+}
+
+fn default_slurry_unit_weight_n_per_m3() -> f64 {
+    15_000.0
 }
 
 fn default_hardpan_friction_coeff() -> f64 {
@@ -361,7 +521,7 @@ fn default_hardpan_friction_coeff() -> f64 {
 }
 
 fn default_hardpan_lateral_friction_coeff() -> f64 {
-    0.25
+    0.45
 }
 
 impl Default for Ground {
@@ -393,6 +553,8 @@ impl Ground {
             hardpan_damping_n_s_per_m: default_contact_damping_n_s_per_m(),
             hardpan_friction_coeff: default_hardpan_friction_coeff(),
             hardpan_lateral_friction_coeff: default_hardpan_lateral_friction_coeff(),
+            slurry_unit_weight_n_per_m3: default_slurry_unit_weight_n_per_m3(),
+            hardpan_lug_cohesion_pa: default_hardpan_lug_cohesion_pa(),
         }
     }
 
@@ -431,8 +593,12 @@ impl Ground {
                 hardpan_damping_n_s_per_m,
                 hardpan_friction_coeff,
                 hardpan_lateral_friction_coeff,
+                slurry_unit_weight_n_per_m3,
+                hardpan_lug_cohesion_pa,
             } => {
                 soil.validate()?;
+                check_non_negative("hardpan_lug_cohesion_pa", *hardpan_lug_cohesion_pa)?;
+                check_non_negative("slurry_unit_weight_n_per_m3", *slurry_unit_weight_n_per_m3)?;
                 check_non_negative(
                     "hardpan_lateral_friction_coeff",
                     *hardpan_lateral_friction_coeff,

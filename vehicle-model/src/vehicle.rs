@@ -9,6 +9,7 @@
 use serde::{Deserialize, Serialize};
 
 use crate::error::{check, check_finite, check_non_negative, check_positive, ParamError};
+use crate::float::FloatParams;
 use crate::tyre::{Tyre, TyreModelParams};
 
 /// A point fixed on the machine, in the body frame used by this crate: the origin is the centre
@@ -134,6 +135,14 @@ pub struct VehicleParams {
     pub max_steer_rad: f64,
     /// Numerical parameters of the tyre–ground contact, shared by the three wheels.
     pub tyre: TyreModelParams,
+    /// The planting unit's floats (lowered on paddy ground, lifted on firm ground).
+    pub floats: FloatParams,
+    /// The rear differential is locked while the rear axle is on paddy ground (open on firm
+    /// ground). Assumption: the operator engages the differential lock in the field, as is
+    /// done in mud, where an open differential lets the wheel in the softer spot spin; on
+    /// the road it is released. A locked axle resists yaw, and in the soft layer's poor
+    /// lateral support that is what widens the machine's circles (Weise et al. 2000).
+    pub rear_diff_locked_in_field: bool,
 }
 
 /// Moments of inertia `(yaw, roll, pitch)` of a uniform box of mass `mass_kg`, length `l`
@@ -175,6 +184,8 @@ impl Default for VehicleParams {
             antenna_right_of_centre_m: 0.0,
             max_steer_rad: 40.0_f64.to_radians(),
             tyre: TyreModelParams::default(),
+            floats: FloatParams::default(),
+            rear_diff_locked_in_field: true,
         }
     }
 }
@@ -218,6 +229,7 @@ impl VehicleParams {
                 && self.max_steer_rad < std::f64::consts::FRAC_PI_2,
             "must be in (0, π/2)",
         )?;
+        self.floats.validate()?;
         self.tyre.validate()
     }
 
@@ -255,6 +267,20 @@ impl VehicleParams {
     /// ahead of the rear axle and `L` the wheelbase.
     pub fn static_wheel_loads_n(&self, g_mps2: f64) -> WheelLoads {
         self.static_wheel_loads_on_slope_n(g_mps2, 0.0)
+    }
+
+    /// Static wheel loads on level ground with the planting unit's floats lowered (on a
+    /// paddy): the floats carry `F = share · m g` at `d` behind the rear axle, so
+    /// `F_front = (m g a + F d) / L` and `F_rear,each = (m g − F − F_front) / 2`.
+    pub fn static_wheel_loads_with_floats_n(&self, g_mps2: f64) -> WheelLoads {
+        let l = self.wheelbase_m.max(f64::MIN_POSITIVE);
+        let w = self.mass_kg * g_mps2;
+        let f = self.floats.load_n(w);
+        let front_n = (w * self.cg_ahead_of_rear_axle_m + f * self.floats.behind_rear_axle_m) / l;
+        WheelLoads {
+            front_n,
+            rear_each_n: 0.5 * (w - f - front_n),
+        }
     }
 
     /// Static wheel loads (normal to the ground) standing on a slope of `pitch_rad`, nose up

@@ -133,7 +133,7 @@ pub fn suite() -> Vec<Experiment> {
         tier: Tier::Published,
         band: [1.6, 2.5],
         source: "Nagasaka et al. 2004, Comput. Electron. Agric. 43:223-234 (about 2 m; as quoted in the domain notes, not seen in the excerpt read)",
-        note: "least-squares circle of the point under the antenna over the steady part; the geometry gives 1.3 m",
+        note: "least-squares circle of the point under the antenna over the steady part; the geometry gives 1.3 m; the brake as the controller's U-turn applies it (uturn.inner_brake_fraction: half the wheel's rim speed taken; the source gives no strength)",
         measure: Measure::Circle {
             firm: false,
             steer_deg: 40.0,
@@ -288,7 +288,7 @@ fn circle_radius(
         steer: SteerProgram::Constant { deg: steer_deg },
         brake: brake.then_some(BrakeSpec {
             wheel: RearWheel::RearRight,
-            fraction: 1.0,
+            fraction: s.controller.uturn.inner_brake_fraction,
             from_s: 0.0,
         }),
         rim_speed: None,
@@ -416,6 +416,8 @@ fn measure(m: Measure, seed: u64) -> Result<f64, String> {
             s.sensors.attitude.noise_enabled = false;
             s.actuator.potentiometer.noise_std_counts = 0.0;
             s.terrain.roughness.sigma_m = 0.0;
+            s.terrain.hardpan_depth_field.sigma = 0.0;
+            s.terrain.soil_strength_field.sigma = 0.0;
             let out = run(&s, seed, false).map_err(|e| e.to_string())?;
             let m = out
                 .summary
@@ -432,6 +434,8 @@ fn measure(m: Measure, seed: u64) -> Result<f64, String> {
             s.terrain.base_grade_x = 0.03 * psi.cos();
             s.terrain.base_grade_y = -0.03 * psi.sin();
             s.terrain.roughness.sigma_m = 0.0;
+            s.terrain.hardpan_depth_field.sigma = 0.0;
+            s.terrain.soil_strength_field.sigma = 0.0;
             s.run.duration_s = 3.0;
             s.run.driver = DriverSpec::OpenLoop(OpenLoopSpec {
                 rim_speed: Some(scenarios::driver::SpeedProgram::Constant { mps: 0.0 }),
@@ -462,6 +466,8 @@ fn measure(m: Measure, seed: u64) -> Result<f64, String> {
             s.terrain.base_grade_x = 0.03 * psi.cos();
             s.terrain.base_grade_y = -0.03 * psi.sin();
             s.terrain.roughness.sigma_m = 0.0;
+            s.terrain.hardpan_depth_field.sigma = 0.0;
+            s.terrain.soil_strength_field.sigma = 0.0;
             s.sensors.gps.noise_enabled = false;
             s.sensors.attitude.noise_enabled = false;
             s.actuator.potentiometer.noise_std_counts = 0.0;
