@@ -58,6 +58,21 @@ pub fn plain_name(field: &str, value: &str) -> Result<()> {
     Ok(())
 }
 
+/// `name` made safe as one path component: every character but ASCII letters, digits, `-`
+/// and `.` becomes `_` (for the default output directories named after a scenario or a
+/// capture file).
+pub fn sanitized_name(name: &str) -> String {
+    name.chars()
+        .map(|c| {
+            if c.is_ascii_alphanumeric() || c == '-' || c == '.' {
+                c
+            } else {
+                '_'
+            }
+        })
+        .collect()
+}
+
 /// `out/rel`, refused unless `rel` is made of plain names only, so that no path written
 /// can leave `out` (no `..`, no root, no drive prefix).
 pub fn under(out: &Path, rel: impl AsRef<Path>) -> Result<PathBuf> {
@@ -90,6 +105,13 @@ mod tests {
 
     /// Caught: a tune target labelled `..`, or a soil `x/../../../escaped`, wrote outside
     /// `--out`.
+    #[test]
+    fn sanitized_names_are_one_plain_component() {
+        assert_eq!(sanitized_name("paper-row-0.7"), "paper-row-0.7");
+        assert_eq!(sanitized_name("../a b/c\\d"), ".._a_b_c_d");
+        assert!(plain_name("x", &sanitized_name("rtk capture (1)")).is_ok());
+    }
+
     #[test]
     fn names_and_paths_stay_under_the_output_directory() {
         for bad in ["..", ".", "", "x/../../../escaped", "a/b", "/abs"] {

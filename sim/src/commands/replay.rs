@@ -161,19 +161,10 @@ fn line_spec(args: &ReplayArgs<'_>) -> Result<Option<LineSpec>> {
 
 /// Where a capture's replay goes without `--out`: `out/replay/STEM`.
 fn default_dir(log: &Path) -> PathBuf {
-    let stem: String = log
-        .file_stem()
-        .map(|s| s.to_string_lossy().into_owned())
-        .unwrap_or_else(|| "capture".into())
-        .chars()
-        .map(|c| {
-            if c.is_ascii_alphanumeric() || c == '-' || c == '.' {
-                c
-            } else {
-                '_'
-            }
-        })
-        .collect();
+    let stem = super::outdir::sanitized_name(
+        &log.file_stem()
+            .map_or_else(|| "capture".into(), |s| s.to_string_lossy()),
+    );
     PathBuf::from("out").join("replay").join(stem)
 }
 

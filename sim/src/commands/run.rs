@@ -67,16 +67,7 @@ fn print_summary(summary: &Summary) {
 
 /// Where `run` writes when no `--out` is given.
 fn default_run_dir(name: &str, seed: u64) -> PathBuf {
-    let safe: String = name
-        .chars()
-        .map(|c| {
-            if c.is_ascii_alphanumeric() || c == '-' || c == '.' {
-                c
-            } else {
-                '_'
-            }
-        })
-        .collect();
+    let safe = super::outdir::sanitized_name(name);
     PathBuf::from("out")
         .join("run")
         .join(format!("{safe}-seed{seed}"))
