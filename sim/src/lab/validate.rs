@@ -267,6 +267,32 @@ fn flat(firm: bool) -> Result<Scenario, String> {
     Ok(s)
 }
 
+/// A field whose soil is the same everywhere: no hardpan roughness, no depth or strength
+/// field.
+fn uniform_ground(s: &mut Scenario) {
+    s.terrain.roughness.sigma_m = 0.0;
+    s.terrain.hardpan_depth_field.sigma = 0.0;
+    s.terrain.soil_strength_field.sigma = 0.0;
+}
+
+/// Every noise off: GPS, gyro, potentiometer, and the soil's variability.
+fn every_noise_off(s: &mut Scenario) {
+    s.sensors.gps.noise_enabled = false;
+    s.sensors.attitude.noise_enabled = false;
+    s.actuator.potentiometer.noise_std_counts = 0.0;
+    uniform_ground(s);
+}
+
+/// The whole field on a plane rising by `grade` to the left of the first row (its right
+/// normal is `(cos ψ, −sin ψ)`), with no slopes or ditches of its own.
+fn cross_slope(s: &mut Scenario, grade: f64) {
+    let psi = s.controller.field.pass_plan().line(0).heading_rad;
+    s.terrain.slopes.clear();
+    s.terrain.ditches.clear();
+    s.terrain.base_grade_x = grade * psi.cos();
+    s.terrain.base_grade_y = -grade * psi.sin();
+}
+
 fn geometric_radius_m(s: &Scenario, steer_deg: f64) -> f64 {
     (s.vehicle.wheelbase_m / steer_deg.to_radians().tan())
         .hypot(s.vehicle.antenna_ahead_of_rear_axle_m)
@@ -412,12 +438,7 @@ fn measure(m: Measure, seed: u64) -> Result<f64, String> {
         }
         Measure::StraightNoNoise => {
             let mut s = builtin("paper-row-0.7")?;
-            s.sensors.gps.noise_enabled = false;
-            s.sensors.attitude.noise_enabled = false;
-            s.actuator.potentiometer.noise_std_counts = 0.0;
-            s.terrain.roughness.sigma_m = 0.0;
-            s.terrain.hardpan_depth_field.sigma = 0.0;
-            s.terrain.soil_strength_field.sigma = 0.0;
+            every_noise_off(&mut s);
             let out = run(&s, seed, false).map_err(|e| e.to_string())?;
             let m = out
                 .summary
@@ -429,13 +450,8 @@ fn measure(m: Measure, seed: u64) -> Result<f64, String> {
         }
         Measure::LeverArm => {
             let mut s = flat(false)?;
-            // A 3 % slope across the first row (its right normal is (cos ψ, −sin ψ)).
-            let psi = s.controller.field.pass_plan().line(0).heading_rad;
-            s.terrain.base_grade_x = 0.03 * psi.cos();
-            s.terrain.base_grade_y = -0.03 * psi.sin();
-            s.terrain.roughness.sigma_m = 0.0;
-            s.terrain.hardpan_depth_field.sigma = 0.0;
-            s.terrain.soil_strength_field.sigma = 0.0;
+            cross_slope(&mut s, 0.03);
+            uniform_ground(&mut s);
             s.run.duration_s = 3.0;
             s.run.driver = DriverSpec::OpenLoop(OpenLoopSpec {
                 rim_speed: Some(scenarios::driver::SpeedProgram::Constant { mps: 0.0 }),
@@ -460,17 +476,8 @@ fn measure(m: Measure, seed: u64) -> Result<f64, String> {
         }
         Measure::TiltEstimate => {
             let mut s = builtin("paper-row-0.7")?;
-            let psi = s.controller.field.pass_plan().line(0).heading_rad;
-            s.terrain.slopes.clear();
-            s.terrain.ditches.clear();
-            s.terrain.base_grade_x = 0.03 * psi.cos();
-            s.terrain.base_grade_y = -0.03 * psi.sin();
-            s.terrain.roughness.sigma_m = 0.0;
-            s.terrain.hardpan_depth_field.sigma = 0.0;
-            s.terrain.soil_strength_field.sigma = 0.0;
-            s.sensors.gps.noise_enabled = false;
-            s.sensors.attitude.noise_enabled = false;
-            s.actuator.potentiometer.noise_std_counts = 0.0;
+            cross_slope(&mut s, 0.03);
+            every_noise_off(&mut s);
             let out = run(&s, seed, true).map_err(|e| e.to_string())?;
             let ticks = out.ticks.unwrap_or_default();
             let end_s = ticks.last().map_or(0.0, |t| t.t_s);
