@@ -59,7 +59,8 @@ enum Command {
         seed: Option<u64>,
         /// Write the scenario (scenario.json), the log (log.csv), the summary
         /// (summary.json) and the figures (track.png, offset.png, field.png) here
-        /// [default: out/run/NAME-seedK, or DIR/runs/job-N with --from-sweep].
+        /// [default: out/run/NAME-seedK, out/run/NAME-seedK-TAG with --set or --schedule
+        /// (TAG from a hash of the scenario they make), or DIR/runs/job-N with --from-sweep].
         #[arg(long)]
         out: Option<PathBuf>,
         /// Print the summary as JSON on stdout (no wall-clock figure in it).

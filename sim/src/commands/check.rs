@@ -199,14 +199,16 @@ pub fn run(args: &CheckArgs<'_>) -> Result<Outcome> {
             std::fs::create_dir_all(dir)
                 .with_context(|| format!("cannot create {}", dir.display()))?;
         }
-        std::fs::write(
+        // The baseline's directory records which build wrote it, and is no other
+        // command's.
+        let dir = args.baseline.parent().filter(|d| !d.as_os_str().is_empty());
+        let dir = dir.unwrap_or(std::path::Path::new("."));
+        super::provenance::check(dir, Some(super::provenance::Kind::Baseline))?;
+        super::atomic::write_synced(
             args.baseline,
             format!("{}\n", serde_json::to_string_pretty(&baseline)?),
-        )
-        .with_context(|| format!("cannot write {}", args.baseline.display()))?;
-        // The baseline's directory records which build wrote it.
-        let dir = args.baseline.parent().filter(|d| !d.as_os_str().is_empty());
-        super::provenance::write(dir.unwrap_or(std::path::Path::new(".")))?;
+        )?;
+        super::provenance::claim(dir, super::provenance::Kind::Baseline)?;
         eprintln!("baseline written to {}", args.baseline.display());
         return Ok(Outcome::Pass);
     };

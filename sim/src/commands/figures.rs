@@ -1,6 +1,6 @@
 //! Writing figures next to a command's other output files.
 
-use anyhow::{Context, Result};
+use anyhow::Result;
 use reports::figures::field::FieldFigure;
 use reports::figures::heatmap::HeatmapFigure;
 use reports::figures::offset::OffsetFigure;
@@ -15,16 +15,14 @@ use std::path::{Path, PathBuf};
 /// Write `fig` as `dir/stem.png`.
 pub fn write_png<F: Figure>(dir: &Path, stem: &str, fig: &F) -> Result<PathBuf> {
     let path = dir.join(format!("{stem}.png"));
-    std::fs::write(&path, render::png(fig)?)
-        .with_context(|| format!("cannot write {}", path.display()))?;
+    super::atomic::write(&path, render::png(fig)?)?;
     Ok(path)
 }
 
 /// Write `fig` as `dir/stem.svg`.
 pub fn write_svg<F: Figure>(dir: &Path, stem: &str, fig: &F) -> Result<PathBuf> {
     let path = dir.join(format!("{stem}.svg"));
-    std::fs::write(&path, render::svg(fig)?)
-        .with_context(|| format!("cannot write {}", path.display()))?;
+    super::atomic::write(&path, render::svg(fig)?)?;
     Ok(path)
 }
 

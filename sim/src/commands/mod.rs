@@ -3,12 +3,14 @@
 //! (`report`).
 
 pub mod args;
+pub mod atomic;
 pub mod bench;
 pub mod check;
 pub mod config;
 pub mod figures;
 pub mod format;
 pub mod outdir;
+pub mod plan_file;
 pub mod progress;
 pub mod provenance;
 pub mod replay;

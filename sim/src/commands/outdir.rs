@@ -1,22 +1,33 @@
 //! Output directories: one writer at a time, and nothing written outside them.
 
+use super::provenance::Kind;
 use anyhow::{bail, Context, Result};
 use std::fs::{File, TryLockError};
 use std::path::{Component, Path, PathBuf};
 
-/// An advisory lock on an output directory (`DIR/.paddysim.lock`), held until dropped.
-/// A second paddysim on the same `--out` refuses at once instead of replacing the
-/// results file the first is appending to. The lock is the operating system's (flock), so
-/// a process killed with -9 leaves no stale lock behind.
+/// An advisory lock on an output directory, held until dropped. A second paddysim on the
+/// same `--out` refuses at once instead of replacing the results file the first is
+/// appending to. The locks are the operating system's (flock), so a process killed with -9
+/// leaves no stale lock behind.
+///
+/// Two locks are taken. The directory's own (flock on its descriptor): no `rm` can swap it
+/// underneath, where a lock file deleted while a sweep ran let a second sweep start and
+/// unlink the results file the first still appended to. And `DIR/.paddysim.lock` as
+/// before, because on a network file system (NFS) a directory's flock is only the
+/// client's, while a file's reaches the server and holds between machines.
 #[derive(Debug)]
 pub struct DirLock {
+    _dir: File,
     _file: File,
 }
 
-/// Create `dir` if needed, take its lock and record who holds it: the directory's
-/// `provenance.json` ([`super::provenance`]) is this process's from then on.
-pub fn lock(dir: &Path) -> Result<DirLock> {
+/// Create `dir` if needed, take its locks and claim it for `kind`: refused when it holds
+/// another command's output, else its `provenance.json` ([`super::provenance`]) is this
+/// process's from then on.
+pub fn lock(dir: &Path, kind: Kind) -> Result<DirLock> {
     std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
+    let handle = File::open(dir).with_context(|| format!("cannot open {}", dir.display()))?;
+    try_lock(&handle, dir, "the directory's own lock")?;
     let path = dir.join(".paddysim.lock");
     let file = File::options()
         .create(true)
@@ -24,18 +35,25 @@ pub fn lock(dir: &Path) -> Result<DirLock> {
         .write(true)
         .open(&path)
         .with_context(|| format!("cannot open the lock file {}", path.display()))?;
+    try_lock(&file, dir, &format!("lock {}", path.display()))?;
+    super::provenance::claim(dir, kind)?;
+    Ok(DirLock {
+        _dir: handle,
+        _file: file,
+    })
+}
+
+/// Take `file`'s exclusive lock without waiting; a lock held elsewhere is refused, naming
+/// `dir` and `what` is locked.
+fn try_lock(file: &File, dir: &Path, what: &str) -> Result<()> {
     match file.try_lock() {
-        Ok(()) => {
-            super::provenance::write(dir)?;
-            Ok(DirLock { _file: file })
-        }
+        Ok(()) => Ok(()),
         Err(TryLockError::WouldBlock) => bail!(
-            "{} is in use by another paddysim process (lock {}): wait for it to finish, or use another --out",
-            dir.display(),
-            path.display()
+            "{} is in use by another paddysim process ({what}): wait for it to finish, or use another --out",
+            dir.display()
         ),
         Err(TryLockError::Error(e)) => {
-            Err(e).with_context(|| format!("cannot lock {}", path.display()))
+            Err(e).with_context(|| format!("cannot lock {} ({what})", dir.display()))
         }
     }
 }
@@ -96,11 +114,25 @@ mod tests {
     #[test]
     fn a_second_lock_on_a_directory_is_refused_until_the_first_is_dropped() {
         let dir = tempfile::tempdir().unwrap();
-        let first = lock(dir.path()).unwrap();
-        let e = lock(dir.path()).unwrap_err().to_string();
+        let first = lock(dir.path(), Kind::Sweep).unwrap();
+        let e = lock(dir.path(), Kind::Sweep).unwrap_err().to_string();
         assert!(e.contains("in use by another paddysim"), "{e}");
         drop(first);
-        lock(dir.path()).unwrap();
+        lock(dir.path(), Kind::Sweep).unwrap();
+    }
+
+    /// Caught: with `DIR/.paddysim.lock` deleted while a sweep ran, a second sweep took a
+    /// new lock file and started.
+    #[test]
+    fn a_deleted_lock_file_does_not_free_the_directory() {
+        let dir = tempfile::tempdir().unwrap();
+        let _first = lock(dir.path(), Kind::Sweep).unwrap();
+        std::fs::remove_file(dir.path().join(".paddysim.lock")).unwrap();
+        let e = lock(dir.path(), Kind::Sweep).unwrap_err().to_string();
+        assert!(
+            e.contains("in use by another paddysim process (the directory's own lock)"),
+            "{e}"
+        );
     }
 
     /// Caught: a tune target labelled `..`, or a soil `x/../../../escaped`, wrote outside

@@ -1,20 +1,77 @@
-//! `provenance.json`: what produced an output directory (the tool's version, the git
-//! commit it was built from, the command line, the date, the host's core count).
+//! `provenance.json`: what produced an output directory (the kind of output it holds, the
+//! tool's version, the git commit it was built from, the command line, the date, the
+//! host's core count).
+//!
+//! The kind makes a directory one command's: `paddysim run --out DIR` into a sweep's
+//! directory replaced the sweep's `summary.json` and `report.html`, and `paddysim report
+//! DIR` failed after it. Each command claims its directory ([`claim`]) and refuses one
+//! that holds another kind of output.
 //!
 //! It lives beside the results, never in them: `summary.json`, `results.jsonl` and the
 //! logs stay byte-identical for a seed whoever runs them, when and where; only this file
 //! differs. `paddysim report` shows it in the page's footer.
 
-use anyhow::{Context, Result};
+use anyhow::{bail, Context, Result};
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 
 /// The file's name in an output directory.
 pub const FILE: &str = "provenance.json";
 
+/// The kind of output a directory holds: which command's it is.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Kind {
+    /// `paddysim run` (and a sweep's kept run, `DIR/runs/job-N`).
+    Run,
+    /// `paddysim replay CAPTURE`.
+    Replay,
+    /// `paddysim sweep` or `paddysim merge`.
+    Sweep,
+    /// `paddysim table`.
+    Table,
+    /// `paddysim tune` (its directory and each target's).
+    Tune,
+    /// `paddysim validate`.
+    Validate,
+    /// The directory of `paddysim check --update`'s baseline.
+    Baseline,
+}
+
+impl Kind {
+    /// The output, in words, for a refusal.
+    fn words(self) -> &'static str {
+        match self {
+            Kind::Run => "a run",
+            Kind::Replay => "a replay",
+            Kind::Sweep => "a sweep",
+            Kind::Table => "a table",
+            Kind::Tune => "a tune",
+            Kind::Validate => "a validation",
+            Kind::Baseline => "a gate baseline",
+        }
+    }
+
+    /// The kind of a directory made before provenance recorded it, from its files.
+    fn of_files(dir: &Path) -> Option<Kind> {
+        use super::report::Kind as Files;
+        Some(match super::report::kind(dir).ok()? {
+            Files::Run => Kind::Run,
+            Files::Replay => Kind::Replay,
+            Files::Sweep => Kind::Sweep,
+            Files::Table => Kind::Table,
+            Files::Tune => Kind::Tune,
+            Files::Validate => Kind::Validate,
+        })
+    }
+}
+
 /// What produced an output directory.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Provenance {
+    /// The kind of output (absent in a directory made before paddysim recorded it).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub kind: Option<Kind>,
     /// Always "paddysim".
     pub tool: String,
     /// The crate's version.
@@ -31,12 +88,13 @@ pub struct Provenance {
 }
 
 impl Provenance {
-    /// This process's provenance, now.
-    pub fn now() -> Provenance {
+    /// This process's provenance, now, for a directory of `kind`.
+    pub fn now(kind: Kind) -> Provenance {
         let secs = std::time::SystemTime::now()
             .duration_since(std::time::UNIX_EPOCH)
             .map_or(0, |d| d.as_secs());
         Provenance {
+            kind: Some(kind),
             tool: "paddysim".into(),
             version: env!("CARGO_PKG_VERSION").into(),
             git_commit: env!("PADDYSIM_GIT_COMMIT").into(),
@@ -60,14 +118,41 @@ impl Provenance {
     }
 }
 
-/// Write this process's `provenance.json` into `dir` (which exists).
-pub fn write(dir: &Path) -> Result<()> {
-    let path = dir.join(FILE);
-    std::fs::write(
-        &path,
-        format!("{}\n", serde_json::to_string_pretty(&Provenance::now())?),
+/// Make `dir` (which exists) a directory of `kind`: refused when it holds another kind of
+/// output ([`check`]), else this process's `provenance.json` is written into it.
+pub fn claim(dir: &Path, kind: Kind) -> Result<()> {
+    check(dir, Some(kind))?;
+    super::atomic::write(
+        &dir.join(FILE),
+        format!(
+            "{}\n",
+            serde_json::to_string_pretty(&Provenance::now(kind))?
+        ),
     )
-    .with_context(|| format!("cannot write {}", path.display()))
+}
+
+/// Refuse to write into `dir` when it holds output of a kind other than `kind` (with
+/// `None`, of any kind: `schema --out` and a replay's CSV write into a plain directory).
+/// The kind is the one `provenance.json` records, or for a directory made before it was
+/// recorded, the one its files show.
+pub fn check(dir: &Path, kind: Option<Kind>) -> Result<()> {
+    let recorded = read(dir)?.and_then(|p| Some((p.kind?, p.command_line)));
+    let (held, by) = match recorded {
+        Some((kind, line)) => (kind, format!("made by `{}`", line.join(" "))),
+        None => match Kind::of_files(dir) {
+            Some(kind) => (kind, "its files say so".to_string()),
+            None => return Ok(()),
+        },
+    };
+    if Some(held) == kind {
+        return Ok(());
+    }
+    bail!(
+        "{} holds {}'s output ({by}): a command writes only into a new directory or one of \
+         its own, so that none of that output is overwritten; use another --out",
+        dir.display(),
+        held.words()
+    )
 }
 
 /// The provenance in `dir`, if one was written there (an older directory has none).
@@ -120,10 +205,40 @@ mod tests {
     fn written_and_read_back() {
         let dir = tempfile::tempdir().unwrap();
         assert_eq!(read(dir.path()).unwrap(), None);
-        write(dir.path()).unwrap();
+        claim(dir.path(), Kind::Sweep).unwrap();
         let p = read(dir.path()).unwrap().unwrap();
-        assert_eq!(p.tool, "paddysim");
+        assert_eq!((p.kind, p.tool.as_str()), (Some(Kind::Sweep), "paddysim"));
         assert!(!p.git_commit.is_empty() && p.host_cores >= 1);
         assert!(p.footer().contains(&p.git_commit));
+    }
+
+    /// Caught: `paddysim run --out DIR` into a sweep's directory replaced its summary.json
+    /// and report.html.
+    #[test]
+    fn a_directory_of_another_kind_is_refused_and_its_provenance_kept() {
+        let dir = tempfile::tempdir().unwrap();
+        check(dir.path(), None).unwrap();
+        claim(dir.path(), Kind::Sweep).unwrap();
+        claim(dir.path(), Kind::Sweep).unwrap();
+        let before = std::fs::read(dir.path().join(FILE)).unwrap();
+        for kind in [Some(Kind::Run), Some(Kind::Table), None] {
+            let e = check(dir.path(), kind).unwrap_err().to_string();
+            assert!(e.contains("holds a sweep's output (made by `"), "{e}");
+        }
+        assert!(claim(dir.path(), Kind::Run).is_err());
+        assert_eq!(std::fs::read(dir.path().join(FILE)).unwrap(), before);
+    }
+
+    /// A directory of an older paddysim (provenance without a kind, or none) is known by
+    /// its files.
+    #[test]
+    fn an_older_directory_is_known_by_its_files() {
+        let dir = tempfile::tempdir().unwrap();
+        for name in ["summary.json", "log.csv", "scenario.json"] {
+            std::fs::write(dir.path().join(name), "{}").unwrap();
+        }
+        let e = claim(dir.path(), Kind::Sweep).unwrap_err().to_string();
+        assert!(e.contains("holds a run's output"), "{e}");
+        claim(dir.path(), Kind::Run).unwrap();
     }
 }

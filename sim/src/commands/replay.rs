@@ -5,6 +5,7 @@
 
 use super::figures::write_png;
 use super::format::cm;
+use super::provenance::Kind;
 use anyhow::{bail, Context, Result};
 use controller::config::{ControllerConfig, FieldConfig};
 use controller::uturn::Mode;
@@ -73,15 +74,11 @@ fn run_log(log: &Path, text: &str, config: Option<&Path>, out: Option<&Path>) ->
     let cfg = super::config::read_config(config)?;
     let records = sim::replay::parse_log(text).with_context(|| format!("log {}", log.display()))?;
     let mut ctl = Controller::new(cfg)?;
-    let (mut sink, name): (Box<dyn Write>, String) = match out {
-        Some(path) => (
-            Box::new(std::io::BufWriter::new(
-                std::fs::File::create(path)
-                    .with_context(|| format!("cannot write {}", path.display()))?,
-            )),
-            path.display().to_string(),
-        ),
-        None => (
+    // A file takes its name once whole (an error drops it, and the old file stays).
+    let mut file = out.map(open_csv).transpose()?;
+    let (mut sink, name): (Box<dyn Write + '_>, String) = match (&mut file, out) {
+        (Some(file), Some(path)) => (Box::new(file), path.display().to_string()),
+        _ => (
             Box::new(std::io::BufWriter::new(std::io::stdout().lock())),
             "stdout".into(),
         ),
@@ -97,6 +94,10 @@ fn run_log(log: &Path, text: &str, config: Option<&Path>, out: Option<&Path>) ->
     })
     .and_then(|counts| sink.flush().map(|()| counts))
     .with_context(|| format!("cannot write {name}"))?;
+    drop(sink);
+    if let Some(file) = file {
+        file.finish()?;
+    }
     if let Some(path) = out {
         eprintln!(
             "{} ticks from {} records ({} refused) written to {}",
@@ -107,6 +108,14 @@ fn run_log(log: &Path, text: &str, config: Option<&Path>, out: Option<&Path>) ->
         );
     }
     Ok(())
+}
+
+/// The replay log's CSV file `path`, written whole or not at all, and not into another
+/// command's directory (it would replace a run's `log.csv`, say).
+fn open_csv(path: &Path) -> Result<super::atomic::AtomicFile> {
+    let dir = path.parent().filter(|d| !d.as_os_str().is_empty());
+    super::provenance::check(dir.unwrap_or(Path::new(".")), None)?;
+    super::atomic::AtomicFile::create(path)
 }
 
 /// `LAT,LON,LAT,LON` as the two points of an AB line.
@@ -193,8 +202,8 @@ fn run_capture(args: &ReplayArgs<'_>, bytes: &[u8]) -> Result<()> {
     let out = args
         .out
         .map_or_else(|| default_dir(args.log), Path::to_path_buf);
-    super::run::prepare_out_dir(&out)?;
-    super::provenance::write(&out)?;
+    super::run::prepare_out_dir(&out, Kind::Replay)?;
+    super::provenance::claim(&out, Kind::Replay)?;
     let mut log = capture_replay::ticks_csv_header();
     log.push('\n');
     for t in &done.ticks {
@@ -212,8 +221,7 @@ fn run_capture(args: &ReplayArgs<'_>, bytes: &[u8]) -> Result<()> {
         ),
     ];
     for (name, text) in files {
-        std::fs::write(out.join(name), text)
-            .with_context(|| format!("cannot write {}", out.join(name).display()))?;
+        super::atomic::write(&out.join(name), text)?;
     }
     if args.figures {
         write_figures(&out, &done, compare.as_ref())?;
@@ -458,9 +466,7 @@ fn write_figures(out: &Path, done: &CaptureReplay, compare: Option<&Compared>) -
         });
     }
     let page = page(s, figures, out)?;
-    let path = out.join("report.html");
-    std::fs::write(&path, reports::html::render(&page))
-        .with_context(|| format!("cannot write {}", path.display()))
+    super::atomic::write(&out.join("report.html"), reports::html::render(&page))
 }
 
 /// The compare figure's caption, against the run `name`.

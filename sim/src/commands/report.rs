@@ -488,7 +488,6 @@ pub fn run(dir: &Path) -> Result<PathBuf> {
         page.footer.push(format!("Produced by {}", p.footer()));
     }
     let path = dir.join("report.html");
-    std::fs::write(&path, reports::html::render(&page))
-        .with_context(|| format!("cannot write {}", path.display()))?;
+    super::atomic::write(&path, reports::html::render(&page))?;
     Ok(path)
 }

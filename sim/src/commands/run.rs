@@ -1,7 +1,9 @@
 //! `paddysim run`: one run of a scenario, with its files, figures and page.
 
 use super::format::cm;
+use super::provenance::Kind;
 use anyhow::{bail, Context, Result};
+use sha2::Digest;
 use sim::world::run::{Summary, TickRecord};
 use std::path::{Path, PathBuf};
 
@@ -65,23 +67,41 @@ fn print_summary(summary: &Summary) {
     );
 }
 
-/// Where `run` writes when no `--out` is given.
-fn default_run_dir(name: &str, seed: u64) -> PathBuf {
+/// Where `run` writes when no `--out` is given: `out/run/NAME-seedK`, and with `--set` or
+/// `--schedule` `out/run/NAME-seedK-TAG` ([`overrides_tag`]), so that a run with other
+/// settings does not replace the run of the scenario as given, nor one with others.
+fn default_run_dir(name: &str, seed: u64, tag: Option<&str>) -> PathBuf {
     let safe = super::outdir::sanitized_name(name);
-    PathBuf::from("out")
-        .join("run")
-        .join(format!("{safe}-seed{seed}"))
+    let dir = match tag {
+        Some(tag) => format!("{safe}-seed{seed}-{tag}"),
+        None => format!("{safe}-seed{seed}"),
+    };
+    PathBuf::from("out").join("run").join(dir)
 }
 
-/// Make sure `dir` can take the run's files before anything runs: create it (with its
-/// parents) and write and remove a probe file in it. An existing file, a parent that is a
-/// file or a directory without write permission is refused here, not after the run.
-pub fn prepare_out_dir(dir: &Path) -> Result<()> {
+/// For a run with `--set` or `--schedule`, the first 8 hex digits of the SHA-256 of the
+/// scenario they made (its JSON), else `None`: the same settings give the same tag
+/// (`--set run.duration_s=6` and `=6.0` too), other ones another.
+fn overrides_tag(args: &RunArgs<'_>, s: &scenarios::Scenario) -> Result<Option<String>> {
+    if args.set.is_empty() && args.schedule.is_none() {
+        return Ok(None);
+    }
+    let hash = sha2::Sha256::digest(serde_json::to_string(s)?);
+    Ok(Some(hash[..4].iter().map(|b| format!("{b:02x}")).collect()))
+}
+
+/// Make sure `dir` can take the files of a `kind` directory (a run's or a replay's) before
+/// anything runs: create it (with its parents), refuse it when it holds another command's
+/// output ([`super::provenance::check`]), and write and remove a probe file in it. An
+/// existing file, a parent that is a file or a directory without write permission is
+/// refused here, not after the run.
+pub fn prepare_out_dir(dir: &Path, kind: Kind) -> Result<()> {
     if dir.exists() && !dir.is_dir() {
         bail!("--out {}: not a directory (a file is there)", dir.display());
     }
     std::fs::create_dir_all(dir)
         .with_context(|| format!("--out {}: cannot create the directory", dir.display()))?;
+    super::provenance::check(dir, Some(kind))?;
     let probe = dir.join(".paddysim-write-probe");
     std::fs::write(&probe, b"")
         .with_context(|| format!("--out {}: cannot write in the directory", dir.display()))?;
@@ -106,8 +126,7 @@ fn write_run_files(
         ("log.csv", sim::world::log::ticks_csv(ticks)),
     ];
     for (name, text) in files {
-        std::fs::write(dir.join(name), text)
-            .with_context(|| format!("cannot write {}", dir.join(name).display()))?;
+        super::atomic::write(&dir.join(name), text)?;
     }
     Ok(())
 }
@@ -124,7 +143,7 @@ pub fn write_run_dir(
     seed: u64,
     figures: bool,
 ) -> Result<(Summary, String, f64)> {
-    super::provenance::write(out)?;
+    super::provenance::claim(out, Kind::Run)?;
     let started = std::time::Instant::now();
     let output = sim::world::run::run(s, seed, true)?;
     let wall_s = started.elapsed().as_secs_f64();
@@ -140,7 +159,7 @@ pub fn write_run_dir(
 
 /// A job of a sweep's output directory: its scenario (the plan's cell) and seed.
 pub fn sweep_job(dir: &Path, job: usize) -> Result<(scenarios::Scenario, u64)> {
-    let path = dir.join("plan.json");
+    let path = dir.join(super::plan_file::FILE);
     let text = std::fs::read_to_string(&path).with_context(|| {
         format!(
             "--from-sweep {}: cannot read {} (give a sweep's --out directory)",
@@ -148,10 +167,9 @@ pub fn sweep_job(dir: &Path, job: usize) -> Result<(scenarios::Scenario, u64)> {
             path.display()
         )
     })?;
-    let plan: sim::lab::sweep::SweepPlan =
-        serde_json::from_str(&text).with_context(|| format!("{}", path.display()))?;
-    plan.check()
-        .with_context(|| format!("{}", path.display()))?;
+    // An edited plan is refused: its job would not be the one the sweep ran.
+    let plan = super::plan_file::parse(&path, &text)
+        .with_context(|| format!("--from-sweep {}", dir.display()))?;
     if job >= plan.jobs() {
         bail!(
             "--job {job}: the sweep in {} has jobs 0 to {} ({} cells × {} seeds)",
@@ -219,12 +237,12 @@ pub fn run(args: &RunArgs<'_>) -> Result<()> {
     let out = match (&args.out, args.from_sweep) {
         (Some(out), _) => out.clone(),
         (None, Some((dir, job))) => job_dir(dir, job),
-        (None, None) => default_run_dir(&s.name, seed),
+        (None, None) => default_run_dir(&s.name, seed, overrides_tag(args, &s)?.as_deref()),
     };
     // Every input is checked before the work: the scenario and the schedule (above, and
     // the scenario again with the schedule in it), then the output directory.
     scenarios::validate(&s).with_context(|| format!("scenario {}", s.name))?;
-    prepare_out_dir(&out)?;
+    prepare_out_dir(&out, Kind::Run)?;
     let (summary, summary_json, wall_s) = write_run_dir(&out, &s, seed, args.figures)?;
     eprintln!(
         "{:.1} s simulated in {:.3} s of wall time ({:.0}x real time)",

@@ -471,13 +471,14 @@ pub fn run(kind: &str, out: Option<&std::path::Path>) -> Result<()> {
         Some(dir) => {
             std::fs::create_dir_all(dir)
                 .with_context(|| format!("--out {}: cannot create the directory", dir.display()))?;
+            // The schemas go into a plain directory, never into another command's.
+            super::provenance::check(dir, None)?;
             for k in KINDS {
                 let path = dir.join(format!("{k}.schema.json"));
-                std::fs::write(
+                super::atomic::write(
                     &path,
                     format!("{}\n", serde_json::to_string_pretty(&schema(k)?)?),
-                )
-                .with_context(|| format!("cannot write {}", path.display()))?;
+                )?;
                 eprintln!("{}", path.display());
             }
         }

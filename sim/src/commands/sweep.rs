@@ -9,7 +9,9 @@
 
 use super::format::{cm_ci, csv_m};
 use super::outdir;
+use super::plan_file;
 use super::progress::Progress;
+use super::provenance::Kind;
 use anyhow::{bail, Context, Result};
 use sim::lab::keep_logs::KeepLogs;
 use sim::lab::sweep::{self, CellSummary, JobResult, SweepPlan};
@@ -99,17 +101,14 @@ fn read_results(
     Ok(out)
 }
 
-/// Write results in job order, via a temporary file and a rename.
+/// Write results in job order, whole and synced ([`super::atomic`]).
 fn write_sorted(path: &Path, results: &BTreeMap<usize, JobResult>) -> Result<()> {
-    let tmp = path.with_extension("jsonl.tmp");
     let mut text = String::new();
     for r in results.values() {
         text.push_str(&serde_json::to_string(r)?);
         text.push('\n');
     }
-    std::fs::write(&tmp, text).with_context(|| format!("cannot write {}", tmp.display()))?;
-    std::fs::rename(&tmp, path).with_context(|| format!("cannot write {}", path.display()))?;
-    Ok(())
+    super::atomic::write_synced(path, text)
 }
 
 /// Collect results by job; the same job twice must agree.
@@ -142,11 +141,10 @@ fn write_summary(
 ) -> Result<Vec<CellSummary>> {
     let list: Vec<JobResult> = results.values().cloned().collect();
     let cells = sweep::summarise(plan, &list);
-    std::fs::write(
-        dir.join("summary.json"),
+    super::atomic::write(
+        &dir.join("summary.json"),
         format!("{}\n", serde_json::to_string_pretty(&cells)?),
-    )
-    .with_context(|| format!("cannot write {}", dir.join("summary.json").display()))?;
+    )?;
     let mut csv = String::from("cell");
     if let Some(first) = plan.cells.first() {
         for (path, _) in &first.values {
@@ -179,32 +177,34 @@ fn write_summary(
         }
         csv.push('\n');
     }
-    std::fs::write(dir.join("summary.csv"), csv)
-        .with_context(|| format!("cannot write {}", dir.join("summary.csv").display()))?;
+    super::atomic::write(&dir.join("summary.csv"), csv)?;
     Ok(cells)
 }
 
-/// Check or write `plan.json`: a directory belongs to one sweep. The one change
-/// accepted is the seed count of a one-process sweep (`paddysim table --seeds 32` after
-/// `paddysim table`): the results already there are renumbered into the new plan and
-/// kept (the seeds beyond a smaller count are dropped), so only the new seeds run.
+/// Check or write `plan.json` ([`plan_file`]): a directory belongs to one sweep. The one
+/// change accepted is the seed count of a one-process sweep (`paddysim table --seeds 32`
+/// after `paddysim table`): the results already there are renumbered into the new plan and
+/// kept (the seeds beyond a smaller count are dropped), so only the new seeds run. A plan
+/// written before plans had a digest is given one.
 fn ensure_plan(dir: &Path, plan: &SweepPlan, shard: Option<(usize, usize)>) -> Result<()> {
-    let path = dir.join("plan.json");
-    let text = format!("{}\n", serde_json::to_string_pretty(plan)?);
+    let path = dir.join(plan_file::FILE);
+    let text = plan_file::text(plan)?;
     if path.exists() {
         let old_text = std::fs::read_to_string(&path)
             .with_context(|| format!("cannot read {}", path.display()))?;
         if old_text == text {
             return Ok(());
         }
-        let other = || {
-            anyhow::anyhow!(
-                "{} holds another sweep: use another --out, or delete it to start over",
-                path.display()
-            )
-        };
-        let old: SweepPlan = serde_json::from_str(&old_text).map_err(|_| other())?;
-        old.check().with_context(|| format!("{}", path.display()))?;
+        let start_over = format!(
+            "use another --out, or delete {} to start over",
+            dir.display()
+        );
+        let old =
+            plan_file::parse(&path, &old_text).map_err(|e| anyhow::anyhow!("{e}: {start_over}"))?;
+        if old == *plan {
+            return plan_file::write(dir, plan);
+        }
+        let other = || anyhow::anyhow!("{} holds another sweep: {start_over}", path.display());
         let seeds_only = old.base == plan.base
             && old.cells == plan.cells
             && old.first_seed == plan.first_seed
@@ -238,8 +238,7 @@ fn ensure_plan(dir: &Path, plan: &SweepPlan, shard: Option<(usize, usize)>) -> R
             kept.len()
         );
     }
-    std::fs::write(&path, text).with_context(|| format!("cannot write {}", path.display()))?;
-    Ok(())
+    plan_file::write(dir, plan)
 }
 
 /// Whether `dir` holds a shard's results.
@@ -256,10 +255,11 @@ fn has_shard_results(dir: &Path) -> Result<bool> {
 pub fn run(
     plan: &SweepPlan,
     dir: &Path,
+    kind: Kind,
     shard: Option<(usize, usize)>,
     threads: Option<usize>,
 ) -> Result<Vec<CellSummary>> {
-    let _lock = outdir::lock(dir)?;
+    let _lock = outdir::lock(dir, kind)?;
     ensure_plan(dir, plan, shard)?;
     let path = dir.join(results_name(shard));
     let mut done = BTreeMap::new();
@@ -362,13 +362,8 @@ pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<Merged> {
     let mut plan: Option<(SweepPlan, PathBuf)> = None;
     let mut all = BTreeMap::new();
     for dir in dirs {
-        let plan_path = dir.join("plan.json");
-        let text = std::fs::read_to_string(&plan_path)
-            .with_context(|| format!("cannot read {}", plan_path.display()))?;
-        let p: SweepPlan =
-            serde_json::from_str(&text).with_context(|| format!("{}", plan_path.display()))?;
-        p.check()
-            .with_context(|| format!("{}", plan_path.display()))?;
+        let plan_path = dir.join(plan_file::FILE);
+        let p = plan_file::read(&plan_path)?;
         match &plan {
             Some((first, from)) if first != &p => {
                 bail!(
@@ -401,7 +396,7 @@ pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<Merged> {
     let Some((plan, _)) = plan else {
         bail!("nothing to merge: give the shard directories");
     };
-    let _lock = outdir::lock(out)?;
+    let _lock = outdir::lock(out, Kind::Sweep)?;
     ensure_plan(out, &plan, None)?;
     write_sorted(&out.join(results_name(None)), &all)?;
     let cells = write_summary(out, &plan, &all)?;
@@ -450,13 +445,13 @@ fn keep_logs(
     keep: &KeepLogs,
     figures: bool,
 ) -> Result<()> {
-    let _lock = outdir::lock(dir)?;
+    let _lock = outdir::lock(dir, Kind::Sweep)?;
     let results = read_results(&dir.join(results_name(shard)), plan, shard)?;
     for job in keep.select(&results) {
         let (cell, seed) = plan.job(job);
         let s = plan.scenario(cell)?;
         let out = super::run::job_dir(dir, job);
-        super::run::prepare_out_dir(&out)?;
+        super::run::prepare_out_dir(&out, Kind::Run)?;
         super::run::write_run_dir(&out, &s, seed, figures)?;
         eprintln!(
             "job {job} (cell {cell}, seed {seed}): log kept in {}",
@@ -493,7 +488,7 @@ pub fn run_file(
     keep.check(&plan)
         .with_context(|| format!("sweep file {}", file.display()))?;
     let started = std::time::Instant::now();
-    let cells = run(&plan, out, shard, threads)?;
+    let cells = run(&plan, out, Kind::Sweep, shard, threads)?;
     if !keep.is_empty() {
         keep_logs(&plan, out, shard, &keep, figures)?;
     }

@@ -1,5 +1,7 @@
 //! `paddysim table`: the paper's Table 1, simulated, beside the paper's values.
 
+use super::atomic;
+use super::provenance::Kind;
 use anyhow::{Context, Result};
 use std::path::Path;
 
@@ -15,19 +17,16 @@ pub fn run(
     let file = sim::lab::table::sweep_file(seeds).map_err(anyhow::Error::msg)?;
     let plan = sim::lab::sweep::plan(&file, Path::new(".")).context("built-in table sweep")?;
     let started = std::time::Instant::now();
-    let cells = super::sweep::run(&plan, out, None, threads)?;
+    let cells = super::sweep::run(&plan, out, Kind::Table, None, threads)?;
     let table = sim::lab::table::build(&cells);
     let md = reports::table::markdown(&table);
     let table_json = serde_json::to_string_pretty(&table.rows)?;
-    std::fs::write(out.join("table.md"), &md)
-        .with_context(|| format!("cannot write {}", out.display()))?;
-    std::fs::write(out.join("table.csv"), reports::table::csv(&table))
-        .with_context(|| format!("cannot write {}", out.display()))?;
-    std::fs::write(
-        out.join("table.json"),
+    atomic::write(&out.join("table.md"), &md)?;
+    atomic::write(&out.join("table.csv"), reports::table::csv(&table))?;
+    atomic::write(
+        &out.join("table.json"),
         format!("{}\n", serde_json::to_string_pretty(&table)?),
-    )
-    .with_context(|| format!("cannot write {}", out.display()))?;
+    )?;
     if figures {
         super::figures::table_figures(out, &table)?;
         super::report::run(out)?;

@@ -25,7 +25,8 @@
 //! the whole run; a second tune that would write the same files refuses at once.
 
 use super::format::{cm, cm_ci};
-use super::{args as counts, outdir};
+use super::provenance::Kind;
+use super::{args as counts, atomic, outdir};
 use anyhow::{bail, Context, Result};
 use controller::schedule::GainSchedule;
 use reports::figures::compare::CompareFigure;
@@ -384,26 +385,6 @@ fn target_base(t: &tune::TargetSpec, dir: &Path) -> Result<Resolved> {
     })
 }
 
-/// Write `text` to `path` through a temporary file beside it and a rename: a reader (a
-/// shard sharing the directory, a tune started again after kill -9) finds the old file or
-/// the new one, never half of one, which would read as another tune.
-fn write_atomic(path: &Path, text: &str) -> Result<()> {
-    let name = path
-        .file_name()
-        .with_context(|| format!("{} has no file name", path.display()))?;
-    let tmp = path.with_file_name(format!(
-        ".{}.{}.tmp",
-        name.to_string_lossy(),
-        std::process::id()
-    ));
-    let written = std::fs::write(&tmp, text).and_then(|()| std::fs::rename(&tmp, path));
-    if written.is_err() {
-        // Best effort: the temporary file is no result, and the error below is the news.
-        let _ = std::fs::remove_file(&tmp);
-    }
-    written.with_context(|| format!("cannot write {}", path.display()))
-}
-
 /// Most differences a refusal lists.
 const DIFFERENCES_SHOWN: usize = 5;
 
@@ -475,7 +456,7 @@ fn differences(old: &Value, new: &Value) -> String {
 /// workspace); on a difference, `refuse` makes the error from what changed.
 fn ensure_stored(path: &Path, now: &Value, refuse: impl FnOnce(&str) -> String) -> Result<()> {
     if !path.exists() {
-        return write_atomic(path, &format!("{}\n", serde_json::to_string_pretty(now)?));
+        return atomic::write_synced(path, &format!("{}\n", serde_json::to_string_pretty(now)?));
     }
     let text =
         std::fs::read_to_string(path).with_context(|| format!("cannot read {}", path.display()))?;
@@ -680,7 +661,7 @@ fn search_target(
         converged,
     };
     // Atomic: it marks the search done, and a shard sharing the directory may read it.
-    write_atomic(
+    atomic::write_synced(
         &tdir.join("search.json"),
         &format!("{}\n", serde_json::to_string_pretty(&result)?),
     )?;
@@ -902,10 +883,17 @@ fn lock_dirs(
 ) -> Result<Vec<outdir::DirLock>> {
     let mut locks = Vec::new();
     if whole {
-        locks.push(outdir::lock(out)?);
+        locks.push(outdir::lock(out, Kind::Tune)?);
+    } else {
+        // A shard claims no directory, but writes into none of another command's.
+        std::fs::create_dir_all(out).with_context(|| format!("cannot create {}", out.display()))?;
+        super::provenance::check(out, Some(Kind::Tune))?;
     }
     for &i in mine {
-        locks.push(outdir::lock(&target_dir(out, &file.targets[i])?)?);
+        locks.push(outdir::lock(
+            &target_dir(out, &file.targets[i])?,
+            Kind::Tune,
+        )?);
     }
     Ok(locks)
 }
@@ -969,7 +957,7 @@ pub fn run(args: &TuneArgs<'_>) -> Result<()> {
             .validate()
             .with_context(|| format!("the schedule of soil {soil}"))?;
         let path = schedule_path(out, &soil)?;
-        write_atomic(
+        atomic::write_synced(
             &path,
             &format!("{}\n", serde_json::to_string_pretty(&schedule)?),
         )?;
@@ -1008,13 +996,13 @@ pub fn run(args: &TuneArgs<'_>) -> Result<()> {
         });
     }
     let path = outdir::under(out, "verification.json")?;
-    write_atomic(
+    atomic::write_synced(
         &path,
         &format!("{}\n", serde_json::to_string_pretty(&rows)?),
     )?;
     let md = markdown(&file, &rows, &searches);
     let path = outdir::under(out, "verification.md")?;
-    write_atomic(&path, &md)?;
+    atomic::write_synced(&path, &md)?;
     if args.figures {
         let data = comparison_figure(&rows);
         let fig = CompareFigure::new(&data);

@@ -2,7 +2,7 @@
 //! the output directory `validate.json`, `validate.md`, a figure per experiment (or family)
 //! and `report.html`.
 
-use anyhow::{bail, Context, Result};
+use anyhow::{bail, Result};
 use sim::lab::validate::{self, Tier};
 use std::path::Path;
 
@@ -47,7 +47,7 @@ pub fn run(args: &ValidateArgs<'_>) -> Result<()> {
             names.join(", ")
         );
     }
-    let _lock = super::outdir::lock(args.out)?;
+    let _lock = super::outdir::lock(args.out, super::provenance::Kind::Validate)?;
     let seeds: Vec<u64> = (1..=u64::from(args.seeds)).collect();
     let started = std::time::Instant::now();
     eprintln!("{} experiments × {} seeds ...", chosen.len(), seeds.len());
@@ -58,8 +58,7 @@ pub fn run(args: &ValidateArgs<'_>) -> Result<()> {
     let json = serde_json::to_string_pretty(&records)?;
     for (name, text) in [("validate.md", &md), ("validate.json", &json)] {
         let path = args.out.join(name);
-        std::fs::write(&path, format!("{text}\n"))
-            .with_context(|| format!("cannot write {}", path.display()))?;
+        super::atomic::write(&path, format!("{text}\n"))?;
     }
     for (stem, _, data) in validate::figures(&records) {
         super::figures::write_png(
