@@ -5,8 +5,12 @@
 //! wider than the viewport; and a screenshot is taken and looked at (1280 px wide, not
 //! blank). Screenshots are kept in `$CARGO_TARGET_TMPDIR/browser/` to look at by eye.
 //!
-//! Needs the Debian packages `chromium` and `chromium-driver` (`.ci/run` installs them).
-//! Without them the test fails, unless `PADDYSIM_SKIP_BROWSER=1` says to skip it.
+//! Needs the Debian packages `chromium` and `chromium-driver`. Where they are missing the
+//! test installs them itself when it can (root and `apt-get`: a fresh machine or CI runs the
+//! README's `cargo test --workspace` with nothing installed first), once, under a lock that
+//! keeps two test processes from racing. Where it cannot it says so on stderr and skips,
+//! except under `CI=true`, where a missing browser fails the test (CI must run it).
+//! `PADDYSIM_SKIP_BROWSER=1` skips it whatever is installed.
 #![allow(clippy::unwrap_used)]
 
 mod common;
@@ -194,17 +198,94 @@ fn installed() -> bool {
             .is_ok_and(|o| o.status.success())
 }
 
+/// The Debian packages that give [`CHROMIUM`] and `chromedriver`.
+const PACKAGES: [&str; 2] = ["chromium", "chromium-driver"];
+
+/// A line on the test process's own stderr, which libtest does not capture (`eprintln!`
+/// would be shown only for a failed test): what the test installs or why it skips is for
+/// the person at the terminal.
+fn say(line: &str) {
+    let _ = writeln!(std::io::stderr(), "browser test: {line}");
+}
+
+/// Why the browser cannot be installed here, or `None` when it can (root, with `apt-get`).
+fn cannot_install() -> Option<String> {
+    let uid = Command::new("id").arg("-u").output().ok();
+    let root = uid.is_some_and(|o| String::from_utf8_lossy(&o.stdout).trim() == "0");
+    let apt = Command::new("apt-get").arg("--version").output().is_ok();
+    match (root, apt) {
+        (true, true) => None,
+        (false, _) => Some("not root".into()),
+        (true, false) => Some("no apt-get".into()),
+    }
+}
+
+/// Install [`PACKAGES`] with apt-get. A lock file in the temporary directory (shared by every
+/// worktree's tests on this machine) lets one process install while the others wait, then
+/// find the browser there; apt-get itself waits for a dpkg lock another apt holds.
+fn install() {
+    let lock_path = std::env::temp_dir().join("paddysim-browser-install.lock");
+    let lock = std::fs::File::create(&lock_path).unwrap();
+    lock.lock().unwrap();
+    if installed() {
+        return;
+    }
+    say(&format!(
+        "chromium or chromedriver missing: installing Debian's {} (apt-get update, apt-get install; a minute or two)",
+        PACKAGES.join(" and ")
+    ));
+    let apt = |args: &[&str]| {
+        let status = Command::new("apt-get")
+            .args(["-qq", "-o", "DPkg::Lock::Timeout=600"])
+            .args(args)
+            .env("DEBIAN_FRONTEND", "noninteractive")
+            .stdout(Stdio::null())
+            .status()
+            .unwrap_or_else(|e| panic!("apt-get {args:?}: {e}"));
+        assert!(status.success(), "apt-get {args:?} failed: {status}");
+    };
+    apt(&["update"]);
+    apt(&[&["install", "-y"][..], &PACKAGES[..]].concat());
+    assert!(
+        installed(),
+        "apt-get installed {PACKAGES:?} but {CHROMIUM} or chromedriver is still missing"
+    );
+    say("installed");
+}
+
+/// Whether the browser is there to test with: installed, or installed now. `false` means
+/// skip (the reason said on stderr); under `CI=true` a browser that cannot be had fails.
+fn browser_ready() -> bool {
+    if std::env::var("PADDYSIM_SKIP_BROWSER").as_deref() == Ok("1") {
+        say("SKIPPED (PADDYSIM_SKIP_BROWSER=1)");
+        return false;
+    }
+    if installed() {
+        return true;
+    }
+    match cannot_install() {
+        None => {
+            install();
+            true
+        }
+        Some(why) => {
+            let what = format!(
+                "{CHROMIUM} or chromedriver missing and cannot be installed here ({why}): \
+                 install Debian's {} (apt-get install {}), or set PADDYSIM_SKIP_BROWSER=1",
+                PACKAGES.join(" and "),
+                PACKAGES.join(" ")
+            );
+            assert!(std::env::var("CI").as_deref() != Ok("true"), "{what}");
+            say(&format!("SKIPPED: {what}"));
+            false
+        }
+    }
+}
+
 #[test]
 fn report_pages_load_decode_and_fit_in_chromium() {
-    if !installed() {
-        if std::env::var("PADDYSIM_SKIP_BROWSER").as_deref() == Ok("1") {
-            eprintln!("SKIPPED: chromium or chromedriver missing and PADDYSIM_SKIP_BROWSER=1");
-            return;
-        }
-        panic!(
-            "the browser test needs {CHROMIUM} and chromedriver (apt-get install chromium \
-             chromium-driver); set PADDYSIM_SKIP_BROWSER=1 to skip it explicitly"
-        );
+    if !browser_ready() {
+        return;
     }
     let tmp = tempfile::tempdir().unwrap();
     let t = tmp.path();
