@@ -446,41 +446,35 @@ fn run(cli: Cli) -> Result<()> {
     }
 }
 
-/// Exit code of a process whose reader closed the pipe, as a shell reports one killed by
-/// SIGPIPE (128 + 13).
-const BROKEN_PIPE_EXIT: i32 = 141;
-
-/// `paddysim … | head` closes the pipe early. Rust ignores SIGPIPE, so the next print fails
-/// and `println!` panics; a reader that closed the pipe wants no more output, so exit
-/// quietly with [`BROKEN_PIPE_EXIT`], as a Unix tool killed by SIGPIPE does. Every other
-/// panic keeps the default report.
-fn quiet_on_broken_pipe() {
-    let default = std::panic::take_hook();
-    std::panic::set_hook(Box::new(move |info| {
-        let payload = info.payload();
-        let msg = payload
-            .downcast_ref::<String>()
-            .map(String::as_str)
-            .or_else(|| payload.downcast_ref::<&str>().copied())
-            .unwrap_or("");
-        if msg.starts_with("failed printing to std") && msg.contains("Broken pipe") {
-            std::process::exit(BROKEN_PIPE_EXIT);
-        }
-        default(info);
-    }));
+impl Command {
+    /// Whether running the command again resumes it from what it wrote (said on Ctrl-C).
+    fn resumes(&self) -> bool {
+        matches!(
+            self,
+            Command::Sweep { .. } | Command::Table { .. } | Command::Tune { .. }
+        )
+    }
 }
 
 fn main() -> ExitCode {
-    quiet_on_broken_pipe();
-    match run(Cli::parse()) {
+    commands::output::exit_on_failed_print();
+    let cli = match Cli::try_parse() {
+        Ok(cli) => cli,
+        Err(said) => return commands::output::clap_exit(&said),
+    };
+    commands::interrupt::on_interrupt(cli.command.resumes());
+    match run(cli).and_then(|()| commands::output::flush_stdout()) {
         Ok(()) => ExitCode::SUCCESS,
+        Err(e) if commands::output::broken_pipe(&e) => {
+            ExitCode::from(commands::output::BROKEN_PIPE_EXIT)
+        }
         Err(e) if e.downcast_ref::<commands::Failed>().is_some() => {
             eprintln!("{e}");
             ExitCode::from(1)
         }
         Err(e) => {
             eprintln!("error: {e:#}");
-            ExitCode::from(2)
+            ExitCode::from(commands::output::ERROR_EXIT)
         }
     }
 }
