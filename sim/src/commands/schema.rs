@@ -15,9 +15,12 @@
 //!   values are not one interval gets no range, only its description.
 
 use anyhow::{bail, Result};
+use rayon::prelude::*;
 use scenarios::Scenario;
 use schemars::generate::SchemaSettings;
+use serde::Deserialize;
 use serde_json::{Map, Value};
+use std::cell::RefCell;
 
 /// The files a schema describes.
 pub const KINDS: [&str; 3] = ["scenario", "sweep", "tune"];
@@ -161,9 +164,15 @@ fn is_round(x: f64) -> bool {
 }
 
 /// What the validator says of one numeric field at one value.
+///
+/// A probe sets the field in place in the built-in's JSON, deserializes the scenario from
+/// a borrow of it and validates it, then puts the value back: no copy of the document and
+/// no error text per probe. (Cloning the document, deserializing the copy and formatting
+/// the refusal, as a sweep cell does, took 7–9 s for the ~200,000 probes of a schema.)
 struct Probe<'a> {
-    doc: &'a Value,
-    path: &'a str,
+    doc: &'a RefCell<Value>,
+    /// The field's JSON pointer (`/terrain/ditches/0/depth_m`).
+    pointer: String,
     integer: bool,
 }
 
@@ -181,7 +190,18 @@ impl Probe<'_> {
         } else {
             Value::from(v)
         };
-        sim::lab::sweep::scenario_with_values(self.doc, &[(self.path.to_string(), value)]).is_ok()
+        let mut doc = self.doc.borrow_mut();
+        let Some(old) = doc
+            .pointer_mut(&self.pointer)
+            .map(|leaf| std::mem::replace(leaf, value))
+        else {
+            return false;
+        };
+        let ok = Scenario::deserialize(&*doc).is_ok_and(|s| scenarios::validate(&s).is_ok());
+        if let Some(leaf) = doc.pointer_mut(&self.pointer) {
+            *leaf = old;
+        }
+        ok
     }
 
     /// The last accepted value from `from` (accepted) towards `to`.
@@ -239,6 +259,22 @@ fn numeric_leaves(v: &Value, path: String, out: &mut Vec<(String, f64, bool)>) {
         }
         _ => {}
     }
+}
+
+/// The JSON pointer of a sweep path: `terrain.ditches[0].depth_m` as
+/// `/terrain/ditches/0/depth_m` (field names hold neither `/` nor `~`).
+fn pointer_of(path: &str) -> String {
+    let mut out = String::with_capacity(path.len() + 1);
+    for part in path.split('.') {
+        let mut pieces = part.split('[');
+        out.push('/');
+        out.push_str(pieces.next().unwrap_or_default());
+        for index in pieces {
+            out.push('/');
+            out.push_str(index.trim_end_matches(']'));
+        }
+    }
+    out
 }
 
 /// The schema node of a sweep path (`terrain.ditches[0].depth_m`), looking through
@@ -316,8 +352,12 @@ struct Bound {
 }
 
 /// The accepted values of the field at `path` of `doc` (its value there: `value`).
-fn measure(doc: &Value, path: &str, value: f64, integer: bool) -> Measured {
-    let probe = Probe { doc, path, integer };
+fn measure(doc: &RefCell<Value>, path: &str, value: f64, integer: bool) -> Measured {
+    let probe = Probe {
+        doc,
+        pointer: pointer_of(path),
+        integer,
+    };
     // `+ 0.0`: -0 and 0 are both accepted where 0 is; the bound is 0.
     let lo = probe.edge(value, -f64::MAX).map(|v| v + 0.0);
     let hi = probe.edge(value, f64::MAX).map(|v| v + 0.0);
@@ -388,6 +428,26 @@ fn words(m: &Measured) -> String {
 /// A field's first path and its range in each built-in that has it.
 type FieldRanges = (String, Vec<(&'static str, Measured)>);
 
+/// The range of every numeric field of the built-in `name`, list items as one: (the field
+/// without indices, its first path, its range), in the order of the built-in's JSON.
+fn ranges_in(name: &str) -> Result<Vec<(String, String, Measured)>> {
+    let s = super::run::load_scenario(name)?;
+    let doc = serde_json::to_value(&s)?;
+    let mut leaves = Vec::new();
+    numeric_leaves(&doc, String::new(), &mut leaves);
+    let doc = RefCell::new(doc);
+    let mut seen = std::collections::BTreeSet::new();
+    let mut out = Vec::new();
+    for (path, value, integer) in leaves {
+        let generic = without_indices(&path);
+        if seen.insert(generic.clone()) {
+            let m = measure(&doc, &path, value, integer);
+            out.push((generic, path, m));
+        }
+    }
+    Ok(out)
+}
+
 /// The range of every numeric field of the built-in scenarios, measured from the
 /// validator. Where every built-in that has the field (at least two) gives the same range,
 /// it is a range of its own: it goes into the schema as `minimum`/`maximum` (or exclusive)
@@ -396,24 +456,19 @@ type FieldRanges = (String, Vec<(&'static str, Measured)>);
 /// description gives it with the built-in it was measured in, and the editor checks
 /// nothing (the validation does).
 fn add_ranges(root: &mut Value) -> Result<()> {
-    // Per field (list items as one): the first path, and the range in each built-in.
+    // Per built-in, on all cores (each probes a copy of its own JSON): every field's
+    // range, list items as one.
+    let names: Vec<&'static str> = scenarios::builtin::names().collect();
+    let measured: Vec<Result<Vec<(String, String, Measured)>>> =
+        names.par_iter().map(|name| ranges_in(name)).collect();
+    // Per field: the first path, and the range in each built-in, in the built-ins' order.
     let mut fields: std::collections::BTreeMap<String, FieldRanges> =
         std::collections::BTreeMap::new();
-    for name in scenarios::builtin::names() {
-        let s = super::run::load_scenario(name)?;
-        let doc = serde_json::to_value(&s)?;
-        let mut leaves = Vec::new();
-        numeric_leaves(&doc, String::new(), &mut leaves);
-        let mut seen = std::collections::BTreeSet::new();
-        for (path, value, integer) in leaves {
-            let generic = without_indices(&path);
-            if !seen.insert(generic.clone()) {
-                continue;
-            }
-            let m = measure(&doc, &path, value, integer);
+    for (name, list) in names.into_iter().zip(measured) {
+        for (generic, path, m) in list? {
             fields
                 .entry(generic)
-                .or_insert_with(|| (path.clone(), Vec::new()))
+                .or_insert_with(|| (path, Vec::new()))
                 .1
                 .push((name, m));
         }
@@ -488,6 +543,33 @@ pub fn run(kind: &str, out: Option<&std::path::Path>) -> Result<()> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// This thread's CPU time so far, s (Linux's /proc counts it in 1/100 s); `None`
+    /// where there is no /proc.
+    fn thread_cpu_s() -> Option<f64> {
+        let stat = std::fs::read_to_string("/proc/thread-self/stat").ok()?;
+        let after_name = stat.rsplit_once(") ")?.1;
+        let fields: Vec<&str> = after_name.split_whitespace().collect();
+        let ticks = |i: usize| fields.get(i)?.parse::<f64>().ok();
+        // utime and stime: fields 14 and 15 of stat(5), 11 and 12 after the name.
+        Some((ticks(11)? + ticks(12)?) / 100.0)
+    }
+
+    /// Caught: `paddysim schema` took 7–9 s: each of its ~200,000 probes cloned the
+    /// built-in's JSON, deserialized the copy and formatted the refusal. One built-in's
+    /// ranges (paddy-field, the most fields) cost about 0.4 s of CPU in a debug build now,
+    /// 2.2 s before; the bound leaves a slow machine a margin. (The built-ins are measured
+    /// on all cores; this measures one on this thread, whose CPU time is its own.)
+    #[test]
+    fn one_builtins_ranges_cost_little_cpu() {
+        let Some(before) = thread_cpu_s() else {
+            return;
+        };
+        let ranges = ranges_in("paddy-field").unwrap();
+        let spent = thread_cpu_s().unwrap_or(before) - before;
+        assert!(ranges.len() > 100, "{} fields", ranges.len());
+        assert!(spent < 1.5, "paddy-field's ranges took {spent:.2} s of CPU");
+    }
 
     #[test]
     fn units_from_names() {
