@@ -9,16 +9,59 @@ use std::process::ExitCode;
 
 /// Deterministic simulator and tuning lab for the guidance of a riding rice transplanter.
 #[derive(Parser)]
-#[command(name = "paddysim", version, about)]
+#[command(name = "paddysim", version, about = ABOUT, help_template = GUIDE)]
 struct Cli {
     #[command(subcommand)]
     command: Command,
 }
 
+/// What paddysim is, in one line (clap's default, the crate's description, describes the
+/// library's modules).
+const ABOUT: &str = "a deterministic simulator and tuning lab for the automated guidance of \
+                     a riding rice transplanter (Zhang et al. 2013)";
+
+/// The top-level `--help`: what paddysim is, its commands by what they are for, and where
+/// to read more (clap's own list of every command with its first line is `paddysim help
+/// COMMAND`'s job, not a newcomer's first screen).
+const GUIDE: &str = "\
+{name} {version}: {about}
+
+{usage-heading} {usage}
+
+Try it:
+  scenarios               list the built-in scenarios (show NAME prints one in full)
+  run NAME                run one through the simulated paddy; figures and a page in out/run/
+
+Study the controller (parallel, resumable, shardable):
+  sweep FILE, merge DIRS  a grid of settings over seeds, and shards merged
+  table                   the paper's Table 1 again
+  tune                    search the gains per speed; writes a gain schedule
+
+Check it:
+  check                   the tracking-regression gate against gate/baseline.json
+  validate                the simulated machine against published measurements
+  bench                   the simulator's speed
+
+Real data:
+  replay LOG              the controller over a recorded log or a receiver capture
+
+Results and files:
+  report DIR              the HTML page of any output directory
+  schema, config          the files' JSON Schema; the controller's configuration
+
+Exit codes: 0 done, 1 a check failed, 2 bad input or an I/O error.
+More: `paddysim COMMAND --help`, and README.md (commands, file formats, what is measured).
+
+Options:
+{options}";
+
 #[derive(Subcommand)]
 enum Command {
-    /// Run the controller over a recorded log (NMEA, attitude and potentiometer records),
-    /// or over a raw receiver capture (NMEA as the serial port gave it) into a run directory.
+    /// Run the controller over a recorded log or a receiver capture.
+    ///
+    /// A replay log (NMEA, attitude and potentiometer records) gives one CSV row per tick; a
+    /// raw receiver capture (NMEA as the serial port gave it) gives a run directory with
+    /// figures and a page.
     Replay {
         /// The replay log or the capture (formats: see the README).
         log: PathBuf,
@@ -48,8 +91,9 @@ enum Command {
         #[arg(long)]
         no_figures: bool,
     },
-    /// Run a scenario (a built-in name or a JSON file) through the simulated paddy, or one
-    /// job of a sweep again.
+    /// Run a scenario (a built-in name or a JSON file) through the simulated paddy.
+    ///
+    /// Or run one job of a sweep again (--from-sweep DIR --job N).
     Run {
         /// Built-in scenario name (see `paddysim scenarios`) or a scenario file.
         #[arg(required_unless_present = "from_sweep")]
@@ -148,9 +192,10 @@ enum Command {
         #[arg(long)]
         print_sweep: bool,
     },
-    /// The tracking-regression gate: run a fixed suite of scenarios and compare its
-    /// metrics with a baseline. Exit code 1 when a metric is worse than its tolerance
-    /// (or, with --strict, when any run's digest changed); 2 on an error.
+    /// The tracking-regression gate: a fixed suite of scenarios against a baseline.
+    ///
+    /// Exit code 1 when a metric is worse than its tolerance (or, with --strict, when any
+    /// run's digest changed); 2 on an error.
     Check {
         /// The baseline file (tolerances live in it).
         #[arg(long, default_value = "gate/baseline.json")]
@@ -169,8 +214,10 @@ enum Command {
         #[arg(long)]
         threads: Option<usize>,
     },
-    /// Search the gains (L_T, Kp, Ki, Kd, stationary angle) per speed with CMA-ES on the
-    /// sweep engine, write a gain schedule and verify it on held-out seeds.
+    /// Search the gains per speed and write a gain schedule.
+    ///
+    /// CMA-ES over L_T, Kp, Ki, Kd and the stationary angle on the sweep engine; the
+    /// schedule is verified on held-out seeds.
     Tune {
         /// The tune file (default: the built-in search at the paper's three speeds, at most
         /// 30 generations of 8 candidates on 6 seeds each, verified on 16 held-out seeds;
@@ -203,8 +250,10 @@ enum Command {
         #[arg(long, exclusive = true)]
         print_default: bool,
     },
-    /// Time the simulator: simulated seconds per wall second of a 60-s row at each speed
-    /// on one core, and runs per second of the table sweep on one and on all threads.
+    /// Time the simulator.
+    ///
+    /// Simulated seconds per wall second of a 60-s row at each speed on one core, and runs
+    /// per second of the table sweep on one and on all threads.
     Bench {
         /// Repeats per row (the best is reported).
         #[arg(long, default_value_t = 3)]
@@ -213,14 +262,19 @@ enum Command {
         #[arg(long)]
         json: bool,
     },
-    /// Make a self-contained HTML page (DIR/report.html) from the output directory of a
-    /// run, a sweep, a merge, the table or a tune: figures, tables and the scenario used.
+    /// Make the HTML page (DIR/report.html) of an output directory.
+    ///
+    /// DIR is the --out of any command that writes one: run, sweep or merge, table, tune
+    /// (once its verification is written), validate, or replay of a receiver capture. The
+    /// page is self-contained (figures, tables and the scenario or configuration used); a
+    /// run's or a capture's figures are drawn again from its log where they are missing.
     Report {
-        /// The output directory.
+        /// The output directory of run, sweep, merge, table, tune, validate or replay.
         dir: PathBuf,
     },
-    /// Print the JSON Schema (draft 7) of scenario, sweep or tune files: each field's
-    /// description, unit and valid range, for an editor (see the README).
+    /// Print the JSON Schema (draft 7) of scenario, sweep or tune files.
+    ///
+    /// Each field's description, unit and valid range, for an editor (see the README).
     Schema {
         /// scenario, sweep or tune.
         #[arg(default_value = "scenario")]
@@ -234,14 +288,19 @@ enum Command {
         #[command(subcommand)]
         action: Option<ScenariosAction>,
     },
-    /// Run the validation suite: experiments on the simulated machine against published
-    /// measurements (tier published) and the geometry, closed forms and the actuator
-    /// (tier sanity). Exit 1 when an experiment is outside its band, 2 on an error.
+    /// Run the validation suite against published measurements and closed forms.
+    ///
+    /// Experiments on the simulated machine against published measurements (tier
+    /// published) and the geometry, closed forms and the actuator (tier sanity). Exit 1
+    /// when an experiment is outside its band, 2 on an error.
     Validate {
         /// Print the records as JSON instead of the table.
         #[arg(long)]
         json: bool,
-        /// Write validate.json and validate.md here.
+        /// The output directory: validate.md (the table), validate.json (every record),
+        /// the figures (validate_*.png: each experiment's measurement against its band, the
+        /// families against speed) and report.html, the page of them all (`paddysim report
+        /// DIR` makes it again).
         #[arg(long, default_value = "out/validate")]
         out: PathBuf,
         /// Only this experiment.
@@ -257,8 +316,7 @@ enum Command {
         #[arg(long, default_value_t = 8)]
         seeds: u32,
     },
-    /// Print the default controller configuration as JSON, or check and print one read
-    /// from a file.
+    /// Print the default controller configuration as JSON, or check and print a file's.
     Config {
         /// A configuration to read back and validate.
         #[arg(long)]
