@@ -74,6 +74,10 @@ pub struct RunTrace {
     pub stationary_band_m: f64,
     /// What `true_xy_m` and `true_offset_m` hold.
     pub truth: Truth,
+    /// The receiver's fix rate, Hz, where the source knows it better than the ticks show
+    /// (a capture's fixes counted over its duration: a 10 Hz receiver read by 5 Hz ticks);
+    /// `None`: measured from the fixes the ticks hold ([`RunTrace::fix_rate_hz`]).
+    pub fix_rate_hz: Option<f64>,
 }
 
 impl RunTrace {
@@ -88,6 +92,22 @@ impl RunTrace {
             }
         }
         out
+    }
+
+    /// The fixes per second: [`RunTrace::fix_rate_hz`]'s field where set, else one over the
+    /// median interval between the distinct fixes (`None` below two fixes).
+    pub fn fix_rate_hz(&self) -> Option<f64> {
+        if let Some(hz) = self.fix_rate_hz.filter(|hz| hz.is_finite() && *hz > 0.0) {
+            return Some(hz);
+        }
+        let times: Vec<f64> = self.fixes().iter().map(|(t, _)| *t).collect();
+        median_rate_hz(&times)
+    }
+
+    /// The ticks per second: one over the median interval between the samples.
+    pub fn tick_rate_hz(&self) -> Option<f64> {
+        let times: Vec<f64> = self.samples.iter().map(|s| s.t_s).collect();
+        median_rate_hz(&times)
     }
 
     /// Index ranges of the samples where the controller follows a row.
@@ -108,6 +128,36 @@ impl RunTrace {
             out.push(a..self.samples.len());
         }
         out
+    }
+}
+
+/// One over the median interval between `times` (in order), `None` below two or when the
+/// median interval is not positive. The median, so that a dropped fix or a pause does not
+/// move it.
+fn median_rate_hz(times: &[f64]) -> Option<f64> {
+    let mut dt: Vec<f64> = times.windows(2).map(|w| w[1] - w[0]).collect();
+    if dt.is_empty() {
+        return None;
+    }
+    dt.sort_by(f64::total_cmp);
+    let mid = dt[dt.len() / 2];
+    (mid > 0.0 && mid.is_finite()).then(|| 1.0 / mid)
+}
+
+/// A rate for a legend: "10 Hz", "2.5 Hz", or "every 2 s" below 1 Hz.
+pub fn rate_label(hz: f64) -> String {
+    if hz < 0.95 {
+        return format!("every {} s", trimmed(1.0 / hz));
+    }
+    format!("{} Hz", trimmed(hz))
+}
+
+/// `x` with one decimal, without a trailing `.0`; a whole number within 2 % of `x` as it.
+fn trimmed(x: f64) -> String {
+    if (x - x.round()).abs() <= 0.02 * x.abs() {
+        format!("{:.0}", x.round())
+    } else {
+        format!("{x:.1}")
     }
 }
 
@@ -157,7 +207,21 @@ pub(crate) mod tests {
             passes: vec![[[0.0, 0.0], [0.0, 15.0]], [[3.0, 15.0], [3.0, 0.0]]],
             stationary_band_m: 0.05,
             truth: Truth::Simulated,
+            fix_rate_hz: None,
         }
+    }
+
+    /// Caught: the track's legend said "GPS fix (1 Hz)" for a 10 Hz capture.
+    #[test]
+    fn rates_are_measured_and_labelled() {
+        let mut t = synthetic_trace();
+        assert_eq!(t.fix_rate_hz().map(rate_label).as_deref(), Some("1 Hz"));
+        assert_eq!(t.tick_rate_hz().map(rate_label).as_deref(), Some("5 Hz"));
+        t.fix_rate_hz = Some(10.02);
+        assert_eq!(t.fix_rate_hz().map(rate_label).as_deref(), Some("10 Hz"));
+        assert_eq!(rate_label(2.5), "2.5 Hz");
+        assert_eq!(rate_label(0.5), "every 2 s");
+        assert_eq!(median_rate_hz(&[1.0]), None);
     }
 
     #[test]

@@ -102,7 +102,9 @@ fn a_single_rows_track_shows_the_whole_row_as_offset_along_it() {
     assert_eq!(lines(r##"#FF7F0E" stroke-width="1"##), 3, "estimate");
     // The zoom below, in the same coordinates: its fixes as dots of r = 5.
     assert!(
-        texts.iter().any(|t| t.starts_with("zoom: t = ")),
+        texts.iter().any(
+            |t| t.starts_with("zoom: ") && t.ends_with(" s from the start (axes not to scale)")
+        ),
         "{texts:?}"
     );
     let z = &trace.samples[fig.zoom()];
@@ -375,4 +377,47 @@ fn run_writes_its_figures_and_a_report_and_no_figures_turns_them_off() {
         err.contains("holds no run") && err.contains("table.json"),
         "{err}"
     );
+}
+
+/// A validation record of `name` with its mean, 95 % CI and band.
+fn record(name: &str, unit: &str, mean: f64, band: [f64; 2]) -> sim::lab::validate::Record {
+    serde_json::from_value(json!({
+        "name": name, "quantity": "q", "unit": unit,
+        "measured": {"n": 8, "mean_m": mean, "std_m": 0.1, "ci95_m": 0.08},
+        "band": band, "source": "s", "note": "", "tier": "published", "pass": true
+    }))
+    .unwrap()
+}
+
+/// Caught: validate_circle_paddy.png drew its band as two more series of points ("band,
+/// low" and "band, high", offset beside the measurement as rings) on an axis "(1)".
+#[test]
+fn validation_figures_draw_the_band_as_a_band_with_a_named_unit() {
+    let records: Vec<_> = [0.3, 0.7, 1.2]
+        .iter()
+        .map(|v| record(&format!("circle-20deg-paddy-{v}"), "1", 2.2, [1.5, 3.0]))
+        .chain([record("straight-no-noise", "1", 0.5, [0.0, 1.0])])
+        .collect();
+    let figures = sim::lab::validate::figures(&records);
+    let (_, _, circle) = figures
+        .iter()
+        .find(|(stem, _, _)| stem == "validate_circle_paddy")
+        .unwrap();
+    for (_, _, data) in &figures {
+        let panel = &data.panels[0];
+        let labels: Vec<&str> = panel.series.iter().map(|s| s.label.as_str()).collect();
+        assert_eq!(labels, ["measured"], "{}", data.title);
+        assert!(!panel.y_label.contains("(1)"), "{}", panel.y_label);
+        assert!(panel.band.iter().all(Option::is_some), "{}", data.title);
+    }
+    assert_eq!(circle.panels[0].band, vec![Some((1.5, 3.0)); 3]);
+    assert!(circle.panels[0].y_label.contains("ratio"));
+    let texts = svg_texts(&svg(&reports::figures::compare::CompareFigure::new(circle)).unwrap());
+    assert!(
+        texts
+            .iter()
+            .any(|t| t == reports::figures::compare::BAND_LABEL),
+        "{texts:?}"
+    );
+    assert!(!texts.iter().any(|t| t.contains("band, low")), "{texts:?}");
 }

@@ -35,6 +35,9 @@ pub struct Panel {
     pub y_label: String,
     /// The configurations, in legend order.
     pub series: Vec<Series>,
+    /// An accepted range per group, `(low, high)`, drawn as a shaded bar behind the
+    /// points (a validation's band); empty, or `None` in a group, where there is none.
+    pub band: Vec<Option<(f64, f64)>>,
 }
 
 /// The whole figure.
@@ -64,6 +67,12 @@ impl<'a> CompareFigure<'a> {
 
 const COLOURS: [RGBColor; 4] = [style::PAPER, style::GPS, style::TRUTH, style::SECOND];
 
+/// The colour of a panel's accepted band.
+const BAND: RGBColor = style::SECOND;
+
+/// The legend's name of the band.
+pub const BAND_LABEL: &str = "accepted band";
+
 impl Figure for CompareFigure<'_> {
     fn name(&self) -> &str {
         "compare"
@@ -81,11 +90,14 @@ impl Figure for CompareFigure<'_> {
             .first()
             .map(|p| p.series.iter().map(|s| s.label.clone()).collect())
             .unwrap_or_default();
-        let entries: Vec<(&str, Mark)> = labels
+        let mut entries: Vec<(&str, Mark)> = labels
             .iter()
             .enumerate()
             .map(|(i, l)| (l.as_str(), Mark::Line(COLOURS[i % COLOURS.len()], 2)))
             .collect();
+        if d.panels.iter().any(|p| p.band.iter().any(Option::is_some)) {
+            entries.push((BAND_LABEL, Mark::Band(BAND)));
+        }
         let body = style::frame(root, name, &d.title, &entries)?;
         let n_groups = d.groups.len().max(1);
         let panels = body.split_evenly((1, d.panels.len().max(1)));
@@ -96,6 +108,11 @@ impl Figure for CompareFigure<'_> {
             .iter()
             .flat_map(|p| p.series.iter().flat_map(|s| s.values.iter().flatten()))
             .map(|v| v.mean + v.ci95)
+            .chain(
+                d.panels
+                    .iter()
+                    .flat_map(|p| p.band.iter().flatten().map(|b| b.1)),
+            )
             .filter(|v| v.is_finite())
             .fold(0.1, f64::max)
             * 1.2;
@@ -128,6 +145,15 @@ impl Figure for CompareFigure<'_> {
                     .disable_x_mesh(),
             )
             .draw()
+            .map_err(fail(name))?;
+            c.draw_series(panel.band.iter().enumerate().filter_map(|(g, b)| {
+                let (lo, hi) = (*b)?;
+                let g = g as f64;
+                Some(Rectangle::new(
+                    [(g - 0.4, lo), (g + 0.4, hi)],
+                    BAND.mix(0.25).filled(),
+                ))
+            }))
             .map_err(fail(name))?;
             let k = panel.series.len().max(1) as f64;
             for (si, s) in panel.series.iter().enumerate() {
@@ -194,6 +220,7 @@ mod tests {
                             values: vec![v(4.0), v(4.1), None],
                         },
                     ],
+                    band: Vec::new(),
                 },
                 Panel {
                     y_label: "true RMS (cm)".into(),
@@ -207,6 +234,7 @@ mod tests {
                             values: vec![v(1.0), v(1.1), v(2.0)],
                         },
                     ],
+                    band: Vec::new(),
                 },
             ],
         };

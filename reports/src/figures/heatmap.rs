@@ -48,9 +48,35 @@ impl Heatmap {
         best.map(|(ix, iy, _)| (ix, iy))
     }
 
-    /// The cells other than the best whose CI overlaps the best's: not told apart from it
-    /// by the seeds (empty when the best has no interval).
+    /// The cells other than the best whose CI overlaps the best's, the ones the seeds do
+    /// not tell apart from it: framed only where that sets them apart, so empty when the
+    /// best has no interval and when every other cell overlaps it (a frame on every cell
+    /// said nothing; [`Heatmap::all_near_best`] says it in words instead).
     pub fn near_best(&self) -> Vec<(usize, usize)> {
+        if self.all_near_best() {
+            Vec::new()
+        } else {
+            self.overlapping_best()
+        }
+    }
+
+    /// Every cell other than the best has a value whose CI overlaps the best's: no cell is
+    /// told apart from the best by the seeds.
+    pub fn all_near_best(&self) -> bool {
+        let others = self
+            .z
+            .iter()
+            .flatten()
+            .flatten()
+            .filter(|v| v.is_finite())
+            .count();
+        let near = self.overlapping_best().len();
+        near > 0 && near + 1 == others
+    }
+
+    /// The cells other than the best whose CI overlaps the best's (empty when the best has
+    /// no interval).
+    fn overlapping_best(&self) -> Vec<(usize, usize)> {
         let ci = |ix: usize, iy: usize| self.ci.get(iy).and_then(|r| r.get(ix)).copied().flatten();
         let Some((bx, by)) = self.best() else {
             return Vec::new();
@@ -99,6 +125,9 @@ impl<'a> HeatmapFigure<'a> {
     }
 }
 
+/// The subtitle's note when the seeds tell no cell apart from the best.
+const ALL_NEAR_NOTE: &str = " · every cell's 95 % CI overlaps the lowest's";
+
 /// The marker of a cell within the noise of the best: white, seen on every colour of the
 /// scale and apart from the best's red.
 const NEAR: RGBColor = WHITE;
@@ -142,20 +171,23 @@ impl Figure for HeatmapFigure<'_> {
         style::title(&head1, name, &m.title)?;
         head2
             .draw(&Text::new(
-                format!("{} · other axes: {}", m.z_label, m.held),
+                format!(
+                    "{} · other axes: {}{}",
+                    m.z_label,
+                    m.held,
+                    if m.all_near_best() { ALL_NEAR_NOTE } else { "" }
+                ),
                 (head2.dim_in_pixel().0 as i32 / 2, 10),
                 style::text(style::TICK_PX).pos(Pos::new(HPos::Center, VPos::Center)),
             ))
             .map_err(fail(name))?;
         let (body, foot) = rest.split_vertically(rest.dim_in_pixel().1 - 36);
-        style::legend(
-            &foot,
-            name,
-            &[
-                ("lowest mean", Mark::Square(RED)),
-                ("95 % CI overlaps the lowest's", Mark::SquareOnDark(NEAR)),
-            ],
-        )?;
+        let near_best = m.near_best();
+        let mut entries = vec![("lowest mean", Mark::Square(RED))];
+        if !near_best.is_empty() {
+            entries.push(("95 % CI overlaps the lowest's", Mark::SquareOnDark(NEAR)));
+        }
+        style::legend(&foot, name, &entries)?;
         let (plot, bar) = body.split_horizontally(body.dim_in_pixel().0 - 130);
         let (nx, ny) = (m.x_values.len().max(1), m.y_values.len().max(1));
         let mut c = ChartBuilder::on(&plot)
@@ -226,7 +258,7 @@ impl Figure for HeatmapFigure<'_> {
                 .map_err(fail(name))?;
             }
         }
-        for (ix, iy) in m.near_best() {
+        for (ix, iy) in near_best {
             let (x, y) = (ix as f64, iy as f64);
             c.draw_series(std::iter::once(Rectangle::new(
                 [(x + 0.06, y + 0.06), (x + 0.94, y + 0.94)],
@@ -255,6 +287,9 @@ impl Figure for HeatmapFigure<'_> {
             .map_err(fail(name))?;
         cb.configure_mesh()
             .disable_mesh()
+            // White tick marks: drawn, beside the bar they read as a full stop after each
+            // label ("4.2."); their length still keeps the labels off the bar.
+            .axis_style(WHITE)
             .disable_x_axis()
             .y_desc(m.z_label.as_str())
             .axis_desc_style(style::text(style::TICK_PX))
@@ -332,6 +367,29 @@ mod tests {
         assert_eq!(m.near_best(), Vec::<(usize, usize)>::new());
     }
 
+    /// Caught: a sweep whose cells all lay within the seeds' noise framed every cell "CI
+    /// overlaps the lowest's", which then said nothing.
+    #[test]
+    fn when_every_cell_overlaps_the_best_none_is_framed_and_the_subtitle_says_so() {
+        let mut m = map();
+        m.ci =
+            m.z.iter()
+                .map(|r| r.iter().map(|v| v.map(|v| (v - 50.0, v + 50.0))).collect())
+                .collect();
+        assert!(m.all_near_best());
+        assert!(m.near_best().is_empty());
+        let doc = svg(&HeatmapFigure::new(&m)).unwrap();
+        assert_eq!(doc.matches(r##"fill="none" stroke="#FFFFFF""##).count(), 0);
+        let texts = svg_texts(&doc);
+        assert!(
+            texts.iter().any(|t| t.ends_with(ALL_NEAR_NOTE)),
+            "{texts:?}"
+        );
+        assert!(!texts
+            .iter()
+            .any(|t| t.contains("overlaps the lowest's") && !t.ends_with(ALL_NEAR_NOTE)));
+    }
+
     /// Caught: a sweep whose cells lie within 2 mm printed its colour bar as `4.4, 4.3, 4.3`.
     #[test]
     fn the_colour_bar_labels_stay_distinct_over_a_narrow_range() {
@@ -354,6 +412,38 @@ mod tests {
         assert!(labels.len() >= 3, "{labels:?} of {texts:?}");
         let distinct: std::collections::HashSet<_> = labels.iter().collect();
         assert_eq!(distinct.len(), labels.len(), "repeated labels {labels:?}");
+    }
+
+    /// Caught: the colour bar's ticks read "4.2." (each tick mark a dot after its label).
+    #[test]
+    fn nothing_is_drawn_between_the_colour_bar_and_its_labels() {
+        let m = map();
+        let fig = HeatmapFigure::new(&m);
+        let (w, h, rgb) = png_rgb(&png(&fig).unwrap()).unwrap();
+        let at = |x: u32, y: u32| {
+            let i = 3 * (y * w + x) as usize;
+            (rgb[i], rgb[i + 1], rgb[i + 2])
+        };
+        let white = (255, 255, 255);
+        let y_mid = h / 2;
+        // From the right edge: the margin, then the bar.
+        let bar_right = (0..w).rev().find(|&x| at(x, y_mid) != white).unwrap();
+        let bar_left = (0..bar_right)
+            .rev()
+            .find(|&x| at(x, y_mid) == white)
+            .unwrap()
+            + 1;
+        let rows: Vec<u32> = (0..h).filter(|&y| at(bar_left + 2, y) != white).collect();
+        assert!(rows.len() > 100, "the bar is {} px high", rows.len());
+        for &y in &rows {
+            for x in bar_left - 4..bar_left - 1 {
+                assert_eq!(
+                    at(x, y),
+                    white,
+                    "ink at ({x}, {y}) left of the bar at {bar_left}"
+                );
+            }
+        }
     }
 
     #[test]

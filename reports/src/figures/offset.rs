@@ -36,8 +36,21 @@ impl<'a> OffsetFigure<'a> {
     }
 }
 
-/// The distance spans where the controller is not following a row.
+/// The distance spans where the controller is not following a row, wide enough to be seen
+/// (a row's last tick, when the run stops, is a span of no width: shading nothing, it
+/// must not put "turn or acquisition" in the legend).
 fn other_spans(tr: &RunTrace) -> Vec<(f64, f64)> {
+    let d_max = tr.samples.last().map_or(1.0, |s| s.distance_m.max(1.0));
+    let mut spans = all_other_spans(tr);
+    spans.retain(|(a, b)| b - a >= d_max / MIN_SPAN_FRACTION);
+    spans
+}
+
+/// A span narrower than the run's distance over this is under 2 px of the figure.
+const MIN_SPAN_FRACTION: f64 = 600.0;
+
+/// The distance spans where the controller is not following a row.
+fn all_other_spans(tr: &RunTrace) -> Vec<(f64, f64)> {
     let d = |i: usize| tr.samples[i].distance_m;
     let mut spans = Vec::new();
     let mut at = 0;
@@ -271,6 +284,29 @@ mod tests {
         assert!(
             !ticks.is_empty() && distinct.len() == ticks.len(),
             "{ticks:?}"
+        );
+    }
+
+    /// Caught: `paddysim run paper-row-0.7`'s offset.png listed "turn or acquisition":
+    /// the run's last tick, the row finished, is a span of no width that shades nothing.
+    #[test]
+    fn a_row_that_ends_has_no_turn_in_its_legend() {
+        let mut row = synthetic_trace();
+        row.samples.retain(|s| s.following_row);
+        row.samples.truncate(100);
+        let last = row.samples.len() - 1;
+        row.samples[last].following_row = false;
+        assert_eq!(
+            all_other_spans(&row).len(),
+            1,
+            "the finished tick is a span"
+        );
+        assert!(other_spans(&row).is_empty());
+        let texts =
+            crate::render::svg_texts(&crate::render::svg(&OffsetFigure::new(&row)).unwrap());
+        assert!(
+            !texts.iter().any(|l| l.contains("turn or acquisition")),
+            "{texts:?}"
         );
     }
 

@@ -43,6 +43,8 @@ pub fn text(size_px: u32) -> TextStyle<'static> {
 pub enum Mark {
     /// A line of this colour and width.
     Line(RGBColor, u32),
+    /// A dashed line of this colour and width (what `DashedLineSeries` draws).
+    Dashed(RGBColor, u32),
     /// A filled band.
     Band(RGBColor),
     /// A dot.
@@ -111,6 +113,12 @@ pub fn legend<DB: DrawingBackend>(
                 vec![(x, y), (x + mark_w, y)],
                 c.stroke_width(width),
             )),
+            Mark::Dashed(c, width) => [(0, 8), (13, 21)].iter().try_for_each(|&(a, b)| {
+                area.draw(&PathElement::new(
+                    vec![(x + a, y), (x + b, y)],
+                    c.stroke_width(width),
+                ))
+            }),
             Mark::Band(c) => area.draw(&Rectangle::new(
                 [(x, y - 6), (x + mark_w, y + 6)],
                 c.mix(0.25).filled(),
@@ -230,19 +238,35 @@ pub fn subscripted<DB: DrawingBackend>(
     let big = text(AXIS_PX);
     let small = text(AXIS_PX * 3 / 4);
     let width = |s: &TextStyle, t: &str| s.font.box_size(t).map_or(0, |(w, _)| w as i32);
-    let (wb, ws, wr) = (width(&big, base), width(&small, sub), width(&big, rest));
-    let mut cx = x - (wb + ws + wr) / 2;
+    // The font draws no leading space: the rest's is a gap of its own.
+    let trimmed = rest.trim_start();
+    let gap = if trimmed.len() < rest.len() {
+        SPACE_PX
+    } else {
+        0
+    };
+    let widths = (width(&big, base), width(&small, sub), width(&big, trimmed));
+    let starts = subscript_starts(x, widths, gap);
     let left = |s: TextStyle<'static>| s.pos(Pos::new(HPos::Left, VPos::Center));
-    for (t, style, dy, w) in [
-        (base, left(big.clone()), 0, wb),
-        (sub, left(small), AXIS_PX as i32 / 3, ws),
-        (rest, left(big), 0, wr),
+    for (t, style, dy, cx) in [
+        (base, left(big.clone()), 0, starts[0]),
+        (sub, left(small), AXIS_PX as i32 / 3, starts[1]),
+        (trimmed, left(big), 0, starts[2]),
     ] {
         area.draw(&Text::new(t.to_string(), (cx, y + dy), style))
             .map_err(fail(figure))?;
-        cx += w;
     }
     Ok(())
+}
+
+/// The width of a space in an axis description, px.
+const SPACE_PX: i32 = AXIS_PX as i32 / 3;
+
+/// Where the base, the subscript and the rest of [`subscripted`] start, from their widths:
+/// centred on `x`, with `gap_px` before the rest (`L_T (m)`, not `L_T(m)`).
+fn subscript_starts(x: i32, (wb, ws, wr): (i32, i32, i32), gap_px: i32) -> [i32; 3] {
+    let start = x - (wb + ws + gap_px + wr) / 2;
+    [start, start + wb, start + wb + ws + gap_px]
 }
 
 /// Decimals enough to tell apart tick labels about `span / 6` apart: a zoom of a few
@@ -366,6 +390,17 @@ pub fn equal_aspect(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Caught: the table's axis read `L_T(m)`: the font drew the leading space of " (m)"
+    /// as nothing.
+    #[test]
+    fn the_rest_of_a_subscripted_label_keeps_its_space() {
+        let [b, s, r] = subscript_starts(100, (10, 6, 20), SPACE_PX);
+        assert_eq!((s - b, r - s), (10, 6 + SPACE_PX));
+        assert!(SPACE_PX >= 4);
+        // Centred on x with the gap counted.
+        assert_eq!(b + (10 + 6 + SPACE_PX + 20) / 2, 100);
+    }
 
     #[test]
     fn equal_aspect_gives_one_scale_and_keeps_the_data() {

@@ -6,7 +6,7 @@
 
 use super::style::{self, fail, Mark};
 use crate::render::{Figure, FigureError};
-use crate::trace::RunTrace;
+use crate::trace::{rate_label, RunTrace};
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
@@ -15,6 +15,9 @@ pub struct TrackFigure<'a> {
     trace: &'a RunTrace,
     zoom: std::ops::Range<usize>,
 }
+
+/// The legend's mark of the planned pass: dashed, as the pass is drawn.
+const PLANNED_PASS_MARK: Mark = Mark::Dashed(BLACK, 1);
 
 /// Seconds of row following the zoom shows.
 const ZOOM_S: f64 = 8.0;
@@ -46,6 +49,31 @@ impl<'a> TrackFigure<'a> {
         self.zoom.clone()
     }
 
+    /// The legend's names of the estimate and the fixes, with their measured rates.
+    pub fn legend_labels(&self) -> RateLabels {
+        let with_rate = |what: &str, hz: Option<f64>| match hz {
+            Some(hz) => format!("{what} ({})", rate_label(hz)),
+            None => what.to_string(),
+        };
+        RateLabels {
+            estimate: with_rate("estimate", self.trace.tick_rate_hz()),
+            fix: with_rate("GPS fix", self.trace.fix_rate_hz()),
+        }
+    }
+
+    /// The zoom's caption: its window in seconds from the run's start (a capture's clock
+    /// reads seconds of the UTC day, 86409 s meant nothing).
+    pub fn zoom_caption(&self) -> String {
+        let s = &self.trace.samples;
+        let start = s.first().map_or(0.0, |x| x.t_s);
+        let z = &s[self.zoom.clone()];
+        let (t0, t1) = (
+            z.first().map_or(start, |x| x.t_s) - start,
+            z.last().map_or(start, |x| x.t_s) - start,
+        );
+        format!("zoom: {t0:.0}–{t1:.0} s from the start (axes not to scale)")
+    }
+
     /// The layout this run gets: [`Layout::Row`] for a run of one pass.
     pub fn layout(&self) -> Layout {
         if self.trace.passes.len() == 1 {
@@ -54,6 +82,15 @@ impl<'a> TrackFigure<'a> {
             Layout::Map
         }
     }
+}
+
+/// The legend's names of the sampled series, each with its measured rate.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct RateLabels {
+    /// The controller's estimate: "estimate (5 Hz)".
+    pub estimate: String,
+    /// The GPS fixes: "GPS fix (10 Hz)".
+    pub fix: String,
 }
 
 /// Distance along the pass `a`–`b` from `a` and offset from it, positive to the right of
@@ -264,7 +301,7 @@ impl TrackFigure<'_> {
         );
         let caption = match part {
             RowPart::Whole => "whole row: offset from the planned pass (axes not to scale)".into(),
-            RowPart::Zoom => format!("zoom: t = {t0:.0}-{t1:.0} s (axes not to scale)"),
+            RowPart::Zoom => self.zoom_caption(),
         };
         let truth: Vec<(f64, f64)> = samples.iter().map(|s| row(s.true_xy_m)).collect();
         let est: Vec<(f64, f64)> = samples.iter().filter_map(|s| s.est_xy_m.map(row)).collect();
@@ -408,15 +445,19 @@ impl Figure for TrackFigure<'_> {
     fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), FigureError> {
         let name = self.name();
         let tr = self.trace;
+        let labels = self.legend_labels();
         let body = style::frame(
             root,
             name,
             &format!("Track: {}", tr.title),
             &[
-                ("planned pass", Mark::Line(BLACK, 1)),
+                ("planned pass", PLANNED_PASS_MARK),
                 (tr.truth.track_label(), Mark::Line(style::TRUTH, 2)),
-                ("estimate (5 Hz)", Mark::LineCross(style::ESTIMATE, 1)),
-                ("GPS fix (1 Hz)", Mark::Dot(style::GPS)),
+                (
+                    labels.estimate.as_str(),
+                    Mark::LineCross(style::ESTIMATE, 1),
+                ),
+                (labels.fix.as_str(), Mark::Dot(style::GPS)),
                 ("zoomed window", Mark::Square(style::SECOND)),
             ],
         )?;
@@ -491,10 +532,7 @@ impl Figure for TrackFigure<'_> {
             (None, _) => ("field x (m)", "field y (m)"),
         };
         let mut zoom = ChartBuilder::on(&right)
-            .caption(
-                format!("zoom: t = {t0:.0}-{t1:.0} s (axes not to scale)"),
-                style::text(style::CAPTION_PX),
-            )
+            .caption(self.zoom_caption(), style::text(style::CAPTION_PX))
             .margin(12)
             .x_label_area_size(44)
             .y_label_area_size(64)
@@ -556,8 +594,39 @@ impl Figure for TrackFigure<'_> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::render::{png, png_size, svg};
+    use crate::render::{png, png_size, svg, svg_texts};
     use crate::trace::tests::synthetic_trace;
+
+    /// Caught: a 10 Hz capture's fixes labelled "GPS fix (1 Hz)"; the zoom titled
+    /// "t = 86409–86417 s" (a capture's seconds of the UTC day); the planned pass, drawn
+    /// dashed, shown solid in the legend.
+    #[test]
+    fn the_legend_and_the_zoom_say_what_is_drawn() {
+        let mut t = synthetic_trace();
+        let f = TrackFigure::new(&t);
+        assert_eq!(
+            f.legend_labels(),
+            RateLabels {
+                estimate: "estimate (5 Hz)".into(),
+                fix: "GPS fix (1 Hz)".into(),
+            }
+        );
+        let zoom_from_start = f.zoom_caption();
+        t.fix_rate_hz = Some(10.0);
+        for s in &mut t.samples {
+            s.t_s += 86_400.0;
+        }
+        let f = TrackFigure::new(&t);
+        assert_eq!(f.legend_labels().fix, "GPS fix (10 Hz)");
+        assert_eq!(f.zoom_caption(), zoom_from_start, "seconds from the start");
+        assert!(
+            zoom_from_start.starts_with("zoom: ") && zoom_from_start.contains("s from the start")
+        );
+        let texts = svg_texts(&svg(&f).unwrap());
+        assert!(texts.iter().any(|l| l == "GPS fix (10 Hz)"), "{texts:?}");
+        assert!(!texts.iter().any(|l| l.contains("864")), "{texts:?}");
+        assert!(matches!(PLANNED_PASS_MARK, Mark::Dashed(_, _)));
+    }
 
     #[test]
     fn png_of_its_size() {

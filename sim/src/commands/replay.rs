@@ -350,7 +350,18 @@ fn figure_ticks_of_log(path: &Path) -> Result<Vec<FigureTick>> {
         .collect()
 }
 
-fn trace(ticks: &[FigureTick], config: &ControllerConfig, title: &str) -> RunTrace {
+/// The capture's fix rate: its fixes over its duration, Hz (the ticks, at the control rate,
+/// see at most one fix each, which would draw a 10 Hz receiver as a 5 Hz one).
+fn capture_fix_rate_hz(s: &capture_replay::ReplaySummary) -> Option<f64> {
+    (s.counts.fixes >= 2 && s.duration_s > 0.0).then(|| (s.counts.fixes - 1) as f64 / s.duration_s)
+}
+
+fn trace(
+    ticks: &[FigureTick],
+    config: &ControllerConfig,
+    title: &str,
+    fix_rate_hz: Option<f64>,
+) -> RunTrace {
     let plan = config.field.pass_plan();
     let mut distance_m = 0.0;
     let mut last: Option<[f64; 2]> = None;
@@ -387,6 +398,7 @@ fn trace(ticks: &[FigureTick], config: &ControllerConfig, title: &str) -> RunTra
             .collect(),
         stationary_band_m: config.guidance.offset_limit_m,
         truth: reports::trace::Truth::Fixes,
+        fix_rate_hz,
     }
 }
 
@@ -403,7 +415,7 @@ fn write_figures(out: &Path, done: &CaptureReplay, compare: Option<&Compared>) -
     let s = &done.summary;
     let title = format!("replay of {}", s.capture);
     let ticks: Vec<FigureTick> = done.ticks.iter().map(FigureTick::of).collect();
-    let tr = trace(&ticks, &done.config, &title);
+    let tr = trace(&ticks, &done.config, &title, capture_fix_rate_hz(s));
     let track = TrackFigure::new(&tr);
     let offset = OffsetFigure::new(&tr);
     write_png(out, "track", &track)?;
@@ -485,7 +497,12 @@ pub fn report_page(dir: &Path) -> Result<Page> {
     let config: ControllerConfig = serde_json::from_str(&read("config.json")?)
         .with_context(|| format!("{}: not a controller's config.json", dir.display()))?;
     let ticks = figure_ticks_of_log(&dir.join("log.csv"))?;
-    let tr = trace(&ticks, &config, &format!("replay of {}", s.capture));
+    let tr = trace(
+        &ticks,
+        &config,
+        &format!("replay of {}", s.capture),
+        capture_fix_rate_hz(&s),
+    );
     let mut figures = vec![
         Block::Figure {
             caption: TRACK_CAPTION.into(),

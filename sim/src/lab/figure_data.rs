@@ -54,6 +54,7 @@ pub fn run_trace(s: &Scenario, title: &str, ticks: &[TickRecord]) -> RunTrace {
         passes: passes(s),
         stationary_band_m: s.controller.guidance.offset_limit_m,
         truth: reports::trace::Truth::Simulated,
+        fix_rate_hz: None,
     }
 }
 

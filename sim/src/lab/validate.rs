@@ -618,13 +618,7 @@ pub fn figures(records: &[Record]) -> Vec<(String, String, Comparison)> {
             note: None,
         })
     };
-    let band = |r: &Record, k: usize| {
-        Some(MeanCi {
-            mean: r.band[k],
-            ci95: 0.0,
-            note: None,
-        })
-    };
+    let band = |r: &Record| Some((r.band[0], r.band[1]));
     let mut out = Vec::new();
     let mut done: Vec<&str> = Vec::new();
     // Families: records named PREFIX-SPEED, drawn against speed.
@@ -633,14 +627,14 @@ pub fn figures(records: &[Record]) -> Vec<(String, String, Comparison)> {
             "resistance-",
             "validate_resistance",
             "Motion resistance against speed",
-            "resistance / load (1)",
+            "resistance / load (coefficient)",
             &["towed", "driven"][..],
         ),
         (
             "circle-20deg-paddy-",
             "validate_circle_paddy",
             "20° circle on paddy against speed",
-            "radius / geometric radius (1)",
+            "radius / geometric radius (ratio; 1: the geometry)",
             &[""][..],
         ),
     ] {
@@ -671,7 +665,7 @@ pub fn figures(records: &[Record]) -> Vec<(String, String, Comparison)> {
                 .copied()
                 .find(|r| speed(r) == g && (kind.is_empty() || r.name.contains(kind)))
         };
-        let mut series: Vec<Series> = series_of
+        let series: Vec<Series> = series_of
             .iter()
             .map(|kind| Series {
                 label: if kind.is_empty() {
@@ -682,15 +676,10 @@ pub fn figures(records: &[Record]) -> Vec<(String, String, Comparison)> {
                 values: groups.iter().map(|g| find(kind, g).and_then(mc)).collect(),
             })
             .collect();
-        for (k, label) in [(0, "band, low"), (1, "band, high")] {
-            series.push(Series {
-                label: label.into(),
-                values: groups
-                    .iter()
-                    .map(|g| find(series_of[0], g).and_then(|r| band(r, k)))
-                    .collect(),
-            });
-        }
+        let band = groups
+            .iter()
+            .map(|g| find(series_of[0], g).and_then(band))
+            .collect();
         out.push((
             stem.to_string(),
             format!(
@@ -704,6 +693,7 @@ pub fn figures(records: &[Record]) -> Vec<(String, String, Comparison)> {
                 panels: vec![Panel {
                     y_label: y_label.into(),
                     series,
+                    band,
                 }],
             },
         ));
@@ -722,24 +712,15 @@ pub fn figures(records: &[Record]) -> Vec<(String, String, Comparison)> {
                 groups: vec![r.name.clone()],
                 panels: vec![Panel {
                     y_label: if r.unit == "1" {
-                        "ratio (1)".into()
+                        "ratio (dimensionless)".into()
                     } else {
                         r.unit.clone()
                     },
-                    series: vec![
-                        Series {
-                            label: "measured".into(),
-                            values: vec![mc(r)],
-                        },
-                        Series {
-                            label: "band, low".into(),
-                            values: vec![band(r, 0)],
-                        },
-                        Series {
-                            label: "band, high".into(),
-                            values: vec![band(r, 1)],
-                        },
-                    ],
+                    series: vec![Series {
+                        label: "measured".into(),
+                        values: vec![mc(r)],
+                    }],
+                    band: vec![band(r)],
                 }],
             },
         ));

@@ -94,6 +94,7 @@ pub fn comparison_figure(rows: &[VerifiedTarget]) -> Comparison {
                     .collect(),
             },
         ],
+        band: Vec::new(),
     };
     Comparison {
         title: "Tuned gain schedule against the paper's gains, held-out seeds (mean ± 95 % CI; off: runs off the track)"
