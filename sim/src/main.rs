@@ -17,14 +17,14 @@ struct Cli {
 
 /// What paddysim is, in one line (clap's default, the crate's description, describes the
 /// library's modules).
-const ABOUT: &str = "a deterministic simulator and tuning lab for the automated guidance of \
-                     a riding rice transplanter (Zhang et al. 2013)";
+const ABOUT: &str = "simulator and tuning lab for a rice transplanter's guidance";
 
 /// The top-level `--help`: what paddysim is, its commands by what they are for, and where
 /// to read more (clap's own list of every command with its first line is `paddysim help
 /// COMMAND`'s job, not a newcomer's first screen).
 const GUIDE: &str = "\
-{name} {version}: {about}
+{name} {version}: a deterministic {about}
+(the controller of Zhang et al. 2013, run through a simulated paddy).
 
 {usage-heading} {usage}
 
@@ -267,7 +267,7 @@ enum Command {
     /// DIR is the --out of any command that writes one: run, sweep or merge, table, tune
     /// (once its verification is written), validate, or replay of a receiver capture. The
     /// page is self-contained (figures, tables and the scenario or configuration used); a
-    /// run's or a capture's figures are drawn again from its log where they are missing.
+    /// run's or a capture's figures are drawn from its log.
     Report {
         /// The output directory of run, sweep, merge, table, tune, validate or replay.
         dir: PathBuf,
