@@ -32,8 +32,9 @@ enum Command {
         /// Capture: an attitude CSV (t_s, heading, yaw rate, roll, pitch; see the README).
         #[arg(long)]
         attitude: Option<PathBuf>,
-        /// Capture: the AB line, A then B, in degrees.
-        #[arg(long, value_name = "LAT,LON,LAT,LON")]
+        /// Capture: the AB line, A then B, in degrees (a negative first latitude is taken
+        /// as the value: `--ab-line -33.9,18.4,-33.9,18.5`).
+        #[arg(long, value_name = "LAT,LON,LAT,LON", allow_hyphen_values = true)]
         ab_line: Option<String>,
         /// Capture: the line from the first fix at this heading (degrees clockwise from north).
         #[arg(long, value_name = "DEG", allow_negative_numbers = true)]

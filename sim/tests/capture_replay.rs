@@ -160,7 +160,9 @@ fn a_plain_capture_with_glued_lines_replays_into_a_run_directory() {
             extra += 1;
         }
     }
-    let bad = sentence("GPGGA,080000.00,3540.8720,N,13946.0260,E,4,12,0.6,40.0,M,0.0,M,,");
+    // At the time of the drive's last fix (UTC going backwards is refused before the
+    // checksum is looked at).
+    let bad = sentence("GPGGA,080056.80,3540.8720,N,13946.0260,E,4,12,0.6,40.0,M,0.0,M,,");
     let bad = bad.replace("*", "*0"); // three checksum characters: refused by the controller
     text.extend_from_slice(format!("{bad}\r\nthis is no sentence\r\n").as_bytes());
     let (dir, s) = replay(&text, &b, &[]);
@@ -298,7 +300,9 @@ fn attitude_heading_line_and_a_far_frame() {
     assert_eq!(far.status.code(), Some(2), "{}", text(&far));
     let err = text(&far);
     assert!(
-        err.contains("km from the field frame's origin") && err.contains("--ab-line"),
+        err.contains("the configuration's field plan starts")
+            && err.contains("km from the capture's first fix")
+            && err.contains("--ab-line"),
         "{err}"
     );
     let bad = run(&["replay", log.to_str().unwrap(), "--ab-line", "35,139,35"]);
@@ -351,27 +355,36 @@ fn compare_overlays_a_simulated_run() {
     assert!(again.contains("Produced by paddysim"));
 }
 
-/// The bundled capture (`scripts/make_example_capture.py`) replays as the README says:
-/// every GGA, RMC and VTG read, GSA, GSV and PUBX skipped, the bad checksum and the
-/// garbage line refused, across midnight, and the XTE of the weave and noise drawn
-/// (3 cm sine and 1.5 cm white: 2.6 cm RMS).
-#[test]
-fn the_bundled_capture() {
-    let log = format!(
+/// The bundled capture's path.
+fn bundled_capture() -> String {
+    format!(
         "{}/../examples/logs/rtk-capture.nmea",
         env!("CARGO_MANIFEST_DIR")
-    );
-    let dir = tempfile::tempdir().unwrap();
-    let out = dir.path().join("out");
+    )
+}
+
+/// Replay the bundled capture against its AB line into `out`, without figures.
+fn replay_bundled(out: &Path) {
     ok(&run(&[
         "replay",
-        &log,
+        &bundled_capture(),
         "--ab-line",
         "35.8901234,128.6105678,35.890262901,128.611210432",
         "--out",
         out.to_str().unwrap(),
         "--no-figures",
     ]));
+}
+
+/// The bundled capture (`scripts/make_example_capture.py`) replays as the README says:
+/// every GGA, RMC and VTG read, GSA, GSV and PUBX skipped, the bad checksum and the
+/// garbage line refused, across midnight, and the XTE of the weave and noise drawn
+/// (3 cm sine and 1.5 cm white: 2.6 cm RMS).
+#[test]
+fn the_bundled_capture() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("out");
+    replay_bundled(&out);
     let s = summary(&out);
     let c = &s["counts"];
     assert_eq!(
@@ -384,6 +397,20 @@ fn the_bundled_capture() {
         "{c}"
     );
     assert_eq!(c["fixes"], 857);
+    // Lines as editors count them: 1,003 line feeds, and the last line, ended by a lone
+    // CR (the capture glues some sentences with one).
+    assert_eq!(c["lines"], 1004);
+    let at: Vec<(u64, u64)> = c["capture"]["first_refusals"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|r| (r["line"].as_u64().unwrap(), r["sentence"].as_u64().unwrap()))
+        .collect();
+    assert_eq!(
+        at,
+        [(474, 1), (240, 1)],
+        "the garbage, then the bad checksum"
+    );
     let rms = s["metrics"]["xte_gps"]["rms_m"].as_f64().unwrap();
     assert!((0.023..0.029).contains(&rms), "XTE RMS {rms}");
     assert!(
@@ -398,5 +425,286 @@ fn the_bundled_capture() {
         page.matches("data:image/png;base64,").count(),
         2,
         "two figures"
+    );
+}
+
+/// Replay `capture` with `args` into `DIR/replay`: the run's output and the directory.
+fn replay_raw(capture: &[u8], args: &[&str]) -> (tempfile::TempDir, std::process::Output) {
+    let dir = tempfile::tempdir().unwrap();
+    let log = dir.path().join("capture.nmea");
+    std::fs::write(&log, capture).unwrap();
+    let out = dir.path().join("replay");
+    let mut all = vec![
+        "replay",
+        log.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "--no-figures",
+    ];
+    all.extend_from_slice(args);
+    let o = run(&all);
+    (dir, o)
+}
+
+/// A capture whose every sentence the controller refuses (bad checksums) is an error, as
+/// an empty one is: exit 2, how many were refused and the first ones, nothing written.
+#[test]
+fn a_capture_whose_every_sentence_is_refused_exits_2() {
+    let (ggas, _, b) = drive(3600.0);
+    let capture: String = ggas
+        .iter()
+        .map(|(_, g)| format!("{}*ZZ\r\n", g.split('*').next().unwrap()))
+        .collect();
+    let ab = ab_arg(&b);
+    let (dir, o) = replay_raw(capture.as_bytes(), &["--ab-line", &ab]);
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o));
+    let err = text(&o);
+    let refused = format!("{} refused", ggas.len());
+    assert!(
+        err.contains("nothing to replay") && err.contains(&refused),
+        "{err}"
+    );
+    assert!(
+        err.contains("line 1, sentence 1: controller") && err.contains("line 2, sentence 1"),
+        "{err}"
+    );
+    assert!(!dir.path().join("replay").exists(), "nothing is written");
+}
+
+/// One GGA with a valid checksum an hour ahead of the others is an outlier: that
+/// sentence is refused, named, and the rest replayed as without it.
+#[test]
+fn an_outlier_in_time_is_refused_and_the_rest_replayed() {
+    let (ggas, xte, b) = drive(8.0 * 3600.0);
+    let mut capture = String::new();
+    for (i, (_, g)) in ggas.iter().enumerate() {
+        capture.push_str(&format!("{g}\r\n"));
+        if i == 100 {
+            capture.push_str(&format!(
+                "{}\r\n",
+                sentence("GPGGA,090000.00,3540.8720,N,13946.0260,E,4,12,0.6,40.0,M,0.0,M,,")
+            ));
+        }
+    }
+    let (_d, s) = replay(capture.as_bytes(), &b, &["--no-figures"]);
+    let c = &s["counts"];
+    assert_eq!(c["refused"], 1, "{c}");
+    assert_eq!(c["fixes"].as_u64().unwrap() as usize, ggas.len());
+    let r = &c["capture"]["first_refusals"][0];
+    assert_eq!(
+        (r["line"].as_u64(), r["sentence"].as_u64()),
+        (Some(102), Some(1))
+    );
+    assert!(r["reason"].as_str().unwrap().contains("outlier"), "{r}");
+    check_xte(&s, &xte);
+}
+
+/// Sentences glued into one line of more than 256 bytes are split, then each measured:
+/// all are read. A UTF-8 byte-order mark before the first is dropped.
+#[test]
+fn glued_sentences_over_256_bytes_and_a_byte_order_mark() {
+    let (ggas, xte, b) = drive(3600.0);
+    let mut capture = b"\xEF\xBB\xBF".to_vec();
+    for three in ggas.chunks(3) {
+        let line: String = three.iter().map(|(_, g)| g.as_str()).collect();
+        assert!(three.len() < 3 || line.len() > 256, "{} bytes", line.len());
+        capture.extend_from_slice(line.as_bytes());
+        capture.extend_from_slice(b"\n");
+    }
+    let (_d, s) = replay(&capture, &b, &["--no-figures"]);
+    let c = &s["counts"];
+    assert_eq!(c["refused"], 0, "{c}");
+    assert_eq!(c["fixes"].as_u64().unwrap() as usize, ggas.len());
+    assert_eq!(
+        c["lines"].as_u64().unwrap() as usize,
+        ggas.len().div_ceil(3)
+    );
+    check_xte(&s, &xte);
+}
+
+/// A UTC time going backwards (two GGAs swapped) is refused as out of order and named;
+/// lines are numbered as editors count them (a lone CR ends a sentence, not a line), with
+/// the sentence's index on its line.
+#[test]
+fn utc_going_backwards_is_refused_and_refusals_name_the_editors_line() {
+    let (ggas, _, b) = drive(3600.0);
+    let mut g: Vec<&str> = ggas.iter().map(|(_, g)| g.as_str()).collect();
+    g.swap(10, 11);
+    // Pairs of sentences glued by a lone CR, the pairs on lines ending in CRLF.
+    let capture: String = g
+        .chunks(2)
+        .map(|pair| format!("{}\r\n", pair.join("\r")))
+        .collect();
+    assert_eq!(capture.matches('\n').count(), g.len().div_ceil(2));
+    let (_d, s) = replay(capture.as_bytes(), &b, &["--no-figures"]);
+    let c = &s["counts"];
+    assert_eq!(c["refused"], 1, "{c}");
+    let r = &c["capture"]["first_refusals"][0];
+    // The eleventh sentence (index 10, now the later time) is followed by the earlier:
+    // the twelfth is refused, the second sentence of line 6.
+    assert_eq!(
+        (r["line"].as_u64(), r["sentence"].as_u64()),
+        (Some(6), Some(2)),
+        "{r}"
+    );
+    assert!(
+        r["reason"]
+            .as_str()
+            .unwrap()
+            .contains("out of order: UTC time"),
+        "{r}"
+    );
+    assert_eq!(c["lines"].as_u64().unwrap() as usize, g.len().div_ceil(2));
+}
+
+/// `replay` without a line, where the configuration's field plan is 80 m from the
+/// bundled capture's fixes, is refused with the option to give, before anything is
+/// written: the earlier good output stays as it was.
+#[test]
+fn a_line_far_from_every_fix_is_refused_before_anything_is_written() {
+    let log = bundled_capture();
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("out");
+    let out_s = out.to_str().unwrap();
+    replay_bundled(&out);
+    let good = std::fs::read(out.join("summary.json")).unwrap();
+    let o = run(&["replay", &log, "--out", out_s, "--no-figures"]);
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o));
+    let err = text(&o);
+    assert!(
+        err.contains("far from the configuration's field plan")
+            && err.contains("--ab-line LAT,LON,LAT,LON"),
+        "{err}"
+    );
+    assert_eq!(std::fs::read(out.join("summary.json")).unwrap(), good);
+    // A heading across the drive leaves the fixes off its line too.
+    let o = run(&["replay", &log, "--heading", "165", "--out", out_s]);
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o));
+    assert_eq!(std::fs::read(out.join("summary.json")).unwrap(), good);
+}
+
+/// `--ab-line` takes a negative first latitude as its value; a given line far from the
+/// fixes is said to be the given one, with its distance; `--heading 1e308` is refused as
+/// no angle.
+#[test]
+fn ab_line_and_heading_messages() {
+    let (ggas, _, _) = drive(3600.0);
+    let capture: String = ggas.iter().map(|(_, g)| format!("{g}\n")).collect();
+    let (_d, o) = replay_raw(
+        capture.as_bytes(),
+        &["--ab-line", "-33.9,18.4,-33.9001,18.4001"],
+    );
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o));
+    let err = text(&o);
+    assert!(
+        err.contains("the line given with --ab-line starts 14")
+            && err.contains("km from the capture's first fix")
+            && !err.contains("give the line"),
+        "{err}"
+    );
+    let (_d, o) = replay_raw(capture.as_bytes(), &["--heading", "1e308"]);
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o));
+    assert!(
+        text(&o).contains("--heading = 1e308: must be a finite angle in degrees"),
+        "{}",
+        text(&o)
+    );
+}
+
+/// A long drive along `A` at [`AZIMUTH_DEG`] at 5 Hz, each GGA followed by `pad` GSV
+/// sentences (which a receiver prints by the dozen): the capture and its AB line.
+fn long_capture(fixes: usize, pad: usize) -> (Vec<u8>, String) {
+    let enu = EnuFrame::new(Llh::from_deg(A[0], A[1], 40.0));
+    let az = AZIMUTH_DEG.to_radians();
+    let dir = Vector3::new(az.sin(), az.cos(), 0.0);
+    let gsv = sentence("GPGSV,3,1,12,01,40,083,46,02,17,308,41,12,07,344,39,14,22,228,45");
+    let mut text = Vec::new();
+    for i in 0..fixes {
+        let t = i as f64 / RATE_HZ;
+        let p = enu.llh_from_enu(&(dir * (SPEED_MPS * t)));
+        let cs = ((3600.0 + t) * 100.0).round() as u64;
+        let body = format!(
+            "GNGGA,{:02}{:02}{:05.2},{},N,{},E,4,24,0.60,40.0000,M,0.0000,M,1.2,0031",
+            cs / 360_000,
+            cs / 6000 % 60,
+            (cs % 6000) as f64 / 100.0,
+            angle(p.lat_deg(), 2),
+            angle(p.lon_deg(), 3),
+        );
+        text.extend_from_slice(sentence(&body).as_bytes());
+        text.extend_from_slice(b"\r\n");
+        for _ in 0..pad {
+            text.extend_from_slice(gsv.as_bytes());
+            text.extend_from_slice(b"\r\n");
+        }
+    }
+    let b = enu.llh_from_enu(&(dir * (SPEED_MPS * fixes as f64 / RATE_HZ + 1.0)));
+    (
+        text,
+        format!("{},{},{},{}", A[0], A[1], b.lat_deg(), b.lon_deg()),
+    )
+}
+
+/// The peak resident memory of `paddysim ARGS`, kB: the high-water mark that Linux keeps
+/// in `/proc/PID/status`, read until the process ends.
+fn peak_rss_kb(args: &[&str]) -> (std::process::ExitStatus, u64) {
+    let mut child = common::paddysim()
+        .args(args)
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
+    let status_path = format!("/proc/{}/status", child.id());
+    let mut peak_kb = 0;
+    loop {
+        if let Some(status) = child.try_wait().unwrap() {
+            return (status, peak_kb);
+        }
+        let hwm_kb = std::fs::read_to_string(&status_path)
+            .ok()
+            .and_then(|s| {
+                let line = s.lines().find(|l| l.starts_with("VmHWM:"))?.to_string();
+                line.split_whitespace().nth(1)?.parse::<u64>().ok()
+            })
+            .unwrap_or(0);
+        peak_kb = peak_kb.max(hwm_kb);
+        std::thread::sleep(std::time::Duration::from_millis(2));
+    }
+}
+
+/// A capture is streamed: replaying one of 37 MiB takes no more memory than one of 5 MB
+/// with the same drive (every GGA followed by 6 or 60 GSV sentences), and far less than
+/// the file (the whole capture was once read into memory, and its sentences kept: 797 MB
+/// for 200 MB).
+#[cfg(target_os = "linux")]
+#[test]
+fn a_large_capture_is_replayed_in_bounded_memory() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut peaks_kb = Vec::new();
+    for pad in [6, 60] {
+        let (capture, ab) = long_capture(9_000, pad);
+        let log = dir.path().join(format!("pad{pad}.nmea"));
+        std::fs::write(&log, &capture).unwrap();
+        let out = dir.path().join(format!("out{pad}"));
+        let (status, peak_kb) = peak_rss_kb(&[
+            "replay",
+            log.to_str().unwrap(),
+            "--ab-line",
+            &ab,
+            "--out",
+            out.to_str().unwrap(),
+            "--no-figures",
+        ]);
+        assert!(status.success(), "pad {pad}");
+        let s = summary(&out);
+        assert_eq!(s["counts"]["fixes"], 9_000, "{}", s["counts"]);
+        assert_eq!(s["counts"]["skipped"].as_u64(), Some(9_000 * pad as u64));
+        peaks_kb.push((capture.len() as u64 / 1024, peak_kb));
+    }
+    let ((small_kb, small_peak_kb), (large_kb, large_peak_kb)) = (peaks_kb[0], peaks_kb[1]);
+    assert!(large_kb > 36 * 1024, "{large_kb} kB");
+    assert!(
+        large_peak_kb < small_peak_kb + 4 * 1024 && large_peak_kb < large_kb / 2,
+        "peak {small_peak_kb} kB for a {small_kb} kB capture, {large_peak_kb} kB for {large_kb} kB"
     );
 }

@@ -14,9 +14,10 @@ use reports::figures::overlay::{Overlay, OverlayFigure, OverlaySeries};
 use reports::figures::track::TrackFigure;
 use reports::html::{Block, Page, Section};
 use reports::trace::{RunTrace, TraceSample};
-use sim::replay::capture_replay::{self, CaptureReplay, LineSpec};
+use sim::replay::capture::CaptureReader;
+use sim::replay::capture_replay::{self, LineSpec, ReplaySummary};
 use sim::replay::ReplayEvent;
-use std::io::Write;
+use std::io::{BufWriter, Read, Write};
 use std::path::{Path, PathBuf};
 
 /// What `paddysim replay` was asked.
@@ -41,12 +42,20 @@ pub struct ReplayArgs<'a> {
     pub figures: bool,
 }
 
+/// How much of a file is looked at to tell a capture from a replay log, bytes.
+const SNIFF_BYTES: u64 = 64 * 1024;
+
 /// Run `paddysim replay`.
 pub fn run(args: &ReplayArgs<'_>) -> Result<()> {
-    let bytes = std::fs::read(args.log)
-        .with_context(|| format!("cannot read log {}", args.log.display()))?;
+    let cannot_read = || format!("cannot read log {}", args.log.display());
+    let mut file = std::fs::File::open(args.log).with_context(cannot_read)?;
+    let mut bytes = Vec::new();
+    (&mut file)
+        .take(SNIFF_BYTES)
+        .read_to_end(&mut bytes)
+        .with_context(cannot_read)?;
     if sim::replay::capture::looks_like_capture(&bytes) {
-        return run_capture(args, &bytes);
+        return run_capture(args);
     }
     let capture_only = [
         ("--attitude", args.attitude.is_some()),
@@ -62,6 +71,7 @@ pub fn run(args: &ReplayArgs<'_>) -> Result<()> {
             args.log.display()
         );
     }
+    file.read_to_end(&mut bytes).with_context(cannot_read)?;
     let text = String::from_utf8(bytes)
         .with_context(|| format!("log {} is not UTF-8 text", args.log.display()))?;
     run_log(args.log, &text, args.config, args.out)
@@ -142,10 +152,14 @@ fn line_spec(args: &ReplayArgs<'_>) -> Result<Option<LineSpec>> {
         bail!("give one of --ab-line, --heading and --field, not several");
     }
     if let Some(text) = args.ab_line {
-        return parse_ab_line(text).map(Some);
+        let spec = parse_ab_line(text)?;
+        spec.check()?;
+        return Ok(Some(spec));
     }
     if let Some(heading_deg) = args.heading_deg {
-        return Ok(Some(LineSpec::FirstFixHeading { heading_deg }));
+        let spec = LineSpec::FirstFixHeading { heading_deg };
+        spec.check()?;
+        return Ok(Some(spec));
     }
     let Some(path) = args.field else {
         return Ok(None);
@@ -168,47 +182,81 @@ fn default_dir(log: &Path) -> PathBuf {
     PathBuf::from("out").join("replay").join(stem)
 }
 
-/// A raw capture into a run directory.
-fn run_capture(args: &ReplayArgs<'_>, bytes: &[u8]) -> Result<()> {
+/// The capture at `path`, opened for one reading.
+fn open_capture(
+    path: &Path,
+    baud: u32,
+) -> Result<CaptureReader<std::io::BufReader<std::fs::File>>> {
+    let file = std::fs::File::open(path)
+        .with_context(|| format!("cannot read capture {}", path.display()))?;
+    Ok(CaptureReader::new(std::io::BufReader::new(file), baud))
+}
+
+/// A raw capture into a run directory. The capture is read twice as a stream: first to
+/// survey it (counts, first fix, the line's fit; everything refused is refused before the
+/// directory is touched), then through the controller, each tick written to `log.csv` as
+/// it is made; only what the figures draw is kept.
+fn run_capture(args: &ReplayArgs<'_>) -> Result<()> {
     let cfg = super::config::read_config(args.config)?;
     let line = line_spec(args)?;
     let compare = args.compare.map(read_compare).transpose()?;
-    let capture = sim::replay::capture::parse_capture(bytes, cfg.gps.baud)
-        .with_context(|| format!("capture {}", args.log.display()))?;
+    let in_capture = || format!("capture {}", args.log.display());
+    let survey = capture_replay::survey(open_capture(args.log, cfg.gps.baud)?, line.as_ref())
+        .with_context(in_capture)?;
     let attitude = match args.attitude {
         Some(path) => {
             let text = std::fs::read_to_string(path)
                 .with_context(|| format!("cannot read attitude {}", path.display()))?;
-            sim::replay::attitude::parse_attitude_csv(&text, capture.first_day)
+            sim::replay::attitude::parse_attitude_csv(&text, survey.first_day)
                 .with_context(|| format!("attitude {}", path.display()))?
         }
         None => Vec::new(),
     };
-    let mut done = capture_replay::replay_capture(&cfg, line.as_ref(), &capture, &attitude)
-        .with_context(|| format!("capture {}", args.log.display()))?;
-    done.summary.capture = args
-        .log
-        .file_name()
-        .map_or_else(String::new, |n| n.to_string_lossy().into_owned());
+    let plan = capture_replay::plan(&cfg, line.as_ref(), &survey).with_context(in_capture)?;
     let out = args
         .out
         .map_or_else(|| default_dir(args.log), Path::to_path_buf);
     super::run::prepare_out_dir(&out)?;
     super::provenance::write(&out)?;
-    let mut log = capture_replay::ticks_csv_header();
-    log.push('\n');
-    for t in &done.ticks {
-        log.push_str(&capture_replay::tick_csv_row(t));
-    }
+    let log_path = out.join("log.csv");
+    let tmp_path = out.join(".log.csv.tmp");
+    let cannot_write = |path: &Path| format!("cannot write {}", path.display());
+    let mut log =
+        BufWriter::new(std::fs::File::create(&tmp_path).with_context(|| cannot_write(&tmp_path))?);
+    writeln!(log, "{}", capture_replay::ticks_csv_header())
+        .with_context(|| cannot_write(&tmp_path))?;
+    let mut ticks = Vec::new();
+    let mut on_tick = |t: &capture_replay::ReplayTick| {
+        if args.figures {
+            ticks.push(FigureTick::of(t));
+        }
+        log.write_all(capture_replay::tick_csv_row(t).as_bytes())
+            .map_err(|e| format!("{}: {e}", cannot_write(&tmp_path)))
+    };
+    let mut summary = capture_replay::replay_capture(
+        &plan,
+        &survey,
+        open_capture(args.log, cfg.gps.baud)?,
+        &attitude,
+        &mut on_tick,
+    )
+    .with_context(in_capture)?;
+    log.flush()
+        .map_err(anyhow::Error::from)
+        .and_then(|()| std::fs::rename(&tmp_path, &log_path).map_err(Into::into))
+        .with_context(|| cannot_write(&log_path))?;
+    summary.capture = args
+        .log
+        .file_name()
+        .map_or_else(String::new, |n| n.to_string_lossy().into_owned());
     let files = [
-        ("log.csv", log),
         (
             "summary.json",
-            format!("{}\n", serde_json::to_string_pretty(&done.summary)?),
+            format!("{}\n", serde_json::to_string_pretty(&summary)?),
         ),
         (
             "config.json",
-            format!("{}\n", serde_json::to_string_pretty(&done.config)?),
+            format!("{}\n", serde_json::to_string_pretty(&plan.config)?),
         ),
     ];
     for (name, text) in files {
@@ -216,9 +264,9 @@ fn run_capture(args: &ReplayArgs<'_>, bytes: &[u8]) -> Result<()> {
             .with_context(|| format!("cannot write {}", out.join(name).display()))?;
     }
     if args.figures {
-        write_figures(&out, &done, compare.as_ref())?;
+        write_figures(&out, &summary, &plan.config, &ticks, compare.as_ref())?;
     }
-    print_summary(&done, &out);
+    print_summary(&summary, &out);
     Ok(())
 }
 
@@ -399,11 +447,15 @@ const OFFSET_CAPTION: &str = "Cross-track error of the fixes and the controller'
                               potentiometer readings.";
 
 /// `track.png`, `offset.png`, `compare.png` (with `--compare`) and `report.html`.
-fn write_figures(out: &Path, done: &CaptureReplay, compare: Option<&Compared>) -> Result<()> {
-    let s = &done.summary;
+fn write_figures(
+    out: &Path,
+    s: &ReplaySummary,
+    config: &ControllerConfig,
+    ticks: &[FigureTick],
+    compare: Option<&Compared>,
+) -> Result<()> {
     let title = format!("replay of {}", s.capture);
-    let ticks: Vec<FigureTick> = done.ticks.iter().map(FigureTick::of).collect();
-    let tr = trace(&ticks, &done.config, &title);
+    let tr = trace(ticks, config, &title);
     let track = TrackFigure::new(&tr);
     let offset = OffsetFigure::new(&tr);
     write_png(out, "track", &track)?;
@@ -419,9 +471,8 @@ fn write_figures(out: &Path, done: &CaptureReplay, compare: Option<&Compared>) -
         },
     ];
     if let Some(c) = compare {
-        let plan = done.config.field.pass_plan();
-        let mine = done
-            .ticks
+        let plan = config.field.pass_plan();
+        let mine = ticks
             .iter()
             .filter_map(|t| {
                 let p = t.gps_xy_m?;
@@ -480,7 +531,7 @@ pub fn report_page(dir: &Path) -> Result<Page> {
         let path = dir.join(name);
         std::fs::read_to_string(&path).with_context(|| format!("cannot read {}", path.display()))
     };
-    let s: capture_replay::ReplaySummary = serde_json::from_str(&read("summary.json")?)
+    let s: ReplaySummary = serde_json::from_str(&read("summary.json")?)
         .with_context(|| format!("{}: not a replay's summary.json", dir.display()))?;
     let config: ControllerConfig = serde_json::from_str(&read("config.json")?)
         .with_context(|| format!("{}: not a controller's config.json", dir.display()))?;
@@ -511,7 +562,7 @@ pub fn report_page(dir: &Path) -> Result<Page> {
 }
 
 /// The page of a replay: its metrics, `figures` and summary.
-fn page(s: &capture_replay::ReplaySummary, figures: Vec<Block>, out: &Path) -> Result<Page> {
+fn page(s: &ReplaySummary, figures: Vec<Block>, out: &Path) -> Result<Page> {
     let title = format!("replay of {}", s.capture);
     let c = &s.counts;
     let m = &s.metrics;
@@ -574,8 +625,7 @@ fn page(s: &capture_replay::ReplaySummary, figures: Vec<Block>, out: &Path) -> R
     Ok(page)
 }
 
-fn print_summary(done: &CaptureReplay, out: &Path) {
-    let s = &done.summary;
+fn print_summary(s: &ReplaySummary, out: &Path) {
     let c = &s.counts;
     println!(
         "{}: {} lines, {} sentences read, {} skipped, {} refused; {} fixes over {:.1} s",
@@ -589,7 +639,7 @@ fn print_summary(done: &CaptureReplay, out: &Path) {
         s.metrics.xte_gps.n
     );
     for r in &c.capture.first_refusals {
-        eprintln!("refused: line {}: {}", r.line, r.reason);
+        eprintln!("refused: {r}");
     }
     eprintln!(
         "log, summary, configuration, figures written to {}",
