@@ -4,27 +4,31 @@
 #![allow(clippy::unwrap_used)]
 
 mod common;
-use common::{ok, paddysim, text};
+use common::{ok, paddysim, text, SMALL_SWEEP};
 use std::path::Path;
 use std::process::{Output, Stdio};
 
-/// Two cells of short runs.
-const SWEEP: &str = r#"{
-  "base": "paper-row-0.7",
-  "set": {"controller.field.row_length_m": 6.0, "run.duration_s": 8.0},
-  "axes": [{"path": "controller.guidance.kp", "values": [0.2, 0.5]}],
-  "seeds": 1
-}"#;
-
-/// `SWEEP` with `seeds` seeds, written to `dir/sweep.json`; its path.
+/// `SMALL_SWEEP` with `seeds` seeds, written to `dir/sweep.json`; its path.
 fn sweep_file(dir: &Path, seeds: u32) -> String {
     let path = dir.join("sweep.json");
     std::fs::write(
         &path,
-        SWEEP.replace("\"seeds\": 1", &format!("\"seeds\": {seeds}")),
+        SMALL_SWEEP.replace("\"seeds\": 1", &format!("\"seeds\": {seeds}")),
     )
     .unwrap();
     path.to_str().unwrap().to_string()
+}
+
+/// A one-seed sweep run into `dir/s`: its file and its directory.
+fn swept(dir: &Path) -> (String, std::path::PathBuf) {
+    let file = sweep_file(dir, 1);
+    let out = dir.join("s");
+    ok(&paddysim()
+        .args(["sweep", &file, "--no-figures", "--out"])
+        .arg(&out)
+        .output()
+        .unwrap());
+    (file, out)
 }
 
 fn failed_with(o: &Output, code: i32, words: &str) {
@@ -173,13 +177,7 @@ fn a_full_disk_leaves_the_old_file_or_none_never_one_cut_short() {
 #[test]
 fn a_plan_cut_short_is_called_cut_short() {
     let tmp = tempfile::tempdir().unwrap();
-    let file = sweep_file(tmp.path(), 1);
-    let dir = tmp.path().join("s");
-    ok(&paddysim()
-        .args(["sweep", &file, "--no-figures", "--out"])
-        .arg(&dir)
-        .output()
-        .unwrap());
+    let (file, dir) = swept(tmp.path());
     let plan = std::fs::read(dir.join("plan.json")).unwrap();
     std::fs::write(dir.join("plan.json"), &plan[..plan.len() / 2]).unwrap();
     let o = paddysim()
@@ -196,13 +194,7 @@ fn a_plan_cut_short_is_called_cut_short() {
 #[test]
 fn from_sweep_refuses_an_edited_plan() {
     let tmp = tempfile::tempdir().unwrap();
-    let file = sweep_file(tmp.path(), 1);
-    let dir = tmp.path().join("s");
-    ok(&paddysim()
-        .args(["sweep", &file, "--no-figures", "--out"])
-        .arg(&dir)
-        .output()
-        .unwrap());
+    let (_, dir) = swept(tmp.path());
     let from_sweep = || {
         paddysim()
             .args(["run", "--no-figures", "--job", "0", "--from-sweep"])
@@ -232,13 +224,8 @@ fn from_sweep_refuses_an_edited_plan() {
 fn no_command_writes_into_another_commands_directory() {
     let tmp = tempfile::tempdir().unwrap();
     let t = tmp.path();
-    let file = sweep_file(t, 1);
-    let (sweep, run) = (t.join("s"), t.join("r"));
-    ok(&paddysim()
-        .args(["sweep", &file, "--no-figures", "--out"])
-        .arg(&sweep)
-        .output()
-        .unwrap());
+    let (file, sweep) = swept(t);
+    let run = t.join("r");
     ok(&paddysim()
         .args(["run", "paper-row-0.7", "--no-figures", "--out"])
         .arg(&run)
@@ -260,7 +247,7 @@ fn no_command_writes_into_another_commands_directory() {
     failed_with(
         &into(&["table", "--seeds", "1", "--no-figures", "--out"], &sweep),
         2,
-        "holds a sweep's output",
+        "holds another sweep",
     );
     failed_with(&into(&["schema", "--out"], &run), 2, "holds a run's output");
     let csv = sweep.join("replay.csv");

@@ -7,13 +7,6 @@ use common::{paddysim, text};
 use serde_json::Value;
 use std::path::Path;
 
-const SWEEP: &str = r#"{
-  "base": "paper-row-0.7",
-  "set": {"controller.field.row_length_m": 6.0, "run.duration_s": 8.0},
-  "axes": [{"path": "controller.guidance.kp", "values": [0.2, 0.5]}],
-  "seeds": 1
-}"#;
-
 const TUNE: &str = r#"{
   "targets": [{"label": "0.7", "base": "paper-row-0.7",
      "set": {"controller.field.row_length_m": 6.0, "run.duration_s": 8.0}}],
@@ -91,7 +84,7 @@ fn sweep_merge_table_tune_check_and_validate_write_provenance() {
     let tmp = tempfile::tempdir().unwrap();
     let t = tmp.path();
     let sweep_file = t.join("sweep.json");
-    std::fs::write(&sweep_file, SWEEP).unwrap();
+    std::fs::write(&sweep_file, common::SMALL_SWEEP).unwrap();
     let s = sweep_file.to_str().unwrap();
     ok(&["sweep", s, "--no-figures", "--out"], &t.join("sweep"));
     provenance(&t.join("sweep"), "sweep");

@@ -131,14 +131,9 @@ impl Drop for AtomicFile {
 mod tests {
     use super::*;
 
-    /// What is in `dir`, by name.
-    fn names(dir: &Path) -> Vec<String> {
-        let mut v: Vec<String> = std::fs::read_dir(dir)
-            .unwrap()
-            .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
-            .collect();
-        v.sort();
-        v
+    /// How many entries `dir` has: a temporary file left behind is one more.
+    fn entries(dir: &Path) -> usize {
+        std::fs::read_dir(dir).unwrap().count()
     }
 
     /// Caught: on a full disk `run`, `replay`, `schema`, `merge`, `validate` and `report`
@@ -160,12 +155,12 @@ mod tests {
                 "{e:#}"
             );
             assert_eq!(std::fs::read_to_string(&path).unwrap(), "old, whole\n");
-            assert_eq!(names(dir.path()), ["plan.json"]);
+            assert_eq!(entries(dir.path()), 1);
         }
         // And where there was no file, there is none.
         let fresh = dir.path().join("summary.json");
         assert!(write_with(&fresh, ToDisk::No, |_| Err(std::io::Error::other("full"))).is_err());
-        assert_eq!(names(dir.path()), ["plan.json"]);
+        assert_eq!(entries(dir.path()), 1);
         write(&fresh, "{}\n").unwrap();
         assert_eq!(std::fs::read_to_string(&fresh).unwrap(), "{}\n");
     }
@@ -179,11 +174,11 @@ mod tests {
         writeln!(f, "t_s,offset_m").unwrap();
         drop(f);
         assert_eq!(std::fs::read_to_string(&path).unwrap(), "old\n");
-        assert_eq!(names(dir.path()), ["replay.csv"]);
+        assert_eq!(entries(dir.path()), 1);
         let mut f = AtomicFile::create(&path).unwrap();
         writeln!(f, "t_s,offset_m").unwrap();
         f.finish().unwrap();
         assert_eq!(std::fs::read_to_string(&path).unwrap(), "t_s,offset_m\n");
-        assert_eq!(names(dir.path()), ["replay.csv"]);
+        assert_eq!(entries(dir.path()), 1);
     }
 }

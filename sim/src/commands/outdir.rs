@@ -27,15 +27,15 @@ pub struct DirLock {
 pub fn lock(dir: &Path, kind: Kind) -> Result<DirLock> {
     std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
     let handle = File::open(dir).with_context(|| format!("cannot open {}", dir.display()))?;
-    try_lock(&handle, dir, "the directory's own lock")?;
     let path = dir.join(".paddysim.lock");
+    try_lock(&handle, dir, &path)?;
     let file = File::options()
         .create(true)
         .truncate(false)
         .write(true)
         .open(&path)
         .with_context(|| format!("cannot open the lock file {}", path.display()))?;
-    try_lock(&file, dir, &format!("lock {}", path.display()))?;
+    try_lock(&file, dir, &path)?;
     super::provenance::claim(dir, kind)?;
     Ok(DirLock {
         _dir: handle,
@@ -43,18 +43,19 @@ pub fn lock(dir: &Path, kind: Kind) -> Result<DirLock> {
     })
 }
 
-/// Take `file`'s exclusive lock without waiting; a lock held elsewhere is refused, naming
-/// `dir` and `what` is locked.
-fn try_lock(file: &File, dir: &Path, what: &str) -> Result<()> {
+/// Take `file`'s exclusive lock (the directory's or the lock file's) without waiting; a
+/// lock held elsewhere is refused, naming `dir` and its lock file `path`.
+fn try_lock(file: &File, dir: &Path, path: &Path) -> Result<()> {
     match file.try_lock() {
         Ok(()) => Ok(()),
         Err(TryLockError::WouldBlock) => bail!(
-            "{} is in use by another paddysim process ({what}): wait for it to finish, or use another --out",
-            dir.display()
+            "{} is in use by another paddysim process (lock {} and the directory's own): wait for it to finish, or use another --out",
+            dir.display(),
+            path.display()
         ),
-        Err(TryLockError::Error(e)) => {
-            Err(e).with_context(|| format!("cannot lock {} ({what})", dir.display()))
-        }
+        Err(TryLockError::Error(e)) => Err(e).with_context(|| {
+            format!("cannot lock {} (lock {})", dir.display(), path.display())
+        }),
     }
 }
 
@@ -130,7 +131,8 @@ mod tests {
         std::fs::remove_file(dir.path().join(".paddysim.lock")).unwrap();
         let e = lock(dir.path(), Kind::Sweep).unwrap_err().to_string();
         assert!(
-            e.contains("in use by another paddysim process (the directory's own lock)"),
+            e.contains("in use by another paddysim process (lock")
+                && e.contains(".paddysim.lock and the directory's own)"),
             "{e}"
         );
     }

@@ -26,10 +26,9 @@ pub enum Kind {
     Run,
     /// `paddysim replay CAPTURE`.
     Replay,
-    /// `paddysim sweep` or `paddysim merge`.
+    /// `paddysim sweep`, `paddysim merge` or `paddysim table` (a sweep of a built-in plan:
+    /// its `plan.json` tells one sweep from another).
     Sweep,
-    /// `paddysim table`.
-    Table,
     /// `paddysim tune` (its directory and each target's).
     Tune,
     /// `paddysim validate`.
@@ -45,7 +44,6 @@ impl Kind {
             Kind::Run => "a run",
             Kind::Replay => "a replay",
             Kind::Sweep => "a sweep",
-            Kind::Table => "a table",
             Kind::Tune => "a tune",
             Kind::Validate => "a validation",
             Kind::Baseline => "a gate baseline",
@@ -58,8 +56,7 @@ impl Kind {
         Some(match super::report::kind(dir).ok()? {
             Files::Run => Kind::Run,
             Files::Replay => Kind::Replay,
-            Files::Sweep => Kind::Sweep,
-            Files::Table => Kind::Table,
+            Files::Sweep | Files::Table => Kind::Sweep,
             Files::Tune => Kind::Tune,
             Files::Validate => Kind::Validate,
         })
@@ -221,7 +218,7 @@ mod tests {
         claim(dir.path(), Kind::Sweep).unwrap();
         claim(dir.path(), Kind::Sweep).unwrap();
         let before = std::fs::read(dir.path().join(FILE)).unwrap();
-        for kind in [Some(Kind::Run), Some(Kind::Table), None] {
+        for kind in [Some(Kind::Run), Some(Kind::Tune), None] {
             let e = check(dir.path(), kind).unwrap_err().to_string();
             assert!(e.contains("holds a sweep's output (made by `"), "{e}");
         }

@@ -17,7 +17,7 @@ pub fn run(
     let file = sim::lab::table::sweep_file(seeds).map_err(anyhow::Error::msg)?;
     let plan = sim::lab::sweep::plan(&file, Path::new(".")).context("built-in table sweep")?;
     let started = std::time::Instant::now();
-    let cells = super::sweep::run(&plan, out, Kind::Table, None, threads)?;
+    let cells = super::sweep::run(&plan, out, Kind::Sweep, None, threads)?;
     let table = sim::lab::table::build(&cells);
     let md = reports::table::markdown(&table);
     let table_json = serde_json::to_string_pretty(&table.rows)?;

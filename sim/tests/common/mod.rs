@@ -13,6 +13,14 @@ pub fn paddysim() -> Command {
     }
 }
 
+/// A sweep of two cells of one short run each.
+pub const SMALL_SWEEP: &str = r#"{
+  "base": "paper-row-0.7",
+  "set": {"controller.field.row_length_m": 6.0, "run.duration_s": 8.0},
+  "axes": [{"path": "controller.guidance.kp", "values": [0.2, 0.5]}],
+  "seeds": 1
+}"#;
+
 /// Run `paddysim ARGS` to the end.
 pub fn run(args: &[&str]) -> Output {
     paddysim()
