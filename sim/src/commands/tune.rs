@@ -456,7 +456,7 @@ fn differences(old: &Value, new: &Value) -> String {
 /// workspace); on a difference, `refuse` makes the error from what changed.
 fn ensure_stored(path: &Path, now: &Value, refuse: impl FnOnce(&str) -> String) -> Result<()> {
     if !path.exists() {
-        return atomic::write_synced(path, &format!("{}\n", serde_json::to_string_pretty(now)?));
+        return atomic::write_synced(path, format!("{}\n", serde_json::to_string_pretty(now)?));
     }
     let text =
         std::fs::read_to_string(path).with_context(|| format!("cannot read {}", path.display()))?;
@@ -663,7 +663,7 @@ fn search_target(
     // Atomic: it marks the search done, and a shard sharing the directory may read it.
     atomic::write_synced(
         &tdir.join("search.json"),
-        &format!("{}\n", serde_json::to_string_pretty(&result)?),
+        format!("{}\n", serde_json::to_string_pretty(&result)?),
     )?;
     Ok(result)
 }
@@ -959,7 +959,7 @@ pub fn run(args: &TuneArgs<'_>) -> Result<()> {
         let path = schedule_path(out, &soil)?;
         atomic::write_synced(
             &path,
-            &format!("{}\n", serde_json::to_string_pretty(&schedule)?),
+            format!("{}\n", serde_json::to_string_pretty(&schedule)?),
         )?;
         eprintln!("{}: {} points", path.display(), schedule.points.len());
         schedules.insert(soil, schedule);
@@ -996,10 +996,7 @@ pub fn run(args: &TuneArgs<'_>) -> Result<()> {
         });
     }
     let path = outdir::under(out, "verification.json")?;
-    atomic::write_synced(
-        &path,
-        &format!("{}\n", serde_json::to_string_pretty(&rows)?),
-    )?;
+    atomic::write_synced(&path, format!("{}\n", serde_json::to_string_pretty(&rows)?))?;
     let md = markdown(&file, &rows, &searches);
     let path = outdir::under(out, "verification.md")?;
     atomic::write_synced(&path, &md)?;
