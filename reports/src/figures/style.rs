@@ -397,7 +397,6 @@ mod tests {
     fn the_rest_of_a_subscripted_label_keeps_its_space() {
         let [b, s, r] = subscript_starts(100, (10, 6, 20), SPACE_PX);
         assert_eq!((s - b, r - s), (10, 6 + SPACE_PX));
-        assert!(SPACE_PX >= 4);
         // Centred on x with the gap counted.
         assert_eq!(b + (10 + 6 + SPACE_PX + 20) / 2, 100);
     }

@@ -556,10 +556,11 @@ mod tests {
     }
 
     /// Caught: `paddysim schema` took 7–9 s: each of its ~200,000 probes cloned the
-    /// built-in's JSON, deserialized the copy and formatted the refusal. One built-in's
-    /// ranges (paddy-field, the most fields) cost about 0.4 s of CPU in a debug build now,
-    /// 2.2 s before; the bound leaves a slow machine a margin. (The built-ins are measured
-    /// on all cores; this measures one on this thread, whose CPU time is its own.)
+    /// built-in's JSON, deserialized the copy and formatted the refusal. The five
+    /// built-ins cost 10.9 s of CPU in a debug build then, 2.0 s now: one of them (paddy-
+    /// field, the most fields) more than 2 s then, well under the bound now. (The
+    /// built-ins are measured on all cores; this measures one on this thread, whose CPU
+    /// time is its own.)
     #[test]
     fn one_builtins_ranges_cost_little_cpu() {
         let Some(before) = thread_cpu_s() else {
