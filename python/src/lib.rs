@@ -436,10 +436,9 @@ fn run_sweep(
 ) -> PyResult<(String, String)> {
     let what = source.map(|s| format!("sweep file {s}: "));
     let what = what.as_deref().unwrap_or("");
-    let de = &mut serde_json::Deserializer::from_str(spec_json);
-    let file: SweepFile = serde_path_to_error::deserialize(de).map_err(|e| {
-        let path = e.path().to_string();
-        sweep_error(py, format!("{what}{path}: {}", e.inner()), Some(path))
+    let file: SweepFile = scenarios::json::from_str(spec_json).map_err(|e| {
+        let message = format!("{what}{e}");
+        sweep_error(py, message, (!e.path.is_empty()).then_some(e.path))
     })?;
     let plan = plan_of(py, &file, Path::new(base_dir), what)?;
     let results = run_plan(py, &plan, threads, progress)?;

@@ -6,10 +6,11 @@
 
 pub mod builtin;
 pub mod driver;
+pub mod json;
 pub mod scenario;
 pub mod sensors;
 pub mod terrain;
 pub mod validate;
 
 pub use scenario::Scenario;
-pub use validate::{parse, validate, ScenarioError};
+pub use validate::{parse, read, validate, ScenarioError};

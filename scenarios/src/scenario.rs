@@ -149,3 +149,21 @@ pub struct Scenario {
     /// The run.
     pub run: RunSpec,
 }
+
+impl Scenario {
+    /// Where the machine starts, field frame (x, y), metres: `run.start.along_m` along
+    /// the first pass from its origin and `run.start.offset_m` to its right. The world is
+    /// built there, and validation checks it lies inside `terrain.area`, from this one
+    /// formula.
+    pub fn start_m(&self) -> (f64, f64) {
+        self.on_first_pass_m(self.run.start.along_m, self.run.start.offset_m)
+    }
+
+    /// The point `along_m` along the first pass from its origin and `offset_m` to its
+    /// right, field frame (x, y), metres.
+    pub fn on_first_pass_m(&self, along_m: f64, offset_m: f64) -> (f64, f64) {
+        let first = self.controller.field.pass_plan().line(0);
+        let p = first.origin_m + first.direction() * along_m + first.right_normal() * offset_m;
+        (p.x, p.y)
+    }
+}

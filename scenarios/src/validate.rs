@@ -10,9 +10,10 @@ use vehicle_model::STANDARD_GRAVITY_MPS2;
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum ScenarioError {
     /// The text is not JSON of the scenario's shape (with the path where it failed).
-    #[error("{path}: {message}")]
+    #[error("{}", crate::json::at_path(.path, .message))]
     Syntax {
-        /// Path of the field, such as `run.speed_mps` (`.` for the top level).
+        /// Path of the field, such as `run.speed_mps` (empty when no field is to blame:
+        /// the file ends early, or text follows the value).
         path: String,
         /// What serde said.
         message: String,
@@ -31,14 +32,18 @@ pub enum ScenarioError {
 
 /// Parse and validate a scenario from JSON text.
 pub fn parse(text: &str) -> Result<Scenario, ScenarioError> {
-    let de = &mut serde_json::Deserializer::from_str(text);
-    let scenario: Scenario =
-        serde_path_to_error::deserialize(de).map_err(|e| ScenarioError::Syntax {
-            path: e.path().to_string(),
-            message: e.inner().to_string(),
-        })?;
+    let scenario = read(text)?;
     validate(&scenario)?;
     Ok(scenario)
+}
+
+/// Read a scenario from JSON text without validating it: for a caller that changes fields
+/// first (`paddysim run FILE --set …`) and validates what it runs.
+pub fn read(text: &str) -> Result<Scenario, ScenarioError> {
+    crate::json::from_str(text).map_err(|e| ScenarioError::Syntax {
+        path: e.path,
+        message: e.message,
+    })
 }
 
 pub(crate) fn invalid(
@@ -301,6 +306,7 @@ pub fn validate(s: &Scenario) -> Result<(), ScenarioError> {
         -180.0,
         180.0,
     )?;
+    check_start_inside(s)?;
     check_range(
         "run.metrics.skip_row_start_m",
         run.metrics.skip_row_start_m,
@@ -636,6 +642,33 @@ fn check_vehicle(v: &VehicleParams) -> Result<(), ScenarioError> {
         v.body_width_m,
         on_board,
     )
+}
+
+/// The start ([`Scenario::start_m`]) must lie inside `terrain.area`: the world cannot be
+/// built outside its height field, and `paddysim run` refused such a file that
+/// `scenarios validate` called valid. The first pass's origin is inside (checked before),
+/// so the field to blame is `run.start.along_m` when the point along the pass is already
+/// outside, else `run.start.offset_m`.
+fn check_start_inside(s: &Scenario) -> Result<(), ScenarioError> {
+    let a = &s.terrain.area;
+    let (x, y) = s.start_m();
+    if a.contains(x, y) {
+        return Ok(());
+    }
+    let (ax, ay) = s.on_first_pass_m(s.run.start.along_m, 0.0);
+    let (path, value) = if a.contains(ax, ay) {
+        ("run.start.offset_m", s.run.start.offset_m)
+    } else {
+        ("run.start.along_m", s.run.start.along_m)
+    };
+    Err(invalid(
+        path,
+        value,
+        &format!(
+            "puts the start at ({x:.2}, {y:.2}) m, outside terrain.area, {}",
+            extent(a)
+        ),
+    ))
 }
 
 /// The passes of `controller.field` must lie inside `terrain.area`: the hardpan height

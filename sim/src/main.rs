@@ -54,8 +54,9 @@ enum Command {
         /// Built-in scenario name (see `paddysim scenarios`) or a scenario file.
         #[arg(required_unless_present = "from_sweep")]
         scenario: Option<String>,
-        /// Seed of the noise streams [default: 1].
-        #[arg(long)]
+        /// Seed of the noise streams, a whole number in [0, 18446744073709551615]
+        /// [default: 1].
+        #[arg(long, allow_negative_numbers = true, value_parser = commands::args::seed)]
         seed: Option<u64>,
         /// Write the scenario (scenario.json), the log (log.csv), the summary
         /// (summary.json) and the figures (track.png, offset.png, field.png) here
@@ -253,7 +254,7 @@ enum Command {
         /// Worker threads (default: all cores).
         #[arg(long)]
         threads: Option<usize>,
-        /// Seeds per experiment (1, 2, ...).
+        /// Seeds per experiment (1, 2, ..., at most 1000).
         #[arg(long, default_value_t = 8)]
         seeds: u32,
     },

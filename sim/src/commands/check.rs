@@ -100,9 +100,8 @@ fn read_baseline(path: &Path) -> Result<Baseline> {
             path.display()
         )
     })?;
-    let de = &mut serde_json::Deserializer::from_str(&text);
-    serde_path_to_error::deserialize(de)
-        .map_err(|e| anyhow::anyhow!("baseline {}: {}: {}", path.display(), e.path(), e.inner()))
+    scenarios::json::from_str(&text)
+        .map_err(|e| anyhow::anyhow!("baseline {}: {e}", path.display()))
 }
 
 /// A value as the table prints it: offsets in cm, times in s, shares in %, counts as

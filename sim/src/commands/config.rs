@@ -11,17 +11,10 @@ pub fn read_config(path: Option<&Path>) -> Result<ControllerConfig> {
     };
     let text = std::fs::read_to_string(path)
         .with_context(|| format!("cannot read configuration {}", path.display()))?;
-    // Through serde_path_to_error: a type error names the field (`guidance.kp: invalid
-    // type: string "x", expected f64`), not only its line and column.
-    let de = &mut serde_json::Deserializer::from_str(&text);
-    let cfg: ControllerConfig = serde_path_to_error::deserialize(de).map_err(|e| {
-        anyhow::anyhow!(
-            "configuration {} is not valid: {}: {}",
-            path.display(),
-            e.path(),
-            e.inner()
-        )
-    })?;
+    // A type error names the field (`guidance.kp: invalid type: string "x", expected
+    // f64`), not only its line and column; text after the value is refused.
+    let cfg: ControllerConfig = scenarios::json::from_str(&text)
+        .map_err(|e| anyhow::anyhow!("configuration {} is not valid: {e}", path.display()))?;
     cfg.validate()
         .with_context(|| format!("configuration {}", path.display()))?;
     Ok(cfg)

@@ -25,9 +25,29 @@ pub struct RunArgs<'a> {
     pub from_sweep: Option<(&'a Path, usize)>,
 }
 
-/// A built-in scenario by name, or a scenario file.
+/// A built-in scenario by name, or a scenario file, validated.
 pub fn load_scenario(name_or_path: &str) -> Result<scenarios::Scenario> {
-    sim::lab::sweep::load_base(name_or_path, Path::new(".")).map_err(|e| {
+    explained(
+        name_or_path,
+        sim::lab::sweep::load_base(name_or_path, Path::new(".")),
+    )
+}
+
+/// [`load_scenario`] without the validation: for `--set`, which may repair the file.
+fn read_scenario(name_or_path: &str) -> Result<scenarios::Scenario> {
+    explained(
+        name_or_path,
+        sim::lab::sweep::read_base(name_or_path, Path::new(".")),
+    )
+}
+
+/// A scenario's load error said as `run` says it: the file named, or the built-ins
+/// listed when `name_or_path` is neither a file nor a built-in.
+fn explained(
+    name_or_path: &str,
+    loaded: Result<scenarios::Scenario, String>,
+) -> Result<scenarios::Scenario> {
+    loaded.map_err(|e| {
         if Path::new(name_or_path).exists() {
             anyhow::anyhow!("scenario {e}")
         } else {
@@ -191,7 +211,13 @@ fn scenario_of(args: &RunArgs<'_>) -> Result<(scenarios::Scenario, u64)> {
     let Some(name) = args.scenario else {
         bail!("give a SCENARIO (a built-in name or a file), or --from-sweep DIR --job N");
     };
-    let mut s = load_scenario(name)?;
+    let set = super::check::parse_set(args.set)?;
+    // With `--set`, the file is validated after the overrides: they may repair it.
+    let mut s = if set.is_empty() {
+        load_scenario(name)?
+    } else {
+        read_scenario(name)?
+    };
     if let Some(path) = args.schedule {
         let text = std::fs::read_to_string(path)
             .with_context(|| format!("cannot read schedule {}", path.display()))?;
@@ -199,7 +225,6 @@ fn scenario_of(args: &RunArgs<'_>) -> Result<(scenarios::Scenario, u64)> {
             .with_context(|| format!("schedule {}", path.display()))?;
         s.controller.guidance.schedule = Some(sched);
     }
-    let set = super::check::parse_set(args.set)?;
     if !set.is_empty() {
         let doc = serde_json::to_value(&s)?;
         s = sim::lab::sweep::scenario_with_values(&doc, &set).map_err(|e| {

@@ -169,37 +169,48 @@ struct Probe<'a> {
 
 impl Probe<'_> {
     fn accepts(&self, v: f64) -> bool {
-        let value = if self.integer {
-            if v.fract() != 0.0 || v.abs() > 9.007e15 {
-                return false;
-            }
-            if v < 0.0 {
-                Value::from(v as i64)
-            } else {
-                Value::from(v as u64)
-            }
-        } else {
-            Value::from(v)
+        if self.integer {
+            // Exact in f64 below 2^53; the edges beyond are found by `whole_edge`.
+            return v.fract() == 0.0 && v.abs() <= 9.007e15 && self.accepts_whole(v as i128);
+        }
+        self.accepts_value(Value::from(v))
+    }
+
+    /// Whether the whole number `n` is accepted: a JSON integer, as u64 or i64 (serde's
+    /// range for an integer field; beyond both it is no JSON integer a field can take).
+    fn accepts_whole(&self, n: i128) -> bool {
+        let value = match (u64::try_from(n), i64::try_from(n)) {
+            (Ok(u), _) => Value::from(u),
+            (_, Ok(i)) => Value::from(i),
+            _ => return false,
         };
+        self.accepts_value(value)
+    }
+
+    fn accepts_value(&self, value: Value) -> bool {
         sim::lab::sweep::scenario_with_values(self.doc, &[(self.path.to_string(), value)]).is_ok()
+    }
+
+    /// The last accepted whole number from `from` (accepted) towards `to` (refused: one
+    /// past the integers JSON fields take). Bisected in i128 over every u64 and i64, so a
+    /// seed's bound is u64::MAX, what is accepted (an f64 bisection stopped at 9e15).
+    fn whole_edge(&self, from: i128, to: i128) -> i128 {
+        let (mut ok, mut bad) = (from, to);
+        while (bad - ok).abs() > 1 {
+            let mid = ok + (bad - ok) / 2;
+            if self.accepts_whole(mid) {
+                ok = mid;
+            } else {
+                bad = mid;
+            }
+        }
+        ok
     }
 
     /// The last accepted value from `from` (accepted) towards `to`.
     fn edge(&self, from: f64, to: f64) -> Option<f64> {
         if self.accepts(to) {
             return None;
-        }
-        if self.integer {
-            let (mut ok, mut bad) = (from as i64, to.clamp(-9e15, 9e15) as i64);
-            while (bad - ok).abs() > 1 {
-                let mid = ok + (bad - ok) / 2;
-                if self.accepts(mid as f64) {
-                    ok = mid;
-                } else {
-                    bad = mid;
-                }
-            }
-            return Some(ok as f64);
         }
         let (mut ok, mut bad) = (i128::from(ord_key(from)), i128::from(ord_key(to)));
         while (bad - ok).abs() > 1 {
@@ -311,42 +322,64 @@ enum Measured {
 /// One end of an interval.
 #[derive(Debug, Clone, Copy, PartialEq)]
 struct Bound {
-    value: f64,
+    value: Edge,
     exclusive: bool,
+}
+
+/// A bound's value: a real number, or a whole one of an integer field (exact up to
+/// u64::MAX, which an f64 is not).
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Edge {
+    Real(f64),
+    Whole(i128),
+}
+
+impl Edge {
+    fn json(self) -> Value {
+        match self {
+            Edge::Real(v) => Value::from(v),
+            Edge::Whole(n) => match (u64::try_from(n), i64::try_from(n)) {
+                (Ok(u), _) => Value::from(u),
+                (_, Ok(i)) => Value::from(i),
+                _ => Value::from(n as f64),
+            },
+        }
+    }
+}
+
+impl std::fmt::Display for Edge {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Edge::Real(v) => write!(f, "{v}"),
+            Edge::Whole(n) => write!(f, "{n}"),
+        }
+    }
 }
 
 /// The accepted values of the field at `path` of `doc` (its value there: `value`).
 fn measure(doc: &Value, path: &str, value: f64, integer: bool) -> Measured {
     let probe = Probe { doc, path, integer };
+    if integer {
+        return measure_whole(&probe, value as i128);
+    }
     // `+ 0.0`: -0 and 0 are both accepted where 0 is; the bound is 0.
     let lo = probe.edge(value, -f64::MAX).map(|v| v + 0.0);
     let hi = probe.edge(value, f64::MAX).map(|v| v + 0.0);
     // A rate that must divide another is accepted only within rounding of the value: a
     // set of points, not a range.
-    let discrete =
-        !integer && matches!((lo, hi), (Some(a), Some(b)) if b - a <= 1e-6 * value.abs().max(1.0));
-    // One interval? Its interior must be accepted too.
-    let inside = |a: f64, b: f64| {
-        [0.25, 0.5, 0.75].iter().all(|w| {
-            let x = a + (b - a) * w;
-            probe.accepts(if integer { x.round() } else { x })
-        })
-    };
-    if discrete
-        || !inside(lo.unwrap_or(value.min(-1e6)).max(-1e12), value)
-        || !inside(value, hi.unwrap_or(value.max(1e6)).min(1e12))
-    {
+    let discrete = matches!((lo, hi), (Some(a), Some(b)) if b - a <= 1e-6 * value.abs().max(1.0));
+    if discrete || !one_interval(&probe, lo, value, hi) {
         return Measured::Scattered;
     }
     let bound = |v: f64, next: f64| {
-        if !integer && is_round(next) && !is_round(v) {
+        if is_round(next) && !is_round(v) {
             Bound {
-                value: next,
+                value: Edge::Real(next),
                 exclusive: true,
             }
         } else {
             Bound {
-                value: v,
+                value: Edge::Real(v),
                 exclusive: false,
             }
         }
@@ -354,6 +387,37 @@ fn measure(doc: &Value, path: &str, value: f64, integer: bool) -> Measured {
     Measured::Interval {
         lo: lo.map(|v| bound(v, from_key(ord_key(v) - 1) + 0.0)),
         hi: hi.map(|v| bound(v, from_key(ord_key(v) + 1))),
+    }
+}
+
+/// Whether the values between the edges (or far out on a side without one) are accepted
+/// too: one interval, not a scatter.
+fn one_interval(probe: &Probe<'_>, lo: Option<f64>, value: f64, hi: Option<f64>) -> bool {
+    let inside = |a: f64, b: f64| {
+        [0.25, 0.5, 0.75].iter().all(|w| {
+            let x = a + (b - a) * w;
+            probe.accepts(if probe.integer { x.round() } else { x })
+        })
+    };
+    inside(lo.unwrap_or(value.min(-1e6)).max(-1e12), value)
+        && inside(value, hi.unwrap_or(value.max(1e6)).min(1e12))
+}
+
+/// [`measure`] of an integer field: its edges found exactly over every JSON integer.
+fn measure_whole(probe: &Probe<'_>, value: i128) -> Measured {
+    let (below, above) = (i128::from(i64::MIN) - 1, i128::from(u64::MAX) + 1);
+    let lo = probe.whole_edge(value, below);
+    let hi = probe.whole_edge(value, above);
+    if !one_interval(probe, Some(lo as f64), value as f64, Some(hi as f64)) {
+        return Measured::Scattered;
+    }
+    let bound = |n: i128| Bound {
+        value: Edge::Whole(n),
+        exclusive: false,
+    };
+    Measured::Interval {
+        lo: Some(bound(lo)),
+        hi: Some(bound(hi)),
     }
 }
 
@@ -433,7 +497,7 @@ fn add_ranges(root: &mut Value) -> Result<()> {
                 ] {
                     if let Some(b) = b {
                         let key = if b.exclusive { exclusive } else { inclusive };
-                        obj.insert(key.into(), Value::from(b.value));
+                        obj.insert(key.into(), b.value.json());
                     }
                 }
             }

@@ -479,10 +479,8 @@ pub fn run_file(
     let shard = shard.map(parse_shard).transpose()?;
     let text = std::fs::read_to_string(file)
         .with_context(|| format!("cannot read sweep file {}", file.display()))?;
-    let de = &mut serde_json::Deserializer::from_str(&text);
-    let sweep_file: sweep::SweepFile = serde_path_to_error::deserialize(de).map_err(|e| {
-        anyhow::anyhow!("sweep file {}: {}: {}", file.display(), e.path(), e.inner())
-    })?;
+    let sweep_file: sweep::SweepFile = scenarios::json::from_str(&text)
+        .map_err(|e| anyhow::anyhow!("sweep file {}: {e}", file.display()))?;
     let base_dir = file.parent().unwrap_or(Path::new("."));
     let plan = sweep::plan(&sweep_file, base_dir)
         .with_context(|| format!("sweep file {}", file.display()))?;

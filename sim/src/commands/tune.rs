@@ -312,9 +312,11 @@ fn load_file(args: &TuneArgs<'_>) -> Result<(TuneFile, PathBuf)> {
         ),
         None => (scenarios::builtin::TUNE.to_string(), PathBuf::from(".")),
     };
-    let de = &mut serde_json::Deserializer::from_str(&text);
-    let mut file: TuneFile = serde_path_to_error::deserialize(de)
-        .map_err(|e| anyhow::anyhow!("tune file: {}: {}", e.path(), e.inner()))?;
+    let name = args
+        .file
+        .map_or_else(|| "(built-in)".into(), |p| p.display().to_string());
+    let mut file: TuneFile =
+        scenarios::json::from_str(&text).map_err(|e| anyhow::anyhow!("tune file {name}: {e}"))?;
     // The flags are named in their own words (`--seeds 0`), not as the file's fields
     // they override.
     if let Some(g) = args.generations {

@@ -24,7 +24,12 @@ pub struct ValidateArgs<'a> {
 
 /// Run the suite; a failed experiment is a verdict (exit 1), not an error.
 pub fn run(args: &ValidateArgs<'_>) -> Result<()> {
-    super::args::at_least_one("--seeds", u64::from(args.seeds))?;
+    super::args::count_within(
+        "--seeds",
+        u64::from(args.seeds),
+        super::args::MAX_VALIDATE_SEEDS,
+        "seeds per experiment; the whole suite on 1000 seeds already runs for hours",
+    )?;
     let tier = match args.tier {
         "sanity" => Some(Tier::Sanity),
         "published" => Some(Tier::Published),

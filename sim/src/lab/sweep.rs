@@ -257,8 +257,16 @@ pub const MAX_CELLS: usize = 1_000_000;
 /// several sweeps. The plan is checked against it before anything is built.
 pub const MAX_JOBS: u64 = 10_000_000;
 
-/// A built-in scenario by name, or else a scenario file relative to `base_dir`.
+/// A built-in scenario by name, or else a scenario file relative to `base_dir`, validated.
 pub fn load_base(name: &str, base_dir: &Path) -> Result<Scenario, String> {
+    let s = read_base(name, base_dir)?;
+    scenarios::validate(&s).map_err(|e| format!("{}: {e}", base_dir.join(name).display()))?;
+    Ok(s)
+}
+
+/// [`load_base`] without the validation, for a caller that sets fields first and
+/// validates what it runs (`paddysim run FILE --set …` can repair a file's bad value).
+pub fn read_base(name: &str, base_dir: &Path) -> Result<Scenario, String> {
     if let Some(found) = scenarios::builtin::get(name) {
         return found.map_err(|e| e.to_string());
     }
@@ -269,7 +277,7 @@ pub fn load_base(name: &str, base_dir: &Path) -> Result<Scenario, String> {
             path.display()
         )
     })?;
-    scenarios::parse(&text).map_err(|e| format!("{}: {e}", path.display()))
+    scenarios::read(&text).map_err(|e| format!("{}: {e}", path.display()))
 }
 
 /// A scenario's JSON with `values` (field path, value) set, read back and checked. An

@@ -40,21 +40,47 @@ use controller::uturn::Mode;
 use scenarios::Scenario;
 use serde::{Deserialize, Serialize};
 
-/// Why a run could not start.
+/// Why a run could not start. The message holds the cause's; it is not also given as
+/// the error's `source`, or a report of the chain (`{:#}`, as `paddysim` prints errors)
+/// said the same thing twice.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum RunError {
     /// The scenario is not valid.
     #[error("scenario: {0}")]
-    Scenario(#[from] scenarios::ScenarioError),
+    Scenario(scenarios::ScenarioError),
     /// The controller refused its configuration.
     #[error("controller: {0}")]
-    Config(#[from] ConfigError),
+    Config(ConfigError),
     /// A sensor refused its parameters.
     #[error("{0}")]
-    Sensor(#[from] ParamError),
+    Sensor(ParamError),
     /// The world could not be built.
     #[error("world: {0}")]
-    World(#[from] WorldError),
+    World(WorldError),
+}
+
+impl From<scenarios::ScenarioError> for RunError {
+    fn from(e: scenarios::ScenarioError) -> Self {
+        RunError::Scenario(e)
+    }
+}
+
+impl From<ConfigError> for RunError {
+    fn from(e: ConfigError) -> Self {
+        RunError::Config(e)
+    }
+}
+
+impl From<ParamError> for RunError {
+    fn from(e: ParamError) -> Self {
+        RunError::Sensor(e)
+    }
+}
+
+impl From<WorldError> for RunError {
+    fn from(e: WorldError) -> Self {
+        RunError::World(e)
+    }
 }
 
 /// One controller tick of the log: the truth, what the sensors said, what the controller

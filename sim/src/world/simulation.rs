@@ -116,16 +116,13 @@ impl Simulation {
         let dt = 1.0 / s.run.physics_hz;
         let plan = s.controller.field.pass_plan();
         let frame = s.controller.field.frame()?;
-        let first = plan.line(0);
-        let start = first.origin_m
-            + first.direction() * s.run.start.along_m
-            + first.right_normal() * s.run.start.offset_m;
-        let heading = first.heading_rad + s.run.start.heading_error_deg.to_radians();
+        let (start_x_m, start_y_m) = s.start_m();
+        let heading = plan.line(0).heading_rad + s.run.start.heading_error_deg.to_radians();
         let world = World::new(
             terrain_of(s, seed),
             s.vehicle.clone(),
-            start.x,
-            start.y,
+            start_x_m,
+            start_y_m,
             heading,
             dt,
         )?;
