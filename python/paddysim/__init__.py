@@ -24,6 +24,7 @@ or :class:`SweepError` (both ``ValueError``) with the CLI's message; anything el
 """
 
 import json
+import operator
 import os
 import warnings
 
@@ -70,9 +71,13 @@ def _to_json(d, what):
 
 
 def _seed(seed):
+    """A seed as the CLI takes it: a whole number in [0, 2**64) (an int or a numpy
+    integer). A float is refused, not truncated: ``seed=1.5`` once ran seed 1."""
+    if isinstance(seed, float):
+        raise TypeError(f"seed = {seed!r}: must be an integer in [0, 2**64), not a float")
     try:
-        seed = int(seed) if not isinstance(seed, bool) else None
-    except (TypeError, ValueError):
+        seed = operator.index(seed) if not isinstance(seed, bool) else None
+    except TypeError:
         seed = None
     if seed is None:
         raise TypeError("seed must be an integer in [0, 2**64)")

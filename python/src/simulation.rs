@@ -41,7 +41,7 @@
 use crate::{columns, columns_dict, json_error, paddysim_error, scenario_error, summary_json};
 use controller::controller::{AttitudeSample, PotentiometerReading};
 use controller::servo::SteeringServo;
-use pyo3::exceptions::PyTypeError;
+use pyo3::exceptions::{PyRuntimeError, PyTypeError};
 use pyo3::prelude::*;
 use pyo3::types::{PyBool, PyBytes, PyDict, PyList};
 use scenarios::Scenario;
@@ -336,6 +336,19 @@ impl PySimulation {
     }
 }
 
+/// `slf` borrowed for one of its methods. While it steps with a Python driver, `step`
+/// holds the borrow, so a driver that calls back into the same Simulation (its `state`,
+/// `step`, `finish`…) cannot have it: say so, rather than PyO3's "Already borrowed".
+fn borrowed<'py>(slf: &Bound<'py, PySimulation>) -> PyResult<PyRefMut<'py, PySimulation>> {
+    slf.try_borrow_mut().map_err(|_| {
+        PyRuntimeError::new_err(
+            "a driver callback cannot call into its own Simulation (it is in the middle of \
+             a step): use the events the driver is given, and read the Simulation's state \
+             between steps",
+        )
+    })
+}
+
 /// `f` with a panic caught and returned as its message.
 fn catch<T>(f: impl FnOnce() -> T) -> Result<T, String> {
     std::panic::catch_unwind(std::panic::AssertUnwindSafe(f))
@@ -411,42 +424,44 @@ impl PySimulation {
     /// Python driver the GIL is released while Rust steps (and taken back every 1000 steps
     /// to look for Ctrl-C).
     #[pyo3(signature = (n=1))]
-    fn step(&mut self, py: Python<'_>, n: u64) -> PyResult<u64> {
-        self.advance(py, n)
+    fn step(slf: &Bound<'_, Self>, n: u64) -> PyResult<u64> {
+        borrowed(slf)?.advance(slf.py(), n)
     }
 
     /// Step to the end of the run; the steps done.
-    fn run(&mut self, py: Python<'_>) -> PyResult<u64> {
-        self.advance(py, u64::MAX)
+    fn run(slf: &Bound<'_, Self>) -> PyResult<u64> {
+        borrowed(slf)?.advance(slf.py(), u64::MAX)
     }
 
     /// Whether the run is over (its duration, its plan finished, the divergence guard, or
     /// finished).
     #[getter]
-    fn done(&mut self) -> bool {
-        self.sim
+    fn done(slf: &Bound<'_, Self>) -> PyResult<bool> {
+        Ok(borrowed(slf)?
+            .sim
             .get_mut()
             .unwrap_or_else(|poisoned| poisoned.into_inner())
             .as_ref()
-            .is_none_or(Simulation::done)
+            .is_none_or(Simulation::done))
     }
 
     /// Simulated time, s.
     #[getter]
-    fn time_s(&mut self, py: Python<'_>) -> PyResult<f64> {
-        Ok(self.sim(py)?.time_s())
+    fn time_s(slf: &Bound<'_, Self>) -> PyResult<f64> {
+        Ok(borrowed(slf)?.sim(slf.py())?.time_s())
     }
 
     /// The scenario in full, as JSON.
     #[getter]
-    fn scenario_json(&self) -> &str {
-        &self.scenario_json
+    fn scenario_json(slf: &Bound<'_, Self>) -> PyResult<String> {
+        Ok(borrowed(slf)?.scenario_json.clone())
     }
 
     /// The true state now, as a dict (see `paddysim.Simulation.state`).
     #[getter]
-    fn state<'py>(&mut self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
-        let st = self.sim(py)?.state();
+    fn state<'py>(slf: &Bound<'py, Self>) -> PyResult<Bound<'py, PyDict>> {
+        let py = slf.py();
+        let st = borrowed(slf)?.sim(py)?.state();
         let c = &st.chassis;
         let d = PyDict::new(py);
         d.set_item("t_s", st.t_s)?;
@@ -478,8 +493,9 @@ impl PySimulation {
     /// End the run (at its end or before): the summary exactly as `summary.json` holds it
     /// (less the final newline) and, when it kept them, the ticks as a dict of columns.
     /// The simulation can do nothing more afterwards.
-    fn finish<'py>(&mut self, py: Python<'py>) -> PyResult<(String, Option<Bound<'py, PyDict>>)> {
-        let sim = self
+    fn finish<'py>(slf: &Bound<'py, Self>) -> PyResult<(String, Option<Bound<'py, PyDict>>)> {
+        let py = slf.py();
+        let sim = borrowed(slf)?
             .sim
             .get_mut()
             .unwrap_or_else(|poisoned| poisoned.into_inner())
