@@ -18,7 +18,7 @@ use reports::trace::{RunTrace, TraceSample};
 use sim::replay::capture::CaptureReader;
 use sim::replay::capture_replay::{self, LineSpec, ReplaySummary};
 use sim::replay::ReplayEvent;
-use std::io::{BufWriter, Read, Write};
+use std::io::{Read, Write};
 use std::path::{Path, PathBuf};
 
 /// What `paddysim replay` was asked.
