@@ -578,8 +578,21 @@ fn a_line_far_from_every_fix_is_refused_before_anything_is_written() {
     );
     assert_eq!(std::fs::read(out.join("summary.json")).unwrap(), good);
     // A heading across the drive leaves the fixes off its line too.
-    let o = run(&["replay", &log, "--heading", "165", "--out", out_s]);
+    let o = run(&["replay", &log, "--heading", "100", "--out", out_s]);
     assert_eq!(o.status.code(), Some(2), "{}", text(&o));
+    assert!(
+        text(&o).contains("far from the line given with --heading"),
+        "{}",
+        text(&o)
+    );
+    // A heading away from the drive leaves no fix ahead of the first to end the line at.
+    let o = run(&["replay", &log, "--heading", "255", "--out", out_s]);
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o));
+    assert!(
+        text(&o).contains("no fix lies more than 1 m ahead of the first along --heading = 255.0"),
+        "{}",
+        text(&o)
+    );
     assert_eq!(std::fs::read(out.join("summary.json")).unwrap(), good);
 }
 

@@ -405,6 +405,12 @@ fn field_plan(
                 heading_deg.to_radians().sin(),
                 heading_deg.to_radians().cos(),
             );
+            if survey.furthest_m <= 1.0 {
+                return Err(CaptureReplayError(format!(
+                    "no fix lies more than 1 m ahead of the first along --heading = \
+                     {heading_deg:?}: check --heading (degrees clockwise from north)"
+                )));
+            }
             let furthest_m = survey.furthest_m.min(MAX_FRAME_DISTANCE_M);
             let end = enu.llh_from_enu(&(Vector3::new(dir.x, dir.y, 0.0) * furthest_m));
             Ok((
