@@ -264,8 +264,8 @@ enum Command {
     },
     /// Make the HTML page (DIR/report.html) of an output directory.
     ///
-    /// DIR is the --out of any command that writes one: run, sweep or merge, table, tune
-    /// (once its verification is written), validate, or replay of a receiver capture. The
+    /// DIR is the --out of a run, a sweep or a merge, the table, a tune (once its
+    /// verification is written), a validate, or a replay of a receiver capture. The
     /// page is self-contained (figures, tables and the scenario or configuration used); a
     /// run's or a capture's figures are drawn from its log.
     Report {
