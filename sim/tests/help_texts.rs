@@ -82,9 +82,12 @@ fn validate_help_says_what_out_gets() {
 /// one line. Each line is a name and one short line; `show` has the full text.
 #[test]
 fn the_scenario_list_is_one_short_line_each() {
-    let list = stdout(&["scenarios"]);
+    let listed = run(&["scenarios"]);
+    ok(&listed);
+    let list = String::from_utf8(listed.stdout).unwrap();
     let names: Vec<&str> = scenarios::builtin::names().collect();
-    assert!(list.lines().count() > names.len());
+    // stdout is the list alone, a built-in a line (Python and scripts read the first word).
+    assert_eq!(list.lines().count(), names.len(), "{list}");
     for line in list.lines() {
         assert!(
             line.chars().count() <= 100,
@@ -100,7 +103,8 @@ fn the_scenario_list_is_one_short_line_each() {
         assert!(line.len() > name.len() + 20, "no description: {line}");
         assert!(!line.contains('('), "an aside in the short line: {line}");
     }
-    assert!(list.contains("scenarios show NAME"), "{list}");
+    let hint = String::from_utf8(listed.stderr).unwrap();
+    assert!(hint.contains("scenarios show NAME"), "{hint}");
     let full: serde_json::Value =
         serde_json::from_str(&stdout(&["scenarios", "show", names[0]])).unwrap();
     assert!(full["description"].as_str().unwrap().len() > 100);

@@ -20,7 +20,8 @@ pub fn list() -> Result<()> {
             one_line(&s.description, room)
         );
     }
-    println!("The full description and every field: paddysim scenarios show NAME");
+    // On stderr: stdout stays the list itself, a name a line, for scripts to read.
+    eprintln!("The full description and every field: paddysim scenarios show NAME");
     Ok(())
 }
 
