@@ -93,6 +93,15 @@ fn reads(kind: &str, file: &str, out: &str) -> Vec<String> {
     args.into_iter().map(String::from).collect()
 }
 
+/// The command that reads a file of `kind` run on `file`: it must exit 2; its stderr.
+fn refusal(kind: &str, file: &Path, out: &Path, what: &str) -> String {
+    let args = reads(kind, file.to_str().unwrap(), out.to_str().unwrap());
+    let args: Vec<&str> = args.iter().map(String::as_str).collect();
+    let o = run(&args);
+    assert_eq!(o.status.code(), Some(2), "{kind}, {what}: {}", text(&o));
+    String::from_utf8_lossy(&o.stderr).to_string()
+}
+
 /// A valid file of each kind, as text.
 fn valid_files() -> Vec<(&'static str, String)> {
     let root = concat!(env!("CARGO_MANIFEST_DIR"), "/..");
@@ -146,11 +155,7 @@ fn text_after_the_value_and_a_file_cut_short_are_refused_for_every_kind() {
             let file = dir.path().join(format!("{stem}.json"));
             std::fs::write(&file, format!("{good}{tail}")).unwrap();
             let out = dir.path().join(format!("out-{stem}"));
-            let args = reads(kind, file.to_str().unwrap(), out.to_str().unwrap());
-            let args: Vec<&str> = args.iter().map(String::as_str).collect();
-            let o = run(&args);
-            let err = String::from_utf8_lossy(&o.stderr).to_string();
-            assert_eq!(o.status.code(), Some(2), "{kind}, {what}: {}", text(&o));
+            let err = refusal(kind, &file, &out, what);
             assert!(
                 err.contains(file.to_str().unwrap())
                     && err.contains(&format!("text after the JSON value at line {line} ")),
@@ -161,11 +166,7 @@ fn text_after_the_value_and_a_file_cut_short_are_refused_for_every_kind() {
         let cut = dir.path().join(format!("{stem}-cut.json"));
         std::fs::write(&cut, &good[..good.len() / 2]).unwrap();
         let out = dir.path().join(format!("out-{stem}-cut"));
-        let args = reads(kind, cut.to_str().unwrap(), out.to_str().unwrap());
-        let args: Vec<&str> = args.iter().map(String::as_str).collect();
-        let o = run(&args);
-        let err = String::from_utf8_lossy(&o.stderr).to_string();
-        assert_eq!(o.status.code(), Some(2), "{kind}, cut: {}", text(&o));
+        let err = refusal(kind, &cut, &out, "cut");
         assert!(
             err.contains(cut.to_str().unwrap()) && err.contains("the file ends early, at line "),
             "{kind}, cut: {err}"
