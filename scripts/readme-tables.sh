@@ -44,5 +44,6 @@ for s in scenarios:
         print(f"| {s}, {stat} | " + " | ".join(row) + " |")
 PY
 
-PADDYSIM_UPDATE_README=1 cargo test -q -p sim --test readme_tables
+# --workspace, not -p sim: the test build shares the workspace's resolved features (no rebuild).
+PADDYSIM_UPDATE_README=1 cargo test -q --workspace --test readme_tables
 git diff --stat -- README.md "$tables"
