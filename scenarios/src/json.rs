@@ -1,6 +1,7 @@
 //! Reading one JSON document into a typed value: the one reader of every input file
 //! paddysim takes (scenario, sweep, tune, controller configuration, gate baseline, replay
-//! configuration) and of the sweeps and scenarios the Python package hands over.
+//! configuration, a replay's field plan) and of the sweeps and scenarios the Python package
+//! hands over.
 //!
 //! Why one reader: `serde_json::Deserializer` stops at the end of the first value, so a
 //! second object, garbage or a merge-conflict marker after the closing brace was silently

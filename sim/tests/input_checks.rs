@@ -88,6 +88,17 @@ fn reads(kind: &str, file: &str, out: &str) -> Vec<String> {
             "--out",
             out,
         ],
+        "field plan" => vec![
+            "replay",
+            concat!(
+                env!("CARGO_MANIFEST_DIR"),
+                "/../examples/logs/rtk-capture.nmea"
+            ),
+            "--field",
+            file,
+            "--out",
+            out,
+        ],
         _ => unreachable!("{kind}"),
     };
     args.into_iter().map(String::from).collect()
@@ -113,6 +124,8 @@ fn valid_files() -> Vec<(&'static str, String)> {
     .unwrap();
     // A base by name: the file is copied to a temporary directory.
     sweep["base"] = Value::from("paper-row-0.7");
+    let config_json: Value = serde_json::from_slice(&config.stdout).unwrap();
+    let field_plan = serde_json::to_string_pretty(&config_json["field"]).unwrap();
     vec![
         (
             "scenario",
@@ -129,6 +142,7 @@ fn valid_files() -> Vec<(&'static str, String)> {
             "replay config",
             String::from_utf8(run(&["config"]).stdout).unwrap(),
         ),
+        ("field plan", field_plan),
     ]
 }
 

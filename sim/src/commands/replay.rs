@@ -175,10 +175,8 @@ fn line_spec(args: &ReplayArgs<'_>) -> Result<Option<LineSpec>> {
     };
     let text = std::fs::read_to_string(path)
         .with_context(|| format!("cannot read field plan {}", path.display()))?;
-    let de = &mut serde_json::Deserializer::from_str(&text);
-    let field: FieldConfig = serde_path_to_error::deserialize(de).map_err(|e| {
-        anyhow::anyhow!("field plan {}: {}: {}", path.display(), e.path(), e.inner())
-    })?;
+    let field: FieldConfig = scenarios::json::from_str(&text)
+        .map_err(|e| anyhow::anyhow!("field plan {}: {e}", path.display()))?;
     Ok(Some(LineSpec::FieldPlan(field)))
 }
 
