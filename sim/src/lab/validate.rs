@@ -38,8 +38,6 @@ enum Measure {
         inner_brake: bool,
         ratio: bool,
     },
-    /// The 20° paddy circle at 1.2 m/s over the one at 0.3 m/s.
-    CircleGrowth,
     /// The gyro standing for 10 min: 1 when its heading is within ±2°, else 0.
     GyroDrift,
     /// A 15° steering step: time to reach it over the servo's rate-limited time.
@@ -161,16 +159,6 @@ pub fn suite() -> Vec<Experiment> {
             },
         });
     }
-    out.push(Experiment {
-        name: "circle-20deg-paddy-growth".into(),
-        quantity: "20° paddy radius at 1.2 m/s over that at 0.3 m/s",
-        unit: "1",
-        tier: Tier::Published,
-        band: [1.02, 10.0],
-        source: "issue 12's reading of Weise et al. 2000 (circles at three speeds)",
-        note: "the abstract, the only part read, reports circles at three speeds, not how the radius changed with them; growing: by at least 2 % (assumption: beyond the fit's scatter)",
-        measure: Measure::CircleGrowth,
-    });
     out.push(Experiment {
         name: "circle-20deg-firm".into(),
         quantity: "turning radius at fixed 20° on firm ground over the geometric radius",
@@ -385,11 +373,6 @@ fn measure(m: Measure, seed: u64) -> Result<f64, String> {
         } => {
             let (r, geo) = circle_radius(firm, steer_deg, speed_mps, inner_brake, seed)?;
             Ok(if ratio { r / geo } else { r })
-        }
-        Measure::CircleGrowth => {
-            let (fast, _) = circle_radius(false, 20.0, 1.2, false, seed)?;
-            let (slow, _) = circle_radius(false, 20.0, 0.3, false, seed)?;
-            Ok(fast / slow)
         }
         Measure::GyroDrift => {
             let s = builtin("paper-row-0.7")?;
@@ -726,4 +709,27 @@ pub fn figures(records: &[Record]) -> Vec<(String, String, Comparison)> {
         ));
     }
     out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Caught: the circle's growth band (R(1.2)/R(0.3) ≥ 1.02) had as its source "issue 12's
+    /// reading of Weise et al. 2000", whose abstract states no speed trend: a band that an
+    /// issue made up, failing the published tier. A band comes from a publication, the paper
+    /// or the geometry, never from an issue.
+    #[test]
+    fn every_band_has_a_source_and_none_is_an_issue() {
+        for e in suite() {
+            assert!(!e.source.trim().is_empty(), "{}: no source", e.name);
+            assert!(
+                !e.source.to_lowercase().contains("issue"),
+                "{}: its band's source is an issue: {}",
+                e.name,
+                e.source
+            );
+            assert!(e.band[0] <= e.band[1], "{}: band {:?}", e.name, e.band);
+        }
+    }
 }
