@@ -1,6 +1,12 @@
-//! The subcommands, one module each (the binary's glue: files, terminal, exit codes), and
-//! what they share: the figures written beside results (`figures`) and the HTML page
-//! (`report`).
+//! The subcommands, one module each (the binary's glue: files, terminal, exit codes):
+//! `run`, `replay`, `config`, `bench`, `scenarios`, `schema`, `sweep` (with `merge`),
+//! `table`, `tune`, `check`, `validate` and `report` (which also draws the HTML page of
+//! the others' results); and what they share: the figures written beside results
+//! (`figures`), output directories (`outdir`), what produced a directory (`provenance`),
+//! files written whole or not at all (`atomic`), a sweep's `plan.json` (`plan_file`),
+//! counts given on the command line (`args`), progress (`progress`), missing figures
+//! printed as such (`format`), an unwritable stdout or stderr (`output`) and Ctrl-C's last
+//! word (`interrupt`).
 
 pub mod args;
 pub mod atomic;

@@ -17,6 +17,13 @@
 //! record's time; all records stamped at or before a tick are fed to the controller before
 //! that tick runs. Each tick's status is handed to the caller as it is made, so a replay
 //! holds no more than one status, however long the log.
+//!
+//! # Modules
+//! - [`synthetic`]: a synthetic hand-driven log;
+//! - [`capture`]: the streaming reader of a raw receiver capture;
+//! - [`clock`]: ISO-8601 time stamps and the UTC day rollover;
+//! - [`attitude`]: the attitude CSV beside a capture;
+//! - [`capture_replay`]: a capture's survey reading and its replay through the controller.
 
 pub mod attitude;
 pub mod capture;

@@ -4,7 +4,12 @@
 //! - [`terrain`]: the terrain as a query interface;
 //! - [`physics`]: the rapier world (hardpan height field, chassis, three soil–tyre wheels);
 //! - [`sensors`]: the RTK-GPS receiver and the attitude sensor;
-//! - [`run`]: the closed loop (the order of one step is written there);
+//! - [`simulation`]: the closed loop as an object, [`simulation::Simulation`], advanced one
+//!   physics step per call (`Simulation::step` runs the order of one step);
+//! - [`driver`]: what drives the machine: the real controller or an open-loop rig;
+//! - [`run`]: the records of a run and `run()`, a loop over a `Simulation` (the order of
+//!   one step is documented there);
+//! - [`wheel_stats`]: the wheels over the metrics window, for the summary;
 //! - [`events`]: rows and U-turns of a run;
 //! - [`guard`]: the divergence guard that stops a run whose physics left its limits;
 //! - [`metrics`]: RMS and max−min accumulated as the run goes;

@@ -1,7 +1,10 @@
 //! The closed loop: the world, its sensors, the real controller and the steering actuator,
 //! stepped together, with the log and the metrics.
 //!
-//! # The order of one physics step (written down here, and only here)
+//! # The order of one physics step
+//! Documented here; run by [`Simulation::step`] in `simulation.rs`, the one place that
+//! runs it.
+//!
 //! At step `k`, time `t = k · dt`, for `k = 0 … N − 1` with `N = duration_s · physics_hz`
 //! (rounded): the last step ends at `t = duration_s`, which is the run's `sim_time_s`.
 //! 1. **Sense.** The true state at `t`: the GPS receiver takes a fix at its epochs (the
