@@ -203,34 +203,28 @@ fn set_repairs_a_file_that_fails_validation() {
     doc["run"]["duration_s"] = Value::from(1.0);
     let file = dir.path().join("fast.json");
     std::fs::write(&file, serde_json::to_string_pretty(&doc).unwrap()).unwrap();
-    let f = file.to_str().unwrap();
     let out = dir.path().join("out");
-    let o = run(&["run", f, "--no-figures", "--out", out.to_str().unwrap()]);
+    // `paddysim run FILE` into `out`, with `extra` arguments.
+    let run_file = |extra: &[&str]| {
+        let mut args = vec![
+            "run",
+            file.to_str().unwrap(),
+            "--no-figures",
+            "--out",
+            out.to_str().unwrap(),
+        ];
+        args.extend_from_slice(extra);
+        run(&args)
+    };
+    let o = run_file(&[]);
     assert_eq!(o.status.code(), Some(2), "{}", text(&o));
     assert!(text(&o).contains("run.speed_mps = 9"), "{}", text(&o));
-    let o = run(&[
-        "run",
-        f,
-        "--no-figures",
-        "--out",
-        out.to_str().unwrap(),
-        "--set",
-        "run.speed_mps=0.7",
-        "--json",
-    ]);
+    let o = run_file(&["--set", "run.speed_mps=0.7", "--json"]);
     ok(&o);
     let summary: Value = serde_json::from_slice(&o.stdout).unwrap();
     assert_eq!(summary["sim_time_s"], 1.0, "{summary}");
     // Another field still bad: refused, naming it.
-    let o = run(&[
-        "run",
-        f,
-        "--no-figures",
-        "--out",
-        out.to_str().unwrap(),
-        "--set",
-        "run.duration_s=2",
-    ]);
+    let o = run_file(&["--set", "run.duration_s=2"]);
     assert_eq!(o.status.code(), Some(2), "{}", text(&o));
     assert!(text(&o).contains("run.speed_mps = 9"), "{}", text(&o));
 }

@@ -53,25 +53,31 @@ impl Heatmap {
     /// best has no interval and when every other cell overlaps it (a frame on every cell
     /// said nothing; [`Heatmap::all_near_best`] says it in words instead).
     pub fn near_best(&self) -> Vec<(usize, usize)> {
-        if self.all_near_best() {
+        let near = self.overlapping_best();
+        if self.is_every_other_cell(near.len()) {
             Vec::new()
         } else {
-            self.overlapping_best()
+            near
         }
     }
 
     /// Every cell other than the best has a value whose CI overlaps the best's: no cell is
     /// told apart from the best by the seeds.
     pub fn all_near_best(&self) -> bool {
-        let others = self
+        self.is_every_other_cell(self.overlapping_best().len())
+    }
+
+    /// Whether `near` cells (overlapping the best) are all the cells with a value but the
+    /// best itself.
+    fn is_every_other_cell(&self, near: usize) -> bool {
+        let valued = self
             .z
             .iter()
             .flatten()
             .flatten()
             .filter(|v| v.is_finite())
             .count();
-        let near = self.overlapping_best().len();
-        near > 0 && near + 1 == others
+        near > 0 && near + 1 == valued
     }
 
     /// The cells other than the best whose CI overlaps the best's (empty when the best has
@@ -342,16 +348,26 @@ mod tests {
         }
     }
 
+    /// [`map`] with a CI of ± `half_width` around every value.
+    fn map_with_ci(half_width: f64) -> Heatmap {
+        let mut m = map();
+        m.ci =
+            m.z.iter()
+                .map(|r| {
+                    r.iter()
+                        .map(|v| v.map(|v| (v - half_width, v + half_width)))
+                        .collect()
+                })
+                .collect();
+        m
+    }
+
     /// Caught: the best cell was marked alone when its neighbour was within the noise.
     #[test]
     fn cells_whose_ci_overlaps_the_best_are_marked() {
-        let mut m = map();
         // ±0.6 cm around each value: the best (4.0) reaches 4.6, the cells at 5.0 reach
         // down to 4.4 and overlap; those at 6.0 and above do not.
-        m.ci =
-            m.z.iter()
-                .map(|r| r.iter().map(|v| v.map(|v| (v - 0.6, v + 0.6))).collect())
-                .collect();
+        let mut m = map_with_ci(0.6);
         assert_eq!(m.near_best(), vec![(1, 1), (3, 1)]);
         let doc = svg(&HeatmapFigure::new(&m)).unwrap();
         // Two cells and the legend's swatch.
@@ -371,11 +387,7 @@ mod tests {
     /// overlaps the lowest's", which then said nothing.
     #[test]
     fn when_every_cell_overlaps_the_best_none_is_framed_and_the_subtitle_says_so() {
-        let mut m = map();
-        m.ci =
-            m.z.iter()
-                .map(|r| r.iter().map(|v| v.map(|v| (v - 50.0, v + 50.0))).collect())
-                .collect();
+        let m = map_with_ci(50.0);
         assert!(m.all_near_best());
         assert!(m.near_best().is_empty());
         let doc = svg(&HeatmapFigure::new(&m)).unwrap();
