@@ -1,7 +1,7 @@
 //! Reading and checking scenarios, with the field path in every error.
 
 use crate::scenario::Scenario;
-use crate::terrain::{RandomField, Rect};
+use crate::terrain::{RandomField, Rect, Roughness, TerrainSpec};
 use vehicle_model::soil::Ground;
 use vehicle_model::vehicle::VehicleParams;
 use vehicle_model::STANDARD_GRAVITY_MPS2;
@@ -100,8 +100,47 @@ fn check_rect(path: &str, r: &Rect) -> Result<(), ScenarioError> {
 }
 
 /// Check every field that serde cannot: ranges, and the consistency between parts.
+///
+/// The checks run in this order and the first error found is the one reported, so a file
+/// with several mistakes is mended from the terrain down to the run's start: the ground
+/// first (everything stands on it), then the machine, then the plan over the ground, then
+/// the run that drives the machine along the plan.
 pub fn validate(s: &Scenario) -> Result<(), ScenarioError> {
-    let t = &s.terrain;
+    check_terrain(&s.terrain)?;
+    check_machine(s)?;
+    check_plan_inside(s)?;
+    check_run_rates(s)?;
+    check_contact_stability(s)?;
+    check_run_start(s)?;
+    Ok(())
+}
+
+/// The terrain, part by part: its grid, its shape, its roughness, its random fields and
+/// its soils.
+fn check_terrain(t: &TerrainSpec) -> Result<(), ScenarioError> {
+    check_terrain_grid(t)?;
+    check_terrain_shape(t)?;
+    check_ditches(t)?;
+    check_roughness(&t.roughness)?;
+    check_field(
+        "terrain.hardpan_depth_field",
+        &t.hardpan_depth_field,
+        0.1,
+        "a soft layer whose depth varies by more than 10 cm (SD) is not one layer over one pan",
+    )?;
+    check_field(
+        "terrain.soil_strength_field",
+        &t.soil_strength_field,
+        1.0,
+        "a log-normal SD of 1 already spans a factor of 7 between ±1 SD",
+    )?;
+    check_soils(t)?;
+    check_range("terrain.water_depth_m", t.water_depth_m, 0.0, 1.0)
+}
+
+/// The area and its grid: the height field is stored cell by cell, so a fine grid over a
+/// wide area is refused before it fills the memory.
+fn check_terrain_grid(t: &TerrainSpec) -> Result<(), ScenarioError> {
     check_rect("terrain.area", &t.area)?;
     check_range("terrain.grid_m", t.grid_m, 0.02, 5.0)?;
     let cells = ((t.area.x1_m - t.area.x0_m) / t.grid_m) * ((t.area.y1_m - t.area.y0_m) / t.grid_m);
@@ -112,6 +151,11 @@ pub fn validate(s: &Scenario) -> Result<(), ScenarioError> {
             "gives more than 4 million cells over terrain.area: use a coarser grid",
         ));
     }
+    Ok(())
+}
+
+/// The base plane and the sloped regions on it.
+fn check_terrain_shape(t: &TerrainSpec) -> Result<(), ScenarioError> {
     check_range("terrain.base_height_m", t.base_height_m, -1e4, 1e4)?;
     check_range("terrain.base_grade_x", t.base_grade_x, -0.5, 0.5)?;
     check_range("terrain.base_grade_y", t.base_grade_y, -0.5, 0.5)?;
@@ -122,6 +166,11 @@ pub fn validate(s: &Scenario) -> Result<(), ScenarioError> {
         check_range(&format!("{p}.grade_y"), sl.grade_y, -0.5, 0.5)?;
         check_range(&format!("{p}.blend_m"), sl.blend_m, 0.0, 100.0)?;
     }
+    Ok(())
+}
+
+/// Each ditch: its size, then its centre line inside the area.
+fn check_ditches(t: &TerrainSpec) -> Result<(), ScenarioError> {
     for (i, d) in t.ditches.iter().enumerate() {
         let p = format!("terrain.ditches[{i}]");
         for (name, v) in [
@@ -154,7 +203,11 @@ pub fn validate(s: &Scenario) -> Result<(), ScenarioError> {
             }
         }
     }
-    let r = &t.roughness;
+    Ok(())
+}
+
+/// The roughness, given either as one sigma or as a spectrum (never both).
+fn check_roughness(r: &Roughness) -> Result<(), ScenarioError> {
     check_range("terrain.roughness.sigma_m", r.sigma_m, 0.0, 0.5)?;
     check_range(
         "terrain.roughness.wavelength_m",
@@ -206,18 +259,12 @@ pub fn validate(s: &Scenario) -> Result<(), ScenarioError> {
             0.5,
         )?;
     }
-    check_field(
-        "terrain.hardpan_depth_field",
-        &t.hardpan_depth_field,
-        0.1,
-        "a soft layer whose depth varies by more than 10 cm (SD) is not one layer over one pan",
-    )?;
-    check_field(
-        "terrain.soil_strength_field",
-        &t.soil_strength_field,
-        1.0,
-        "a log-normal SD of 1 already spans a factor of 7 between ±1 SD",
-    )?;
+    Ok(())
+}
+
+/// The ground, then each soil region: the vehicle model's own checks first, then those
+/// that need the scenario's view of it.
+fn check_soils(t: &TerrainSpec) -> Result<(), ScenarioError> {
     t.ground
         .validate()
         .map_err(|e| param("terrain.ground", e))?;
@@ -230,8 +277,12 @@ pub fn validate(s: &Scenario) -> Result<(), ScenarioError> {
             .map_err(|e| param(&format!("{p}.ground"), e))?;
         check_ground(&format!("{p}.ground"), &sr.ground)?;
     }
-    check_range("terrain.water_depth_m", t.water_depth_m, 0.0, 1.0)?;
+    Ok(())
+}
 
+/// The machine: the vehicle, the actuator's three parts, the sensors and the controller,
+/// each by its own crate's checks under its path in the file.
+fn check_machine(s: &Scenario) -> Result<(), ScenarioError> {
     s.vehicle.validate().map_err(|e| param("vehicle", e))?;
     check_vehicle(&s.vehicle)?;
     s.actuator
@@ -249,9 +300,12 @@ pub fn validate(s: &Scenario) -> Result<(), ScenarioError> {
     s.sensors.validate()?;
     s.controller
         .validate()
-        .map_err(|e| invalid(format!("controller.{}", e.field), e.value, &e.reason))?;
-    check_plan_inside(s)?;
+        .map_err(|e| invalid(format!("controller.{}", e.field), e.value, &e.reason))
+}
 
+/// The run's speed and duration, and its rates: the control and the potentiometer tick on
+/// whole physics steps, and no sensor is asked for more than one output a step.
+fn check_run_rates(s: &Scenario) -> Result<(), ScenarioError> {
     let run = &s.run;
     check_range("run.speed_mps", run.speed_mps, 0.01, 5.0)?;
     check_range("run.speed_ramp_s", run.speed_ramp_s, 0.0, 60.0)?;
@@ -292,7 +346,12 @@ pub fn validate(s: &Scenario) -> Result<(), ScenarioError> {
             ));
         }
     }
-    check_contact_stability(s)?;
+    Ok(())
+}
+
+/// The driver's script, where the run starts (inside the area) and what the metrics skip.
+fn check_run_start(s: &Scenario) -> Result<(), ScenarioError> {
+    let run = &s.run;
     crate::driver::validate_driver(
         &run.driver,
         run.duration_s,
@@ -312,8 +371,7 @@ pub fn validate(s: &Scenario) -> Result<(), ScenarioError> {
         run.metrics.skip_row_start_m,
         0.0,
         1e4,
-    )?;
-    Ok(())
+    )
 }
 
 /// `v` with at most six decimals and no trailing zeros, for the numbers an error suggests

@@ -202,87 +202,16 @@ impl Figure for FieldFigure<'_> {
             &legend_entries(m),
         )?;
         let (plot, bar) = body.split_horizontally(body.dim_in_pixel().0 - 120);
-        let r = &m.depth_cm;
-        let x1 = r.x0_m + r.cell_m * r.nx as f64;
-        let y1 = r.y0_m + r.cell_m * r.ny as f64;
-        let (pw, ph) = plot.dim_in_pixel();
-        let (xr, yr) = style::equal_aspect(
-            (r.x0_m, x1),
-            (r.y0_m, y1),
-            (pw.saturating_sub(84), ph.saturating_sub(70)),
-        );
-        let (xs, ys) = (style::axis(name, "x", xr)?, style::axis(name, "y", yr)?);
+        let (mut c, xs, ys) = map_chart(&plot, name, &m.depth_cm)?;
         // Everything drawn on the map but the raster may lie off it: held near the chart.
         let near = |p: &[f64; 2]| style::near(&xs, &ys, (p[0], p[1]));
-        let mut c = ChartBuilder::on(&plot)
-            .margin(12)
-            .x_label_area_size(48)
-            .y_label_area_size(60)
-            .build_cartesian_2d(xs.clone(), ys.clone())
-            .map_err(fail(name))?;
-        style::mesh(
-            c.configure_mesh()
-                .disable_mesh()
-                .x_desc("field x (m)")
-                .y_desc("field y (m)")
-                .x_label_formatter(&|v| format!("{v:.0}"))
-                .y_label_formatter(&|v| format!("{v:.0}")),
-        )
-        .draw()
-        .map_err(fail(name))?;
         let (lo, hi) = self.depth_range_cm();
-        c.draw_series(r.values.iter().enumerate().map(|(k, &v)| {
-            let (ix, iy) = ((k % r.nx) as f64, (k / r.nx) as f64);
-            let (xa, ya) = (r.x0_m + ix * r.cell_m, r.y0_m + iy * r.cell_m);
-            Rectangle::new(
-                [(xa, ya), (xa + r.cell_m, ya + r.cell_m)],
-                mud(levels((v - lo) / (hi - lo))).filled(),
-            )
-        }))
-        .map_err(fail(name))?;
+        draw_depth(&mut c, name, &m.depth_cm, (lo, hi))?;
         for d in &m.ditches {
-            let mut ring: Vec<(f64, f64)> = d.iter().map(near).collect();
-            let pixels: Vec<(i32, i32)> = ring
-                .iter()
-                .map(|p| c.plotting_area().map_coordinate(p))
-                .collect();
-            let area = c.plotting_area().strip_coord_spec();
-            let (bx, by) = area.get_base_pixel();
-            for run in hatch(&pixels, 9) {
-                area.draw(&PathElement::new(
-                    run.iter().map(|p| (p.0 - bx, p.1 - by)).collect::<Vec<_>>(),
-                    DITCH.stroke_width(2),
-                ))
-                .map_err(fail(name))?;
-            }
-            ring.extend(ring.first().copied());
-            c.draw_series(std::iter::once(PathElement::new(
-                ring,
-                DITCH.stroke_width(3),
-            )))
-            .map_err(fail(name))?;
+            draw_ditch(&mut c, name, d.iter().map(near).collect())?;
         }
         for s in &m.slopes {
-            let mut ring: Vec<(f64, f64)> = s.outline.iter().map(near).collect();
-            ring.extend(ring.first().copied());
-            let (cx, cy) = ring
-                .iter()
-                .take(s.outline.len())
-                .fold((0.0, 0.0), |(a, b), p| (a + p.0, b + p.1));
-            let n = s.outline.len().max(1) as f64;
-            c.draw_series(std::iter::once(PathElement::new(
-                ring,
-                style::SECOND.stroke_width(2),
-            )))
-            .map_err(fail(name))?;
-            c.draw_series(std::iter::once(Text::new(
-                s.label.clone(),
-                (cx / n, cy / n),
-                style::text(style::TICK_PX)
-                    .color(&style::SECOND)
-                    .pos(Pos::new(HPos::Center, VPos::Center)),
-            )))
-            .map_err(fail(name))?;
+            draw_slope(&mut c, name, s, s.outline.iter().map(near).collect())?;
         }
         c.draw_series(LineSeries::new(
             m.track.iter().map(near),
@@ -298,86 +227,235 @@ impl Figure for FieldFigure<'_> {
             ))
             .map_err(fail(name))?;
         }
-        // Where the run starts, and which way it goes (an arrow over its first metres).
         if let Some(&start) = m.track.first() {
-            let ahead = m
-                .track
-                .iter()
-                .find(|p| (p[0] - start[0]).hypot(p[1] - start[1]) > 2.0)
-                .copied();
-            c.draw_series(std::iter::once(Circle::new(
-                near(&start),
-                7,
-                START.filled(),
-            )))
-            .map_err(fail(name))?;
-            c.draw_series(std::iter::once(Text::new(
-                "start".to_string(),
-                near(&start),
-                style::text(style::TICK_PX)
-                    .color(&START)
-                    .pos(Pos::new(HPos::Left, VPos::Bottom)),
-            )))
-            .map_err(fail(name))?;
-            if let Some(a) = ahead {
-                let to = near(&a);
-                let area = c.plotting_area();
-                let (p0, p1) = (area.map_coordinate(&near(&start)), area.map_coordinate(&to));
-                let (dx, dy) = (f64::from(p1.0 - p0.0), f64::from(p1.1 - p0.1));
-                let len = dx.hypot(dy).max(1e-9);
-                let (ux, uy) = (dx / len, dy / len);
-                let head = |side: f64| {
-                    (
-                        p1.0 - (12.0 * ux - side * 6.0 * uy).round() as i32,
-                        p1.1 - (12.0 * uy + side * 6.0 * ux).round() as i32,
-                    )
-                };
-                let root_area = area.strip_coord_spec();
-                let (bx, by) = root_area.get_base_pixel();
-                let local = |p: (i32, i32)| (p.0 - bx, p.1 - by);
-                root_area
-                    .draw(&PathElement::new(
-                        vec![local(p0), local(p1)],
-                        START.stroke_width(3),
-                    ))
-                    .map_err(fail(name))?;
-                root_area
-                    .draw(&Polygon::new(
-                        vec![local(p1), local(head(1.0)), local(head(-1.0))],
-                        START.filled(),
-                    ))
-                    .map_err(fail(name))?;
-            }
+            draw_start(&mut c, name, &m.track, start, near)?;
         }
-        let mut cb = ChartBuilder::on(&bar)
-            .margin_top(12)
-            .margin_bottom(60)
-            .margin_right(10)
-            .y_label_area_size(60)
-            .build_cartesian_2d(0.0..1.0, style::axis(name, "depth", (lo, hi))?)
-            .map_err(fail(name))?;
-        style::mesh(
-            cb.configure_mesh()
-                .disable_mesh()
-                .disable_x_axis()
-                .y_desc("soft layer depth (cm)")
-                .y_labels(6)
-                .y_label_formatter(&|v| format!("{v:.0}")),
-        )
-        .draw()
-        .map_err(fail(name))?;
-        let steps = 80;
-        cb.draw_series((0..steps).map(|k| {
-            let a = lo + (hi - lo) * k as f64 / steps as f64;
-            let b = lo + (hi - lo) * (k + 1) as f64 / steps as f64;
-            Rectangle::new(
-                [(0.0, a), (1.0, b)],
-                mud(k as f64 / (steps - 1) as f64).filled(),
-            )
-        }))
-        .map_err(fail(name))?;
-        Ok(())
+        draw_depth_bar(&bar, name, (lo, hi))
     }
+}
+
+/// The map's chart over the raster's extent at equal scales on both axes, its mesh drawn;
+/// with the axes' ranges, which hold what is drawn off the raster near it.
+fn map_chart<'a, DB: DrawingBackend>(
+    plot: &'a DrawingArea<DB, Shift>,
+    name: &str,
+    r: &Raster,
+) -> Result<
+    (
+        style::Chart<'a, DB>,
+        std::ops::Range<f64>,
+        std::ops::Range<f64>,
+    ),
+    FigureError,
+> {
+    let x1 = r.x0_m + r.cell_m * r.nx as f64;
+    let y1 = r.y0_m + r.cell_m * r.ny as f64;
+    let (pw, ph) = plot.dim_in_pixel();
+    let (xr, yr) = style::equal_aspect(
+        (r.x0_m, x1),
+        (r.y0_m, y1),
+        (pw.saturating_sub(84), ph.saturating_sub(70)),
+    );
+    let (xs, ys) = (style::axis(name, "x", xr)?, style::axis(name, "y", yr)?);
+    let mut c = ChartBuilder::on(plot)
+        .margin(12)
+        .x_label_area_size(48)
+        .y_label_area_size(60)
+        .build_cartesian_2d(xs.clone(), ys.clone())
+        .map_err(fail(name))?;
+    style::mesh(
+        c.configure_mesh()
+            .disable_mesh()
+            .x_desc("field x (m)")
+            .y_desc("field y (m)")
+            .x_label_formatter(&|v| format!("{v:.0}"))
+            .y_label_formatter(&|v| format!("{v:.0}")),
+    )
+    .draw()
+    .map_err(fail(name))?;
+    Ok((c, xs, ys))
+}
+
+/// The raster, each cell shaded by its depth between `lo` and `hi` (cm).
+fn draw_depth<DB: DrawingBackend>(
+    c: &mut style::Chart<'_, DB>,
+    name: &str,
+    r: &Raster,
+    (lo, hi): (f64, f64),
+) -> Result<(), FigureError> {
+    c.draw_series(r.values.iter().enumerate().map(|(k, &v)| {
+        let (ix, iy) = ((k % r.nx) as f64, (k / r.nx) as f64);
+        let (xa, ya) = (r.x0_m + ix * r.cell_m, r.y0_m + iy * r.cell_m);
+        Rectangle::new(
+            [(xa, ya), (xa + r.cell_m, ya + r.cell_m)],
+            mud(levels((v - lo) / (hi - lo))).filled(),
+        )
+    }))
+    .map_err(fail(name))?;
+    Ok(())
+}
+
+/// A hidden ditch of outline `ring` (held near the chart): hatched in pixels, then outlined.
+fn draw_ditch<DB: DrawingBackend>(
+    c: &mut style::Chart<'_, DB>,
+    name: &str,
+    mut ring: Vec<(f64, f64)>,
+) -> Result<(), FigureError> {
+    let pixels: Vec<(i32, i32)> = ring
+        .iter()
+        .map(|p| c.plotting_area().map_coordinate(p))
+        .collect();
+    let area = c.plotting_area().strip_coord_spec();
+    let (bx, by) = area.get_base_pixel();
+    for run in hatch(&pixels, 9) {
+        area.draw(&PathElement::new(
+            run.iter().map(|p| (p.0 - bx, p.1 - by)).collect::<Vec<_>>(),
+            DITCH.stroke_width(2),
+        ))
+        .map_err(fail(name))?;
+    }
+    ring.extend(ring.first().copied());
+    c.draw_series(std::iter::once(PathElement::new(
+        ring,
+        DITCH.stroke_width(3),
+    )))
+    .map_err(fail(name))?;
+    Ok(())
+}
+
+/// A slope's outline `ring` (its corners held near the chart) and its label at their mean.
+fn draw_slope<DB: DrawingBackend>(
+    c: &mut style::Chart<'_, DB>,
+    name: &str,
+    s: &SlopePatch,
+    mut ring: Vec<(f64, f64)>,
+) -> Result<(), FigureError> {
+    ring.extend(ring.first().copied());
+    let (cx, cy) = ring
+        .iter()
+        .take(s.outline.len())
+        .fold((0.0, 0.0), |(a, b), p| (a + p.0, b + p.1));
+    let n = s.outline.len().max(1) as f64;
+    c.draw_series(std::iter::once(PathElement::new(
+        ring,
+        style::SECOND.stroke_width(2),
+    )))
+    .map_err(fail(name))?;
+    c.draw_series(std::iter::once(Text::new(
+        s.label.clone(),
+        (cx / n, cy / n),
+        style::text(style::TICK_PX)
+            .color(&style::SECOND)
+            .pos(Pos::new(HPos::Center, VPos::Center)),
+    )))
+    .map_err(fail(name))?;
+    Ok(())
+}
+
+/// Where the run starts, and which way it goes: a marker at `start`, the track's first
+/// point, and an arrow to the first point more than 2 m from it.
+fn draw_start<DB: DrawingBackend>(
+    c: &mut style::Chart<'_, DB>,
+    name: &str,
+    track: &[[f64; 2]],
+    start: [f64; 2],
+    near: impl Fn(&[f64; 2]) -> (f64, f64),
+) -> Result<(), FigureError> {
+    let ahead = track
+        .iter()
+        .find(|p| (p[0] - start[0]).hypot(p[1] - start[1]) > 2.0)
+        .copied();
+    c.draw_series(std::iter::once(Circle::new(
+        near(&start),
+        7,
+        START.filled(),
+    )))
+    .map_err(fail(name))?;
+    c.draw_series(std::iter::once(Text::new(
+        "start".to_string(),
+        near(&start),
+        style::text(style::TICK_PX)
+            .color(&START)
+            .pos(Pos::new(HPos::Left, VPos::Bottom)),
+    )))
+    .map_err(fail(name))?;
+    if let Some(a) = ahead {
+        let area = c.plotting_area();
+        let (p0, p1) = (
+            area.map_coordinate(&near(&start)),
+            area.map_coordinate(&near(&a)),
+        );
+        draw_arrow(&area.strip_coord_spec(), name, p0, p1)?;
+    }
+    Ok(())
+}
+
+/// An arrow from pixel `p0` to `p1` of a chart's plotting area (`area`, its coordinates
+/// stripped): a 3-pixel shaft and a head 12 pixels long, 12 wide.
+fn draw_arrow<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    name: &str,
+    p0: (i32, i32),
+    p1: (i32, i32),
+) -> Result<(), FigureError> {
+    let (dx, dy) = (f64::from(p1.0 - p0.0), f64::from(p1.1 - p0.1));
+    let len = dx.hypot(dy).max(1e-9);
+    let (ux, uy) = (dx / len, dy / len);
+    let head = |side: f64| {
+        (
+            p1.0 - (12.0 * ux - side * 6.0 * uy).round() as i32,
+            p1.1 - (12.0 * uy + side * 6.0 * ux).round() as i32,
+        )
+    };
+    let (bx, by) = area.get_base_pixel();
+    let local = |p: (i32, i32)| (p.0 - bx, p.1 - by);
+    area.draw(&PathElement::new(
+        vec![local(p0), local(p1)],
+        START.stroke_width(3),
+    ))
+    .map_err(fail(name))?;
+    area.draw(&Polygon::new(
+        vec![local(p1), local(head(1.0)), local(head(-1.0))],
+        START.filled(),
+    ))
+    .map_err(fail(name))?;
+    Ok(())
+}
+
+/// The depth scale beside the map: 80 shades from `lo` to `hi` (cm) on their own axis.
+fn draw_depth_bar<DB: DrawingBackend>(
+    bar: &DrawingArea<DB, Shift>,
+    name: &str,
+    (lo, hi): (f64, f64),
+) -> Result<(), FigureError> {
+    let mut cb = ChartBuilder::on(bar)
+        .margin_top(12)
+        .margin_bottom(60)
+        .margin_right(10)
+        .y_label_area_size(60)
+        .build_cartesian_2d(0.0..1.0, style::axis(name, "depth", (lo, hi))?)
+        .map_err(fail(name))?;
+    style::mesh(
+        cb.configure_mesh()
+            .disable_mesh()
+            .disable_x_axis()
+            .y_desc("soft layer depth (cm)")
+            .y_labels(6)
+            .y_label_formatter(&|v| format!("{v:.0}")),
+    )
+    .draw()
+    .map_err(fail(name))?;
+    let steps = 80;
+    cb.draw_series((0..steps).map(|k| {
+        let a = lo + (hi - lo) * k as f64 / steps as f64;
+        let b = lo + (hi - lo) * (k + 1) as f64 / steps as f64;
+        Rectangle::new(
+            [(0.0, a), (1.0, b)],
+            mud(k as f64 / (steps - 1) as f64).filled(),
+        )
+    }))
+    .map_err(fail(name))?;
+    Ok(())
 }
 
 #[cfg(test)]

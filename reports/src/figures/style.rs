@@ -33,6 +33,14 @@ pub const COMMAND: RGBColor = RGBColor(148, 103, 189);
 /// The steering angle reached.
 pub const REACHED: RGBColor = RGBColor(40, 40, 40);
 
+/// The chart every figure draws on: data coordinates in metres (or the quantity's unit)
+/// on both axes. Named once so that a figure's drawing steps can be functions of it.
+pub type Chart<'a, DB> = plotters::chart::ChartContext<
+    'a,
+    DB,
+    Cartesian2d<plotters::coord::types::RangedCoordf64, plotters::coord::types::RangedCoordf64>,
+>;
+
 /// A text style of the embedded font.
 pub fn text(size_px: u32) -> TextStyle<'static> {
     (FAMILY, size_px).into_font().color(&BLACK)
@@ -210,11 +218,7 @@ pub fn thick_polyline<DB: DrawingBackend>(
 /// Data coordinates of `chart` as pixels of its own plotting area (for
 /// [`thick_polyline`] on `chart.plotting_area().strip_coord_spec()`).
 pub fn to_area_px<DB: DrawingBackend>(
-    chart: &plotters::chart::ChartContext<
-        '_,
-        DB,
-        Cartesian2d<plotters::coord::types::RangedCoordf64, plotters::coord::types::RangedCoordf64>,
-    >,
+    chart: &Chart<'_, DB>,
     points: &[(f64, f64)],
 ) -> Vec<(i32, i32)> {
     let (bx, by) = chart.plotting_area().get_base_pixel();
