@@ -173,20 +173,7 @@ impl Figure for HeatmapFigure<'_> {
         let m = self.map;
         root.fill(&WHITE).map_err(fail(name))?;
         let (head, rest) = root.split_vertically(64);
-        let (head1, head2) = head.split_vertically(38);
-        style::title(&head1, name, &m.title)?;
-        head2
-            .draw(&Text::new(
-                format!(
-                    "{} · other axes: {}{}",
-                    m.z_label,
-                    m.held,
-                    if m.all_near_best() { ALL_NEAR_NOTE } else { "" }
-                ),
-                (head2.dim_in_pixel().0 as i32 / 2, 10),
-                style::text(style::TICK_PX).pos(Pos::new(HPos::Center, VPos::Center)),
-            ))
-            .map_err(fail(name))?;
+        draw_heading(&head, name, m)?;
         let (body, foot) = rest.split_vertically(rest.dim_in_pixel().1 - 36);
         let near_best = m.near_best();
         let mut entries = vec![("lowest mean", Mark::Square(RED))];
@@ -195,75 +182,13 @@ impl Figure for HeatmapFigure<'_> {
         }
         style::legend(&foot, name, &entries)?;
         let (plot, bar) = body.split_horizontally(body.dim_in_pixel().0 - 130);
-        let (nx, ny) = (m.x_values.len().max(1), m.y_values.len().max(1));
-        let mut c = ChartBuilder::on(&plot)
-            .margin(12)
-            .x_label_area_size(50)
-            .y_label_area_size(80)
-            .build_cartesian_2d(0.0..nx as f64, 0.0..ny as f64)
-            .map_err(fail(name))?;
-        let xv = m.x_values.clone();
-        let yv = m.y_values.clone();
-        let x_fmt = move |v: &f64| {
-            let i = v.floor() as usize;
-            if (v - v.floor() - 0.5).abs() < 1e-6 {
-                xv.get(i).cloned().unwrap_or_default()
-            } else {
-                String::new()
-            }
-        };
-        let y_fmt = move |v: &f64| {
-            let i = v.floor() as usize;
-            if (v - v.floor() - 0.5).abs() < 1e-6 {
-                yv.get(i).cloned().unwrap_or_default()
-            } else {
-                String::new()
-            }
-        };
-        style::mesh(
-            c.configure_mesh()
-                .disable_mesh()
-                .x_desc(m.x_label.as_str())
-                .y_desc(m.y_label.as_str())
-                .x_labels(2 * nx + 1)
-                .y_labels(2 * ny + 1)
-                .x_label_formatter(&x_fmt)
-                .y_label_formatter(&y_fmt),
-        )
-        .draw()
-        .map_err(fail(name))?;
+        let mut c = grid_chart(&plot, name, m)?;
         let (lo, hi) = m.z_range();
+        let (nx, ny) = (m.x_values.len().max(1), m.y_values.len().max(1));
         let cell_px =
             (plot.dim_in_pixel().0 as usize / nx).min(plot.dim_in_pixel().1 as usize / ny);
         let label_px = (cell_px / 5).clamp(9, 16) as u32;
-        for (iy, row) in m.z.iter().enumerate() {
-            for (ix, v) in row.iter().enumerate() {
-                let (x, y) = (ix as f64, iy as f64);
-                let fill = match v {
-                    Some(v) if v.is_finite() => colour((v - lo) / (hi - lo)),
-                    _ => RGBColor(200, 200, 200),
-                };
-                c.draw_series(std::iter::once(Rectangle::new(
-                    [(x, y), (x + 1.0, y + 1.0)],
-                    fill.filled(),
-                )))
-                .map_err(fail(name))?;
-                let label = v.map_or_else(|| "–".to_string(), |v| format!("{v:.2}"));
-                let ink = if v.is_some_and(|v| (v - lo) / (hi - lo) > 0.6) {
-                    BLACK
-                } else {
-                    WHITE
-                };
-                c.draw_series(std::iter::once(Text::new(
-                    label,
-                    (x + 0.5, y + 0.5),
-                    style::text(label_px)
-                        .color(&ink)
-                        .pos(Pos::new(HPos::Center, VPos::Center)),
-                )))
-                .map_err(fail(name))?;
-            }
-        }
+        draw_cells(&mut c, name, m, (lo, hi), label_px)?;
         for (ix, iy) in near_best {
             let (x, y) = (ix as f64, iy as f64);
             c.draw_series(std::iter::once(Rectangle::new(
@@ -280,42 +205,158 @@ impl Figure for HeatmapFigure<'_> {
             )))
             .map_err(fail(name))?;
         }
-
-        // The colour bar, its 6 ticks with the decimals their step needs (a range of a few
-        // millimetres printed with one decimal repeats its labels).
-        let bar_decimals = style::decimals(hi - lo);
-        let mut cb = ChartBuilder::on(&bar)
-            .margin_top(12)
-            .margin_bottom(62)
-            .margin_right(12)
-            .y_label_area_size(70)
-            .build_cartesian_2d(0.0..1.0, style::axis(name, "colour bar", (lo, hi))?)
-            .map_err(fail(name))?;
-        cb.configure_mesh()
-            .disable_mesh()
-            // White tick marks: drawn, beside the bar they read as a full stop after each
-            // label ("4.2."); their length still keeps the labels off the bar.
-            .axis_style(WHITE)
-            .disable_x_axis()
-            .y_desc(m.z_label.as_str())
-            .axis_desc_style(style::text(style::TICK_PX))
-            .y_labels(6)
-            .y_label_formatter(&|v| format!("{v:.bar_decimals$}"))
-            .label_style(style::text(style::TICK_PX))
-            .draw()
-            .map_err(fail(name))?;
-        let steps = 100;
-        cb.draw_series((0..steps).map(|k| {
-            let a = lo + (hi - lo) * k as f64 / steps as f64;
-            let b = lo + (hi - lo) * (k + 1) as f64 / steps as f64;
-            Rectangle::new(
-                [(0.0, a), (1.0, b)],
-                colour(k as f64 / (steps - 1) as f64).filled(),
-            )
-        }))
-        .map_err(fail(name))?;
-        Ok(())
+        draw_colour_bar(&bar, name, &m.z_label, (lo, hi))
     }
+}
+
+/// The title, and under it what the colour shows, what the other axes are held at and,
+/// when the seeds tell no cell apart from the best, a note that says so.
+fn draw_heading<DB: DrawingBackend>(
+    head: &DrawingArea<DB, Shift>,
+    name: &str,
+    m: &Heatmap,
+) -> Result<(), FigureError> {
+    let (head1, head2) = head.split_vertically(38);
+    style::title(&head1, name, &m.title)?;
+    head2
+        .draw(&Text::new(
+            format!(
+                "{} · other axes: {}{}",
+                m.z_label,
+                m.held,
+                if m.all_near_best() { ALL_NEAR_NOTE } else { "" }
+            ),
+            (head2.dim_in_pixel().0 as i32 / 2, 10),
+            style::text(style::TICK_PX).pos(Pos::new(HPos::Center, VPos::Center)),
+        ))
+        .map_err(fail(name))?;
+    Ok(())
+}
+
+/// A tick formatter that prints `values[i]` at the centre of cell `i` (ticks fall on the
+/// cells' edges and centres; only the centres are labelled).
+fn centre_label(values: Vec<String>) -> impl Fn(&f64) -> String {
+    move |v: &f64| {
+        let i = v.floor() as usize;
+        if (v - v.floor() - 0.5).abs() < 1e-6 {
+            values.get(i).cloned().unwrap_or_default()
+        } else {
+            String::new()
+        }
+    }
+}
+
+/// The chart of the cells, one unit each (cell `(ix, iy)` spans `ix..ix+1`,
+/// `iy..iy+1`), its axes labelled with the axis values.
+fn grid_chart<'a, DB: DrawingBackend>(
+    plot: &'a DrawingArea<DB, Shift>,
+    name: &str,
+    m: &Heatmap,
+) -> Result<style::Chart<'a, DB>, FigureError> {
+    let (nx, ny) = (m.x_values.len().max(1), m.y_values.len().max(1));
+    let mut c = ChartBuilder::on(plot)
+        .margin(12)
+        .x_label_area_size(50)
+        .y_label_area_size(80)
+        .build_cartesian_2d(0.0..nx as f64, 0.0..ny as f64)
+        .map_err(fail(name))?;
+    let x_fmt = centre_label(m.x_values.clone());
+    let y_fmt = centre_label(m.y_values.clone());
+    style::mesh(
+        c.configure_mesh()
+            .disable_mesh()
+            .x_desc(m.x_label.as_str())
+            .y_desc(m.y_label.as_str())
+            .x_labels(2 * nx + 1)
+            .y_labels(2 * ny + 1)
+            .x_label_formatter(&x_fmt)
+            .y_label_formatter(&y_fmt),
+    )
+    .draw()
+    .map_err(fail(name))?;
+    Ok(c)
+}
+
+/// Every cell coloured by its value between `lo` and `hi` (grey where no run finished)
+/// and labelled with it, in black on the bright end of the scale and white elsewhere.
+fn draw_cells<DB: DrawingBackend>(
+    c: &mut style::Chart<'_, DB>,
+    name: &str,
+    m: &Heatmap,
+    (lo, hi): (f64, f64),
+    label_px: u32,
+) -> Result<(), FigureError> {
+    for (iy, row) in m.z.iter().enumerate() {
+        for (ix, v) in row.iter().enumerate() {
+            let (x, y) = (ix as f64, iy as f64);
+            let fill = match v {
+                Some(v) if v.is_finite() => colour((v - lo) / (hi - lo)),
+                _ => RGBColor(200, 200, 200),
+            };
+            c.draw_series(std::iter::once(Rectangle::new(
+                [(x, y), (x + 1.0, y + 1.0)],
+                fill.filled(),
+            )))
+            .map_err(fail(name))?;
+            let label = v.map_or_else(|| "–".to_string(), |v| format!("{v:.2}"));
+            let ink = if v.is_some_and(|v| (v - lo) / (hi - lo) > 0.6) {
+                BLACK
+            } else {
+                WHITE
+            };
+            c.draw_series(std::iter::once(Text::new(
+                label,
+                (x + 0.5, y + 0.5),
+                style::text(label_px)
+                    .color(&ink)
+                    .pos(Pos::new(HPos::Center, VPos::Center)),
+            )))
+            .map_err(fail(name))?;
+        }
+    }
+    Ok(())
+}
+
+/// The colour bar, its 6 ticks with the decimals their step needs (a range of a few
+/// millimetres printed with one decimal repeats its labels).
+fn draw_colour_bar<DB: DrawingBackend>(
+    bar: &DrawingArea<DB, Shift>,
+    name: &str,
+    z_label: &str,
+    (lo, hi): (f64, f64),
+) -> Result<(), FigureError> {
+    let bar_decimals = style::decimals(hi - lo);
+    let mut cb = ChartBuilder::on(bar)
+        .margin_top(12)
+        .margin_bottom(62)
+        .margin_right(12)
+        .y_label_area_size(70)
+        .build_cartesian_2d(0.0..1.0, style::axis(name, "colour bar", (lo, hi))?)
+        .map_err(fail(name))?;
+    cb.configure_mesh()
+        .disable_mesh()
+        // White tick marks: drawn, beside the bar they read as a full stop after each
+        // label ("4.2."); their length still keeps the labels off the bar.
+        .axis_style(WHITE)
+        .disable_x_axis()
+        .y_desc(z_label)
+        .axis_desc_style(style::text(style::TICK_PX))
+        .y_labels(6)
+        .y_label_formatter(&|v| format!("{v:.bar_decimals$}"))
+        .label_style(style::text(style::TICK_PX))
+        .draw()
+        .map_err(fail(name))?;
+    let steps = 100;
+    cb.draw_series((0..steps).map(|k| {
+        let a = lo + (hi - lo) * k as f64 / steps as f64;
+        let b = lo + (hi - lo) * (k + 1) as f64 / steps as f64;
+        Rectangle::new(
+            [(0.0, a), (1.0, b)],
+            colour(k as f64 / (steps - 1) as f64).filled(),
+        )
+    }))
+    .map_err(fail(name))?;
+    Ok(())
 }
 
 #[cfg(test)]

@@ -286,84 +286,14 @@ impl TrackFigure<'_> {
         part: RowPart,
     ) -> Result<(), FigureError> {
         let name = self.name();
-        let tr = self.trace;
-        let row = |p: [f64; 2]| {
-            let (a, o) = along_and_offset(pass[0], pass[1], p);
-            (a, o * 100.0)
-        };
-        let samples = match part {
-            RowPart::Whole => &tr.samples[..],
-            RowPart::Zoom => &tr.samples[self.zoom.clone()],
-        };
-        let (t0, t1) = (
-            samples.first().map_or(0.0, |s| s.t_s),
-            samples.last().map_or(0.0, |s| s.t_s),
-        );
+        let RowSeries { truth, est, fixes } = self.row_series(pass, part);
+        let (len_m, _) = along_and_offset(pass[0], pass[1], pass[1]);
+        let (xs, ys) = row_axes(name, (&truth, &est, &fixes), len_m, part)?;
         let caption = match part {
             RowPart::Whole => "whole row: offset from the planned pass (axes not to scale)".into(),
             RowPart::Zoom => self.zoom_caption(),
         };
-        let truth: Vec<(f64, f64)> = samples.iter().map(|s| row(s.true_xy_m)).collect();
-        let est: Vec<(f64, f64)> = samples.iter().filter_map(|s| s.est_xy_m.map(row)).collect();
-        let fixes: Vec<(f64, f64)> = tr
-            .fixes()
-            .iter()
-            .filter(|(t, _)| *t >= t0 && *t <= t1)
-            .map(|(_, p)| row(*p))
-            .collect();
-        // The ranges of the truth, the line itself and whatever else lies within a metre of
-        // it (an estimate far off is held at the edge rather than shrinking the row to a
-        // line); the whole row shows the whole pass.
-        let (len_m, _) = along_and_offset(pass[0], pass[1], pass[1]);
-        let ends = match part {
-            RowPart::Whole => vec![(0.0, 0.0), (len_m, 0.0)],
-            RowPart::Zoom => Vec::new(),
-        };
-        let range = |points: &mut dyn Iterator<Item = &(f64, f64)>| {
-            points.fold(
-                (
-                    (f64::INFINITY, f64::NEG_INFINITY),
-                    (f64::INFINITY, f64::NEG_INFINITY),
-                ),
-                |((a0, a1), (o0, o1)), p| ((a0.min(p.0), a1.max(p.0)), (o0.min(p.1), o1.max(p.1))),
-            )
-        };
-        let near_line = |p: &&(f64, f64)| p.1.abs() <= 100.0;
-        let ((a0, a1), (o0, o1)) = range(
-            &mut truth
-                .iter()
-                .chain(est.iter().chain(fixes.iter()).filter(near_line))
-                .chain(ends.iter())
-                .chain([(truth.first().map_or(0.0, |p| p.0), 0.0)].iter()),
-        );
-        let (along_pad, offset_pad) = match part {
-            RowPart::Whole => (0.02, 0.08),
-            RowPart::Zoom => (0.03, 0.12),
-        };
-        let xs = style::axis(name, "along the row", style::padded(a0, a1, along_pad, 0.5))?;
-        let ys = style::axis(name, "row offset", style::padded(o0, o1, offset_pad, 2.0))?;
-        let mut chart = ChartBuilder::on(area)
-            .caption(caption, style::text(style::CAPTION_PX))
-            .margin(12)
-            .x_label_area_size(44)
-            .y_label_area_size(64)
-            .build_cartesian_2d(xs.clone(), ys.clone())
-            .map_err(fail(name))?;
-        // Ten ticks along, six across (`decimals` reckons with six).
-        let dx = style::decimals((xs.end - xs.start) * 6.0 / 10.0);
-        let dy = style::decimals(ys.end - ys.start);
-        style::mesh(
-            chart
-                .configure_mesh()
-                .x_desc("distance along the planned pass (m)")
-                .y_desc("offset (cm), + right of the pass")
-                .x_labels(10)
-                .y_labels(6)
-                .x_label_formatter(&|v| format!("{v:.dx$}"))
-                .y_label_formatter(&|v| format!("{v:.dy$}")),
-        )
-        .draw()
-        .map_err(fail(name))?;
+        let mut chart = row_chart(area, name, caption, (&xs, &ys))?;
         let (dash_w, fix_r) = match part {
             RowPart::Whole => (1, 2),
             RowPart::Zoom => (2, 5),
@@ -415,6 +345,34 @@ impl TrackFigure<'_> {
         Ok(())
     }
 
+    /// The truth, the estimates and the fixes of `part` of a one-pass run in the row's
+    /// coordinates (m along `pass`, cm right of it).
+    fn row_series(&self, pass: [[f64; 2]; 2], part: RowPart) -> RowSeries {
+        let tr = self.trace;
+        let row = |p: [f64; 2]| {
+            let (a, o) = along_and_offset(pass[0], pass[1], p);
+            (a, o * 100.0)
+        };
+        let samples = match part {
+            RowPart::Whole => &tr.samples[..],
+            RowPart::Zoom => &tr.samples[self.zoom.clone()],
+        };
+        let (t0, t1) = (
+            samples.first().map_or(0.0, |s| s.t_s),
+            samples.last().map_or(0.0, |s| s.t_s),
+        );
+        RowSeries {
+            truth: samples.iter().map(|s| row(s.true_xy_m)).collect(),
+            est: samples.iter().filter_map(|s| s.est_xy_m.map(row)).collect(),
+            fixes: tr
+                .fixes()
+                .iter()
+                .filter(|(t, _)| *t >= t0 && *t <= t1)
+                .map(|(_, p)| row(*p))
+                .collect(),
+        }
+    }
+
     /// The zoomed stretch of a one-pass run in the row's coordinates (m along, cm across).
     fn row_zoom_box(&self, pass: [[f64; 2]; 2]) -> Option<((f64, f64), (f64, f64))> {
         let z = &self.trace.samples[self.zoom.clone()];
@@ -431,6 +389,87 @@ impl TrackFigure<'_> {
         );
         Some(((a0, a1), style::padded(o0 * 100.0, o1 * 100.0, 0.12, 0.5)))
     }
+}
+
+/// The series of a row panel, in the row's coordinates: (m along the pass, cm right of it).
+struct RowSeries {
+    /// The true positions.
+    truth: Vec<(f64, f64)>,
+    /// The controller's estimates.
+    est: Vec<(f64, f64)>,
+    /// The GPS fixes.
+    fixes: Vec<(f64, f64)>,
+}
+
+/// A row panel's axes (m along, cm across): the ranges of the truth, the line itself and
+/// whatever else lies within a metre of it (an estimate far off is held at the edge rather
+/// than shrinking the row to a line); the whole row shows the whole pass, `len_m` long.
+fn row_axes(
+    name: &str,
+    (truth, est, fixes): (&[(f64, f64)], &[(f64, f64)], &[(f64, f64)]),
+    len_m: f64,
+    part: RowPart,
+) -> Result<(std::ops::Range<f64>, std::ops::Range<f64>), FigureError> {
+    let ends = match part {
+        RowPart::Whole => vec![(0.0, 0.0), (len_m, 0.0)],
+        RowPart::Zoom => Vec::new(),
+    };
+    let range = |points: &mut dyn Iterator<Item = &(f64, f64)>| {
+        points.fold(
+            (
+                (f64::INFINITY, f64::NEG_INFINITY),
+                (f64::INFINITY, f64::NEG_INFINITY),
+            ),
+            |((a0, a1), (o0, o1)), p| ((a0.min(p.0), a1.max(p.0)), (o0.min(p.1), o1.max(p.1))),
+        )
+    };
+    let near_line = |p: &&(f64, f64)| p.1.abs() <= 100.0;
+    let ((a0, a1), (o0, o1)) = range(
+        &mut truth
+            .iter()
+            .chain(est.iter().chain(fixes.iter()).filter(near_line))
+            .chain(ends.iter())
+            .chain([(truth.first().map_or(0.0, |p| p.0), 0.0)].iter()),
+    );
+    let (along_pad, offset_pad) = match part {
+        RowPart::Whole => (0.02, 0.08),
+        RowPart::Zoom => (0.03, 0.12),
+    };
+    let xs = style::axis(name, "along the row", style::padded(a0, a1, along_pad, 0.5))?;
+    let ys = style::axis(name, "row offset", style::padded(o0, o1, offset_pad, 2.0))?;
+    Ok((xs, ys))
+}
+
+/// A row panel's chart over `xs × ys`, its mesh drawn: ten ticks along, six across
+/// (`decimals` reckons with six).
+fn row_chart<'a, DB: DrawingBackend>(
+    area: &'a DrawingArea<DB, Shift>,
+    name: &str,
+    caption: String,
+    (xs, ys): (&std::ops::Range<f64>, &std::ops::Range<f64>),
+) -> Result<style::Chart<'a, DB>, FigureError> {
+    let mut chart = ChartBuilder::on(area)
+        .caption(caption, style::text(style::CAPTION_PX))
+        .margin(12)
+        .x_label_area_size(44)
+        .y_label_area_size(64)
+        .build_cartesian_2d(xs.clone(), ys.clone())
+        .map_err(fail(name))?;
+    let dx = style::decimals((xs.end - xs.start) * 6.0 / 10.0);
+    let dy = style::decimals(ys.end - ys.start);
+    style::mesh(
+        chart
+            .configure_mesh()
+            .x_desc("distance along the planned pass (m)")
+            .y_desc("offset (cm), + right of the pass")
+            .x_labels(10)
+            .y_labels(6)
+            .x_label_formatter(&|v| format!("{v:.dx$}"))
+            .y_label_formatter(&|v| format!("{v:.dy$}")),
+    )
+    .draw()
+    .map_err(fail(name))?;
+    Ok(chart)
 }
 
 impl Figure for TrackFigure<'_> {
@@ -466,20 +505,49 @@ impl Figure for TrackFigure<'_> {
             self.draw_row(&whole, pass, RowPart::Whole)?;
             return self.draw_row(&zoom, pass, RowPart::Zoom);
         }
+        let window = self.zoom_window();
+        // The whole track, one metre as long on both axes.
+        let all = bounds(
+            tr.samples
+                .iter()
+                .map(|s| &s.true_xy_m)
+                .chain(tr.passes.iter().flatten()),
+        );
+        let xr = style::padded(all.0 .0, all.0 .1, 0.05, 2.0);
+        let yr = style::padded(all.1 .0, all.1 .1, 0.05, 2.0);
+        let (left, right) = layout(&body, (xr.1 - xr.0) / (yr.1 - yr.0));
+        self.draw_map(&left, (xr, yr), (window.x, window.y))?;
+        self.draw_zoom(&right, &window)
+    }
+}
 
-        let fixes = tr.fixes();
-        // The zoom: a few seconds of one row, axes not to scale.
+/// The zoom of a run of several passes, in field coordinates (m): a few seconds of one
+/// row, axes not to scale.
+struct ZoomWindow {
+    /// The x range.
+    x: (f64, f64),
+    /// The y range.
+    y: (f64, f64),
+    /// The fixes received in its seconds.
+    fixes: Vec<[f64; 2]>,
+}
+
+impl TrackFigure<'_> {
+    /// The zoom's window: its samples, the fixes of its seconds and the planned pass's
+    /// points nearest to them, so that the pass beside the zoomed stretch is in view.
+    fn zoom_window(&self) -> ZoomWindow {
+        let tr = self.trace;
         let z = &tr.samples[self.zoom.clone()];
         let (t0, t1) = (
             z.first().map_or(0.0, |s| s.t_s),
             z.last().map_or(0.0, |s| s.t_s),
         );
-        let zfix: Vec<[f64; 2]> = fixes
+        let fixes: Vec<[f64; 2]> = tr
+            .fixes()
             .iter()
             .filter(|(t, _)| *t >= t0 && *t <= t1)
             .map(|(_, p)| *p)
             .collect();
-        // The planned pass beside the zoomed stretch: its nearest points are in view.
         let on_pass: Vec<[f64; 2]> = z
             .iter()
             .filter_map(|s| {
@@ -491,24 +559,27 @@ impl Figure for TrackFigure<'_> {
             z.iter()
                 .map(|s| &s.true_xy_m)
                 .chain(z.iter().filter_map(|s| s.est_xy_m.as_ref()))
-                .chain(zfix.iter())
+                .chain(fixes.iter())
                 .chain(on_pass.iter()),
         );
-        let zx = style::padded(zb.0 .0, zb.0 .1, 0.12, 0.02);
-        let zy = style::padded(zb.1 .0, zb.1 .1, 0.12, 0.02);
-        // The whole track, one metre as long on both axes.
-        let all = bounds(
-            tr.samples
-                .iter()
-                .map(|s| &s.true_xy_m)
-                .chain(tr.passes.iter().flatten()),
-        );
-        let xr = style::padded(all.0 .0, all.0 .1, 0.05, 2.0);
-        let yr = style::padded(all.1 .0, all.1 .1, 0.05, 2.0);
-        let (left, right) = layout(&body, (xr.1 - xr.0) / (yr.1 - yr.0));
-        self.draw_map(&left, (xr, yr), (zx, zy))?;
-        // Across the row the ticks are the offset from the pass in cm (the absolute
-        // 4.980 … 5.020 m said nothing); along it, metres of the field.
+        ZoomWindow {
+            x: style::padded(zb.0 .0, zb.0 .1, 0.12, 0.02),
+            y: style::padded(zb.1 .0, zb.1 .1, 0.12, 0.02),
+            fixes,
+        }
+    }
+
+    /// The zoom's chart over `zx × zy`, its mesh drawn. Across the row the ticks are the
+    /// offset from the pass in cm (the absolute 4.980 … 5.020 m said nothing); along it,
+    /// metres of the field.
+    fn zoom_chart<'a, DB: DrawingBackend>(
+        &self,
+        right: &'a DrawingArea<DB, Shift>,
+        (zx, zy): ((f64, f64), (f64, f64)),
+    ) -> Result<style::Chart<'a, DB>, FigureError> {
+        let name = self.name();
+        let tr = self.trace;
+        let z = &tr.samples[self.zoom.clone()];
         let mid = z.get(z.len() / 2).map(|s| s.true_xy_m);
         let seg = mid.and_then(|p| nearest_segment(&tr.passes, p));
         let along_y = seg.is_some_and(|(a, b)| (b[1] - a[1]).abs() >= (b[0] - a[0]).abs());
@@ -531,7 +602,7 @@ impl Figure for TrackFigure<'_> {
             (Some(_), false) => ("field x (m)", "offset from the planned pass, y (cm)"),
             (None, _) => ("field x (m)", "field y (m)"),
         };
-        let mut zoom = ChartBuilder::on(&right)
+        let mut zoom = ChartBuilder::on(right)
             .caption(self.zoom_caption(), style::text(style::CAPTION_PX))
             .margin(12)
             .x_label_area_size(44)
@@ -552,6 +623,21 @@ impl Figure for TrackFigure<'_> {
         )
         .draw()
         .map_err(fail(name))?;
+        Ok(zoom)
+    }
+
+    /// The zoom of a run of several passes: the passes clipped to it, the truth, the
+    /// estimates as a line with a × at each, and the fixes.
+    fn draw_zoom<DB: DrawingBackend>(
+        &self,
+        right: &DrawingArea<DB, Shift>,
+        window: &ZoomWindow,
+    ) -> Result<(), FigureError> {
+        let name = self.name();
+        let tr = self.trace;
+        let z = &tr.samples[self.zoom.clone()];
+        let (zx, zy) = (window.x, window.y);
+        let mut zoom = self.zoom_chart(right, (zx, zy))?;
         for pass in &tr.passes {
             if let Some((a, b)) = clip(pass[0], pass[1], zx, zy) {
                 zoom.draw_series(DashedLineSeries::new(
@@ -583,7 +669,9 @@ impl Figure for TrackFigure<'_> {
         )
         .map_err(fail(name))?;
         zoom.draw_series(
-            zfix.iter()
+            window
+                .fixes
+                .iter()
                 .map(|p| Circle::new((p[0], p[1]), 5, style::GPS.filled())),
         )
         .map_err(fail(name))?;
