@@ -100,8 +100,17 @@ pub struct Record {
 
 const ICHIKAWA: &str = "Ichikawa et al. 1972, J. JSAM 34(3):220-227";
 
-/// The suite.
+/// The suite, in the order `paddysim validate` runs and prints it.
 pub fn suite() -> Vec<Experiment> {
+    let mut out = resistance_experiments();
+    out.extend(turning_experiments());
+    out.extend(sinkage_and_gyro_experiments());
+    out.extend(geometry_and_actuator_experiments());
+    out
+}
+
+/// The motion resistance at the paper's three speeds, towed and driven (published).
+fn resistance_experiments() -> Vec<Experiment> {
     let mut out = Vec::new();
     for v in [0.3, 0.7, 1.2] {
         out.push(Experiment {
@@ -125,6 +134,13 @@ pub fn suite() -> Vec<Experiment> {
             measure: Measure::Driven { speed_mps: v },
         });
     }
+    out
+}
+
+/// The turning circles: a braked turn and fixed steering on paddy (published), and
+/// fixed steering on firm ground against the geometry (sanity).
+fn turning_experiments() -> Vec<Experiment> {
+    let mut out = Vec::new();
     out.push(Experiment {
         name: "brake-turn-40deg".into(),
         quantity: "turning radius, 40° steering, inner rear wheel braked, 0.3 m/s, paddy",
@@ -175,6 +191,12 @@ pub fn suite() -> Vec<Experiment> {
             ratio: true,
         },
     });
+    out
+}
+
+/// The wheels on the hardpan and the gyro's drift (published).
+fn sinkage_and_gyro_experiments() -> Vec<Experiment> {
+    let mut out = Vec::new();
     out.push(Experiment {
         name: "sinkage-hardpan".into(),
         quantity: "rear wheels' sinkage over the soft layer's depth, paper row at 0.7 m/s",
@@ -195,6 +217,12 @@ pub fn suite() -> Vec<Experiment> {
         note: "the attitude sensor standing still for 600 s",
         measure: Measure::GyroDrift,
     });
+    out
+}
+
+/// The geometry of the antenna on a slope, the servo's step and a noise-free row (sanity).
+fn geometry_and_actuator_experiments() -> Vec<Experiment> {
+    let mut out = Vec::new();
     out.push(Experiment {
         name: "antenna-lever-arm".into(),
         quantity: "antenna's lateral offset on a 3 % cross slope over h·sin(roll)",
@@ -342,28 +370,8 @@ fn servo_step_time_s(
 /// One seed's value of a measure.
 fn measure(m: Measure, seed: u64) -> Result<f64, String> {
     match m {
-        Measure::Towed { speed_mps } => {
-            let mut s = flat(false)?;
-            s.run.duration_s = 25.0;
-            s.run.driver = DriverSpec::Tow(TowSpec {
-                speed_mps,
-                steer_deg: 0.0,
-                settle_s: 10.0,
-            });
-            let out = run(&s, seed, false).map_err(|e| e.to_string())?;
-            out.summary
-                .wheels
-                .tow_coefficient
-                .ok_or_else(|| "no pull".into())
-        }
-        Measure::Driven { speed_mps } => {
-            let s = builtin(&format!("paper-row-{speed_mps}"))?;
-            let out = run(&s, seed, false).map_err(|e| e.to_string())?;
-            out.summary
-                .wheels
-                .resistance_coefficient_rear
-                .ok_or_else(|| "no window".into())
-        }
+        Measure::Towed { speed_mps } => towed_coefficient(speed_mps, seed),
+        Measure::Driven { speed_mps } => driven_coefficient(speed_mps, seed),
         Measure::Circle {
             firm,
             steer_deg,
@@ -374,130 +382,181 @@ fn measure(m: Measure, seed: u64) -> Result<f64, String> {
             let (r, geo) = circle_radius(firm, steer_deg, speed_mps, inner_brake, seed)?;
             Ok(if ratio { r / geo } else { r })
         }
-        Measure::GyroDrift => {
-            let s = builtin("paper-row-0.7")?;
-            let mut gyro = AttitudeSensor::new(s.sensors.attitude.clone(), seed, 0.0)
-                .map_err(|e| e.to_string())?;
-            let dt = 1.0 / s.run.physics_hz;
-            let steps = (600.0 * s.run.physics_hz).round() as u64;
-            let mut last = None;
-            for k in 0..=steps {
-                let sample = gyro.step(
-                    k as f64 * dt,
-                    if k == 0 { 0.0 } else { dt },
-                    0.0,
-                    0.0,
-                    0.0,
-                    0.0,
-                );
-                if let Some(a) = sample {
-                    last = Some(a.heading_rad);
-                }
-            }
-            let err_deg = last.ok_or("no attitude sample")?.to_degrees();
-            Ok(if err_deg.abs() <= 2.0 { 1.0 } else { 0.0 })
-        }
-        Measure::SteeringStep => {
-            let mut s = builtin("paper-row-0.7")?;
-            s.run.duration_s = 6.0;
-            s.run.stop_when_finished = false;
-            s.run.driver = DriverSpec::OpenLoop(OpenLoopSpec {
-                steer: SteerProgram::Step {
-                    from_deg: 0.0,
-                    to_deg: 15.0,
-                    at_s: 1.0,
-                },
-                ..OpenLoopSpec::default()
-            });
-            let out = run(&s, seed, true).map_err(|e| e.to_string())?;
-            if out.summary.counts.steps_lost > 0 {
-                return Err(format!("{} steps lost", out.summary.counts.steps_lost));
-            }
-            let ticks = out.ticks.unwrap_or_default();
-            let reached = ticks
-                .iter()
-                .find(|t| t.true_steer_rad.to_degrees() >= 14.5)
-                .ok_or("the wheel never reached the step")?;
-            Ok((reached.t_s - 1.0) / servo_step_time_s(&s.controller.servo, 15.0, 14.5))
-        }
-        Measure::StraightNoNoise => {
-            let mut s = builtin("paper-row-0.7")?;
-            every_noise_off(&mut s);
-            let out = run(&s, seed, false).map_err(|e| e.to_string())?;
-            let m = out
-                .summary
-                .metrics
-                .true_offset
-                .max_abs_m
-                .ok_or("no sample")?;
-            Ok(m * 1e3)
-        }
-        Measure::LeverArm => {
-            let mut s = flat(false)?;
-            cross_slope(&mut s, 0.03);
-            uniform_ground(&mut s);
-            s.run.duration_s = 3.0;
-            s.run.driver = DriverSpec::OpenLoop(OpenLoopSpec {
-                rim_speed: Some(scenarios::driver::SpeedProgram::Constant { mps: 0.0 }),
-                settle_s: 0.0,
-                ..OpenLoopSpec::default()
-            });
-            let mut sim = Simulation::new(&s, seed, false).map_err(|e| e.to_string())?;
-            while sim.step() {}
-            let st = sim.state();
-            let antenna = s.vehicle.antenna();
-            let h = antenna.above_ground_m;
-            // The lever arm as the world gives it: the antenna's true position minus the
-            // reference point's (the ground point under a level antenna), across the row.
-            let heading = st.chassis.heading_rad;
-            let across = nalgebra::Vector2::new(heading.cos(), -heading.sin());
-            let (ax, ay) = sim.antenna_xy_m();
-            let d = (nalgebra::Vector2::new(ax, ay)
-                - nalgebra::Vector2::new(st.reference_m[0], st.reference_m[1]))
-            .dot(&across);
-            let expected = h * st.chassis.roll_rad.sin();
-            Ok(d.abs() / expected.abs())
-        }
-        Measure::TiltEstimate => {
-            let mut s = builtin("paper-row-0.7")?;
-            cross_slope(&mut s, 0.03);
-            every_noise_off(&mut s);
-            let out = run(&s, seed, true).map_err(|e| e.to_string())?;
-            let ticks = out.ticks.unwrap_or_default();
-            let end_s = ticks.last().map_or(0.0, |t| t.t_s);
-            let diffs: Vec<f64> = ticks
-                .iter()
-                .filter(|t| t.t_s >= 0.5 * end_s)
-                .filter_map(|t| t.est_offset_m.map(|e| e - t.true_offset_m))
-                .collect();
-            (!diffs.is_empty())
-                .then(|| 100.0 * diffs.iter().sum::<f64>() / diffs.len() as f64)
-                .ok_or_else(|| "no estimate on the row".into())
-        }
-        Measure::Sinkage => {
-            let s = builtin("paper-row-0.7")?;
-            let mut sim = Simulation::new(&s, seed, false).map_err(|e| e.to_string())?;
-            let (mut sum, mut n) = (0.0, 0u64);
-            let every = (s.run.physics_hz * 0.2).round().max(1.0) as u64;
-            let mut k = 0u64;
-            while sim.step() {
-                k += 1;
-                if !k.is_multiple_of(every) || sim.time_s() < 5.0 {
-                    continue;
-                }
-                for w in &sim.state().wheels[1..] {
-                    let depth = w.sinkage_m - w.hardpan_penetration_m;
-                    if depth > 0.01 {
-                        sum += w.sinkage_m / depth;
-                        n += 1;
-                    }
-                }
-            }
-            (n > 0)
-                .then(|| sum / n as f64)
-                .ok_or_else(|| "no sample".into())
+        Measure::GyroDrift => gyro_within_2deg(seed),
+        Measure::SteeringStep => steering_step_ratio(seed),
+        Measure::StraightNoNoise => straight_max_offset_mm(seed),
+        Measure::LeverArm => lever_arm_ratio(seed),
+        Measure::TiltEstimate => tilt_estimate_error_cm(seed),
+        Measure::Sinkage => sinkage_over_depth(seed),
+    }
+}
+
+/// The tow's pull over the weight: the machine towed at `speed_mps` on the puddled paddy
+/// for 25 s, the first 10 s settling.
+fn towed_coefficient(speed_mps: f64, seed: u64) -> Result<f64, String> {
+    let mut s = flat(false)?;
+    s.run.duration_s = 25.0;
+    s.run.driver = DriverSpec::Tow(TowSpec {
+        speed_mps,
+        steer_deg: 0.0,
+        settle_s: 10.0,
+    });
+    let out = run(&s, seed, false).map_err(|e| e.to_string())?;
+    out.summary
+        .wheels
+        .tow_coefficient
+        .ok_or_else(|| "no pull".into())
+}
+
+/// The rear axle's resistance over its load on the paper's row at `speed_mps`, over the
+/// metrics' window.
+fn driven_coefficient(speed_mps: f64, seed: u64) -> Result<f64, String> {
+    let s = builtin(&format!("paper-row-{speed_mps}"))?;
+    let out = run(&s, seed, false).map_err(|e| e.to_string())?;
+    out.summary
+        .wheels
+        .resistance_coefficient_rear
+        .ok_or_else(|| "no window".into())
+}
+
+/// 1 when the attitude sensor standing still for 600 s ends within ±2° of its start, else 0
+/// (a share over seeds, the paper's drift figure).
+fn gyro_within_2deg(seed: u64) -> Result<f64, String> {
+    let s = builtin("paper-row-0.7")?;
+    let mut gyro =
+        AttitudeSensor::new(s.sensors.attitude.clone(), seed, 0.0).map_err(|e| e.to_string())?;
+    let dt = 1.0 / s.run.physics_hz;
+    let steps = (600.0 * s.run.physics_hz).round() as u64;
+    let mut last = None;
+    for k in 0..=steps {
+        let sample = gyro.step(
+            k as f64 * dt,
+            if k == 0 { 0.0 } else { dt },
+            0.0,
+            0.0,
+            0.0,
+            0.0,
+        );
+        if let Some(a) = sample {
+            last = Some(a.heading_rad);
         }
     }
+    let err_deg = last.ok_or("no attitude sample")?.to_degrees();
+    Ok(if err_deg.abs() <= 2.0 { 1.0 } else { 0.0 })
+}
+
+/// The time the wheel takes to reach 14.5° of a 15° step over [`servo_step_time_s`]; an
+/// error when a stepper step is lost.
+fn steering_step_ratio(seed: u64) -> Result<f64, String> {
+    let mut s = builtin("paper-row-0.7")?;
+    s.run.duration_s = 6.0;
+    s.run.stop_when_finished = false;
+    s.run.driver = DriverSpec::OpenLoop(OpenLoopSpec {
+        steer: SteerProgram::Step {
+            from_deg: 0.0,
+            to_deg: 15.0,
+            at_s: 1.0,
+        },
+        ..OpenLoopSpec::default()
+    });
+    let out = run(&s, seed, true).map_err(|e| e.to_string())?;
+    if out.summary.counts.steps_lost > 0 {
+        return Err(format!("{} steps lost", out.summary.counts.steps_lost));
+    }
+    let ticks = out.ticks.unwrap_or_default();
+    let reached = ticks
+        .iter()
+        .find(|t| t.true_steer_rad.to_degrees() >= 14.5)
+        .ok_or("the wheel never reached the step")?;
+    Ok((reached.t_s - 1.0) / servo_step_time_s(&s.controller.servo, 15.0, 14.5))
+}
+
+/// The largest true offset of the paper's row at 0.7 m/s with every noise off, mm.
+fn straight_max_offset_mm(seed: u64) -> Result<f64, String> {
+    let mut s = builtin("paper-row-0.7")?;
+    every_noise_off(&mut s);
+    let out = run(&s, seed, false).map_err(|e| e.to_string())?;
+    let m = out
+        .summary
+        .metrics
+        .true_offset
+        .max_abs_m
+        .ok_or("no sample")?;
+    Ok(m * 1e3)
+}
+
+/// The antenna's offset across the row of the machine standing on a 3 % cross slope, over
+/// `h · sin(roll)`.
+fn lever_arm_ratio(seed: u64) -> Result<f64, String> {
+    let mut s = flat(false)?;
+    cross_slope(&mut s, 0.03);
+    uniform_ground(&mut s);
+    s.run.duration_s = 3.0;
+    s.run.driver = DriverSpec::OpenLoop(OpenLoopSpec {
+        rim_speed: Some(scenarios::driver::SpeedProgram::Constant { mps: 0.0 }),
+        settle_s: 0.0,
+        ..OpenLoopSpec::default()
+    });
+    let mut sim = Simulation::new(&s, seed, false).map_err(|e| e.to_string())?;
+    while sim.step() {}
+    let st = sim.state();
+    let antenna = s.vehicle.antenna();
+    let h = antenna.above_ground_m;
+    // The lever arm as the world gives it: the antenna's true position minus the
+    // reference point's (the ground point under a level antenna), across the row.
+    let heading = st.chassis.heading_rad;
+    let across = nalgebra::Vector2::new(heading.cos(), -heading.sin());
+    let (ax, ay) = sim.antenna_xy_m();
+    let d = (nalgebra::Vector2::new(ax, ay)
+        - nalgebra::Vector2::new(st.reference_m[0], st.reference_m[1]))
+    .dot(&across);
+    let expected = h * st.chassis.roll_rad.sin();
+    Ok(d.abs() / expected.abs())
+}
+
+/// The mean of the controller's tilt-corrected offset minus the true offset over the
+/// second half of a noise-free row along a 3 % cross slope, cm.
+fn tilt_estimate_error_cm(seed: u64) -> Result<f64, String> {
+    let mut s = builtin("paper-row-0.7")?;
+    cross_slope(&mut s, 0.03);
+    every_noise_off(&mut s);
+    let out = run(&s, seed, true).map_err(|e| e.to_string())?;
+    let ticks = out.ticks.unwrap_or_default();
+    let end_s = ticks.last().map_or(0.0, |t| t.t_s);
+    let diffs: Vec<f64> = ticks
+        .iter()
+        .filter(|t| t.t_s >= 0.5 * end_s)
+        .filter_map(|t| t.est_offset_m.map(|e| e - t.true_offset_m))
+        .collect();
+    (!diffs.is_empty())
+        .then(|| 100.0 * diffs.iter().sum::<f64>() / diffs.len() as f64)
+        .ok_or_else(|| "no estimate on the row".into())
+}
+
+/// The rear wheels' sinkage over the soft layer's depth on the paper's row at 0.7 m/s,
+/// sampled every 0.2 s after 5 s where the layer is deeper than 1 cm.
+fn sinkage_over_depth(seed: u64) -> Result<f64, String> {
+    let s = builtin("paper-row-0.7")?;
+    let mut sim = Simulation::new(&s, seed, false).map_err(|e| e.to_string())?;
+    let (mut sum, mut n) = (0.0, 0u64);
+    let every = (s.run.physics_hz * 0.2).round().max(1.0) as u64;
+    let mut k = 0u64;
+    while sim.step() {
+        k += 1;
+        if !k.is_multiple_of(every) || sim.time_s() < 5.0 {
+            continue;
+        }
+        for w in &sim.state().wheels[1..] {
+            let depth = w.sinkage_m - w.hardpan_penetration_m;
+            if depth > 0.01 {
+                sum += w.sinkage_m / depth;
+                n += 1;
+            }
+        }
+    }
+    (n > 0)
+        .then(|| sum / n as f64)
+        .ok_or_else(|| "no sample".into())
 }
 
 /// Run `experiments` over `seeds`, on `threads` workers (all cores when `None`), in a
