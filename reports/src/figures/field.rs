@@ -202,7 +202,8 @@ impl Figure for FieldFigure<'_> {
             &legend_entries(m),
         )?;
         let (plot, bar) = body.split_horizontally(body.dim_in_pixel().0 - 120);
-        let (mut c, xs, ys) = map_chart(&plot, name, &m.depth_cm)?;
+        let (xs, ys) = map_axes(&plot, name, &m.depth_cm)?;
+        let mut c = map_chart(&plot, name, (&xs, &ys))?;
         // Everything drawn on the map but the raster may lie off it: held near the chart.
         let near = |p: &[f64; 2]| style::near(&xs, &ys, (p[0], p[1]));
         let (lo, hi) = self.depth_range_cm();
@@ -234,20 +235,12 @@ impl Figure for FieldFigure<'_> {
     }
 }
 
-/// The map's chart over the raster's extent at equal scales on both axes, its mesh drawn;
-/// with the axes' ranges, which hold what is drawn off the raster near it.
-fn map_chart<'a, DB: DrawingBackend>(
-    plot: &'a DrawingArea<DB, Shift>,
+/// The map's axes: the raster's extent at equal scales on both axes, fitted to `plot`.
+fn map_axes<DB: DrawingBackend>(
+    plot: &DrawingArea<DB, Shift>,
     name: &str,
     r: &Raster,
-) -> Result<
-    (
-        style::Chart<'a, DB>,
-        std::ops::Range<f64>,
-        std::ops::Range<f64>,
-    ),
-    FigureError,
-> {
+) -> Result<(std::ops::Range<f64>, std::ops::Range<f64>), FigureError> {
     let x1 = r.x0_m + r.cell_m * r.nx as f64;
     let y1 = r.y0_m + r.cell_m * r.ny as f64;
     let (pw, ph) = plot.dim_in_pixel();
@@ -256,7 +249,15 @@ fn map_chart<'a, DB: DrawingBackend>(
         (r.y0_m, y1),
         (pw.saturating_sub(84), ph.saturating_sub(70)),
     );
-    let (xs, ys) = (style::axis(name, "x", xr)?, style::axis(name, "y", yr)?);
+    Ok((style::axis(name, "x", xr)?, style::axis(name, "y", yr)?))
+}
+
+/// The map's chart over `xs × ys`, its mesh drawn.
+fn map_chart<'a, DB: DrawingBackend>(
+    plot: &'a DrawingArea<DB, Shift>,
+    name: &str,
+    (xs, ys): (&std::ops::Range<f64>, &std::ops::Range<f64>),
+) -> Result<style::Chart<'a, DB>, FigureError> {
     let mut c = ChartBuilder::on(plot)
         .margin(12)
         .x_label_area_size(48)
@@ -273,7 +274,7 @@ fn map_chart<'a, DB: DrawingBackend>(
     )
     .draw()
     .map_err(fail(name))?;
-    Ok((c, xs, ys))
+    Ok(c)
 }
 
 /// The raster, each cell shaded by its depth between `lo` and `hi` (cm).

@@ -286,9 +286,10 @@ impl TrackFigure<'_> {
         part: RowPart,
     ) -> Result<(), FigureError> {
         let name = self.name();
-        let RowSeries { truth, est, fixes } = self.row_series(pass, part);
+        let series = self.row_series(pass, part);
         let (len_m, _) = along_and_offset(pass[0], pass[1], pass[1]);
-        let (xs, ys) = row_axes(name, (&truth, &est, &fixes), len_m, part)?;
+        let (xs, ys) = row_axes(name, &series, len_m, part)?;
+        let RowSeries { truth, est, fixes } = series;
         let caption = match part {
             RowPart::Whole => "whole row: offset from the planned pass (axes not to scale)".into(),
             RowPart::Zoom => self.zoom_caption(),
@@ -406,7 +407,7 @@ struct RowSeries {
 /// than shrinking the row to a line); the whole row shows the whole pass, `len_m` long.
 fn row_axes(
     name: &str,
-    (truth, est, fixes): (&[(f64, f64)], &[(f64, f64)], &[(f64, f64)]),
+    RowSeries { truth, est, fixes }: &RowSeries,
     len_m: f64,
     part: RowPart,
 ) -> Result<(std::ops::Range<f64>, std::ops::Range<f64>), FigureError> {

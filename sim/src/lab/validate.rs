@@ -196,74 +196,74 @@ fn turning_experiments() -> Vec<Experiment> {
 
 /// The wheels on the hardpan and the gyro's drift (published).
 fn sinkage_and_gyro_experiments() -> Vec<Experiment> {
-    let mut out = Vec::new();
-    out.push(Experiment {
-        name: "sinkage-hardpan".into(),
-        quantity: "rear wheels' sinkage over the soft layer's depth, paper row at 0.7 m/s",
-        unit: "1",
-        tier: Tier::Published,
-        band: [0.9, 1.1],
-        source: "domain notes: hardpan 15-20 cm down; riding machines' wheels run on the pan (Mori 1975)",
-        note: "sampled every 0.2 s over the row after 5 s; 1 means the wheel rests on the hardpan wherever it lies",
-        measure: Measure::Sinkage,
-    });
-    out.push(Experiment {
-        name: "gyro-drift-10min".into(),
-        quantity: "share of seeds whose gyro heading stays within ±2° over 10 min",
-        unit: "1",
-        tier: Tier::Published,
-        band: [0.9, 1.0],
-        source: "Zhang et al. 2013 (the paper): drift between -2° and +2° in 10 min",
-        note: "the attitude sensor standing still for 600 s",
-        measure: Measure::GyroDrift,
-    });
-    out
+    vec![
+        Experiment {
+            name: "sinkage-hardpan".into(),
+            quantity: "rear wheels' sinkage over the soft layer's depth, paper row at 0.7 m/s",
+            unit: "1",
+            tier: Tier::Published,
+            band: [0.9, 1.1],
+            source: "domain notes: hardpan 15-20 cm down; riding machines' wheels run on the pan (Mori 1975)",
+            note: "sampled every 0.2 s over the row after 5 s; 1 means the wheel rests on the hardpan wherever it lies",
+            measure: Measure::Sinkage,
+        },
+        Experiment {
+            name: "gyro-drift-10min".into(),
+            quantity: "share of seeds whose gyro heading stays within ±2° over 10 min",
+            unit: "1",
+            tier: Tier::Published,
+            band: [0.9, 1.0],
+            source: "Zhang et al. 2013 (the paper): drift between -2° and +2° in 10 min",
+            note: "the attitude sensor standing still for 600 s",
+            measure: Measure::GyroDrift,
+        },
+    ]
 }
 
 /// The geometry of the antenna on a slope, the servo's step and a noise-free row (sanity).
 fn geometry_and_actuator_experiments() -> Vec<Experiment> {
-    let mut out = Vec::new();
-    out.push(Experiment {
-        name: "antenna-lever-arm".into(),
-        quantity: "antenna's lateral offset on a 3 % cross slope over h·sin(roll)",
-        unit: "1",
-        tier: Tier::Sanity,
-        band: [0.95, 1.05],
-        source: "geometry",
-        note: "the machine standing on the slope",
-        measure: Measure::LeverArm,
-    });
-    out.push(Experiment {
-        name: "tilt-corrected-estimate".into(),
-        quantity: "controller's tilt-corrected offset minus the reference point's true offset, 3 % cross slope",
-        unit: "cm",
-        tier: Tier::Sanity,
-        band: [-1.0, 1.0],
-        source: "geometry",
-        note: "paper-row-0.7 on a 3 % slope across the row, every noise off; the mean over the row's second half (the uncorrected antenna is h·sin(roll) = 7.5 cm off)",
-        measure: Measure::TiltEstimate,
-    });
-    out.push(Experiment {
-        name: "steering-step".into(),
-        quantity: "time to reach 14.5° of a 15° step over the servo's closed form, no step lost",
-        unit: "1",
-        tier: Tier::Sanity,
-        band: [0.9, 1.1],
-        source: "the actuator's own parameters (servo rate and acceleration limits, gain)",
-        note: "closed form: ramp at the acceleration limit, the rate limit, then the proportional approach; the potentiometer's 50 Hz and the 5 Hz ticks add a little; a lost stepper step counts as a failure",
-        measure: Measure::SteeringStep,
-    });
-    out.push(Experiment {
-        name: "straight-no-noise".into(),
-        quantity: "largest true offset of a straight row with every noise off",
-        unit: "mm",
-        tier: Tier::Sanity,
-        band: [0.0, 0.1],
-        source: "sanity",
-        note: "paper-row-0.7 with GPS, gyro, potentiometer and roughness noise off",
-        measure: Measure::StraightNoNoise,
-    });
-    out
+    vec![
+        Experiment {
+            name: "antenna-lever-arm".into(),
+            quantity: "antenna's lateral offset on a 3 % cross slope over h·sin(roll)",
+            unit: "1",
+            tier: Tier::Sanity,
+            band: [0.95, 1.05],
+            source: "geometry",
+            note: "the machine standing on the slope",
+            measure: Measure::LeverArm,
+        },
+        Experiment {
+            name: "tilt-corrected-estimate".into(),
+            quantity: "controller's tilt-corrected offset minus the reference point's true offset, 3 % cross slope",
+            unit: "cm",
+            tier: Tier::Sanity,
+            band: [-1.0, 1.0],
+            source: "geometry",
+            note: "paper-row-0.7 on a 3 % slope across the row, every noise off; the mean over the row's second half (the uncorrected antenna is h·sin(roll) = 7.5 cm off)",
+            measure: Measure::TiltEstimate,
+        },
+        Experiment {
+            name: "steering-step".into(),
+            quantity: "time to reach 14.5° of a 15° step over the servo's closed form, no step lost",
+            unit: "1",
+            tier: Tier::Sanity,
+            band: [0.9, 1.1],
+            source: "the actuator's own parameters (servo rate and acceleration limits, gain)",
+            note: "closed form: ramp at the acceleration limit, the rate limit, then the proportional approach; the potentiometer's 50 Hz and the 5 Hz ticks add a little; a lost stepper step counts as a failure",
+            measure: Measure::SteeringStep,
+        },
+        Experiment {
+            name: "straight-no-noise".into(),
+            quantity: "largest true offset of a straight row with every noise off",
+            unit: "mm",
+            tier: Tier::Sanity,
+            band: [0.0, 0.1],
+            source: "sanity",
+            note: "paper-row-0.7 with GPS, gyro, potentiometer and roughness noise off",
+            measure: Measure::StraightNoNoise,
+        },
+    ]
 }
 
 fn builtin(name: &str) -> Result<Scenario, String> {
