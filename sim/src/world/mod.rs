@@ -14,6 +14,8 @@
 //! - [`guard`]: the divergence guard that stops a run whose physics left its limits;
 //! - [`metrics`]: RMS and max−min accumulated as the run goes;
 //! - [`log`]: the run log as CSV and its reader;
+//! - [`truth_line`]: the passes as the truth measures offsets from them, written apart
+//!   from the controller's line geometry;
 //! - [`rng`]: random streams derived from (seed, stream name).
 
 pub mod driver;
@@ -27,4 +29,5 @@ pub mod run;
 pub mod sensors;
 pub mod simulation;
 pub mod terrain;
+pub mod truth_line;
 pub mod wheel_stats;
