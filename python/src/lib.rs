@@ -31,8 +31,8 @@ use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 use scenarios::{Scenario, ScenarioError};
 use sim::lab::sweep::{self, JobResult, SweepFile, SweepPlan};
-use sim::world::log::{TICKS_CSV_HEADER, WHEELS_CSV_HEADER};
-use sim::world::run::{RunError, Summary, TickRecord, WheelTick};
+use sim::world::log::{Access, COLUMNS};
+use sim::world::run::{RunError, Summary, TickRecord};
 use std::collections::BTreeMap;
 use std::path::Path;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -184,84 +184,29 @@ enum Column {
     Str(Vec<&'static str>),
 }
 
-/// The names of `log.csv`'s columns, in order: [`TICKS_CSV_HEADER`] then
-/// [`WHEELS_CSV_HEADER`], as `sim::world::log::ticks_csv` writes them.
-fn log_names() -> impl Iterator<Item = &'static str> {
-    TICKS_CSV_HEADER
-        .split(',')
-        .chain(WHEELS_CSV_HEADER.split(','))
-}
-
-/// The log as columns, one per `log.csv` column, named and ordered as its header
-/// ([`log_names`]); a header name this does not know is an error, so the two cannot
-/// drift apart unnoticed. A tick without the wheels' forces has NaN there (an empty cell).
-fn columns(ticks: &[TickRecord]) -> Result<Vec<(&'static str, Column)>, String> {
-    let f = |g: fn(&TickRecord) -> f64| Column::F64(ticks.iter().map(g).collect());
-    let o = |g: fn(&TickRecord) -> Option<f64>| {
-        Column::F64(ticks.iter().map(|r| g(r).unwrap_or(f64::NAN)).collect())
-    };
-    let w = |g: fn(&WheelTick) -> f64| {
-        Column::F64(
-            ticks
-                .iter()
-                .map(|r| r.wheels.as_ref().map_or(f64::NAN, g))
-                .collect(),
-        )
-    };
-    log_names()
-        .map(|name| {
-            let column = match name {
-                "t_s" => f(|r| r.t_s),
-                "true_x_m" => f(|r| r.true_x_m),
-                "true_y_m" => f(|r| r.true_y_m),
-                "true_heading_rad" => f(|r| r.true_heading_rad),
-                "true_roll_rad" => f(|r| r.true_roll_rad),
-                "true_pitch_rad" => f(|r| r.true_pitch_rad),
-                "true_speed_mps" => f(|r| r.true_speed_mps),
-                "true_steer_rad" => f(|r| r.true_steer_rad),
-                "sinkage_front_m" => f(|r| r.sinkage_m[0]),
-                "sinkage_rear_left_m" => f(|r| r.sinkage_m[1]),
-                "sinkage_rear_right_m" => f(|r| r.sinkage_m[2]),
-                "slip_front" => f(|r| r.slip[0]),
-                "slip_rear_left" => f(|r| r.slip[1]),
-                "slip_rear_right" => f(|r| r.slip[2]),
-                "gps_x_m" => o(|r| r.gps_x_m),
-                "gps_y_m" => o(|r| r.gps_y_m),
-                "gyro_heading_rad" => o(|r| r.gyro_heading_rad),
-                "mode" => Column::Str(
+/// The log as columns, one per `log.csv` column, named and ordered as
+/// [`sim::world::log::COLUMNS`] (the log's one column list). A tick without the wheels'
+/// forces has NaN there (an empty cell).
+fn columns(ticks: &[TickRecord]) -> Vec<(&'static str, Column)> {
+    let numbers = |g: &dyn Fn(&TickRecord) -> f64| Column::F64(ticks.iter().map(g).collect());
+    COLUMNS
+        .iter()
+        .map(|c| {
+            let column = match c.access {
+                Access::Num(get, _) => numbers(&get),
+                Access::Opt(get, _) => numbers(&|r: &TickRecord| get(r).unwrap_or(f64::NAN)),
+                Access::Wheel(get, _) => {
+                    numbers(&|r: &TickRecord| r.wheels.as_ref().map_or(f64::NAN, get))
+                }
+                Access::Mode => Column::Str(
                     ticks
                         .iter()
                         .map(|r| r.mode.map_or("", |m| m.as_str()))
                         .collect(),
                 ),
-                "pass" => Column::I64(ticks.iter().map(|r| i64::from(r.pass)).collect()),
-                "est_x_m" => o(|r| r.est_x_m),
-                "est_y_m" => o(|r| r.est_y_m),
-                "est_heading_rad" => o(|r| r.est_heading_rad),
-                "est_offset_m" => o(|r| r.est_offset_m),
-                "target_angle_rad" => o(|r| r.target_angle_rad),
-                "steer_target_rad" => f(|r| r.steer_target_rad),
-                "step_rate_hz" => f(|r| r.step_rate_hz),
-                "true_offset_m" => f(|r| r.true_offset_m),
-                "normal_front_n" => w(|t| t.normal_n[0]),
-                "normal_rear_left_n" => w(|t| t.normal_n[1]),
-                "normal_rear_right_n" => w(|t| t.normal_n[2]),
-                "long_front_n" => w(|t| t.long_n[0]),
-                "long_rear_left_n" => w(|t| t.long_n[1]),
-                "long_rear_right_n" => w(|t| t.long_n[2]),
-                "lat_front_n" => w(|t| t.lat_n[0]),
-                "lat_rear_left_n" => w(|t| t.lat_n[1]),
-                "lat_rear_right_n" => w(|t| t.lat_n[2]),
-                "resistance_front_n" => w(|t| t.resistance_n[0]),
-                "resistance_rear_left_n" => w(|t| t.resistance_n[1]),
-                "resistance_rear_right_n" => w(|t| t.resistance_n[2]),
-                "slip_angle_front_rad" => w(|t| t.slip_angle_rad[0]),
-                "slip_angle_rear_left_rad" => w(|t| t.slip_angle_rad[1]),
-                "slip_angle_rear_right_rad" => w(|t| t.slip_angle_rad[2]),
-                "tow_n" => w(|t| t.tow_n),
-                other => return Err(format!("log column {other:?} is unknown to the package")),
+                Access::Pass => Column::I64(ticks.iter().map(|r| i64::from(r.pass)).collect()),
             };
-            Ok((name, column))
+            (c.name, column)
         })
         .collect()
 }
@@ -286,8 +231,7 @@ fn columns_dict<'py>(
 /// The log of a run as a dict of columns (see the native `run`).
 pub fn log_columns<'py>(py: Python<'py>, ticks: &[TickRecord]) -> PyResult<Bound<'py, PyDict>> {
     let cols = detached(py, || columns(ticks))
-        .map_err(|p| paddysim_error(py, format!("internal error: {p}")))?
-        .map_err(|e| paddysim_error(py, e))?;
+        .map_err(|p| paddysim_error(py, format!("internal error: {p}")))?;
     columns_dict(py, cols)
 }
 
@@ -323,10 +267,7 @@ fn run_one<'py>(
     let (summary, cols) = out;
     let scenario_json = serde_json::to_string(&s).map_err(|e| json_error(py, e))?;
     let summary = summary_json(&summary).map_err(|e| json_error(py, e))?;
-    let log = match cols {
-        Some(cols) => Some(columns_dict(py, cols.map_err(|e| paddysim_error(py, e))?)?),
-        None => None,
-    };
+    let log = cols.map(|cols| columns_dict(py, cols)).transpose()?;
     Ok((scenario_json, summary, log))
 }
 
@@ -485,7 +426,7 @@ fn run_table(
 /// The columns of `log.csv`, in order.
 #[pyfunction]
 fn log_column_names() -> Vec<&'static str> {
-    log_names().collect()
+    COLUMNS.iter().map(|c| c.name).collect()
 }
 
 /// The native module.

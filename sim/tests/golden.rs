@@ -69,6 +69,9 @@ fn the_logs_old_columns_are_byte_identical() {
     );
     assert_eq!(
         csv.lines().next().unwrap().split(',').count(),
-        27 + sim::world::log::WHEELS_CSV_HEADER.split(',').count()
+        27 + sim::world::log::COLUMNS
+            .iter()
+            .filter(|c| c.is_wheel())
+            .count()
     );
 }

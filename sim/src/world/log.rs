@@ -1,81 +1,175 @@
 //! The run log as CSV, one row per controller tick, and its reader (so that figures and
 //! reports can be made again from a log without running anything).
+//!
+//! [`COLUMNS`] is the log's one column list: its name, its decimals and how it reads and
+//! writes a [`TickRecord`]. The CSV writer, the reader and the Python package's columns
+//! all go through it, so a new column is one entry there (and its field in `TickRecord`).
 
 use crate::world::run::{TickRecord, WheelTick};
 use controller::uturn::Mode;
 
-/// The CSV header of [`ticks_csv`].
-pub const TICKS_CSV_HEADER: &str = "t_s,true_x_m,true_y_m,true_heading_rad,true_roll_rad,true_pitch_rad,true_speed_mps,true_steer_rad,sinkage_front_m,sinkage_rear_left_m,sinkage_rear_right_m,slip_front,slip_rear_left,slip_rear_right,gps_x_m,gps_y_m,gyro_heading_rad,mode,pass,est_x_m,est_y_m,est_heading_rad,est_offset_m,target_angle_rad,steer_target_rad,step_rate_hz,true_offset_m";
-
-/// The columns of the wheels' forces, after [`TICKS_CSV_HEADER`]'s (written by every run
-/// since they were added; a log without them still reads).
-pub const WHEELS_CSV_HEADER: &str = "normal_front_n,normal_rear_left_n,normal_rear_right_n,long_front_n,long_rear_left_n,long_rear_right_n,lat_front_n,lat_rear_left_n,lat_rear_right_n,resistance_front_n,resistance_rear_left_n,resistance_rear_right_n,slip_angle_front_rad,slip_angle_rear_left_rad,slip_angle_rear_right_rad,tow_n";
-
-/// The log as CSV, one row per controller tick; empty cells where there is no value. The
-/// wheels' columns come after the others, so the first columns of a row are what they were
-/// before the wheels were logged.
-pub fn ticks_csv(ticks: &[TickRecord]) -> String {
-    use std::fmt::Write as _;
-    let o = |v: Option<f64>| v.map_or_else(String::new, |v| format!("{v:.6}"));
-    let mut s = String::with_capacity(260 * (ticks.len() + 1));
-    s.push_str(TICKS_CSV_HEADER);
-    s.push(',');
-    s.push_str(WHEELS_CSV_HEADER);
-    s.push('\n');
-    for r in ticks {
-        let _ = writeln!(
-            s,
-            "{:.3},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.5},{:.5},{:.5},{},{},{},{},{},{},{},{},{},{},{:.6},{:.1},{:.6},{}",
-            r.t_s,
-            r.true_x_m,
-            r.true_y_m,
-            r.true_heading_rad,
-            r.true_roll_rad,
-            r.true_pitch_rad,
-            r.true_speed_mps,
-            r.true_steer_rad,
-            r.sinkage_m[0],
-            r.sinkage_m[1],
-            r.sinkage_m[2],
-            r.slip[0],
-            r.slip[1],
-            r.slip[2],
-            o(r.gps_x_m),
-            o(r.gps_y_m),
-            o(r.gyro_heading_rad),
-            r.mode.map_or("", |m| m.as_str()),
-            r.pass,
-            o(r.est_x_m),
-            o(r.est_y_m),
-            o(r.est_heading_rad),
-            o(r.est_offset_m),
-            o(r.target_angle_rad),
-            r.steer_target_rad,
-            r.step_rate_hz,
-            r.true_offset_m,
-            wheel_cells(r.wheels.as_ref())
-        );
-    }
-    s
+/// How a column's cells come from and go back into a [`TickRecord`].
+#[derive(Debug, Clone, Copy)]
+pub enum Access {
+    /// A number every record has.
+    Num(fn(&TickRecord) -> f64, fn(&mut TickRecord, f64)),
+    /// A number a record may lack (an empty cell).
+    Opt(
+        fn(&TickRecord) -> Option<f64>,
+        fn(&mut TickRecord, Option<f64>),
+    ),
+    /// One of the wheels' forces: a record has all of them or none (a log written before
+    /// they were logged still reads).
+    Wheel(fn(&WheelTick) -> f64, fn(&mut WheelTick, f64)),
+    /// The controller's mode, by name (empty when a test rig drives).
+    Mode,
+    /// The pass number.
+    Pass,
 }
 
-/// The wheels' cells of a row: forces to the millinewton, angles to the microradian;
-/// empty cells without them.
-fn wheel_cells(w: Option<&WheelTick>) -> String {
-    use std::fmt::Write as _;
-    let Some(w) = w else {
-        return ",".repeat(WHEELS_CSV_HEADER.split(',').count() - 1);
-    };
-    let mut s = String::with_capacity(160);
-    for v in [w.normal_n, w.long_n, w.lat_n, w.resistance_n] {
-        for x in v {
-            let _ = write!(s, "{x:.3},");
+/// One column of the log.
+#[derive(Debug, Clone, Copy)]
+pub struct Column {
+    /// Its name in the header.
+    pub name: &'static str,
+    /// Decimals its numbers are written with.
+    pub decimals: usize,
+    /// How it is read and written.
+    pub access: Access,
+}
+
+/// A number every record has, written with `decimals`.
+const fn num(
+    name: &'static str,
+    decimals: usize,
+    get: fn(&TickRecord) -> f64,
+    set: fn(&mut TickRecord, f64),
+) -> Column {
+    Column {
+        name,
+        decimals,
+        access: Access::Num(get, set),
+    }
+}
+
+/// A number a record may lack, written to the micro-unit.
+const fn opt(
+    name: &'static str,
+    get: fn(&TickRecord) -> Option<f64>,
+    set: fn(&mut TickRecord, Option<f64>),
+) -> Column {
+    Column {
+        name,
+        decimals: 6,
+        access: Access::Opt(get, set),
+    }
+}
+
+/// One of the wheels' forces, written with `decimals`.
+const fn wheel(
+    name: &'static str,
+    decimals: usize,
+    get: fn(&WheelTick) -> f64,
+    set: fn(&mut WheelTick, f64),
+) -> Column {
+    Column {
+        name,
+        decimals,
+        access: Access::Wheel(get, set),
+    }
+}
+
+/// The log's columns, in the order they are written. The wheels' come last, so the first
+/// columns of a row are what they were before the wheels were logged.
+#[rustfmt::skip] // One column a line reads as the table it is.
+pub const COLUMNS: [Column; 43] = [
+    num("t_s", 3, |r| r.t_s, |r, v| r.t_s = v),
+    num("true_x_m", 6, |r| r.true_x_m, |r, v| r.true_x_m = v),
+    num("true_y_m", 6, |r| r.true_y_m, |r, v| r.true_y_m = v),
+    num("true_heading_rad", 6, |r| r.true_heading_rad, |r, v| r.true_heading_rad = v),
+    num("true_roll_rad", 6, |r| r.true_roll_rad, |r, v| r.true_roll_rad = v),
+    num("true_pitch_rad", 6, |r| r.true_pitch_rad, |r, v| r.true_pitch_rad = v),
+    num("true_speed_mps", 6, |r| r.true_speed_mps, |r, v| r.true_speed_mps = v),
+    num("true_steer_rad", 6, |r| r.true_steer_rad, |r, v| r.true_steer_rad = v),
+    num("sinkage_front_m", 6, |r| r.sinkage_m[0], |r, v| r.sinkage_m[0] = v),
+    num("sinkage_rear_left_m", 6, |r| r.sinkage_m[1], |r, v| r.sinkage_m[1] = v),
+    num("sinkage_rear_right_m", 6, |r| r.sinkage_m[2], |r, v| r.sinkage_m[2] = v),
+    num("slip_front", 5, |r| r.slip[0], |r, v| r.slip[0] = v),
+    num("slip_rear_left", 5, |r| r.slip[1], |r, v| r.slip[1] = v),
+    num("slip_rear_right", 5, |r| r.slip[2], |r, v| r.slip[2] = v),
+    opt("gps_x_m", |r| r.gps_x_m, |r, v| r.gps_x_m = v),
+    opt("gps_y_m", |r| r.gps_y_m, |r, v| r.gps_y_m = v),
+    opt("gyro_heading_rad", |r| r.gyro_heading_rad, |r, v| r.gyro_heading_rad = v),
+    Column { name: "mode", decimals: 0, access: Access::Mode },
+    Column { name: "pass", decimals: 0, access: Access::Pass },
+    opt("est_x_m", |r| r.est_x_m, |r, v| r.est_x_m = v),
+    opt("est_y_m", |r| r.est_y_m, |r, v| r.est_y_m = v),
+    opt("est_heading_rad", |r| r.est_heading_rad, |r, v| r.est_heading_rad = v),
+    opt("est_offset_m", |r| r.est_offset_m, |r, v| r.est_offset_m = v),
+    opt("target_angle_rad", |r| r.target_angle_rad, |r, v| r.target_angle_rad = v),
+    num("steer_target_rad", 6, |r| r.steer_target_rad, |r, v| r.steer_target_rad = v),
+    num("step_rate_hz", 1, |r| r.step_rate_hz, |r, v| r.step_rate_hz = v),
+    num("true_offset_m", 6, |r| r.true_offset_m, |r, v| r.true_offset_m = v),
+    wheel("normal_front_n", 3, |w| w.normal_n[0], |w, v| w.normal_n[0] = v),
+    wheel("normal_rear_left_n", 3, |w| w.normal_n[1], |w, v| w.normal_n[1] = v),
+    wheel("normal_rear_right_n", 3, |w| w.normal_n[2], |w, v| w.normal_n[2] = v),
+    wheel("long_front_n", 3, |w| w.long_n[0], |w, v| w.long_n[0] = v),
+    wheel("long_rear_left_n", 3, |w| w.long_n[1], |w, v| w.long_n[1] = v),
+    wheel("long_rear_right_n", 3, |w| w.long_n[2], |w, v| w.long_n[2] = v),
+    wheel("lat_front_n", 3, |w| w.lat_n[0], |w, v| w.lat_n[0] = v),
+    wheel("lat_rear_left_n", 3, |w| w.lat_n[1], |w, v| w.lat_n[1] = v),
+    wheel("lat_rear_right_n", 3, |w| w.lat_n[2], |w, v| w.lat_n[2] = v),
+    wheel("resistance_front_n", 3, |w| w.resistance_n[0], |w, v| w.resistance_n[0] = v),
+    wheel("resistance_rear_left_n", 3, |w| w.resistance_n[1], |w, v| w.resistance_n[1] = v),
+    wheel("resistance_rear_right_n", 3, |w| w.resistance_n[2], |w, v| w.resistance_n[2] = v),
+    wheel("slip_angle_front_rad", 6, |w| w.slip_angle_rad[0], |w, v| w.slip_angle_rad[0] = v),
+    wheel("slip_angle_rear_left_rad", 6, |w| w.slip_angle_rad[1], |w, v| w.slip_angle_rad[1] = v),
+    wheel("slip_angle_rear_right_rad", 6, |w| w.slip_angle_rad[2], |w, v| w.slip_angle_rad[2] = v),
+    wheel("tow_n", 3, |w| w.tow_n, |w, v| w.tow_n = v),
+];
+
+/// The log's header line, without its newline: the names of [`COLUMNS`].
+pub fn header() -> String {
+    COLUMNS.map(|c| c.name).join(",")
+}
+
+impl Column {
+    /// Whether this is one of the wheels' columns (all there or none).
+    pub fn is_wheel(&self) -> bool {
+        matches!(self.access, Access::Wheel(..))
+    }
+
+    /// Append this column's cell of `r`: empty where there is no value.
+    fn write(&self, out: &mut String, r: &TickRecord) {
+        use std::fmt::Write as _;
+        let d = self.decimals;
+        let _ = match self.access {
+            Access::Num(get, _) => write!(out, "{:.d$}", get(r)),
+            Access::Opt(get, _) => get(r).map_or(Ok(()), |v| write!(out, "{v:.d$}")),
+            Access::Wheel(get, _) => r
+                .wheels
+                .as_ref()
+                .map_or(Ok(()), |w| write!(out, "{:.d$}", get(w))),
+            Access::Mode => out.write_str(r.mode.map_or("", |m| m.as_str())),
+            Access::Pass => write!(out, "{}", r.pass),
+        };
+    }
+}
+
+/// The log as CSV, one row per controller tick, with [`header`]'s columns.
+pub fn ticks_csv(ticks: &[TickRecord]) -> String {
+    let mut s = String::with_capacity(260 * (ticks.len() + 1));
+    s.push_str(&header());
+    s.push('\n');
+    for r in ticks {
+        for (i, c) in COLUMNS.iter().enumerate() {
+            if i > 0 {
+                s.push(',');
+            }
+            c.write(&mut s, r);
         }
+        s.push('\n');
     }
-    for x in w.slip_angle_rad {
-        let _ = write!(s, "{x:.6},");
-    }
-    let _ = write!(s, "{:.3}", w.tow_n);
     s
 }
 
@@ -99,178 +193,150 @@ pub struct LogError {
     pub message: String,
 }
 
+impl LogError {
+    fn new(line: usize, column: &str, message: impl Into<String>) -> Self {
+        LogError {
+            line,
+            column: column.into(),
+            message: message.into(),
+        }
+    }
+}
+
 /// A cell's number: `None` when empty; an error naming the line and column when it is not
 /// a number, or not a physical value (finite, within [`MAX_LOG_VALUE`]).
 fn value(line: usize, column: &str, cell: &str) -> Result<Option<f64>, LogError> {
     if cell.is_empty() {
         return Ok(None);
     }
-    let error = |message: String| LogError {
-        line,
-        column: column.into(),
-        message,
-    };
     match cell.parse::<f64>() {
         Ok(v) if v.is_finite() && v.abs() <= MAX_LOG_VALUE => Ok(Some(v)),
-        Ok(_) => Err(error(format!(
-            "{cell:?} is not a physical value (finite, within ±{MAX_LOG_VALUE:e})"
-        ))),
-        Err(_) => Err(error(format!("{cell:?} is not a number"))),
+        Ok(_) => Err(LogError::new(
+            line,
+            column,
+            format!("{cell:?} is not a physical value (finite, within ±{MAX_LOG_VALUE:e})"),
+        )),
+        Err(_) => Err(LogError::new(
+            line,
+            column,
+            format!("{cell:?} is not a number"),
+        )),
     }
 }
 
+/// Where each of [`COLUMNS`] is in a log's `header`: every column but the wheels' must be
+/// there; the wheels' all or none (a log from before they were logged).
+fn positions(header: &str) -> Result<[Option<usize>; COLUMNS.len()], LogError> {
+    let names: Vec<&str> = header.split(',').map(str::trim).collect();
+    let at = COLUMNS.map(|c| names.iter().position(|n| *n == c.name));
+    let wheels_found = COLUMNS
+        .iter()
+        .zip(&at)
+        .any(|(c, a)| c.is_wheel() && a.is_some());
+    for (c, a) in COLUMNS.iter().zip(&at) {
+        if a.is_none() && !c.is_wheel() {
+            return Err(LogError::new(1, c.name, "missing from the header"));
+        }
+        if a.is_none() && wheels_found {
+            let message = "missing from the header (the other wheel columns are there)";
+            return Err(LogError::new(1, c.name, message));
+        }
+    }
+    Ok(at)
+}
+
+/// A record every cell of which is still to be read.
+fn blank_record() -> TickRecord {
+    TickRecord {
+        t_s: 0.0,
+        true_x_m: 0.0,
+        true_y_m: 0.0,
+        true_heading_rad: 0.0,
+        true_roll_rad: 0.0,
+        true_pitch_rad: 0.0,
+        true_speed_mps: 0.0,
+        true_steer_rad: 0.0,
+        sinkage_m: [0.0; 3],
+        slip: [0.0; 3],
+        gps_x_m: None,
+        gps_y_m: None,
+        gyro_heading_rad: None,
+        mode: None,
+        pass: 0,
+        est_x_m: None,
+        est_y_m: None,
+        est_heading_rad: None,
+        est_offset_m: None,
+        target_angle_rad: None,
+        steer_target_rad: 0.0,
+        step_rate_hz: 0.0,
+        true_offset_m: 0.0,
+        wheels: None,
+    }
+}
+
+/// Row `line` of a log whose columns are `at` ([`positions`]).
+fn read_row(line: usize, text: &str, at: &[Option<usize>]) -> Result<TickRecord, LogError> {
+    let cells: Vec<&str> = text.split(',').map(str::trim).collect();
+    let cell = |i: usize| at[i].and_then(|a| cells.get(a).copied());
+    let tow = COLUMNS.iter().position(|c| c.name == "tow_n");
+    // No wheel columns (an old log), or an empty pull (a row without them): no forces.
+    let has_wheels = tow.and_then(cell).is_some_and(|c| !c.is_empty());
+    let mut r = blank_record();
+    if has_wheels {
+        r.wheels = Some(WheelTick {
+            normal_n: [0.0; 3],
+            long_n: [0.0; 3],
+            lat_n: [0.0; 3],
+            resistance_n: [0.0; 3],
+            slip_angle_rad: [0.0; 3],
+            tow_n: 0.0,
+        });
+    }
+    for (i, c) in COLUMNS.iter().enumerate() {
+        let short = || LogError::new(line, c.name, format!("the row has {} cells", cells.len()));
+        let empty = || LogError::new(line, c.name, "empty");
+        match (c.access, cell(i)) {
+            (Access::Wheel(_, set), raw) => {
+                if let Some(w) = r.wheels.as_mut() {
+                    set(
+                        w,
+                        value(line, c.name, raw.unwrap_or_default())?.ok_or_else(empty)?,
+                    );
+                }
+            }
+            (_, None) => return Err(short()),
+            (Access::Num(_, set), Some(raw)) => {
+                set(&mut r, value(line, c.name, raw)?.ok_or_else(empty)?);
+            }
+            (Access::Opt(_, set), Some(raw)) => set(&mut r, value(line, c.name, raw)?),
+            (Access::Mode, Some("")) => r.mode = None,
+            (Access::Mode, Some(raw)) => {
+                let unknown = || LogError::new(line, c.name, format!("unknown mode {raw:?}"));
+                r.mode = Some(Mode::parse(raw).ok_or_else(unknown)?);
+            }
+            (Access::Pass, Some(raw)) => {
+                let bad = |_| LogError::new(line, c.name, format!("{raw:?} is not a pass number"));
+                r.pass = raw.parse().map_err(bad)?;
+            }
+        }
+    }
+    Ok(r)
+}
+
 /// Read a log [`ticks_csv`] wrote. Columns are found by name, so a log with extra columns
-/// (or in another order) reads too; each one [`TICKS_CSV_HEADER`] names must be there.
+/// (or in another order) reads too; each of [`COLUMNS`] must be there, the wheels' all or
+/// none.
 pub fn parse_ticks_csv(text: &str) -> Result<Vec<TickRecord>, LogError> {
     let mut lines = text
         .lines()
         .enumerate()
         .filter(|(_, l)| !l.trim().is_empty());
-    let (_, header) = lines.next().ok_or_else(|| LogError {
-        line: 1,
-        column: String::new(),
-        message: "empty log: no header".into(),
-    })?;
-    let names: Vec<&str> = header.split(',').map(str::trim).collect();
-    let mut index = std::collections::HashMap::new();
-    for wanted in TICKS_CSV_HEADER.split(',') {
-        let at = names
-            .iter()
-            .position(|n| *n == wanted)
-            .ok_or_else(|| LogError {
-                line: 1,
-                column: wanted.into(),
-                message: "missing from the header".into(),
-            })?;
-        index.insert(wanted, at);
-    }
-    // The wheels' columns: all or none (a log from before they were logged).
-    let mut wheel_index = std::collections::HashMap::new();
-    for wanted in WHEELS_CSV_HEADER.split(',') {
-        if let Some(at) = names.iter().position(|n| *n == wanted) {
-            wheel_index.insert(wanted.to_string(), at);
-        }
-    }
-    if !wheel_index.is_empty() && wheel_index.len() != WHEELS_CSV_HEADER.split(',').count() {
-        let missing = WHEELS_CSV_HEADER
-            .split(',')
-            .find(|w| !wheel_index.contains_key(*w))
-            .unwrap_or_default();
-        return Err(LogError {
-            line: 1,
-            column: missing.into(),
-            message: "missing from the header (the other wheel columns are there)".into(),
-        });
-    }
-    let mut out = Vec::new();
-    for (i, line) in lines {
-        let cells: Vec<&str> = line.split(',').collect();
-        let raw = |name: &'static str| -> Result<&str, LogError> {
-            cells
-                .get(index[name])
-                .map(|c| c.trim())
-                .ok_or_else(|| LogError {
-                    line: i + 1,
-                    column: name.into(),
-                    message: format!("the row has {} cells", cells.len()),
-                })
-        };
-        let opt = |name: &'static str| -> Result<Option<f64>, LogError> {
-            value(i + 1, name, raw(name)?)
-        };
-        let num = |name: &'static str| -> Result<f64, LogError> {
-            opt(name)?.ok_or_else(|| LogError {
-                line: i + 1,
-                column: name.into(),
-                message: "empty".into(),
-            })
-        };
-        let mode_name = raw("mode")?;
-        // An empty mode: a test rig drove (no controller).
-        let mode = if mode_name.is_empty() {
-            None
-        } else {
-            Some(Mode::parse(mode_name).ok_or_else(|| LogError {
-                line: i + 1,
-                column: "mode".into(),
-                message: format!("unknown mode {mode_name:?}"),
-            })?)
-        };
-        let wheel_num = |name: &str| -> Result<f64, LogError> {
-            let at = wheel_index.get(name).copied().unwrap_or(usize::MAX);
-            let c = cells.get(at).map(|c| c.trim()).unwrap_or_default();
-            value(i + 1, name, c)?.ok_or_else(|| LogError {
-                line: i + 1,
-                column: name.into(),
-                message: "empty".into(),
-            })
-        };
-        // No wheel columns (an old log), or empty ones (a row without them): no forces.
-        let no_wheels = wheel_index.is_empty()
-            || cells
-                .get(wheel_index["tow_n"])
-                .is_none_or(|c| c.trim().is_empty());
-        let wheels = if no_wheels {
-            None
-        } else {
-            let three = |what: &str, unit: &str| -> Result<[f64; 3], LogError> {
-                Ok([
-                    wheel_num(&format!("{what}_front_{unit}"))?,
-                    wheel_num(&format!("{what}_rear_left_{unit}"))?,
-                    wheel_num(&format!("{what}_rear_right_{unit}"))?,
-                ])
-            };
-            Some(WheelTick {
-                normal_n: three("normal", "n")?,
-                long_n: three("long", "n")?,
-                lat_n: three("lat", "n")?,
-                resistance_n: three("resistance", "n")?,
-                slip_angle_rad: three("slip_angle", "rad")?,
-                tow_n: wheel_num("tow_n")?,
-            })
-        };
-        let pass_text = raw("pass")?;
-        let pass = pass_text.parse().map_err(|_| LogError {
-            line: i + 1,
-            column: "pass".into(),
-            message: format!("{pass_text:?} is not a pass number"),
-        })?;
-        out.push(TickRecord {
-            t_s: num("t_s")?,
-            true_x_m: num("true_x_m")?,
-            true_y_m: num("true_y_m")?,
-            true_heading_rad: num("true_heading_rad")?,
-            true_roll_rad: num("true_roll_rad")?,
-            true_pitch_rad: num("true_pitch_rad")?,
-            true_speed_mps: num("true_speed_mps")?,
-            true_steer_rad: num("true_steer_rad")?,
-            sinkage_m: [
-                num("sinkage_front_m")?,
-                num("sinkage_rear_left_m")?,
-                num("sinkage_rear_right_m")?,
-            ],
-            slip: [
-                num("slip_front")?,
-                num("slip_rear_left")?,
-                num("slip_rear_right")?,
-            ],
-            gps_x_m: opt("gps_x_m")?,
-            gps_y_m: opt("gps_y_m")?,
-            gyro_heading_rad: opt("gyro_heading_rad")?,
-            mode,
-            pass,
-            est_x_m: opt("est_x_m")?,
-            est_y_m: opt("est_y_m")?,
-            est_heading_rad: opt("est_heading_rad")?,
-            est_offset_m: opt("est_offset_m")?,
-            target_angle_rad: opt("target_angle_rad")?,
-            steer_target_rad: num("steer_target_rad")?,
-            step_rate_hz: num("step_rate_hz")?,
-            true_offset_m: num("true_offset_m")?,
-            wheels,
-        });
-    }
-    Ok(out)
+    let (_, header) = lines
+        .next()
+        .ok_or_else(|| LogError::new(1, "", "empty log: no header"))?;
+    let at = positions(header)?;
+    lines.map(|(i, l)| read_row(i + 1, l, &at)).collect()
 }
 
 #[cfg(test)]
@@ -279,7 +345,11 @@ mod tests {
 
     /// A two-row log whose second row holds `value` in `column`.
     fn log_with(column: &str, value: &str) -> String {
-        let header: Vec<&str> = TICKS_CSV_HEADER.split(',').collect();
+        let header: Vec<&str> = COLUMNS
+            .iter()
+            .filter(|c| !c.is_wheel())
+            .map(|c| c.name)
+            .collect();
         let row = |v: Option<&str>| {
             header
                 .iter()
@@ -292,7 +362,12 @@ mod tests {
                 .collect::<Vec<_>>()
                 .join(",")
         };
-        format!("{TICKS_CSV_HEADER}\n{}\n{}\n", row(None), row(Some(value)))
+        format!(
+            "{}\n{}\n{}\n",
+            header.join(","),
+            row(None),
+            row(Some(value))
+        )
     }
 
     #[test]

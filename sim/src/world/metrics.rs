@@ -1,7 +1,94 @@
 //! Tracking metrics: RMS and max−min of an offset, accumulated as the run goes so a long run
-//! needs no per-tick memory.
+//! needs no per-tick memory, and the window they are taken over ([`MetricsWindow`]).
 
+use crate::world::truth_line::TrueLines;
+use controller::controller::Status;
+use controller::uturn::Mode;
+use scenarios::driver::DriverSpec;
+use scenarios::Scenario;
 use serde::{Deserialize, Serialize};
+
+/// Which fixes and ticks the metrics are taken over.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum MetricsWindow {
+    /// A rig's run: every tick from its `settle_s` on. A rig follows no row, so its fixes
+    /// have no cross-track error.
+    AfterSettle {
+        /// When the window opens, s.
+        settle_s: f64,
+    },
+    /// The controller's run: row following, past each row's first `skip_row_start_m`. An
+    /// external driver (a Python controller) reports no mode: then the first row, past
+    /// its first `skip_row_start_m`, up to the row's end.
+    Rows {
+        /// The start of each row left out, m.
+        skip_row_start_m: f64,
+        /// The row's length, m.
+        row_length_m: f64,
+    },
+}
+
+impl MetricsWindow {
+    /// The window of a run of `s`, as its `run.driver` says.
+    pub fn of(s: &Scenario) -> Self {
+        let settle_s = match &s.run.driver {
+            DriverSpec::Controller => {
+                return MetricsWindow::Rows {
+                    skip_row_start_m: s.run.metrics.skip_row_start_m,
+                    row_length_m: s.controller.field.row_length_m,
+                }
+            }
+            DriverSpec::OpenLoop(o) => o.settle_s,
+            DriverSpec::Tow(t) => t.settle_s,
+        };
+        MetricsWindow::AfterSettle { settle_s }
+    }
+
+    /// Whether a tick at `t_s` with the driver's `status` and the reference point at `p_m`
+    /// (field x and y, m) lies in the window; `lines` are the passes.
+    pub fn has_tick(
+        &self,
+        lines: &TrueLines,
+        t_s: f64,
+        status: Option<&Status>,
+        p_m: [f64; 2],
+    ) -> bool {
+        match (*self, status) {
+            (MetricsWindow::AfterSettle { settle_s }, _) => t_s >= settle_s,
+            (
+                MetricsWindow::Rows {
+                    skip_row_start_m,
+                    row_length_m,
+                },
+                None,
+            ) => {
+                let along_m = lines.pass(0).along_m(p_m);
+                along_m >= skip_row_start_m && along_m <= row_length_m
+            }
+            (
+                MetricsWindow::Rows {
+                    skip_row_start_m, ..
+                },
+                Some(st),
+            ) => {
+                st.mode == Mode::RowFollowing
+                    && lines.pass(st.pass).along_m(p_m) >= skip_row_start_m
+            }
+        }
+    }
+
+    /// Whether a fix at `t_s` with the antenna measured at `p_m` lies in the window, the
+    /// driver's last `status` saying which row the machine is on.
+    pub fn has_fix(
+        &self,
+        lines: &TrueLines,
+        t_s: f64,
+        status: Option<&Status>,
+        p_m: [f64; 2],
+    ) -> bool {
+        matches!(self, MetricsWindow::Rows { .. }) && self.has_tick(lines, t_s, status, p_m)
+    }
+}
 
 /// Running sums of a signed offset.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]

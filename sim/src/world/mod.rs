@@ -5,15 +5,20 @@
 //! - [`physics`]: the rapier world (hardpan height field, chassis, three soil–tyre wheels);
 //! - [`sensors`]: the RTK-GPS receiver and the attitude sensor;
 //! - [`simulation`]: the closed loop as an object, [`simulation::Simulation`], advanced one
-//!   physics step per call (`Simulation::step` runs the order of one step);
+//!   physics step per call (its module doc gives the order of one step, which
+//!   `Simulation::step` runs);
+//! - [`subsystems`]: the parts of the loop with one step signature each: the sensors and
+//!   the driver synchronise to the step's time, the actuator and the world advance;
+//! - [`observers`]: what a run records (log, metrics, events, wheels) as observers of its
+//!   steps;
 //! - [`driver`]: what drives the machine: the real controller or an open-loop rig;
-//! - [`run`]: the records of a run and `run()`, a loop over a `Simulation` (the order of
-//!   one step is documented there);
+//! - [`run`]: the records of a run and `run()`, a loop over a `Simulation`;
 //! - [`wheel_stats`]: the wheels over the metrics window, for the summary;
 //! - [`events`]: rows and U-turns of a run;
 //! - [`guard`]: the divergence guard that stops a run whose physics left its limits;
-//! - [`metrics`]: RMS and max−min accumulated as the run goes;
-//! - [`log`]: the run log as CSV and its reader;
+//! - [`metrics`]: RMS and max−min accumulated as the run goes, and the window they are
+//!   taken over;
+//! - [`log`]: the run log's one column list, its CSV writer and its reader;
 //! - [`truth_line`]: the passes as the truth measures offsets from them, written apart
 //!   from the controller's line geometry;
 //! - [`rng`]: random streams derived from (seed, stream name).
@@ -23,11 +28,13 @@ pub mod events;
 pub mod guard;
 pub mod log;
 pub mod metrics;
+pub mod observers;
 pub mod physics;
 pub mod rng;
 pub mod run;
 pub mod sensors;
 pub mod simulation;
+pub mod subsystems;
 pub mod terrain;
 pub mod truth_line;
 pub mod wheel_stats;

@@ -1,33 +1,6 @@
-//! The closed loop: the world, its sensors, the real controller and the steering actuator,
-//! stepped together, with the log and the metrics.
-//!
-//! # The order of one physics step
-//! Documented here; run by [`Simulation::step`] in `simulation.rs`, the one place that
-//! runs it.
-//!
-//! At step `k`, time `t = k · dt`, for `k = 0 … N − 1` with `N = duration_s · physics_hz`
-//! (rounded): the last step ends at `t = duration_s`, which is the run's `sim_time_s`.
-//! 1. **Sense.** The true state at `t`: the GPS receiver takes a fix at its epochs (the
-//!    antenna's true position, so roll and pitch move it) and queues the sentence for its
-//!    arrival one frame-transmission time later; the attitude sensor integrates its gyro and
-//!    samples at its rate; the potentiometer is read at its rate.
-//! 2. **Deliver** to the controller, in time order: every queued sentence whose arrival is
-//!    at or before `t` (stamped with its arrival time), the attitude sample, the
-//!    potentiometer reading (which returns a stepper command).
-//! 3. **Control.** At the controller's 5 Hz ticks (`control_phase_s` after each whole
-//!    second and every 200 ms from there): `Controller::tick(t)`, which returns the
-//!    stepper command and the status; the tick is logged and the metrics updated.
-//! 4. **Actuate.** The stepper runs the last command for `dt` against the steering load;
-//!    the linkage gives the front-wheel angle.
-//! 5. **Step the world** with that front-wheel angle and the rim speed of the rear wheels.
-//!
-//! # The divergence guard
-//! The state the world starts in and the state after every step go through
-//! [`guard::check_state`] (speed, depth below the hardpan, height above the surface, roll,
-//! pitch, NaN or infinity); the controller's stepper command is checked before it reaches
-//! the actuator and every log record before it is kept. The first failure stops the run:
-//! its summary says where and why (`events.diverged`) and `finished` is false. No
-//! non-finite number reaches the actuator, the metrics or the log.
+//! The records of a run (its ticks, counters, metrics and summary) and [`run`], a loop over
+//! a [`Simulation`]. The order of one step, and the divergence guard, are described in
+//! [`crate::world::simulation`], where [`Simulation::step`] runs them.
 
 use crate::world::events::Events;
 use crate::world::guard::Divergence;

@@ -1,30 +1,64 @@
 //! The closed loop as an object: the world, its sensors, a [`Driver`], the steering
-//! actuator, the log and the metrics, advanced one physics step per [`Simulation::step`].
-//! A library user (and an external controller) can step it, read the true state between
-//! steps, and take the run's output at the end; [`crate::world::run::run`] is a loop over
-//! it. The order of one step is written in [`crate::world::run`].
+//! actuator and the observers that record the run, advanced one physics step per
+//! [`Simulation::step`]. A library user (and an external controller) can step it, read the
+//! true state between steps, and take the run's output at the end;
+//! [`crate::world::run::run`] is a loop over it.
+//!
+//! # The order of one physics step
+//! Run by [`Simulation::step`], below, and only there. At step `k`, time `t = k · dt`, for
+//! `k = 0 … N − 1` with `N = duration_s · physics_hz` (rounded): the last step ends at
+//! `t = duration_s`, which is the run's `sim_time_s`. The parts have one step signature
+//! each ([`crate::world::subsystems`]): first every part **synchronises** to `t`, then
+//! the parts with dynamics **advance** over `dt`.
+//! 1. **Sensors synchronise** to the true state at `t`: the GPS receiver takes a fix at its
+//!    epochs (the antenna's true position, so roll and pitch move it) and sends its
+//!    sentence, which arrives one frame-transmission time later; the attitude sensor
+//!    integrates its gyro and samples at its rate; the potentiometer is read at its rate.
+//!    The observers hear of the measured fix.
+//! 2. **The driver synchronises**: every sentence whose arrival is at or before `t`
+//!    (stamped with its arrival time), the attitude sample, the potentiometer reading
+//!    (which returns a stepper command). At the control ticks (`control_phase_s` after
+//!    each whole second and every `1 / control_hz` from there) the driver ticks: the
+//!    stepper command and the status; the tick's record goes to the observers.
+//! 3. **The actuator advances**: the stepper runs the last command for `dt` against the
+//!    steering load; the linkage gives the front-wheel angle.
+//! 4. **The world advances** one physics step with that front-wheel angle and the drive
+//!    train the driver gives (the run's speed program and ground-speed hold for the rim
+//!    speed of the rear wheels).
+//!
+//! # The divergence guard
+//! The state the world starts in and the state after every step go through
+//! [`guard::check_state`] (speed, depth below the hardpan, height above the surface, roll,
+//! pitch, NaN or infinity); the actuator's inputs are checked before it advances and every
+//! tick's record before the observers see it. The first failure stops the run: its
+//! summary says where and why (`events.diverged`) and `finished` is false. No non-finite
+//! number reaches the actuator, the metrics or the log.
 
-use crate::world::driver::{ControllerDriver, Driver, ProgramDriver, RigState};
-use crate::world::events::EventTracker;
+use crate::world::driver::{ControllerDriver, Driver, DriverTick, ProgramDriver, RigState};
+use crate::world::events::{EventTracker, Events};
 use crate::world::guard::{self, Divergence};
-use crate::world::metrics::Accumulator;
+use crate::world::metrics::MetricsWindow;
+use crate::world::observers::{
+    EventLog, FixEvent, OffsetMetrics, StepObserver, TickEvent, TickLog, WheelLog,
+};
 use crate::world::physics::{ChassisState, WheelReport, World};
 use crate::world::rng;
 use crate::world::run::{
     terrain_of, Counts, Metrics, RunError, RunOutput, Summary, TickRecord, WheelTick,
 };
 use crate::world::sensors::{AttitudeSensor, GpsReceiver};
-use crate::world::wheel_stats::WheelStats;
-use controller::controller::{PotentiometerReading, Status};
-use controller::guidance::GuidanceLine;
-use controller::uturn::{Mode, PassPlan};
-use nalgebra::Vector2;
-use rand_chacha::ChaCha8Rng;
-use rand_distr::{Distribution, StandardNormal};
+use crate::world::subsystems::{
+    ActuatorInput, Advance, DriverPort, Now, Potentiometer, Sensed, Sensors, SpeedHold,
+    Synchronize, ToDriver,
+};
+use crate::world::truth_line::TrueLines;
+use crate::world::wheel_stats::{WheelStats, WheelSummary};
+use controller::controller::Status;
+use controller::uturn::Mode;
+use nalgebra::Vector3;
 use scenarios::driver::DriverSpec;
 use scenarios::Scenario;
 use std::collections::VecDeque;
-use vehicle_model::potentiometer::PotentiometerParams;
 use vehicle_model::steering::SteeringActuator;
 use vehicle_model::vehicle::BodyPoint;
 
@@ -45,48 +79,65 @@ pub struct TrueState {
     pub tow_n: f64,
 }
 
+/// What a run is, fixed when it starts.
+struct Params {
+    /// The scenario's name, for the summary.
+    scenario: String,
+    seed: u64,
+    /// The physics step, s.
+    dt_s: f64,
+    /// Steps in the run's duration.
+    steps_total: u64,
+    /// Whether the run stops once the driver reports the plan finished.
+    stop_when_finished: bool,
+    /// Where the GPS antenna sits on the machine.
+    antenna: BodyPoint,
+    /// The ground point under a level antenna: the point whose offset is true.
+    reference: BodyPoint,
+    /// The passes, as the truth measures offsets from them.
+    lines: TrueLines,
+    /// Which fixes and ticks the metrics are taken over.
+    window: MetricsWindow,
+}
+
+/// The parts of the loop, each with its own state ([`crate::world::subsystems`]).
+struct Parts {
+    world: World,
+    sensors: Sensors,
+    driver: DriverPort,
+    actuator: SteeringActuator,
+    speed: SpeedHold,
+}
+
+/// The loop's own state between steps.
+struct LoopState {
+    /// The next step's index.
+    k: u64,
+    counts: Counts,
+    /// The last measured antenna position, field x and y, m, for the log.
+    last_gps_m: Option<(f64, f64)>,
+    /// The last attitude sample's heading, rad, for the log.
+    last_gyro_rad: Option<f64>,
+    /// The driver's last status: which row a fix is measured against.
+    last_status: Option<Status>,
+    /// The driver reported the plan finished.
+    finished: bool,
+    /// The run stopped before its duration (finished, or diverged).
+    stopped: bool,
+    /// Why the guard stopped the run, if it did.
+    diverged: Option<Divergence>,
+    /// Distance driven, m, and where the chassis was after the last step.
+    distance_m: f64,
+    prev_origin_m: Vector3<f64>,
+}
+
 /// A run in progress.
 pub struct Simulation {
-    s: Scenario,
-    seed: u64,
-    dt: f64,
-    world: World,
-    gps: GpsReceiver,
-    attitude: AttitudeSensor,
-    actuator: SteeringActuator,
-    pot: PotentiometerParams,
-    pot_noise: ChaCha8Rng,
-    driver: Box<dyn Driver>,
-    /// Whether the driver is the real controller (its mode and pass define the metrics'
-    /// window; a rig's window starts at its `settle_s`).
-    closed_loop: bool,
-    rig_settle_s: f64,
-    plan: PassPlan,
-    antenna: BodyPoint,
-    reference: BodyPoint,
-    steps_total: u64,
-    pot_every: u64,
-    tick_every: u64,
-    tick_phase: u64,
-    queue: VecDeque<(f64, Vec<u8>)>,
-    command_hz: f64,
-    counts: Counts,
-    xte: Accumulator,
-    true_offset: Accumulator,
-    events: EventTracker,
-    wheel_stats: WheelStats,
-    ticks: Option<Vec<TickRecord>>,
-    last_gps: Option<(f64, f64)>,
-    last_gyro: Option<f64>,
-    last_status: Option<Status>,
-    distance_m: f64,
-    /// The ground-speed hold's slip allowance: the rims turn `1 + a` times the planned speed.
-    slip_allowance: f64,
-    finished: bool,
-    prev_origin: nalgebra::Vector3<f64>,
-    diverged: Option<Divergence>,
-    stopped: bool,
-    k: u64,
+    params: Params,
+    parts: Parts,
+    state: LoopState,
+    /// What records the run, told of every measured fix and kept tick.
+    observers: Vec<Box<dyn StepObserver>>,
 }
 
 impl Simulation {
@@ -113,332 +164,272 @@ impl Simulation {
         driver: Box<dyn Driver>,
     ) -> Result<Self, RunError> {
         scenarios::validate(s)?;
-        let dt = 1.0 / s.run.physics_hz;
-        let plan = s.controller.field.pass_plan();
-        let frame = s.controller.field.frame()?;
-        let (start_x_m, start_y_m) = s.start_m();
-        let heading = plan.line(0).heading_rad + s.run.start.heading_error_deg.to_radians();
-        let world = World::new(
-            terrain_of(s, seed),
-            s.vehicle.clone(),
-            start_x_m,
-            start_y_m,
-            heading,
-            dt,
-        )?;
-        let gps = GpsReceiver::new(s.sensors.gps.clone(), frame, seed)?;
-        let attitude = AttitudeSensor::new(s.sensors.attitude.clone(), seed, heading)?;
-        let actuator =
-            SteeringActuator::new(s.actuator.stepper.clone(), s.actuator.linkage.clone());
         let antenna = s.vehicle.antenna();
-        let reference = BodyPoint {
-            above_ground_m: 0.0,
-            ..antenna
-        };
-        let tick_every = (s.run.physics_hz / s.run.control_hz).round().max(1.0) as u64;
-        let rig_settle_s = match &s.run.driver {
-            DriverSpec::Controller => 0.0,
-            DriverSpec::OpenLoop(o) => o.settle_s,
-            DriverSpec::Tow(t) => t.settle_s,
-        };
-        let diverged = guard::check_state(0.0, &world.chassis_state(), world.wheels());
-        let prev_origin = world.chassis_state().origin_m;
-        Ok(Simulation {
-            closed_loop: s.run.driver.is_controller(),
-            rig_settle_s,
+        let params = Params {
+            scenario: s.name.clone(),
             seed,
-            dt,
-            gps,
-            attitude,
-            actuator,
-            pot: s.actuator.potentiometer.clone(),
-            pot_noise: rng::stream(seed, "potentiometer.noise"),
-            driver,
-            plan,
-            antenna,
-            reference,
+            dt_s: 1.0 / s.run.physics_hz,
             steps_total: (s.run.duration_s * s.run.physics_hz).round() as u64,
-            pot_every: (s.run.physics_hz / s.run.pot_rate_hz).round().max(1.0) as u64,
-            tick_every,
-            tick_phase: (s.run.control_phase_s * s.run.physics_hz).round() as u64 % tick_every,
-            queue: VecDeque::new(),
-            command_hz: 0.0,
+            stop_when_finished: s.run.stop_when_finished,
+            antenna,
+            reference: BodyPoint {
+                above_ground_m: 0.0,
+                ..antenna
+            },
+            lines: TrueLines::new(&s.controller.field),
+            window: MetricsWindow::of(s),
+        };
+        let parts = Parts::new(s, seed, &params, driver)?;
+        let world = &parts.world;
+        let diverged = guard::check_state(0.0, &world.chassis_state(), world.wheels());
+        let state = LoopState {
+            k: 0,
             counts: Counts::default(),
-            xte: Accumulator::default(),
-            true_offset: Accumulator::default(),
-            events: EventTracker::new(s.controller.guidance.offset_limit_m),
-            wheel_stats: WheelStats::default(),
-            ticks: keep_ticks.then(Vec::new),
-            last_gps: None,
-            last_gyro: None,
+            last_gps_m: None,
+            last_gyro_rad: None,
             last_status: None,
-            distance_m: 0.0,
-            slip_allowance: 0.0,
             finished: false,
-            prev_origin,
             stopped: diverged.is_some(),
             diverged,
-            k: 0,
-            world,
-            s: s.clone(),
+            distance_m: 0.0,
+            prev_origin_m: world.chassis_state().origin_m,
+        };
+        Ok(Simulation {
+            observers: observers(s, keep_ticks),
+            params,
+            parts,
+            state,
         })
     }
 
     /// Simulated time, s.
     pub fn time_s(&self) -> f64 {
-        self.k as f64 * self.dt
+        self.state.k as f64 * self.params.dt_s
     }
 
     /// Whether the run is over: its duration reached, its plan finished (when it stops
     /// then), or stopped by the divergence guard.
     pub fn done(&self) -> bool {
-        self.stopped || self.k >= self.steps_total
+        self.state.stopped || self.state.k >= self.params.steps_total
     }
 
     /// The antenna's true position now, field x and y, m (roll and pitch move it).
     pub fn antenna_xy_m(&self) -> (f64, f64) {
-        let a = self.world.point_m(&self.antenna);
+        let a = self.parts.world.point_m(&self.params.antenna);
         (a.x, a.y)
     }
 
     /// The true state now.
     pub fn state(&self) -> TrueState {
-        let r = self.world.point_m(&self.reference);
+        let world = &self.parts.world;
+        let r = world.point_m(&self.params.reference);
         TrueState {
             t_s: self.time_s(),
-            chassis: self.world.chassis_state(),
+            chassis: world.chassis_state(),
             reference_m: [r.x, r.y],
-            wheel_angle_rad: self.actuator.wheel_angle_rad(),
-            wheels: *self.world.wheels(),
-            tow_n: self.world.tow_n(),
+            wheel_angle_rad: self.parts.actuator.wheel_angle_rad(),
+            wheels: *world.wheels(),
+            tow_n: world.tow_n(),
         }
     }
 
-    /// The window of the metrics: for the controller, row following past the row's first
-    /// `skip_row_start_m`; for a rig, from its `settle_s` on; for an external driver that
-    /// reports no mode (a Python controller), the first row past its first
-    /// `skip_row_start_m`, up to the row's end.
-    fn in_metrics(
-        &self,
-        t_s: f64,
-        status: Option<&Status>,
-        p: &Vector2<f64>,
-    ) -> Option<GuidanceLine> {
-        if !self.closed_loop {
-            return (t_s >= self.rig_settle_s).then(|| self.plan.line(0));
-        }
-        let Some(st) = status else {
-            let line = self.plan.line(0);
-            let along = line.along_m(p);
-            let row_m = self.s.controller.field.row_length_m;
-            return (along >= self.s.run.metrics.skip_row_start_m && along <= row_m)
-                .then_some(line);
-        };
-        if st.mode != Mode::RowFollowing {
-            return None;
-        }
-        let line = self.plan.line(st.pass);
-        (line.along_m(p) >= self.s.run.metrics.skip_row_start_m).then_some(line)
-    }
-
-    /// Advance one physics step; `false` once the run is over (nothing is done then).
+    /// Advance one physics step, in the order the module doc gives; `false` once the run
+    /// is over (nothing is done then).
     pub fn step(&mut self) -> bool {
         if self.done() {
             return false;
         }
-        let dt = self.dt;
-        let k = self.k;
-        let t = k as f64 * dt;
-        let state = self.world.chassis_state();
-        let antenna_m = self.world.point_m(&self.antenna);
-
-        // 1. Sense.
-        if let Some(fix) = self.gps.step(t, antenna_m) {
-            self.counts.gps_fixes += 1;
-            if let Some(m) = fix.measured_field_m {
-                self.last_gps = Some((m.x, m.y));
-                let p = Vector2::new(m.x, m.y);
-                if self.closed_loop {
-                    if let Some(line) = self.in_metrics(t, self.last_status.as_ref(), &p) {
-                        self.xte.push(line.offset_m(&p));
-                    }
-                }
-            }
-            if fix.delivered {
-                self.queue.push_back((fix.arrival_s, fix.sentence));
+        let now = self.now();
+        // Synchronise to t: the sensors, then the driver (and, at a tick, its record).
+        let sensed = self.parts.sensors.synchronize(&now, ());
+        self.sensed(&now, &sensed);
+        let to_driver = ToDriver {
+            sensed,
+            counts: &mut self.state.counts,
+        };
+        if let Some(tick) = self.parts.driver.synchronize(&now, to_driver) {
+            if !self.ticked(&now, tick) {
+                return self.stop();
             }
         }
-        let dt_since = if k == 0 { 0.0 } else { dt };
-        let sample = self.attitude.step(
-            t,
-            dt_since,
-            state.heading_rad,
-            state.yaw_rate_radps,
-            state.roll_rad,
-            state.pitch_rad,
-        );
-
-        // 2. Deliver, in time order.
-        while self.queue.front().is_some_and(|(arrival, _)| *arrival <= t) {
-            if let Some((arrival, line)) = self.queue.pop_front() {
-                self.counts.sentences_delivered += 1;
-                if self.driver.on_nmea(arrival, &line).is_err() {
-                    self.counts.inputs_refused += 1;
-                }
-            }
-        }
-        if let Some(a) = sample {
-            self.last_gyro = Some(a.heading_rad);
-            if self.driver.on_attitude(t, a).is_err() {
-                self.counts.inputs_refused += 1;
-            }
-        }
-        if k.is_multiple_of(self.pot_every) {
-            let noise: f64 = StandardNormal.sample(&mut self.pot_noise);
-            let counts_adc = self
-                .pot
-                .reading_counts(self.actuator.wheel_angle_rad(), noise);
-            match self
-                .driver
-                .on_potentiometer(t, PotentiometerReading { counts: counts_adc })
-            {
-                Ok(rate_hz) => self.command_hz = rate_hz,
-                Err(_) => self.counts.inputs_refused += 1,
-            }
-        }
-
-        // 3. Control.
-        if k % self.tick_every == self.tick_phase {
-            if !self.control_tick(t, &state) {
-                self.stopped = true;
-                return false;
-            }
-            if self.finished && self.s.run.stop_when_finished {
-                self.stopped = true;
-                return false;
-            }
-        }
-
-        // 4. Actuate.
-        let torque_nm = self.world.steering_torque_nm();
-        self.diverged = guard::non_finite(
-            t,
+        // Advance over dt: the actuator against the steering load, then the world.
+        let load = ActuatorInput {
+            command_hz: self.parts.driver.command_hz,
+            torque_nm: self.parts.world.steering_torque_nm(),
+        };
+        if self.diverges(guard::non_finite(
+            now.t_s,
             "the actuator's input",
-            [("command_hz", self.command_hz), ("torque_nm", torque_nm)],
-        );
-        if self.diverged.is_some() {
-            self.stopped = true;
-            return false;
+            load.numbers(),
+        )) {
+            return self.stop();
         }
-        let report = self.actuator.step(self.command_hz, torque_nm, dt);
-        self.counts.steps_lost += report.steps_lost;
-
-        // 5. Step the world.
-        let ramp = if self.s.run.speed_ramp_s > 0.0 {
-            (t / self.s.run.speed_ramp_s).min(1.0)
-        } else {
-            1.0
-        };
-        let heading = nalgebra::Vector2::new(state.heading_rad.sin(), state.heading_rad.cos());
-        let ground_mps = state.velocity_mps.xy().dot(&heading);
-        let planned_mps = self.s.run.speed_mps * ramp;
-        let hold_s = self.s.run.ground_speed_hold_s;
-        if hold_s > 0.0 && planned_mps > 0.0 && !self.finished {
-            // The slip allowance follows the relative speed deficit (an integrator with
-            // time constant `hold_s`), between no allowance and a doubled rim speed.
-            let deficit = (planned_mps - ground_mps) / planned_mps.max(0.05);
-            self.slip_allowance = (self.slip_allowance + dt / hold_s * deficit).clamp(0.0, 1.0);
+        self.state.counts.steps_lost += self.parts.actuator.advance(&now, load);
+        let input = self.drive_train(&now);
+        let after = self.parts.world.advance(&now, input);
+        self.state.counts.physics_steps += 1;
+        self.state.k += 1;
+        let wheels = self.parts.world.wheels();
+        if self.diverges(guard::check_state(self.time_s(), &after, wheels)) {
+            return self.stop();
         }
-        let planned_rim_mps = if self.finished {
-            0.0
-        } else {
-            planned_mps * (1.0 + self.slip_allowance)
-        };
-        let rig = RigState {
-            t_s: t,
-            speed_mps: ground_mps,
-            wheel_angle_rad: self.actuator.wheel_angle_rad(),
-            planned_rim_mps,
-        };
-        let mut input = self.driver.drive_train(&rig);
-        input.steer_rad = self.actuator.wheel_angle_rad();
-        self.world.step_input(&input);
-        self.counts.physics_steps += 1;
-        self.k += 1;
-        let after = self.world.chassis_state();
-        self.diverged = guard::check_state(self.k as f64 * dt, &after, self.world.wheels());
-        if self.diverged.is_some() {
-            self.stopped = true;
-            return false;
-        }
-        self.distance_m += (after.origin_m - self.prev_origin).xy().norm();
-        self.prev_origin = after.origin_m;
+        self.state.distance_m += (after.origin_m - self.state.prev_origin_m).xy().norm();
+        self.state.prev_origin_m = after.origin_m;
         !self.done()
     }
 
-    /// A control tick at `t`: the driver's tick, the log record and the metrics. `false`
-    /// when the record is not finite (the run stops there).
-    fn control_tick(&mut self, t: f64, state: &ChassisState) -> bool {
-        let Ok(tick) = self.driver.tick(t) else {
-            self.counts.inputs_refused += 1;
-            return true;
+    /// The step's time and the true state at it.
+    fn now(&self) -> Now {
+        let k = self.state.k;
+        let dt_s = self.params.dt_s;
+        Now {
+            k,
+            t_s: k as f64 * dt_s,
+            dt_s,
+            chassis: self.parts.world.chassis_state(),
+            antenna_m: self.parts.world.point_m(&self.params.antenna),
+            wheel_angle_rad: self.parts.actuator.wheel_angle_rad(),
+        }
+    }
+
+    /// Stop the run here; `false`, what [`Simulation::step`] returns then.
+    fn stop(&mut self) -> bool {
+        self.state.stopped = true;
+        false
+    }
+
+    /// Whether the guard found `divergence` (kept for the summary).
+    fn diverges(&mut self, divergence: Option<Divergence>) -> bool {
+        let found = divergence.is_some();
+        if found {
+            self.state.diverged = divergence;
+        }
+        found
+    }
+
+    /// What the sensors gave: counted, kept for the log, and a measured fix told to the
+    /// observers with its cross-track error when it lies in the metrics' window (measured
+    /// against the pass of the driver's last status).
+    fn sensed(&mut self, now: &Now, sensed: &Sensed) {
+        if let Some(a) = &sensed.attitude {
+            self.state.last_gyro_rad = Some(a.heading_rad);
+        }
+        let Some(fix) = &sensed.fix else {
+            return;
         };
-        self.counts.controller_ticks += 1;
-        self.command_hz = tick.step_rate_hz;
-        let ref_m = self.world.point_m(&self.reference);
-        let p = Vector2::new(ref_m.x, ref_m.y);
+        self.state.counts.gps_fixes += 1;
+        let Some(m) = fix.measured_field_m else {
+            return;
+        };
+        self.state.last_gps_m = Some((m.x, m.y));
+        let p_m = [m.x, m.y];
+        let (lines, status) = (&self.params.lines, self.state.last_status.as_ref());
+        let in_window = self.params.window.has_fix(lines, now.t_s, status, p_m);
+        let event = FixEvent {
+            t_s: now.t_s,
+            measured_m: p_m,
+            xte_m: in_window.then(|| lines.pass(status.map_or(0, |s| s.pass)).offset_m(p_m)),
+        };
+        for o in &mut self.observers {
+            o.on_fix(&event);
+        }
+    }
+
+    /// A control tick: its record, checked by the guard, goes to the observers. `false`
+    /// when the run stops here: the record is not finite, or the plan is finished and the
+    /// run stops then.
+    fn ticked(&mut self, now: &Now, tick: DriverTick) -> bool {
+        let r = self.parts.world.point_m(&self.params.reference);
+        let p_m = [r.x, r.y];
         let status = tick.status.as_ref();
-        let pass = status.map_or(0, |s| s.pass);
-        let line = self.plan.line(pass);
-        let offset = line.offset_m(&p);
-        let wheels = *self.world.wheels();
-        let tow_n = self.world.tow_n();
-        let record = TickRecord {
-            t_s: t,
+        let offset_m = self
+            .params
+            .lines
+            .pass(status.map_or(0, |s| s.pass))
+            .offset_m(p_m);
+        let record = self.record(now, &tick, r, offset_m);
+        if self.diverges(guard::non_finite(
+            now.t_s,
+            "the log record's",
+            record.numbers(),
+        )) {
+            return false;
+        }
+        let world = &self.parts.world;
+        let event = TickEvent {
+            record: &record,
+            status,
+            reference_m: p_m,
+            wheels: world.wheels(),
+            tow_n: world.tow_n(),
+            in_window: (self.params.window).has_tick(&self.params.lines, now.t_s, status, p_m),
+        };
+        for o in &mut self.observers {
+            o.on_tick(&event);
+        }
+        self.state.finished |= status.is_some_and(|s| s.mode == Mode::Finished);
+        self.state.last_status = tick.status;
+        !(self.state.finished && self.params.stop_when_finished)
+    }
+
+    /// The log record of `tick` at `now`, the reference point at `ref_m`, `offset_m` from
+    /// its pass.
+    fn record(
+        &self,
+        now: &Now,
+        tick: &DriverTick,
+        ref_m: Vector3<f64>,
+        offset_m: f64,
+    ) -> TickRecord {
+        let (c, status) = (&now.chassis, tick.status.as_ref());
+        let wheels = self.parts.world.wheels();
+        let estimate = |i: usize| status.and_then(|s| s.estimate.map(|e| e[i]));
+        TickRecord {
+            t_s: now.t_s,
             true_x_m: ref_m.x,
             true_y_m: ref_m.y,
-            true_heading_rad: state.heading_rad,
-            true_roll_rad: state.roll_rad,
-            true_pitch_rad: state.pitch_rad,
-            true_speed_mps: state.velocity_mps.xy().norm(),
-            true_steer_rad: self.actuator.wheel_angle_rad(),
+            true_heading_rad: c.heading_rad,
+            true_roll_rad: c.roll_rad,
+            true_pitch_rad: c.pitch_rad,
+            true_speed_mps: c.velocity_mps.xy().norm(),
+            true_steer_rad: now.wheel_angle_rad,
             sinkage_m: std::array::from_fn(|i| wheels[i].sinkage_m),
             slip: std::array::from_fn(|i| wheels[i].forces.slip),
-            gps_x_m: self.last_gps.map(|g| g.0),
-            gps_y_m: self.last_gps.map(|g| g.1),
-            gyro_heading_rad: self.last_gyro,
+            gps_x_m: self.state.last_gps_m.map(|g| g.0),
+            gps_y_m: self.state.last_gps_m.map(|g| g.1),
+            gyro_heading_rad: self.state.last_gyro_rad,
             mode: status.map(|s| s.mode),
-            pass,
-            est_x_m: status.and_then(|s| s.estimate.map(|e| e[0])),
-            est_y_m: status.and_then(|s| s.estimate.map(|e| e[1])),
-            est_heading_rad: status.and_then(|s| s.estimate.map(|e| e[2])),
+            pass: status.map_or(0, |s| s.pass),
+            est_x_m: estimate(0),
+            est_y_m: estimate(1),
+            est_heading_rad: estimate(2),
             est_offset_m: status.and_then(|s| s.offset_m),
             target_angle_rad: status.and_then(|s| s.target_angle_rad),
             steer_target_rad: tick.steer_target_rad,
-            step_rate_hz: self.command_hz,
-            true_offset_m: offset,
-            wheels: Some(WheelTick::of(&wheels, tow_n)),
+            step_rate_hz: tick.step_rate_hz,
+            true_offset_m: offset_m,
+            wheels: Some(WheelTick::of(wheels, self.parts.world.tow_n())),
+        }
+    }
+
+    /// The world's input for the step at `now`: the drive train the driver gives (from the
+    /// speed program and the ground speed along the heading) and the actuator's angle.
+    fn drive_train(&mut self, now: &Now) -> crate::world::physics::StepInput {
+        let c = &now.chassis;
+        let heading = nalgebra::Vector2::new(c.heading_rad.sin(), c.heading_rad.cos());
+        let ground_mps = c.velocity_mps.xy().dot(&heading);
+        let planned_rim_mps = self
+            .parts
+            .speed
+            .rim_mps(now, ground_mps, self.state.finished);
+        let steer_rad = self.parts.actuator.wheel_angle_rad();
+        let rig = RigState {
+            t_s: now.t_s,
+            speed_mps: ground_mps,
+            wheel_angle_rad: steer_rad,
+            planned_rim_mps,
         };
-        self.diverged = guard::non_finite(t, "the log record's", record.numbers());
-        if self.diverged.is_some() {
-            return false;
-        }
-        let window = self.in_metrics(t, status, &p).is_some();
-        if window {
-            self.true_offset.push(offset);
-            self.wheel_stats.push(&p, &wheels, tow_n);
-        }
-        if let Some(st) = status {
-            self.events.tick(t, st.mode, st.pass, offset, [p.x, p.y]);
-            if st.mode == Mode::Finished {
-                self.finished = true;
-            }
-        }
-        if let Some(ticks) = self.ticks.as_mut() {
-            ticks.push(record);
-        }
-        self.last_status = tick.status;
-        true
+        self.parts.driver.drive_train(&rig, steer_rad)
     }
 
     /// Run to the end.
@@ -447,27 +438,99 @@ impl Simulation {
         self.finish()
     }
 
-    /// The run's output so far: its summary and, if kept, its ticks.
+    /// The run's output so far: its summary and, if kept, its ticks. Each observer writes
+    /// its part.
     pub fn finish(self) -> RunOutput {
-        let mut events = self.events.finish();
-        events.diverged = self.diverged;
-        let weight_n = self.s.vehicle.mass_kg * vehicle_model::STANDARD_GRAVITY_MPS2;
-        RunOutput {
+        let sim_time_s = self.time_s();
+        let state = self.state;
+        let mut out = RunOutput {
             summary: Summary {
-                scenario: self.s.name.clone(),
-                seed: self.seed,
-                sim_time_s: self.k as f64 * self.dt,
-                finished: self.finished && events.diverged.is_none(),
-                distance_m: self.distance_m,
-                metrics: Metrics {
-                    xte_gps: self.xte.stat(),
-                    true_offset: self.true_offset.stat(),
-                },
-                counts: self.counts,
-                events,
-                wheels: self.wheel_stats.summary(weight_n, !self.closed_loop),
+                scenario: self.params.scenario,
+                seed: self.params.seed,
+                sim_time_s,
+                finished: state.finished && state.diverged.is_none(),
+                distance_m: state.distance_m,
+                metrics: Metrics::default(),
+                counts: state.counts,
+                events: Events::default(),
+                wheels: WheelSummary::default(),
             },
-            ticks: self.ticks,
+            ticks: None,
+        };
+        for o in self.observers {
+            o.finish(&mut out);
         }
+        out.summary.events.diverged = state.diverged;
+        out
     }
+}
+
+impl Parts {
+    /// The parts of a run of `s` with `seed`, driven by `driver`.
+    fn new(
+        s: &Scenario,
+        seed: u64,
+        params: &Params,
+        driver: Box<dyn Driver>,
+    ) -> Result<Self, RunError> {
+        let (start_x_m, start_y_m) = s.start_m();
+        let heading = params.lines.pass(0).heading_rad + s.run.start.heading_error_deg.to_radians();
+        let world = World::new(
+            terrain_of(s, seed),
+            s.vehicle.clone(),
+            start_x_m,
+            start_y_m,
+            heading,
+            params.dt_s,
+        )?;
+        let frame = s.controller.field.frame()?;
+        let sensors = Sensors {
+            gps: GpsReceiver::new(s.sensors.gps.clone(), frame, seed)?,
+            attitude: AttitudeSensor::new(s.sensors.attitude.clone(), seed, heading)?,
+            pot: Potentiometer {
+                params: s.actuator.potentiometer.clone(),
+                noise: rng::stream(seed, "potentiometer.noise"),
+                every: (s.run.physics_hz / s.run.pot_rate_hz).round().max(1.0) as u64,
+            },
+        };
+        let tick_every = (s.run.physics_hz / s.run.control_hz).round().max(1.0) as u64;
+        Ok(Parts {
+            world,
+            sensors,
+            driver: DriverPort {
+                driver,
+                queue: VecDeque::new(),
+                command_hz: 0.0,
+                tick_every,
+                tick_phase: (s.run.control_phase_s * s.run.physics_hz).round() as u64 % tick_every,
+            },
+            actuator: SteeringActuator::new(s.actuator.stepper.clone(), s.actuator.linkage.clone()),
+            speed: SpeedHold {
+                speed_mps: s.run.speed_mps,
+                ramp_s: s.run.speed_ramp_s,
+                hold_s: s.run.ground_speed_hold_s,
+                slip_allowance: 0.0,
+            },
+        })
+    }
+}
+
+/// The observers of a run of `s`: its metrics, events and wheels, and its log when
+/// `keep_ticks`.
+fn observers(s: &Scenario, keep_ticks: bool) -> Vec<Box<dyn StepObserver>> {
+    let mut observers: Vec<Box<dyn StepObserver>> = vec![
+        Box::new(OffsetMetrics::default()),
+        Box::new(EventLog(EventTracker::new(
+            s.controller.guidance.offset_limit_m,
+        ))),
+        Box::new(WheelLog {
+            stats: WheelStats::default(),
+            weight_n: s.vehicle.mass_kg * vehicle_model::STANDARD_GRAVITY_MPS2,
+            fit_circle: !s.run.driver.is_controller(),
+        }),
+    ];
+    if keep_ticks {
+        observers.push(Box::new(TickLog::default()));
+    }
+    observers
 }

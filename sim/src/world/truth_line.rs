@@ -122,7 +122,11 @@ mod tests {
                     for p_m in [[0.0, 0.0], [3.25, -7.5], [-41.0, 102.7], [1e4, 0.3]] {
                         let p = Vector2::new(p_m[0], p_m[1]);
                         let case = format!("{turn:?} {heading_deg}° pass {i} at {p_m:?}");
-                        assert_eq!(t.offset_m(p_m).to_bits(), c.offset_m(&p).to_bits(), "{case}");
+                        assert_eq!(
+                            t.offset_m(p_m).to_bits(),
+                            c.offset_m(&p).to_bits(),
+                            "{case}"
+                        );
                         assert_eq!(t.along_m(p_m).to_bits(), c.along_m(&p).to_bits(), "{case}");
                     }
                 }

@@ -1,0 +1,282 @@
+//! The parts of the loop and their one step signature each, after Project Chrono::Vehicle:
+//! at every physics step each part first **synchronises** to the step's time (reads the
+//! true state at `t` and exchanges its inputs and outputs with the others), then the parts
+//! with dynamics of their own **advance** over `dt`. [`crate::world::simulation`] calls
+//! them, in the order its module doc gives.
+//!
+//! - [`Sensors`] synchronise: the GPS receiver, the attitude sensor and the potentiometer
+//!   sample the truth at `t` ([`Sensed`]);
+//! - [`DriverPort`] synchronises: what reached the machine's computer by `t` is delivered
+//!   to the [`Driver`], and at its control ticks the driver ticks;
+//! - the steering actuator advances: the stepper runs the last command for `dt` against
+//!   the steering load ([`ActuatorInput`]);
+//! - the [`World`] advances: one physics step with the wheel angle the actuator reached
+//!   and the drive train the driver and the [`SpeedHold`] give.
+
+use crate::world::driver::{Driver, DriverTick, RigState};
+use crate::world::physics::{ChassisState, StepInput, World};
+use crate::world::run::Counts;
+use crate::world::sensors::{AttitudeSensor, GpsFix, GpsReceiver};
+use controller::controller::{AttitudeSample, PotentiometerReading};
+use nalgebra::Vector3;
+use rand_chacha::ChaCha8Rng;
+use rand_distr::{Distribution, StandardNormal};
+use std::collections::VecDeque;
+use vehicle_model::potentiometer::PotentiometerParams;
+use vehicle_model::steering::SteeringActuator;
+
+/// The time of one physics step and the true state every part synchronises to.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Now {
+    /// The step's index, from 0.
+    pub k: u64,
+    /// Its time, `k · dt`, s.
+    pub t_s: f64,
+    /// The physics step, s.
+    pub dt_s: f64,
+    /// The chassis at `t`.
+    pub chassis: ChassisState,
+    /// The antenna's true position at `t`, field frame, m.
+    pub antenna_m: Vector3<f64>,
+    /// The front-wheel angle at `t`, rad.
+    pub wheel_angle_rad: f64,
+}
+
+/// A part that synchronises to the step's time: it reads the truth in `now`, takes its
+/// `Input` and gives what the others need from it (Chrono's `Synchronize`).
+pub trait Synchronize {
+    /// What it is given at the step's time.
+    type Input<'a>;
+    /// What it gives.
+    type Output;
+    /// Synchronise to `now`.
+    fn synchronize(&mut self, now: &Now, input: Self::Input<'_>) -> Self::Output;
+}
+
+/// A part with dynamics of its own, moved from `now.t_s` over `now.dt_s` (Chrono's
+/// `Advance`).
+pub trait Advance {
+    /// What drives it over the step.
+    type Input;
+    /// What it reports of the step.
+    type Output;
+    /// Advance over the step.
+    fn advance(&mut self, now: &Now, input: Self::Input) -> Self::Output;
+}
+
+/// The front-wheel potentiometer: read at its rate, with ADC noise.
+pub struct Potentiometer {
+    /// Its transfer function.
+    pub params: PotentiometerParams,
+    /// Its noise stream.
+    pub noise: ChaCha8Rng,
+    /// Read every this many physics steps.
+    pub every: u64,
+}
+
+/// The machine's sensors.
+pub struct Sensors {
+    /// The RTK-GPS receiver.
+    pub gps: GpsReceiver,
+    /// The attitude sensor.
+    pub attitude: AttitudeSensor,
+    /// The potentiometer on the steering.
+    pub pot: Potentiometer,
+}
+
+/// What the sensors gave at one step (each `None` between its epochs).
+pub struct Sensed {
+    /// A GPS fix, with its sentence.
+    pub fix: Option<GpsFix>,
+    /// An attitude sample.
+    pub attitude: Option<AttitudeSample>,
+    /// A potentiometer reading.
+    pub pot: Option<PotentiometerReading>,
+}
+
+impl Synchronize for Sensors {
+    type Input<'a> = ();
+    type Output = Sensed;
+
+    /// The GPS fix at the antenna's true position, the gyro integrated since the last
+    /// step (nothing at the first), the potentiometer at the wheel angle.
+    fn synchronize(&mut self, now: &Now, (): ()) -> Sensed {
+        let fix = self.gps.step(now.t_s, now.antenna_m);
+        let dt_since = if now.k == 0 { 0.0 } else { now.dt_s };
+        let c = &now.chassis;
+        let attitude = self.attitude.step(
+            now.t_s,
+            dt_since,
+            c.heading_rad,
+            c.yaw_rate_radps,
+            c.roll_rad,
+            c.pitch_rad,
+        );
+        let pot = now.k.is_multiple_of(self.pot.every).then(|| {
+            let noise: f64 = StandardNormal.sample(&mut self.pot.noise);
+            let counts = self.pot.params.reading_counts(now.wheel_angle_rad, noise);
+            PotentiometerReading { counts }
+        });
+        Sensed { fix, attitude, pot }
+    }
+}
+
+/// The machine's computer's side of the loop: the serial line's queue of sentences in
+/// flight, the [`Driver`] and the stepper command it gave last.
+pub struct DriverPort {
+    /// What drives the machine.
+    pub driver: Box<dyn Driver>,
+    /// Sentences sent and not yet arrived: (arrival time, bytes), in time order.
+    pub queue: VecDeque<(f64, Vec<u8>)>,
+    /// The stepper command from the last reading or tick, signed steps/s.
+    pub command_hz: f64,
+    /// The driver ticks every this many physics steps…
+    pub tick_every: u64,
+    /// … at steps `k` with `k mod tick_every` this.
+    pub tick_phase: u64,
+}
+
+/// What reaches the driver at one step, and the counters it keeps.
+pub struct ToDriver<'a> {
+    /// The sensors' outputs.
+    pub sensed: Sensed,
+    /// The run's counters (deliveries, refusals, ticks).
+    pub counts: &'a mut Counts,
+}
+
+impl Synchronize for DriverPort {
+    type Input<'a> = ToDriver<'a>;
+    type Output = Option<DriverTick>;
+
+    /// The fix's sentence goes on the line; every sentence that arrived by `t` is
+    /// delivered (stamped with its arrival), then the attitude sample and the
+    /// potentiometer reading (which returns a stepper command). At a control tick, the
+    /// driver's tick (`None` otherwise, or when the driver refused it).
+    fn synchronize(&mut self, now: &Now, input: ToDriver<'_>) -> Option<DriverTick> {
+        let ToDriver { sensed, counts } = input;
+        let t = now.t_s;
+        if let Some(fix) = sensed.fix.filter(|f| f.delivered) {
+            self.queue.push_back((fix.arrival_s, fix.sentence));
+        }
+        while self.queue.front().is_some_and(|(arrival, _)| *arrival <= t) {
+            if let Some((arrival, line)) = self.queue.pop_front() {
+                counts.sentences_delivered += 1;
+                if self.driver.on_nmea(arrival, &line).is_err() {
+                    counts.inputs_refused += 1;
+                }
+            }
+        }
+        if let Some(a) = sensed.attitude {
+            if self.driver.on_attitude(t, a).is_err() {
+                counts.inputs_refused += 1;
+            }
+        }
+        if let Some(reading) = sensed.pot {
+            match self.driver.on_potentiometer(t, reading) {
+                Ok(rate_hz) => self.command_hz = rate_hz,
+                Err(_) => counts.inputs_refused += 1,
+            }
+        }
+        if now.k % self.tick_every != self.tick_phase {
+            return None;
+        }
+        let Ok(tick) = self.driver.tick(t) else {
+            counts.inputs_refused += 1;
+            return None;
+        };
+        counts.controller_ticks += 1;
+        self.command_hz = tick.step_rate_hz;
+        Some(tick)
+    }
+}
+
+/// What drives the steering actuator over a step.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ActuatorInput {
+    /// The stepper command, signed steps/s.
+    pub command_hz: f64,
+    /// The steering load from the world, N·m.
+    pub torque_nm: f64,
+}
+
+impl ActuatorInput {
+    /// Its numbers by name, for the divergence guard.
+    pub fn numbers(&self) -> [(&'static str, f64); 2] {
+        [
+            ("command_hz", self.command_hz),
+            ("torque_nm", self.torque_nm),
+        ]
+    }
+}
+
+impl Advance for SteeringActuator {
+    type Input = ActuatorInput;
+    /// Stepper steps lost over the step.
+    type Output = u64;
+
+    fn advance(&mut self, now: &Now, input: ActuatorInput) -> u64 {
+        self.step(input.command_hz, input.torque_nm, now.dt_s)
+            .steps_lost
+    }
+}
+
+impl Advance for World {
+    type Input = StepInput;
+    /// The chassis after the step.
+    type Output = ChassisState;
+
+    /// One physics step of the `dt` the world was built with (the run's `now.dt_s`).
+    fn advance(&mut self, _now: &Now, input: StepInput) -> ChassisState {
+        self.step_input(&input);
+        self.chassis_state()
+    }
+}
+
+/// The run's speed program: `run.speed_mps` after its ramp, and the ground-speed hold that
+/// lets the rims turn faster when the wheels slip.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SpeedHold {
+    /// The planned ground speed, m/s.
+    pub speed_mps: f64,
+    /// Its ramp from standstill, s (0: none).
+    pub ramp_s: f64,
+    /// The hold's time constant, s (0: no hold).
+    pub hold_s: f64,
+    /// The slip allowance: the rims turn `1 + a` times the planned speed.
+    pub slip_allowance: f64,
+}
+
+impl SpeedHold {
+    /// The rim speed for the step at `now`, with the machine at `ground_mps` along its
+    /// heading; 0 once the plan is `finished`.
+    pub fn rim_mps(&mut self, now: &Now, ground_mps: f64, finished: bool) -> f64 {
+        let ramp = if self.ramp_s > 0.0 {
+            (now.t_s / self.ramp_s).min(1.0)
+        } else {
+            1.0
+        };
+        let planned_mps = self.speed_mps * ramp;
+        if self.hold_s > 0.0 && planned_mps > 0.0 && !finished {
+            // The slip allowance follows the relative speed deficit (an integrator with
+            // time constant `hold_s`), between no allowance and a doubled rim speed.
+            let deficit = (planned_mps - ground_mps) / planned_mps.max(0.05);
+            self.slip_allowance =
+                (self.slip_allowance + now.dt_s / self.hold_s * deficit).clamp(0.0, 1.0);
+        }
+        if finished {
+            0.0
+        } else {
+            planned_mps * (1.0 + self.slip_allowance)
+        }
+    }
+}
+
+impl DriverPort {
+    /// The drive train for the step about to run, from the rig's view of it; the steering
+    /// is the actuator's angle `steer_rad`.
+    pub fn drive_train(&mut self, rig: &RigState, steer_rad: f64) -> StepInput {
+        let mut input = self.driver.drive_train(rig);
+        input.steer_rad = steer_rad;
+        input
+    }
+}
