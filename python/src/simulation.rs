@@ -509,10 +509,7 @@ impl PySimulation {
         .map_err(|p| paddysim_error(py, format!("finishing panicked: {p}")))?;
         let (summary, cols) = out;
         let summary = summary_json(&summary).map_err(|e| json_error(py, e))?;
-        let log = match cols {
-            Some(cols) => Some(columns_dict(py, cols.map_err(|e| paddysim_error(py, e))?)?),
-            None => None,
-        };
+        let log = cols.map(|cols| columns_dict(py, cols)).transpose()?;
         Ok((summary, log))
     }
 }
