@@ -156,6 +156,34 @@ pub struct OffsetStat {
 mod tests {
     use super::*;
 
+    /// A rig's window opens at its settle time and holds no fix; a driver without a mode
+    /// is measured on the first row, past its skipped start, up to its end.
+    #[test]
+    fn the_window_of_a_rig_and_of_a_driver_without_a_mode() {
+        let s = scenarios::builtin::get("paddy-field").unwrap().unwrap();
+        let lines = TrueLines::new(&s.controller.field);
+        let rig = MetricsWindow::AfterSettle { settle_s: 2.0 };
+        assert!(!rig.has_tick(&lines, 1.9, None, [0.0, 0.0]));
+        assert!(rig.has_tick(&lines, 2.0, None, [0.0, 0.0]));
+        assert!(!rig.has_fix(&lines, 5.0, None, [0.0, 0.0]));
+        let rows = MetricsWindow::Rows {
+            skip_row_start_m: 3.0,
+            row_length_m: 50.0,
+        };
+        let first = lines.pass(0);
+        let (sin, cos) = first.heading_rad.sin_cos();
+        let at = |along_m: f64| {
+            [
+                first.start_m[0] + sin * along_m,
+                first.start_m[1] + cos * along_m,
+            ]
+        };
+        assert!(!rows.has_tick(&lines, 0.0, None, at(2.0)));
+        assert!(rows.has_tick(&lines, 0.0, None, at(10.0)));
+        assert!(rows.has_fix(&lines, 0.0, None, at(10.0)));
+        assert!(!rows.has_tick(&lines, 0.0, None, at(51.0)));
+    }
+
     #[test]
     fn closed_forms() {
         let mut a = Accumulator::default();

@@ -48,8 +48,7 @@ use crate::world::run::{
 };
 use crate::world::sensors::{AttitudeSensor, GpsReceiver};
 use crate::world::subsystems::{
-    ActuatorInput, Advance, DriverPort, Now, Potentiometer, Sensed, Sensors, SpeedHold,
-    Synchronize, ToDriver,
+    ActuatorInput, Advance, DriverPort, Now, Potentiometer, Sensed, Sensors, SpeedHold, Synchronize,
 };
 use crate::world::truth_line::TrueLines;
 use crate::world::wheel_stats::{WheelStats, WheelSummary};
@@ -243,11 +242,8 @@ impl Simulation {
         // Synchronise to t: the sensors, then the driver (and, at a tick, its record).
         let sensed = self.parts.sensors.synchronize(&now, ());
         self.sensed(&now, &sensed);
-        let to_driver = ToDriver {
-            sensed,
-            counts: &mut self.state.counts,
-        };
-        if let Some(tick) = self.parts.driver.synchronize(&now, to_driver) {
+        let tick = (self.parts.driver).synchronize(&now, (sensed, &mut self.state.counts));
+        if let Some(tick) = tick {
             if !self.ticked(&now, tick) {
                 return self.stop();
             }
@@ -257,11 +253,8 @@ impl Simulation {
             command_hz: self.parts.driver.command_hz,
             torque_nm: self.parts.world.steering_torque_nm(),
         };
-        if self.diverges(guard::non_finite(
-            now.t_s,
-            "the actuator's input",
-            load.numbers(),
-        )) {
+        let bad_load = guard::non_finite(now.t_s, "the actuator's input", load.numbers());
+        if self.diverges(bad_load) {
             return self.stop();
         }
         self.state.counts.steps_lost += self.parts.actuator.advance(&now, load);
@@ -269,8 +262,8 @@ impl Simulation {
         let after = self.parts.world.advance(&now, input);
         self.state.counts.physics_steps += 1;
         self.state.k += 1;
-        let wheels = self.parts.world.wheels();
-        if self.diverges(guard::check_state(self.time_s(), &after, wheels)) {
+        let bad_state = guard::check_state(self.time_s(), &after, self.parts.world.wheels());
+        if self.diverges(bad_state) {
             return self.stop();
         }
         self.state.distance_m += (after.origin_m - self.state.prev_origin_m).xy().norm();

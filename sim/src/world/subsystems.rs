@@ -136,24 +136,17 @@ pub struct DriverPort {
     pub tick_phase: u64,
 }
 
-/// What reaches the driver at one step, and the counters it keeps.
-pub struct ToDriver<'a> {
-    /// The sensors' outputs.
-    pub sensed: Sensed,
-    /// The run's counters (deliveries, refusals, ticks).
-    pub counts: &'a mut Counts,
-}
-
 impl Synchronize for DriverPort {
-    type Input<'a> = ToDriver<'a>;
+    /// The sensors' outputs, and the run's counters (deliveries, refusals, ticks).
+    type Input<'a> = (Sensed, &'a mut Counts);
     type Output = Option<DriverTick>;
 
     /// The fix's sentence goes on the line; every sentence that arrived by `t` is
     /// delivered (stamped with its arrival), then the attitude sample and the
     /// potentiometer reading (which returns a stepper command). At a control tick, the
     /// driver's tick (`None` otherwise, or when the driver refused it).
-    fn synchronize(&mut self, now: &Now, input: ToDriver<'_>) -> Option<DriverTick> {
-        let ToDriver { sensed, counts } = input;
+    fn synchronize(&mut self, now: &Now, input: (Sensed, &mut Counts)) -> Option<DriverTick> {
+        let (sensed, counts) = input;
         let t = now.t_s;
         if let Some(fix) = sensed.fix.filter(|f| f.delivered) {
             self.queue.push_back((fix.arrival_s, fix.sentence));
@@ -187,6 +180,16 @@ impl Synchronize for DriverPort {
         counts.controller_ticks += 1;
         self.command_hz = tick.step_rate_hz;
         Some(tick)
+    }
+}
+
+impl DriverPort {
+    /// The drive train for the step about to run, from the rig's view of it; the steering
+    /// is the actuator's angle `steer_rad`.
+    pub fn drive_train(&mut self, rig: &RigState, steer_rad: f64) -> StepInput {
+        let mut input = self.driver.drive_train(rig);
+        input.steer_rad = steer_rad;
+        input
     }
 }
 
@@ -268,15 +271,5 @@ impl SpeedHold {
         } else {
             planned_mps * (1.0 + self.slip_allowance)
         }
-    }
-}
-
-impl DriverPort {
-    /// The drive train for the step about to run, from the rig's view of it; the steering
-    /// is the actuator's angle `steer_rad`.
-    pub fn drive_train(&mut self, rig: &RigState, steer_rad: f64) -> StepInput {
-        let mut input = self.driver.drive_train(rig);
-        input.steer_rad = steer_rad;
-        input
     }
 }
