@@ -17,8 +17,9 @@
 
 use controller::config::{FieldConfig, TurnSide};
 
-/// An angle wrapped to (−π, π], rad.
-fn wrap_rad(a_rad: f64) -> f64 {
+/// An angle wrapped to (−π, π], rad: the truth's own, so that the truth's figures (these
+/// passes, the wheels' circle) use no controller code.
+pub fn wrap_rad(a_rad: f64) -> f64 {
     let tau = std::f64::consts::TAU;
     let w = a_rad - tau * ((a_rad + std::f64::consts::PI) / tau).floor();
     if w <= -std::f64::consts::PI {
@@ -107,6 +108,17 @@ mod tests {
     /// either side's geometry fails here.
     #[test]
     fn the_truth_agrees_with_the_controllers_plan() {
+        for a_rad in [
+            -7.0,
+            -std::f64::consts::PI,
+            0.0,
+            std::f64::consts::PI,
+            3.5,
+            10.0,
+        ] {
+            let controllers = controller::estimator::wrap_angle_rad(a_rad);
+            assert_eq!(wrap_rad(a_rad).to_bits(), controllers.to_bits(), "{a_rad}");
+        }
         let s = scenarios::builtin::get("paddy-field").unwrap().unwrap();
         for turn in [TurnSide::Right, TurnSide::Left] {
             for heading_deg in [0.0, 17.5, 93.0, -150.0, 180.0, 271.3] {

@@ -4,7 +4,7 @@
 //! reference point's circle: its path radius and least-squares circle.
 
 use crate::world::physics::WheelReport;
-use controller::estimator::wrap_angle_rad;
+use crate::world::truth_line::wrap_rad;
 use nalgebra::Vector2;
 use serde::{Deserialize, Serialize};
 
@@ -145,7 +145,7 @@ pub fn fit(points: &[[f64; 2]]) -> Option<CircleFit> {
         sq += d * d;
         let a = dy.atan2(dx);
         if let Some(b) = prev {
-            arc += wrap_angle_rad(a - b);
+            arc += wrap_rad(a - b);
         }
         prev = Some(a);
     }
@@ -181,7 +181,7 @@ fn path_length_and_turn(points: &[[f64; 2]]) -> (f64, f64) {
         last_step = step;
         let dir = dy.atan2(dx);
         if let Some(p) = prev_dir {
-            turn_rad += wrap_angle_rad(dir - p);
+            turn_rad += wrap_rad(dir - p);
         }
         prev_dir = Some(dir);
     }
