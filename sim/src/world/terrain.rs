@@ -1,8 +1,14 @@
 //! The terrain as a query interface: soil-surface and hardpan heights, their gradients, and
 //! the ground at a point. Built once from a [`TerrainSpec`]; the hardpan is also sampled
 //! into the rapier height field the wheels' rays are cast against (see `physics`).
+//!
+//! The physics' force elements see a terrain only through [`TerrainQuery`] (after Chrono's
+//! `ChTerrain`: height, normal and soil at a point), so how a terrain holds its field (one
+//! grid over the whole area, as [`Terrain`] does, or tiles made as they are needed) is the
+//! terrain's own affair.
 
 use crate::world::rng;
+use nalgebra::Vector3;
 use rand::Rng;
 use rand_distr::{Distribution, StandardNormal};
 use scenarios::terrain::{RandomField, Rect, RoughnessSpectrum, Slope, TerrainSpec};
@@ -310,6 +316,84 @@ impl Terrain {
             (self.soil_height_m(x_m + e, y_m) - self.soil_height_m(x_m - e, y_m)) / (2.0 * e),
             (self.soil_height_m(x_m, y_m + e) - self.soil_height_m(x_m, y_m - e)) / (2.0 * e),
         )
+    }
+}
+
+/// What the physics asks of a terrain at a point `(x_m, y_m)` of the field frame.
+pub trait TerrainQuery {
+    /// Height of the soil surface (the top of the ground the wheels sink into), metres.
+    fn soil_height_m(&self, x_m: f64, y_m: f64) -> f64;
+    /// Gradient of the soil surface `(∂h/∂x, ∂h/∂y)`.
+    fn soil_gradient(&self, x_m: f64, y_m: f64) -> (f64, f64);
+    /// Height of the hardpan (the firm floor under the soft layer), metres.
+    fn hardpan_height_m(&self, x_m: f64, y_m: f64) -> f64;
+    /// The ground (its soil and hardpan parameters) at a point.
+    fn ground_at(&self, x_m: f64, y_m: f64) -> &Ground;
+    /// The soft layer's strength at a point, as a factor of its ground's nominal soil.
+    fn soil_strength_at(&self, x_m: f64, y_m: f64) -> f64;
+
+    /// The soil surface at a point: height and gradient, read together.
+    fn surface_at(&self, x_m: f64, y_m: f64) -> Surface {
+        Surface {
+            height_m: self.soil_height_m(x_m, y_m),
+            gradient: self.soil_gradient(x_m, y_m),
+        }
+    }
+
+    /// The soil at a point: the ground and its strength factor, as the tyre law takes them.
+    fn soil_at(&self, x_m: f64, y_m: f64) -> Soil<'_> {
+        Soil {
+            ground: self.ground_at(x_m, y_m),
+            strength: self.soil_strength_at(x_m, y_m),
+        }
+    }
+}
+
+/// The soil surface at a point ([`TerrainQuery::surface_at`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Surface {
+    /// Height, metres.
+    pub height_m: f64,
+    /// `(∂h/∂x, ∂h/∂y)`.
+    pub gradient: (f64, f64),
+}
+
+impl Surface {
+    /// The unit normal, up.
+    pub fn normal(&self) -> Vector3<f64> {
+        let (gx, gy) = self.gradient;
+        Vector3::new(-gx, -gy, 1.0).normalize()
+    }
+}
+
+/// The soil at a point ([`TerrainQuery::soil_at`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Soil<'a> {
+    /// The ground's parameters.
+    pub ground: &'a Ground,
+    /// The soft layer's strength factor (1: the ground's nominal soil).
+    pub strength: f64,
+}
+
+impl TerrainQuery for Terrain {
+    fn soil_height_m(&self, x_m: f64, y_m: f64) -> f64 {
+        Terrain::soil_height_m(self, x_m, y_m)
+    }
+
+    fn soil_gradient(&self, x_m: f64, y_m: f64) -> (f64, f64) {
+        Terrain::soil_gradient(self, x_m, y_m)
+    }
+
+    fn hardpan_height_m(&self, x_m: f64, y_m: f64) -> f64 {
+        Terrain::hardpan_height_m(self, x_m, y_m)
+    }
+
+    fn ground_at(&self, x_m: f64, y_m: f64) -> &Ground {
+        Terrain::ground_at(self, x_m, y_m)
+    }
+
+    fn soil_strength_at(&self, x_m: f64, y_m: f64) -> f64 {
+        Terrain::soil_strength_at(self, x_m, y_m)
     }
 }
 
