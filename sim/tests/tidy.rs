@@ -324,8 +324,9 @@ fn modules(dir: &str) -> Vec<String> {
     out
 }
 
-const MODULE_FOLDERS: [&str; 5] = [
+const MODULE_FOLDERS: [&str; 6] = [
     "sim/src/world",
+    "sim/src/world/physics",
     "sim/src/world/sensors",
     "sim/src/lab",
     "sim/src/replay",

@@ -291,105 +291,116 @@ impl Tyre {
             ..WheelForces::default()
         };
 
+        let c = ContactInputs {
+            d,
+            b,
+            s,
+            s_rate,
+            slip,
+            tan_alpha,
+            motion,
+        };
         match ground {
-            Ground::Firm {
-                friction_coeff,
-                rolling_resistance_coeff,
-                cornering_stiffness_per_rad,
-                longitudinal_stiffness,
-                stiffness_n_per_m,
-                damping_n_s_per_m,
-            } => {
-                let normal = if s > 0.0 {
-                    (stiffness_n_per_m * s + damping_n_s_per_m * s_rate).max(0.0)
-                } else {
-                    0.0
-                };
-                let fx = longitudinal_stiffness * normal * slip;
-                let fy = -cornering_stiffness_per_rad * normal * tan_alpha;
-                let limit = friction_coeff.max(0.0) * normal;
-                let (fx, fy) = limit_resultant(fx, fy, limit);
-                let rr = rolling_resistance_coeff.max(0.0) * normal;
-                out.normal_n = normal;
-                out.long_n = fx - rr * motion;
-                out.thrust_n = fx;
-                out.lat_n = fy;
-                out.rolling_resistance_n = rr;
-                out.shear_limit_n = limit;
-                out.side_limit_n = limit;
-            }
-            Ground::Paddy {
-                soil,
-                hardpan_stiffness_n_per_m,
-                hardpan_damping_n_s_per_m,
-                hardpan_friction_coeff,
-                hardpan_lateral_friction_coeff,
-                slurry_unit_weight_n_per_m3,
-                hardpan_lug_cohesion_pa,
-                ..
-            } => {
-                let scaled;
-                let soil = if soil_strength == 1.0 {
-                    soil
-                } else {
-                    scaled = soil.scaled(soil_strength);
-                    &scaled
-                };
-                let p = sanitize(state.hardpan_penetration_m, -d, d);
-                let p_rate = speed(state.hardpan_penetration_rate_mps);
-                let on_hardpan = p > 0.0;
-                let z = (s - p.max(0.0)).clamp(0.0, d);
-                let z_rate = if on_hardpan { s_rate - p_rate } else { s_rate };
-
-                let lambda = self.model.soil_damping_s_per_m.max(0.0);
-                let n_soil = if z > 0.0 {
-                    soil.load_at_sinkage_n(z, d, b) * (1.0 + lambda * z_rate).max(0.0)
-                } else {
-                    0.0
-                };
-                let n_hardpan = if on_hardpan {
-                    (hardpan_stiffness_n_per_m * p + hardpan_damping_n_s_per_m * p_rate).max(0.0)
-                } else {
-                    0.0
-                };
-                let normal = (n_soil + n_hardpan).min(f64::MAX);
-
-                let l = contact_length_m(s, d);
-                let soil_limit = soil.max_thrust_n(b * l, n_soil);
-                // The lugs that reach the pan shear it over the contact: its cohesion on the
-                // lug tips' plane, as long as the pan carries load.
-                let lug = if n_hardpan > 0.0 {
-                    hardpan_lug_cohesion_pa.max(0.0) * b * l
-                } else {
-                    0.0
-                };
-                let limit = soil_limit + hardpan_friction_coeff.max(0.0) * n_hardpan + lug;
-                let side_limit = soil_limit + hardpan_lateral_friction_coeff.max(0.0) * n_hardpan;
-                let (fx, fy) = paddy_shear(soil, limit, l, slip, tan_alpha);
-                // A friction ellipse: sideways the weaker support of the pan bounds the force.
-                let fy = if limit > 0.0 {
-                    fy * side_limit / limit
-                } else {
-                    0.0
-                };
-                let rr = if with_resistance {
-                    soil.compaction_resistance_n(z, b)
-                        + soil.bulldozing_resistance_n(z, d, b, *slurry_unit_weight_n_per_m3)
-                } else {
-                    0.0
-                };
-                out.normal_n = normal;
-                out.long_n = fx - rr * motion;
-                out.thrust_n = fx;
-                out.lat_n = fy;
-                out.rolling_resistance_n = rr;
-                out.shear_limit_n = limit;
-                out.side_limit_n = side_limit;
-                out.contact_length_m = l;
-                out.soil_sinkage_m = z;
+            Ground::Firm { .. } => firm_forces(ground, &c, &mut out),
+            Ground::Paddy { .. } => {
+                self.paddy_forces(ground, state, &c, soil_strength, with_resistance, &mut out);
             }
         }
         out
+    }
+
+    /// The paddy laws of [`Self::forces_of`] (see the module documentation) into `out`;
+    /// `ground` is the paddy one the caller matched (another leaves `out` as it is).
+    fn paddy_forces(
+        &self,
+        ground: &Ground,
+        state: &WheelContactState,
+        c: &ContactInputs,
+        soil_strength: f64,
+        with_resistance: bool,
+        out: &mut WheelForces,
+    ) {
+        let Ground::Paddy {
+            soil,
+            hardpan_stiffness_n_per_m,
+            hardpan_damping_n_s_per_m,
+            hardpan_friction_coeff,
+            hardpan_lateral_friction_coeff,
+            slurry_unit_weight_n_per_m3,
+            hardpan_lug_cohesion_pa,
+            ..
+        } = ground
+        else {
+            return;
+        };
+        let &ContactInputs {
+            d,
+            b,
+            s,
+            s_rate,
+            slip,
+            tan_alpha,
+            motion,
+        } = c;
+        let scaled;
+        let soil = if soil_strength == 1.0 {
+            soil
+        } else {
+            scaled = soil.scaled(soil_strength);
+            &scaled
+        };
+        let p = sanitize(state.hardpan_penetration_m, -d, d);
+        let p_rate = speed(state.hardpan_penetration_rate_mps);
+        let on_hardpan = p > 0.0;
+        let z = (s - p.max(0.0)).clamp(0.0, d);
+        let z_rate = if on_hardpan { s_rate - p_rate } else { s_rate };
+
+        let lambda = self.model.soil_damping_s_per_m.max(0.0);
+        let n_soil = if z > 0.0 {
+            soil.load_at_sinkage_n(z, d, b) * (1.0 + lambda * z_rate).max(0.0)
+        } else {
+            0.0
+        };
+        let n_hardpan = if on_hardpan {
+            (hardpan_stiffness_n_per_m * p + hardpan_damping_n_s_per_m * p_rate).max(0.0)
+        } else {
+            0.0
+        };
+        let normal = (n_soil + n_hardpan).min(f64::MAX);
+
+        let l = contact_length_m(s, d);
+        let soil_limit = soil.max_thrust_n(b * l, n_soil);
+        // The lugs that reach the pan shear it over the contact: its cohesion on the
+        // lug tips' plane, as long as the pan carries load.
+        let lug = if n_hardpan > 0.0 {
+            hardpan_lug_cohesion_pa.max(0.0) * b * l
+        } else {
+            0.0
+        };
+        let limit = soil_limit + hardpan_friction_coeff.max(0.0) * n_hardpan + lug;
+        let side_limit = soil_limit + hardpan_lateral_friction_coeff.max(0.0) * n_hardpan;
+        let (fx, fy) = paddy_shear(soil, limit, l, slip, tan_alpha);
+        // A friction ellipse: sideways the weaker support of the pan bounds the force.
+        let fy = if limit > 0.0 {
+            fy * side_limit / limit
+        } else {
+            0.0
+        };
+        let rr = if with_resistance {
+            soil.compaction_resistance_n(z, b)
+                + soil.bulldozing_resistance_n(z, d, b, *slurry_unit_weight_n_per_m3)
+        } else {
+            0.0
+        };
+        out.normal_n = normal;
+        out.long_n = fx - rr * motion;
+        out.thrust_n = fx;
+        out.lat_n = fy;
+        out.rolling_resistance_n = rr;
+        out.shear_limit_n = limit;
+        out.side_limit_n = side_limit;
+        out.contact_length_m = l;
+        out.soil_sinkage_m = z;
     }
 
     /// Static sinkage (depth of the lowest point below the soil surface) at which this wheel
@@ -447,6 +458,64 @@ impl Tyre {
             drive,
         }
     }
+}
+
+/// What the force laws share of a wheel's contact, sanitised and regularised (see
+/// [`Tyre::forces`]).
+#[derive(Debug, Clone, Copy)]
+struct ContactInputs {
+    /// Diameter and width, m.
+    d: f64,
+    b: f64,
+    /// Sinkage, m, and its rate, m/s.
+    s: f64,
+    s_rate: f64,
+    /// Longitudinal slip and the slip angle's tangent.
+    slip: f64,
+    tan_alpha: f64,
+    /// Direction of motion for the rolling resistance, linear below `v_reg`.
+    motion: f64,
+}
+
+/// The firm-ground laws of [`Tyre::forces`] (see the module documentation) into `out`;
+/// `ground` is the firm one the caller matched (another leaves `out` as it is).
+fn firm_forces(ground: &Ground, c: &ContactInputs, out: &mut WheelForces) {
+    let Ground::Firm {
+        friction_coeff,
+        rolling_resistance_coeff,
+        cornering_stiffness_per_rad,
+        longitudinal_stiffness,
+        stiffness_n_per_m,
+        damping_n_s_per_m,
+    } = ground
+    else {
+        return;
+    };
+    let &ContactInputs {
+        s,
+        s_rate,
+        slip,
+        tan_alpha,
+        motion,
+        ..
+    } = c;
+    let normal = if s > 0.0 {
+        (stiffness_n_per_m * s + damping_n_s_per_m * s_rate).max(0.0)
+    } else {
+        0.0
+    };
+    let fx = longitudinal_stiffness * normal * slip;
+    let fy = -cornering_stiffness_per_rad * normal * tan_alpha;
+    let limit = friction_coeff.max(0.0) * normal;
+    let (fx, fy) = limit_resultant(fx, fy, limit);
+    let rr = rolling_resistance_coeff.max(0.0) * normal;
+    out.normal_n = normal;
+    out.long_n = fx - rr * motion;
+    out.thrust_n = fx;
+    out.lat_n = fy;
+    out.rolling_resistance_n = rr;
+    out.shear_limit_n = limit;
+    out.side_limit_n = limit;
 }
 
 /// Janosi–Hanamoto combined-slip shear force `(F_x, F_y)` on paddy: resultant

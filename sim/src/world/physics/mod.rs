@@ -306,7 +306,7 @@ impl World {
         };
         let state = BodyState::of(body, &self.vehicle, self.dt_s);
         let under = self.underfoot();
-        // The force elements, in the order their forces are summed on the chassis.
+        // The force elements, each from the state at the start of the step.
         let set = self.drive_train.drives(input, &state, &self.terrain);
         let contacts: [_; 3] = std::array::from_fn(|k| {
             self.tyres[k].forces(&state, &under, set.drives[k], input.steer_rad)
@@ -322,11 +322,16 @@ impl World {
         let floats = self.floats.forces(&state, &self.terrain);
         self.float_drag_n = floats.map_or(0.0, |f| f.force_n.xy().norm());
 
-        // The integration: the elements' forces on the chassis, then rapier with gravity.
+        self.integrate(wheels.into_iter().chain(tow).chain(floats));
+    }
+
+    /// The integration: the elements' forces on the chassis, summed in the order given,
+    /// then one rapier step with gravity.
+    fn integrate(&mut self, forces: impl Iterator<Item = AppliedForce>) {
         if let Some(body) = self.bodies.get_mut(self.chassis) {
             body.reset_forces(false);
             body.reset_torques(false);
-            for f in wheels.into_iter().chain(tow).chain(floats) {
+            for f in forces {
                 body.add_force_at_point(to_rapier(&f.force_n), to_rapier(&f.at_m), true);
             }
         }
