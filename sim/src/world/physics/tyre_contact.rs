@@ -80,8 +80,6 @@ impl TyreContact {
         steer_rad: f64,
     ) -> Contact {
         let tyre = &self.tyre;
-        let dt = body.dt_s;
-        let mass_share_kg = body.mass_share_kg;
         let centre = body.point_m(&self.centre);
         let v_centre = body.velocity_at_mps(&centre);
         let bottom_z = centre.z - tyre.radius_m;
@@ -138,6 +136,38 @@ impl TyreContact {
             let up = tyre.thrust_in(soil.ground, &nudged, soil.strength);
             thrust = (f.thrust_n, (up - f.thrust_n) / DIFF_EPS_MPS);
         }
+        let frame = ContactFrame {
+            normal,
+            long_dir,
+            lat_dir,
+            point_m: contact,
+        };
+        let stick = self.stick_or_cap(&mut f, &frame, (v_long, v_lat), drive, body);
+        Contact {
+            report: WheelReport {
+                sinkage_m: sinkage,
+                hardpan_penetration_m: pen,
+                forces: f,
+            },
+            frame,
+            thrust,
+            stick,
+        }
+    }
+
+    /// The tangential forces of a sliding wheel capped so they cannot reverse its sliding
+    /// within the step; for a wheel at rest (`v` = `(v_long, v_lat)` and its rim speed below
+    /// the regularisation speed) its demand for static friction instead.
+    fn stick_or_cap(
+        &self,
+        f: &mut WheelForces,
+        frame: &ContactFrame,
+        (v_long, v_lat): (f64, f64),
+        drive: Drive,
+        body: &BodyState,
+    ) -> Option<[(f64, f64); 2]> {
+        let (mass_share_kg, dt) = (body.mass_share_kg, body.dt_s);
+        let (long_dir, lat_dir) = (frame.long_dir, frame.lat_dir);
         let gravity = Vector3::new(0.0, 0.0, -STANDARD_GRAVITY_MPS2);
         let g_long = gravity.dot(&long_dir) * dt;
         let g_lat = gravity.dot(&lat_dir) * dt;
@@ -148,39 +178,24 @@ impl TyreContact {
             }
         };
         let slide_lat = v_lat + g_lat;
-        let v_stick = tyre.model.low_speed_regularisation_mps;
+        let v_stick = self.tyre.model.low_speed_regularisation_mps;
         let standing = v_long.hypot(v_lat) < v_stick && rim.is_none_or(|r| r.abs() < v_stick);
-        let mut stick = None;
         if standing {
             // Static friction, resolved for all wheels together.
             let long_limit = match drive {
                 Drive::Free => f.rolling_resistance_n,
                 Drive::Speed { .. } => f.shear_limit_n + f.rolling_resistance_n,
             };
-            stick = Some([
+            Some([
                 (-mass_share_kg * slide_long / dt, long_limit),
                 (-mass_share_kg * slide_lat / dt, f.side_limit_n),
-            ]);
+            ])
         } else {
             // Stiff tangential forces may not reverse the contact's sliding within the
             // step (gravity's pull over the step included).
             f.long_n = cap_force_to_stop(f.long_n, slide_long, mass_share_kg, dt);
             f.lat_n = cap_force_to_stop(f.lat_n, slide_lat, mass_share_kg, dt);
-        }
-        Contact {
-            report: WheelReport {
-                sinkage_m: sinkage,
-                hardpan_penetration_m: pen,
-                forces: f,
-            },
-            frame: ContactFrame {
-                normal,
-                long_dir,
-                lat_dir,
-                point_m: contact,
-            },
-            thrust,
-            stick,
+            None
         }
     }
 }
