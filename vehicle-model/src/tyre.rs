@@ -464,14 +464,17 @@ impl Tyre {
 /// [`Tyre::forces`]).
 #[derive(Debug, Clone, Copy)]
 struct ContactInputs {
-    /// Diameter and width, m.
+    /// Diameter, m.
     d: f64,
+    /// Width, m.
     b: f64,
-    /// Sinkage, m, and its rate, m/s.
+    /// Sinkage, m.
     s: f64,
+    /// Its rate, m/s.
     s_rate: f64,
-    /// Longitudinal slip and the slip angle's tangent.
+    /// Longitudinal slip.
     slip: f64,
+    /// The slip angle's tangent.
     tan_alpha: f64,
     /// Direction of motion for the rolling resistance, linear below `v_reg`.
     motion: f64,
