@@ -162,6 +162,27 @@ pub struct BrakeCommand {
     pub fraction: f64,
 }
 
+/// What one tick's steering law found, for the status: the errors to the line or the
+/// turn's path, the PID terms, whether the stationary angle steered, the inner brake.
+#[derive(Debug, Clone, Copy, Default)]
+struct SteeringLaw {
+    offset_m: Option<f64>,
+    relative_heading_rad: Option<f64>,
+    target_angle_rad: Option<f64>,
+    pid_terms: PidTerms,
+    stationary_active: bool,
+    brake: Option<BrakeCommand>,
+    path_errors: Option<PathErrors>,
+}
+
+/// The row-following law's gains of one tick (fixed or scheduled) and the tick's step.
+#[derive(Debug, Clone, Copy)]
+struct RowGains {
+    lt_m: f64,
+    stationary_angle_deg: f64,
+    dt_s: f64,
+}
+
 /// The last fused fix.
 #[derive(Debug, Clone, Copy, PartialEq)]
 struct FixRecord {
@@ -557,14 +578,7 @@ impl Controller {
         self.last_tick_s = Some(t_s);
         self.step_local_filter(t_s);
 
-        let mut offset_m = None;
-        let mut relative_heading_rad = None;
-        let mut target_angle_rad = None;
-        let mut pid_terms = PidTerms::default();
-        let mut stationary_active = false;
-        let mut brake = None;
-        let mut path_errors = None;
-
+        let mut law = SteeringLaw::default();
         if let Some(est) = self.local.clone() {
             let p = Vector2::new(est.x[IX], est.x[IY]);
             let heading = est.x[IPSI];
@@ -586,79 +600,112 @@ impl Controller {
             let demand_rad = match self.supervisor.mode() {
                 Mode::WaitingForFix | Mode::Finished => 0.0,
                 Mode::RowFollowing | Mode::Acquire => {
-                    let line = self.supervisor.line();
-                    let e = line.offset_m(&p);
-                    let rel = line.relative_heading_rad(heading);
-                    offset_m = Some(e);
-                    relative_heading_rad = Some(rel);
-                    target_angle_rad = Some(guidance::target_angle_rad(e, lt_m));
-                    let angle_error = guidance::angle_error_rad(e, rel, lt_m);
-                    let stationary = if self.supervisor.mode() == Mode::RowFollowing {
-                        guidance::stationary_steer_rad(
-                            e,
-                            angle_error,
-                            g.offset_limit_m,
-                            stationary_angle_deg.to_radians(),
-                        )
-                    } else {
-                        None
+                    let gains = RowGains {
+                        lt_m,
+                        stationary_angle_deg,
+                        dt_s,
                     };
-                    let side = e.signum();
-                    if g.integral_reset_at_crossing
-                        && self.last_offset_sign.is_some_and(|last| last != side)
-                    {
-                        self.pid.reset_integral();
-                    }
-                    self.last_offset_sign = Some(side);
-                    let integral_error = match g.integral_input {
-                        IntegralInput::AngleError => angle_error,
-                        IntegralInput::TargetAngle => -guidance::target_angle_rad(e, lt_m),
-                    };
-                    match stationary {
-                        Some(angle) => {
-                            stationary_active = true;
-                            match g.stationary_integral {
-                                StationaryIntegral::Freeze => self.pid.forget_derivative(),
-                                StationaryIntegral::Reset => self.pid.reset(),
-                                StationaryIntegral::Run => {
-                                    self.pid.update_split(angle_error, integral_error, dt_s);
-                                }
-                            }
-                            angle
-                        }
-                        None => {
-                            pid_terms = self.pid.update_split(angle_error, integral_error, dt_s);
-                            pid_terms.output
-                        }
-                    }
+                    self.row_demand_rad(&p, heading, gains, &mut law)
                 }
-                Mode::UTurn => {
-                    let lookahead_m = self.cfg.uturn.lookahead_m;
-                    let wheelbase_m = self.cfg.vehicle.wheelbase_m;
-                    match self.supervisor.tracker_mut() {
-                        Some(tracker) => {
-                            if let Some(errs) = tracker.update(&p, heading) {
-                                offset_m = Some(errs.offset_m);
-                                relative_heading_rad = Some(errs.relative_heading_rad);
-                                path_errors = Some(errs);
-                            }
-                            tracker.point_ahead_m(lookahead_m).map_or(0.0, |target| {
-                                uturn::pure_pursuit_steer_rad(&p, heading, &target, wheelbase_m)
-                            })
-                        }
-                        None => 0.0,
-                    }
-                }
+                Mode::UTurn => self.uturn_demand_rad(&p, heading, &mut law),
             };
-            brake = self.inner_brake(demand_rad, path_errors);
+            law.brake = self.inner_brake(demand_rad, law.path_errors);
             self.steer_target_rad = demand_rad.clamp(-self.max_steer_rad, self.max_steer_rad);
         }
 
         if let Some(angle) = self.pot_angle_rad {
             self.command = self.servo.update(t_s, self.steer_target_rad, angle);
         }
+        let status = self.tick_status(t_s, law);
+        self.last_status = Some(status.clone());
+        Ok(status)
+    }
+
+    /// The steering demand while following a row or acquiring one: the PID on the angle
+    /// error to the line, or the stationary steering angle when the offset is large (row
+    /// following only). Writes the line errors and the PID terms into `law`.
+    fn row_demand_rad(
+        &mut self,
+        p: &Vector2<f64>,
+        heading: f64,
+        gains: RowGains,
+        law: &mut SteeringLaw,
+    ) -> f64 {
+        let RowGains {
+            lt_m,
+            stationary_angle_deg,
+            dt_s,
+        } = gains;
+        let g = &self.cfg.guidance;
+        let line = self.supervisor.line();
+        let e = line.offset_m(p);
+        let rel = line.relative_heading_rad(heading);
+        law.offset_m = Some(e);
+        law.relative_heading_rad = Some(rel);
+        law.target_angle_rad = Some(guidance::target_angle_rad(e, lt_m));
+        let angle_error = guidance::angle_error_rad(e, rel, lt_m);
+        let stationary = if self.supervisor.mode() == Mode::RowFollowing {
+            guidance::stationary_steer_rad(
+                e,
+                angle_error,
+                g.offset_limit_m,
+                stationary_angle_deg.to_radians(),
+            )
+        } else {
+            None
+        };
+        let side = e.signum();
+        if g.integral_reset_at_crossing && self.last_offset_sign.is_some_and(|last| last != side) {
+            self.pid.reset_integral();
+        }
+        self.last_offset_sign = Some(side);
+        let integral_error = match g.integral_input {
+            IntegralInput::AngleError => angle_error,
+            IntegralInput::TargetAngle => -guidance::target_angle_rad(e, lt_m),
+        };
+        match stationary {
+            Some(angle) => {
+                law.stationary_active = true;
+                match g.stationary_integral {
+                    StationaryIntegral::Freeze => self.pid.forget_derivative(),
+                    StationaryIntegral::Reset => self.pid.reset(),
+                    StationaryIntegral::Run => {
+                        self.pid.update_split(angle_error, integral_error, dt_s);
+                    }
+                }
+                angle
+            }
+            None => {
+                law.pid_terms = self.pid.update_split(angle_error, integral_error, dt_s);
+                law.pid_terms.output
+            }
+        }
+    }
+
+    /// The steering demand in a U-turn: pure pursuit of the turn's path. Writes the path
+    /// errors into `law`.
+    fn uturn_demand_rad(&mut self, p: &Vector2<f64>, heading: f64, law: &mut SteeringLaw) -> f64 {
+        let lookahead_m = self.cfg.uturn.lookahead_m;
+        let wheelbase_m = self.cfg.vehicle.wheelbase_m;
+        match self.supervisor.tracker_mut() {
+            Some(tracker) => {
+                if let Some(errs) = tracker.update(p, heading) {
+                    law.offset_m = Some(errs.offset_m);
+                    law.relative_heading_rad = Some(errs.relative_heading_rad);
+                    law.path_errors = Some(errs);
+                }
+                tracker.point_ahead_m(lookahead_m).map_or(0.0, |target| {
+                    uturn::pure_pursuit_steer_rad(p, heading, &target, wheelbase_m)
+                })
+            }
+            None => 0.0,
+        }
+    }
+
+    /// The status of the tick at `t_s`, from the controller's state and this tick's law.
+    fn tick_status(&self, t_s: f64, law: SteeringLaw) -> Status {
         let fix_age_s = self.last_fix.map(|f| t_s - f.t_s);
-        let status = Status {
+        Status {
             t_s,
             mode: self.supervisor.mode(),
             pass: self.supervisor.pass(),
@@ -667,24 +714,22 @@ impl Controller {
                 .local
                 .as_ref()
                 .map(|e| std::array::from_fn(|i| std::array::from_fn(|j| e.p[(i, j)]))),
-            offset_m,
-            relative_heading_rad,
-            target_angle_rad,
-            pid: pid_terms,
-            stationary_active,
+            offset_m: law.offset_m,
+            relative_heading_rad: law.relative_heading_rad,
+            target_angle_rad: law.target_angle_rad,
+            pid: law.pid_terms,
+            stationary_active: law.stationary_active,
             steer_target_rad: self.steer_target_rad,
             steer_measured_rad: self.pot_angle_rad,
             command: self.command,
-            brake,
+            brake: law.brake,
             fix_quality: self.fix_quality,
             fix_age_s,
             degraded: fix_age_s.is_none_or(|age| age > self.cfg.gps.max_coast_s),
             heading_offset_rad: self.heading_offset_rad,
             nmea_errors: self.nmea_errors,
             fixes_used: self.fixes_used,
-        };
-        self.last_status = Some(status.clone());
-        Ok(status)
+        }
     }
 
     /// The local filter: restarted from each new global estimate (brought forward to now
