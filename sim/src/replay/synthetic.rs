@@ -7,10 +7,11 @@
 
 use crate::replay::Record;
 use crate::world::rng;
+use crate::world::sensors::gga::{self, ClockTime, GgaDecimals, GgaEpoch, Solution};
 use controller::config::ControllerConfig;
 use controller::controller::{AttitudeSample, PotentiometerReading};
 use controller::geodesy::FieldFrame;
-use controller::nmea::{format_gga, FixQuality, Gga, GgaFormat, UtcTime};
+use controller::nmea::FixQuality;
 use nalgebra::Vector3;
 use rand_distr::{Distribution, StandardNormal};
 
@@ -62,9 +63,9 @@ pub fn drive(cfg: &ControllerConfig, spec: &DriveSpec) -> (Vec<Record>, Vec<(f64
     let mut records = Vec::new();
     let mut truth = Vec::new();
     let wheelbase = cfg.vehicle.wheelbase_m;
-    let fmt = GgaFormat {
-        decimals_minutes: 7,
-        decimals_seconds: 2,
+    let decimals = GgaDecimals {
+        minutes: 7,
+        seconds: 2,
     };
     for k in 0..=steps {
         let t = k as f64 * dt;
@@ -78,25 +79,27 @@ pub fn drive(cfg: &ControllerConfig, spec: &DriveSpec) -> (Vec<Record>, Vec<(f64
             );
             let llh = frame.llh_from_field(&antenna);
             let seconds = 3600.0 * 2.0 + t;
-            let gga = Gga {
+            // Printed by the simulated receiver's own formatter, as a receiver would.
+            let epoch = GgaEpoch {
                 talker: *b"GP",
-                time_utc: Some(UtcTime {
+                time: ClockTime {
                     hour: (seconds / 3600.0) as u8,
                     minute: ((seconds % 3600.0) / 60.0) as u8,
                     second: seconds % 60.0,
-                }),
-                lat_deg: Some(llh.lat_deg()),
-                lon_deg: Some(llh.lon_deg()),
+                },
                 quality: FixQuality::RtkFixed,
-                satellites: Some(11),
-                hdop: Some(0.9),
-                altitude_m: Some(llh.height_m),
-                geoid_separation_m: Some(0.0),
-                age_of_corrections_s: Some(1.0),
-                station_id: Some(1),
+                satellites: 11,
+                solution: Some(Solution {
+                    lat_deg: llh.lat_deg(),
+                    lon_deg: llh.lon_deg(),
+                    hdop: 0.9,
+                    altitude_m: llh.height_m,
+                    geoid_separation_m: 0.0,
+                    age_of_corrections_s: 1.0,
+                    station_id: Some(1),
+                }),
             };
-            let line = format_gga(&gga, &fmt);
-            let line = line.trim_end().as_bytes().to_vec();
+            let line = gga::sentence(&epoch, decimals);
             // Received after its transmission at 19,200 baud (CR LF included).
             let arrival = t + (line.len() + 2) as f64 * 10.0 / f64::from(cfg.gps.baud);
             truth.push((t, x, y));

@@ -34,16 +34,15 @@
 //! in one exact Gauss–Markov step, so that fix has the right statistics, but its draws are
 //! not those a receiver stepped at every epoch would have made.
 
+use super::gga::{self, ClockTime, GgaDecimals, GgaEpoch, Solution};
 use super::{normal, EpochClock, GaussMarkov};
 use crate::world::rng::{self, Stream};
 use controller::geodesy::FieldFrame;
-use controller::nmea::{format_gga, FixQuality, Gga, GgaFormat, UtcTime};
+use controller::nmea::FixQuality;
 use nalgebra::Vector3;
 use rand::Rng;
 use scenarios::sensors::{talker_bytes, GpsParams, ParamError, TimeWindow};
 
-/// Seconds in a UTC day: the GGA time field wraps at midnight.
-const SECONDS_PER_DAY: f64 = 86_400.0;
 /// Bits on the wire per byte: 8 data bits, a start and a stop bit (8N1).
 const BITS_PER_BYTE: f64 = 10.0;
 /// The line ending sent after every sentence; its bytes take time on the wire too.
@@ -79,7 +78,7 @@ pub struct GpsFix {
 pub struct GpsReceiver {
     params: GpsParams,
     frame: FieldFrame,
-    format: GgaFormat,
+    decimals: GgaDecimals,
     talker: [u8; 2],
     clock: EpochClock,
     white_rng: Stream,
@@ -120,9 +119,9 @@ impl GpsReceiver {
             GaussMarkov::new(fs * vf, ft, &mut float_rng),
         ];
         Ok(GpsReceiver {
-            format: GgaFormat {
-                decimals_minutes: params.decimals_minutes,
-                decimals_seconds: params.decimals_seconds,
+            decimals: GgaDecimals {
+                minutes: params.decimals_minutes,
+                seconds: params.decimals_seconds,
             },
             talker,
             clock: EpochClock::new(params.rate_hz),
@@ -198,44 +197,30 @@ impl GpsReceiver {
         }
         let measured_field_m = (quality != FixQuality::Invalid).then(|| truth_m + error);
 
-        let time_utc = Some(utc_time(p.utc_start_s + t_fix_s));
-        let gga = match measured_field_m {
-            Some(m) => {
-                let llh = self.frame.llh_from_field(&m);
-                Gga {
-                    talker: self.talker,
-                    time_utc,
-                    lat_deg: Some(llh.lat_deg()),
-                    lon_deg: Some(llh.lon_deg()),
-                    quality,
-                    satellites: Some(p.satellites),
-                    hdop: Some(p.hdop),
-                    // Ellipsoidal height as altitude with a zero geoid separation: the
-                    // controller's field frame works in ellipsoidal heights.
-                    altitude_m: Some(llh.height_m),
-                    geoid_separation_m: Some(0.0),
-                    age_of_corrections_s: Some(p.age_of_corrections_s),
-                    station_id: p.station_id,
-                }
+        let solution = measured_field_m.map(|m| {
+            let llh = self.frame.llh_from_field(&m);
+            Solution {
+                lat_deg: llh.lat_deg(),
+                lon_deg: llh.lon_deg(),
+                hdop: p.hdop,
+                // Ellipsoidal height as altitude with a zero geoid separation: the
+                // controller's field frame works in ellipsoidal heights.
+                altitude_m: llh.height_m,
+                geoid_separation_m: 0.0,
+                age_of_corrections_s: p.age_of_corrections_s,
+                station_id: p.station_id,
             }
+        });
+        let epoch = GgaEpoch {
+            talker: self.talker,
+            time: ClockTime::of_day(p.utc_start_s + t_fix_s),
+            quality,
             // What receivers send without a solution: the time, quality 0, no satellites
             // used, every other field empty.
-            None => Gga {
-                talker: self.talker,
-                time_utc,
-                lat_deg: None,
-                lon_deg: None,
-                quality,
-                satellites: Some(0),
-                hdop: None,
-                altitude_m: None,
-                geoid_separation_m: None,
-                age_of_corrections_s: None,
-                station_id: None,
-            },
+            satellites: if solution.is_some() { p.satellites } else { 0 },
+            solution,
         };
-        let text = format_gga(&gga, &self.format);
-        let sentence = text.trim_end_matches(['\r', '\n']).as_bytes().to_vec();
+        let sentence = gga::sentence(&epoch, self.decimals);
         let wire_bytes = sentence.len() + LINE_ENDING_BYTES;
         let transmission_s = wire_bytes as f64 * BITS_PER_BYTE / f64::from(p.baud);
         GpsFix {
@@ -250,26 +235,12 @@ impl GpsReceiver {
     }
 }
 
-/// The GGA time of `seconds` since midnight UTC, wrapped to one day. Rounding to the
-/// printed decimals (and its carry into minutes and hours) is `format_gga`'s job.
-fn utc_time(seconds: f64) -> UtcTime {
-    let s = seconds.rem_euclid(SECONDS_PER_DAY);
-    let hour = (s / 3600.0).floor();
-    let minute = ((s - hour * 3600.0) / 60.0).floor();
-    let second = s - hour * 3600.0 - minute * 60.0;
-    UtcTime {
-        hour: hour.clamp(0.0, 23.0) as u8,
-        minute: minute.clamp(0.0, 59.0) as u8,
-        second: second.max(0.0),
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
     use controller::config::FieldConfig;
     use controller::geodesy::Llh;
-    use controller::nmea::{parse, Sentence};
+    use controller::nmea::{parse, Gga, Sentence};
 
     fn frame() -> FieldFrame {
         let f = FieldConfig::default();
@@ -622,10 +593,10 @@ mod tests {
 
     #[test]
     fn utc_wraps_at_midnight() {
-        let t = utc_time(86_399.5 + 1.0);
+        let t = ClockTime::of_day(86_399.5 + 1.0);
         assert_eq!((t.hour, t.minute), (0, 0));
         assert!((t.second - 0.5).abs() < 1e-9);
-        let t = utc_time(3.0 * 3600.0 + 61.25);
+        let t = ClockTime::of_day(3.0 * 3600.0 + 61.25);
         assert_eq!((t.hour, t.minute), (3, 1));
         assert!((t.second - 1.25).abs() < 1e-9);
     }

@@ -4,6 +4,9 @@
 //! - [`gps`]: the RTK-GPS receiver (South S82E in the paper): `$GPGGA` at 1 Hz on a 19 200
 //!   baud line, with white noise, a slowly wandering bias, RTK float and no-fix periods,
 //!   lost sentences and the serial transmission delay.
+//! - [`gga`]: the receiver's own `GGA` printer (ddmm.mmmm with its rounding and carry, the
+//!   time with its carry, the checksum), written apart from the controller's formatter so
+//!   that a bug in either shows as a disagreement (`sim/tests/gga_oracle.rs`).
 //! - [`attitude`]: the strapdown attitude sensor (RAH150 in the paper): a heading integrated
 //!   from a gyro that drifts (angle random walk, bias instability, turn-on bias), the yaw
 //!   rate, roll and pitch.
@@ -21,6 +24,7 @@
 //! constructors validate before building anything.
 
 pub mod attitude;
+pub mod gga;
 pub mod gps;
 
 pub use attitude::AttitudeSensor;
