@@ -35,7 +35,7 @@ use controller::config::{ControllerConfig, FieldConfig, LatLonDeg};
 use controller::controller::Status;
 use controller::geodesy::{EnuFrame, FieldFrame, Llh};
 use controller::nmea::{FixQuality, Sentence};
-use controller::uturn::Mode;
+use controller::uturn::{Mode, PassPlan};
 use controller::Controller;
 use nalgebra::{Vector2, Vector3};
 use serde::{Deserialize, Serialize};
@@ -575,7 +575,7 @@ pub fn plan(
 
 /// The signed cross-track error of a point against the nearest pass of `plan`, where the
 /// point lies between that pass's start and end.
-fn xte_m(plan: &controller::uturn::PassPlan, p: &Vector2<f64>) -> Option<f64> {
+fn xte_m(plan: &PassPlan, p: &Vector2<f64>) -> Option<f64> {
     (0..plan.passes)
         .map(|i| plan.line(i))
         .filter(|l| (0.0..=plan.row_length_m).contains(&l.along_m(p)))
@@ -601,33 +601,14 @@ pub fn replay_capture(
         .map_err(|e| CaptureReplayError(e.to_string()))?;
     let passes = cfg.field.pass_plan();
     let mut ctl = Controller::new(cfg.clone()).map_err(|e| CaptureReplayError(e.to_string()))?;
-    let mut counts = ReplayCounts {
-        lines: survey.counts.lines,
-        read: 0,
-        skipped: survey.counts.skipped,
-        refused: survey.counts.refused,
-        fixes: 0,
-        attitude_samples: 0,
-        attitude_refused: 0,
-        ticks: 0,
-        capture: survey.counts.clone(),
-    };
-    let (mut xte, mut est) = (Accumulator::default(), Accumulator::default());
-    let first_t = [survey.span_s.map(|s| s.0), attitude.first().map(|a| a.t_s)]
-        .into_iter()
-        .flatten()
-        .reduce(f64::min);
-    let last_t = [survey.span_s.map(|s| s.1), attitude.last().map(|a| a.t_s)]
-        .into_iter()
-        .flatten()
-        .reduce(f64::max);
-    let (Some(t0), Some(t_end)) = (first_t, last_t) else {
+    let mut counts = ReplayCounts::before_reading(&survey.counts);
+    let mut est = Accumulator::default();
+    let Some((t0, t_end)) = replay_span_s(survey, attitude) else {
         return Err(nothing_to_replay(survey));
     };
     let mut sentences = sentences.peekable();
     let mut ai = 0usize;
-    let mut last_fix: Option<([f64; 2], Option<f64>)> = None;
-    let mut distance_m = 0.0;
+    let mut track = GpsTrack::default();
     let mut k = 1u64;
     loop {
         let tick_t = t0 + k as f64 * TICK_PERIOD_S;
@@ -648,15 +629,7 @@ pub fn replay_capture(
                         if let Some((lat, lon, h)) = fix_of(&s.bytes) {
                             counts.fixes += 1;
                             let p = frame.field_from_llh(&Llh::from_deg(lat, lon, h));
-                            let xy = Vector2::new(p.x, p.y);
-                            if let Some((q, _)) = last_fix {
-                                distance_m += (xy.x - q[0]).hypot(xy.y - q[1]);
-                            }
-                            let e = xte_m(&passes, &xy);
-                            if let Some(e) = e {
-                                xte.push(e);
-                            }
-                            last_fix = Some(([xy.x, xy.y], e));
+                            track.push(&passes, Vector2::new(p.x, p.y));
                         }
                     }
                     Err(e) => {
@@ -683,8 +656,8 @@ pub fn replay_capture(
             }
             on_tick(&ReplayTick {
                 status,
-                gps_xy_m: last_fix.map(|f| f.0),
-                xte_m: last_fix.and_then(|f| f.1),
+                gps_xy_m: track.last_fix.map(|f| f.0),
+                xte_m: track.last_fix.and_then(|f| f.1),
             })
             .map_err(CaptureReplayError)?;
         }
@@ -693,29 +666,89 @@ pub fn replay_capture(
         }
         k += 1;
     }
+    Ok(ReplaySummary {
+        capture: String::new(),
+        time_source: survey.time_source,
+        line: line_summary(plan, &passes, &frame),
+        duration_s: t_end - t0,
+        distance_m: track.distance_m,
+        counts,
+        metrics: ReplayMetrics {
+            xte_gps: track.xte.stat(),
+            est_offset: est.stat(),
+        },
+    })
+}
+
+/// The replay's time span, seconds: from the first to the last input, sentence or
+/// attitude sample; `None` with neither.
+fn replay_span_s(survey: &CaptureSurvey, attitude: &[TimedAttitude]) -> Option<(f64, f64)> {
+    let first_t = [survey.span_s.map(|s| s.0), attitude.first().map(|a| a.t_s)]
+        .into_iter()
+        .flatten()
+        .reduce(f64::min);
+    let last_t = [survey.span_s.map(|s| s.1), attitude.last().map(|a| a.t_s)]
+        .into_iter()
+        .flatten()
+        .reduce(f64::max);
+    first_t.zip(last_t)
+}
+
+/// The fixes' track in the field frame, as the second reading meets them: the distance
+/// along it, the XTE of each fix against the line, the last fix with its XTE.
+#[derive(Default)]
+struct GpsTrack {
+    xte: Accumulator,
+    last_fix: Option<([f64; 2], Option<f64>)>,
+    distance_m: f64,
+}
+
+impl GpsTrack {
+    /// Adds the fix at `xy` (field frame, metres).
+    fn push(&mut self, passes: &PassPlan, xy: Vector2<f64>) {
+        if let Some((q, _)) = self.last_fix {
+            self.distance_m += (xy.x - q[0]).hypot(xy.y - q[1]);
+        }
+        let e = xte_m(passes, &xy);
+        if let Some(e) = e {
+            self.xte.push(e);
+        }
+        self.last_fix = Some(([xy.x, xy.y], e));
+    }
+}
+
+/// The guidance line of the replay, its ends in degrees, and where it came from.
+fn line_summary(plan: &ReplayPlan, passes: &PassPlan, frame: &FieldFrame) -> LineSummary {
     let (a, b) = (passes.line(0).origin_m, passes.row_end_m(0));
     let to_ll = |v: Vector2<f64>| {
         let llh = frame.llh_from_field(&Vector3::new(v.x, v.y, 0.0));
         [llh.lat_deg(), llh.lon_deg()]
     };
-    Ok(ReplaySummary {
-        capture: String::new(),
-        time_source: survey.time_source,
-        line: LineSummary {
-            from: plan.from.to_string(),
-            a: to_ll(a),
-            b: to_ll(b),
-            length_m: passes.row_length_m,
-            passes: passes.passes,
-        },
-        duration_s: t_end - t0,
-        distance_m,
-        counts,
-        metrics: ReplayMetrics {
-            xte_gps: xte.stat(),
-            est_offset: est.stat(),
-        },
-    })
+    LineSummary {
+        from: plan.from.to_string(),
+        a: to_ll(a),
+        b: to_ll(b),
+        length_m: passes.row_length_m,
+        passes: passes.passes,
+    }
+}
+
+impl ReplayCounts {
+    /// The counts before the second reading: the survey's lines, skipped and refused
+    /// sentences, nothing read yet.
+    fn before_reading(capture: &CaptureCounts) -> Self {
+        ReplayCounts {
+            lines: capture.lines,
+            read: 0,
+            skipped: capture.skipped,
+            refused: capture.refused,
+            fixes: 0,
+            attitude_samples: 0,
+            attitude_refused: 0,
+            ticks: 0,
+            capture: capture.clone(),
+        }
+    }
 }
 
 /// The CSV header of [`tick_csv_row`]: the replay log's columns, the fix's and the
