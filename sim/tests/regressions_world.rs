@@ -114,97 +114,68 @@ fn assert_refused(o: &Output, needles: &[&str]) {
     assert!(!t.contains("simulated in"), "it ran before refusing: {t}");
 }
 
+/// One refusal case: the built-in `name` with `edits` and a 5-s duration, run within 60 s,
+/// is refused as an input error before any simulated second, naming every one of `needles`.
+fn check_refused(name: &str, edits: &[(&str, Value)], needles: &[&str]) {
+    let mut edits = edits.to_vec();
+    edits.push(("run.duration_s", 5.0.into()));
+    let (o, _dir) = run_edited(name, &edits, 60);
+    assert_refused(&o, needles);
+}
+
+const ROW: &str = "paper-row-0.7";
+
 #[test]
 fn gps_rate_of_a_gigahertz_is_refused_at_once_not_computed_for_hours() {
-    let (o, _dir) = run_edited(
-        "paper-row-0.7",
-        &[
-            ("sensors.gps.rate_hz", 1e9.into()),
-            ("run.duration_s", 5.0.into()),
-        ],
-        60,
-    );
-    assert_refused(
-        &o,
-        &["sensors.gps.rate_hz = 1000000000", "run.physics_hz = 200"],
-    );
+    let needles = ["sensors.gps.rate_hz = 1000000000", "run.physics_hz = 200"];
+    check_refused(ROW, &[("sensors.gps.rate_hz", 1e9.into())], &needles);
 }
 
 #[test]
 fn attitude_rate_above_the_physics_rate_is_refused() {
-    let (o, _dir) = run_edited(
-        "paper-row-0.7",
-        &[
-            ("sensors.attitude.rate_hz", 1000.0.into()),
-            ("run.duration_s", 5.0.into()),
-        ],
-        60,
-    );
-    assert_refused(
-        &o,
-        &["sensors.attitude.rate_hz = 1000", "run.physics_hz = 200"],
+    let needles = ["sensors.attitude.rate_hz = 1000", "run.physics_hz = 200"];
+    check_refused(
+        ROW,
+        &[("sensors.attitude.rate_hz", 1000.0.into())],
+        &needles,
     );
 }
 
 #[test]
 fn cg_100_m_high_is_refused_not_flung_at_582_mps() {
-    let (o, _dir) = run_edited(
-        "paper-row-0.7",
-        &[
-            ("vehicle.cg_height_m", 100.0.into()),
-            ("run.duration_s", 5.0.into()),
-        ],
-        60,
-    );
-    assert_refused(&o, &["vehicle.cg_height_m = 100"]);
+    let needles = ["vehicle.cg_height_m = 100"];
+    check_refused(ROW, &[("vehicle.cg_height_m", 100.0.into())], &needles);
 }
 
 #[test]
 fn hardpan_1e12_stiff_at_20_hz_is_refused_not_79_m_underground() {
-    let (o, _dir) = run_edited(
-        "paper-row-0.7",
-        &[
-            (
-                "terrain.ground.paddy.hardpan_stiffness_n_per_m",
-                1e12.into(),
-            ),
-            ("run.physics_hz", 20.0.into()),
-            ("run.pot_rate_hz", 20.0.into()),
-            ("run.duration_s", 5.0.into()),
-        ],
-        60,
+    let stiff = (
+        "terrain.ground.paddy.hardpan_stiffness_n_per_m",
+        1e12.into(),
     );
-    assert_refused(
-        &o,
-        &["terrain.ground.hardpan_stiffness_n_per_m = 1000000000000"],
-    );
+    let [physics, pot] = at_20_hz();
+    let edits = [stiff, physics, pot];
+    let needles = ["terrain.ground.hardpan_stiffness_n_per_m = 1000000000000"];
+    check_refused(ROW, &edits, &needles);
+}
+
+/// Physics and potentiometer at 20 Hz.
+fn at_20_hz() -> [(&'static str, Value); 2] {
+    [
+        ("run.physics_hz", 20.0.into()),
+        ("run.pot_rate_hz", 20.0.into()),
+    ]
 }
 
 #[test]
 fn default_hardpan_at_20_hz_is_refused_naming_the_rate_that_works() {
-    let (o, _dir) = run_edited(
-        "paper-row-0.7",
-        &[
-            ("run.physics_hz", 20.0.into()),
-            ("run.pot_rate_hz", 20.0.into()),
-            ("run.duration_s", 5.0.into()),
-        ],
-        60,
-    );
-    assert_refused(&o, &["run.physics_hz = 20", "Hz"]);
+    check_refused(ROW, &at_20_hz(), &["run.physics_hz = 20", "Hz"]);
 }
 
 #[test]
 fn microgram_machine_is_refused_not_sunk_46_m() {
-    let (o, _dir) = run_edited(
-        "paper-row-0.7",
-        &[
-            ("vehicle.mass_kg", 1e-6.into()),
-            ("run.duration_s", 5.0.into()),
-        ],
-        60,
-    );
-    assert_refused(&o, &["vehicle.mass_kg = 0.000001"]);
+    let needles = ["vehicle.mass_kg = 0.000001"];
+    check_refused(ROW, &[("vehicle.mass_kg", 1e-6.into())], &needles);
 }
 
 #[test]
@@ -243,50 +214,26 @@ fn overturned_machine_stops_the_run_with_exit_1_and_a_named_reason() {
 
 #[test]
 fn control_rate_of_7_hz_is_refused_not_rounded_to_6_90() {
-    let (o, _dir) = run_edited(
-        "paper-row-0.7",
-        &[
-            ("run.control_hz", 7.0.into()),
-            ("run.duration_s", 5.0.into()),
-        ],
-        60,
-    );
-    assert_refused(
-        &o,
-        &[
-            "run.control_hz = 7",
-            "run.physics_hz = 200",
-            "6.897",
-            "7.143",
-            "8",
-        ],
-    );
+    let needles = [
+        "run.control_hz = 7",
+        "run.physics_hz = 200",
+        "6.897",
+        "7.143",
+        "8",
+    ];
+    check_refused(ROW, &[("run.control_hz", 7.0.into())], &needles);
 }
 
 #[test]
 fn potentiometer_rate_of_30_hz_is_refused_not_rounded() {
-    let (o, _dir) = run_edited(
-        "paper-row-0.7",
-        &[
-            ("run.pot_rate_hz", 30.0.into()),
-            ("run.duration_s", 5.0.into()),
-        ],
-        60,
-    );
-    assert_refused(&o, &["run.pot_rate_hz = 30", "run.physics_hz = 200"]);
+    let needles = ["run.pot_rate_hz = 30", "run.physics_hz = 200"];
+    check_refused(ROW, &[("run.pot_rate_hz", 30.0.into())], &needles);
 }
 
 #[test]
 fn control_phase_between_physics_steps_is_refused_not_rounded() {
-    let (o, _dir) = run_edited(
-        "paper-row-0.7",
-        &[
-            ("run.control_phase_s", 0.0525.into()),
-            ("run.duration_s", 5.0.into()),
-        ],
-        60,
-    );
-    assert_refused(&o, &["run.control_phase_s = 0.0525", "0.05", "0.055"]);
+    let needles = ["run.control_phase_s = 0.0525", "0.05", "0.055"];
+    check_refused(ROW, &[("run.control_phase_s", 0.0525.into())], &needles);
 }
 
 #[test]
@@ -295,55 +242,36 @@ fn ditch_outside_the_terrain_is_refused_naming_the_extent() {
         "x0_m": 100.0, "y0_m": 10.0, "x1_m": 110.0, "y1_m": 10.0,
         "depth_m": 0.1, "width_m": 0.5
     }]);
-    let (o, _dir) = run_edited(
-        "paper-row-0.7",
-        &[("terrain.ditches", ditch), ("run.duration_s", 5.0.into())],
-        60,
-    );
-    assert_refused(
-        &o,
-        &["terrain.ditches[0].x0_m = 100", "terrain.area", "[-5, 15]"],
-    );
+    let needles = ["terrain.ditches[0].x0_m = 100", "terrain.area", "[-5, 15]"];
+    check_refused(ROW, &[("terrain.ditches", ditch)], &needles);
 }
 
 #[test]
 fn row_running_past_the_terrain_is_refused() {
-    let (o, _dir) = run_edited(
-        "paper-row-0.7",
-        &[
-            ("controller.field.row_length_m", 300.0.into()),
-            ("run.duration_s", 5.0.into()),
-        ],
-        60,
-    );
-    assert_refused(
-        &o,
-        &[
-            "controller.field.row_length_m = 300",
-            "terrain.area",
-            "[-5, 45]",
-        ],
+    let needles = [
+        "controller.field.row_length_m = 300",
+        "terrain.area",
+        "[-5, 45]",
+    ];
+    check_refused(
+        ROW,
+        &[("controller.field.row_length_m", 300.0.into())],
+        &needles,
     );
 }
 
 #[test]
 fn passes_beyond_the_terrain_are_refused() {
-    let (o, _dir) = run_edited(
+    let needles = [
+        "controller.field.passes = 20",
+        "pass 8",
+        "8 passes",
+        "terrain.area",
+    ];
+    check_refused(
         "paddy-field",
-        &[
-            ("controller.field.passes", 20.into()),
-            ("run.duration_s", 5.0.into()),
-        ],
-        60,
-    );
-    assert_refused(
-        &o,
-        &[
-            "controller.field.passes = 20",
-            "pass 8",
-            "8 passes",
-            "terrain.area",
-        ],
+        &[("controller.field.passes", 20.into())],
+        &needles,
     );
 }
 
@@ -442,23 +370,9 @@ fn replay_across_a_gap_of_a_million_seconds_is_refused_naming_the_line() {
 /// A short run's output directory, then `edit` applied to the `row`-th data row of its
 /// log (0-based) in `column`.
 fn run_dir_with_log_value(column: &str, row: usize, value: &str) -> tempfile::TempDir {
-    let dir = tempfile::tempdir().unwrap();
-    let file = scenario(
-        dir.path(),
-        "paper-row-0.7",
-        &[("run.duration_s", 5.0.into())],
-    );
+    let (o, dir) = run_edited(ROW, &[("run.duration_s", 5.0.into())], 60);
+    ok(&o);
     let out = dir.path().join("out");
-    ok(&run_within(
-        &[
-            "run",
-            file.to_str().unwrap(),
-            "--out",
-            out.to_str().unwrap(),
-            "--no-figures",
-        ],
-        60,
-    ));
     let log = std::fs::read_to_string(out.join("log.csv")).unwrap();
     let mut lines: Vec<String> = log.lines().map(str::to_owned).collect();
     let at = lines[0].split(',').position(|c| c == column).unwrap();
@@ -469,38 +383,31 @@ fn run_dir_with_log_value(column: &str, row: usize, value: &str) -> tempfile::Te
     dir
 }
 
-#[test]
-fn report_of_a_log_value_of_1e306_is_refused_not_hung() {
-    let dir = run_dir_with_log_value("true_offset_m", 4, "1e306");
+/// One refused report: the log of a short run with `value` in `column` of data row `row`
+/// makes `paddysim report` exit 2 within 60 s, naming every one of `needles`.
+fn check_report_refused(column: &str, row: usize, value: &str, needles: &[&str]) {
+    let dir = run_dir_with_log_value(column, row, value);
     let out = dir.path().join("out");
     let o = run_within(&["report", out.to_str().unwrap()], 60);
     let t = text(&o);
     assert_eq!(o.status.code(), Some(2), "{t}");
-    assert!(
-        t.contains("true_offset_m") && t.contains("line 6") && t.contains("1e306"),
-        "{t}"
-    );
+    for n in needles {
+        assert!(t.contains(n), "{n:?} missing from: {t}");
+    }
+}
+
+#[test]
+fn report_of_a_log_value_of_1e306_is_refused_not_hung() {
+    let needles = ["true_offset_m", "line 6", "1e306"];
+    check_report_refused("true_offset_m", 4, "1e306", &needles);
 }
 
 #[test]
 fn report_of_a_position_1e8_m_off_is_refused_not_a_panic() {
-    let dir = run_dir_with_log_value("true_x_m", 4, "1e8");
-    let out = dir.path().join("out");
-    let o = run_within(&["report", out.to_str().unwrap()], 60);
-    let t = text(&o);
-    assert_eq!(o.status.code(), Some(2), "{t}");
-    assert!(t.contains("true_x_m") && t.contains("line 6"), "{t}");
+    check_report_refused("true_x_m", 4, "1e8", &["true_x_m", "line 6"]);
 }
 
 #[test]
 fn report_of_a_nan_in_the_log_is_refused_not_drawn() {
-    let dir = run_dir_with_log_value("est_offset_m", 7, "NaN");
-    let out = dir.path().join("out");
-    let o = run_within(&["report", out.to_str().unwrap()], 60);
-    let t = text(&o);
-    assert_eq!(o.status.code(), Some(2), "{t}");
-    assert!(
-        t.contains("est_offset_m") && t.contains("line 9") && t.contains("NaN"),
-        "{t}"
-    );
+    check_report_refused("est_offset_m", 7, "NaN", &["est_offset_m", "line 9", "NaN"]);
 }
