@@ -7,6 +7,7 @@
 //! - many seeded random epochs, in and beyond the ranges a receiver prints;
 //! - the controller reads the receiver's sentences back to the values printed;
 //! - no code of sim calls the controller's formatter.
+#![allow(clippy::unwrap_used, clippy::expect_used)]
 
 use controller::nmea::{self, FixQuality, Gga, GgaFormat, Sentence, UtcTime};
 use rand::Rng;
