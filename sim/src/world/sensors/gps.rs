@@ -531,38 +531,26 @@ mod tests {
 
     #[test]
     fn validate_names_the_field() {
-        let bad = |p: GpsParams| p.validate().unwrap_err().field;
-        assert_eq!(
-            bad(GpsParams {
-                rate_hz: 0.0,
-                ..GpsParams::default()
-            }),
-            "gps.rate_hz"
-        );
-        assert_eq!(
-            bad(GpsParams {
-                talker: "PX".into(),
-                ..GpsParams::default()
-            }),
-            "gps.talker"
-        );
-        assert_eq!(
-            bad(GpsParams {
-                float_periods: vec![TimeWindow {
-                    start_s: 5.0,
-                    end_s: 5.0
-                }],
-                ..GpsParams::default()
-            }),
-            "gps.float_periods[0].end_s"
-        );
-        assert_eq!(
-            bad(GpsParams {
-                dropout_prob: f64::NAN,
-                ..GpsParams::default()
-            }),
-            "gps.dropout_prob"
-        );
+        // One line per case: the edit of the defaults, the field the error names.
+        let cases: [(fn(&mut GpsParams), &str); 4] = [
+            (|p| p.rate_hz = 0.0, "gps.rate_hz"),
+            (|p| p.talker = "PX".into(), "gps.talker"),
+            (
+                |p| {
+                    p.float_periods = vec![TimeWindow {
+                        start_s: 5.0,
+                        end_s: 5.0,
+                    }]
+                },
+                "gps.float_periods[0].end_s",
+            ),
+            (|p| p.dropout_prob = f64::NAN, "gps.dropout_prob"),
+        ];
+        for (edit, field) in cases {
+            let mut p = GpsParams::default();
+            edit(&mut p);
+            assert_eq!(p.validate().unwrap_err().field, field);
+        }
         assert!(GpsParams::default().validate().is_ok());
         assert!(GpsReceiver::new(
             GpsParams {
