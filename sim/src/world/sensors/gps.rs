@@ -532,7 +532,8 @@ mod tests {
     #[test]
     fn validate_names_the_field() {
         // One line per case: the edit of the defaults, the field the error names.
-        let cases: [(fn(&mut GpsParams), &str); 4] = [
+        type Edit = fn(&mut GpsParams);
+        let cases: [(Edit, &str); 4] = [
             (|p| p.rate_hz = 0.0, "gps.rate_hz"),
             (|p| p.talker = "PX".into(), "gps.talker"),
             (
