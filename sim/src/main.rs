@@ -460,7 +460,7 @@ fn run(cli: Cli) -> Result<()> {
             }
             let shard = shard
                 .as_deref()
-                .map(commands::sweep::parse_shard)
+                .map(commands::args::parse_shard)
                 .transpose()?;
             commands::tune::run(&commands::tune::TuneArgs {
                 file: file.as_deref(),
@@ -477,11 +477,7 @@ fn run(cli: Cli) -> Result<()> {
             commands::args::at_least_one("--repeats", repeats as u64)?;
             commands::bench::run(repeats, json)
         }
-        Command::Report { dir } => {
-            let path = commands::report::run(&dir)?;
-            eprintln!("report written to {}", path.display());
-            Ok(())
-        }
+        Command::Report { dir } => commands::report::run(&dir),
         Command::Scenarios { action } => match action {
             None => commands::scenarios::list(),
             Some(ScenariosAction::Show { name }) => commands::scenarios::show(&name),

@@ -31,28 +31,6 @@ pub enum Outcome {
     Fail,
 }
 
-/// `--set PATH=VALUE` items as (path, JSON value); also `paddysim run --set`.
-pub fn parse_set(items: &[String]) -> Result<Vec<(String, serde_json::Value)>> {
-    items
-        .iter()
-        .map(|item| {
-            let (path, value) = item
-                .split_once('=')
-                .with_context(|| format!("--set {item:?}: expected PATH=VALUE"))?;
-            let value: serde_json::Value =
-                serde_json::from_str(value.trim()).with_context(|| {
-                    format!(
-                        "--set {item:?}: {value:?} is not a JSON value (a number, true, \"text\")"
-                    )
-                })?;
-            if value.as_f64().is_some_and(|v| !v.is_finite()) {
-                bail!("--set {item:?}: not a finite number");
-            }
-            Ok((path.trim().to_string(), value))
-        })
-        .collect()
-}
-
 /// Run every (scenario, seed) of the suite in parallel; results in suite order.
 fn run_suite(set: &[(String, serde_json::Value)], threads: Option<usize>) -> Result<Vec<SuiteRun>> {
     use rayon::prelude::*;
@@ -157,7 +135,7 @@ fn print_report(report: &Report, strict: bool) {
 
 /// Run the gate.
 pub fn run(args: &CheckArgs<'_>) -> Result<Outcome> {
-    let set = parse_set(args.set)?;
+    let set = super::scenario_input::parse_set(args.set)?;
     // Read the baseline first: a missing file fails before minutes of runs.
     let old = if args.update {
         None

@@ -43,13 +43,15 @@ pub fn run_figures(
     ])
 }
 
-/// The table's figures, PNG and SVG: `table_rms`, `table_max_min`.
-pub fn table_figures(dir: &Path, table: &Table) -> Result<Vec<PathBuf>> {
-    let mut out = Vec::new();
-    for metric in [Metric::Rms, Metric::MaxMin] {
+/// The table's figures, PNG and SVG: `table_rms`, `table_max_min`. Returns the PNGs, in
+/// that order, for the page ([`super::pages::table_page`]): drawn once.
+pub fn table_figures(dir: &Path, table: &Table) -> Result<[Vec<u8>; 2]> {
+    let mut out = [Vec::new(), Vec::new()];
+    for (png, metric) in out.iter_mut().zip([Metric::Rms, Metric::MaxMin]) {
         let fig = TableFigure::new(table, metric);
-        out.push(write_png(dir, metric.stem(), &fig)?);
-        out.push(write_svg(dir, metric.stem(), &fig)?);
+        *png = render::png(&fig)?;
+        super::atomic::write(&dir.join(format!("{}.png", metric.stem())), &*png)?;
+        write_svg(dir, metric.stem(), &fig)?;
     }
     Ok(out)
 }

@@ -52,8 +52,8 @@ impl Kind {
 
     /// The kind of a directory made before provenance recorded it, from its files.
     fn of_files(dir: &Path) -> Option<Kind> {
-        use super::report::Kind as Files;
-        Some(match super::report::kind(dir).ok()? {
+        use super::pages::Kind as Files;
+        Some(match super::pages::kind(dir).ok()? {
             Files::Run => Kind::Run,
             Files::Replay => Kind::Replay,
             Files::Sweep | Files::Table => Kind::Sweep,

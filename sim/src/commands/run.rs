@@ -4,7 +4,7 @@ use super::format::cm;
 use super::provenance::Kind;
 use anyhow::{bail, Context, Result};
 use sha2::Digest;
-use sim::world::run::{Summary, TickRecord};
+use sim::world::run::Summary;
 use std::path::{Path, PathBuf};
 
 /// What `paddysim run` was asked.
@@ -25,38 +25,6 @@ pub struct RunArgs<'a> {
     pub set: &'a [String],
     /// A sweep's output directory and one of its jobs: run exactly that job.
     pub from_sweep: Option<(&'a Path, usize)>,
-}
-
-/// A built-in scenario by name, or a scenario file, validated.
-pub fn load_scenario(name_or_path: &str) -> Result<scenarios::Scenario> {
-    explained(
-        name_or_path,
-        sim::lab::sweep::load_base(name_or_path, Path::new(".")),
-    )
-}
-
-/// [`load_scenario`] without the validation: for `--set`, which may repair the file.
-fn read_scenario(name_or_path: &str) -> Result<scenarios::Scenario> {
-    explained(
-        name_or_path,
-        sim::lab::sweep::read_base(name_or_path, Path::new(".")),
-    )
-}
-
-/// A scenario's load error said as `run` says it: the file named, or the built-ins
-/// listed when `name_or_path` is neither a file nor a built-in.
-fn explained(
-    name_or_path: &str,
-    loaded: Result<scenarios::Scenario, String>,
-) -> Result<scenarios::Scenario> {
-    loaded.map_err(|e| {
-        if Path::new(name_or_path).exists() {
-            anyhow::anyhow!("scenario {e}")
-        } else {
-            let names: Vec<&str> = scenarios::builtin::names().collect();
-            anyhow::anyhow!("{e} (built-ins: {})", names.join(", "))
-        }
-    })
 }
 
 fn print_summary(summary: &Summary) {
@@ -110,75 +78,8 @@ fn overrides_tag(args: &RunArgs<'_>, s: &scenarios::Scenario) -> Result<Option<S
     Ok(Some(hash[..4].iter().map(|b| format!("{b:02x}")).collect()))
 }
 
-/// Make sure `dir` can take the files of a `kind` directory (a run's or a replay's) before
-/// anything runs: create it (with its parents), refuse it when it holds another command's
-/// output ([`super::provenance::check`]), and write and remove a probe file in it. An
-/// existing file, a parent that is a file or a directory without write permission is
-/// refused here, not after the run.
-pub fn prepare_out_dir(dir: &Path, kind: Kind) -> Result<()> {
-    if dir.exists() && !dir.is_dir() {
-        bail!("--out {}: not a directory (a file is there)", dir.display());
-    }
-    std::fs::create_dir_all(dir)
-        .with_context(|| format!("--out {}: cannot create the directory", dir.display()))?;
-    super::provenance::check(dir, Some(kind))?;
-    let probe = dir.join(".paddysim-write-probe");
-    std::fs::write(&probe, b"")
-        .with_context(|| format!("--out {}: cannot write in the directory", dir.display()))?;
-    std::fs::remove_file(&probe)
-        .with_context(|| format!("--out {}: cannot remove {}", dir.display(), probe.display()))
-}
-
-/// A run's scenario, summary and log.
-fn write_run_files(
-    dir: &Path,
-    s: &scenarios::Scenario,
-    summary_json: &str,
-    ticks: &[TickRecord],
-) -> Result<()> {
-    std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
-    let files = [
-        (
-            "scenario.json",
-            format!("{}\n", serde_json::to_string_pretty(s)?),
-        ),
-        ("summary.json", format!("{summary_json}\n")),
-        ("log.csv", sim::world::log::ticks_csv(ticks)),
-    ];
-    for (name, text) in files {
-        super::atomic::write(&dir.join(name), text)?;
-    }
-    Ok(())
-}
-
-/// Run `s` with `seed` into the run directory `out` (which [`prepare_out_dir`] checked):
-/// scenario, log, summary and, with `figures`, the figures and the page. The one writer
-/// of a run directory, so that `paddysim run`, `run --from-sweep` and a sweep's kept logs
-/// give the same bytes for the same scenario and seed (all but `provenance.json`, which
-/// says who made them and when, and the page's footer that shows it). Returns the summary, as JSON too,
-/// and the wall time of the simulation, s.
-pub fn write_run_dir(
-    out: &Path,
-    s: &scenarios::Scenario,
-    seed: u64,
-    figures: bool,
-) -> Result<(Summary, String, f64)> {
-    super::provenance::claim(out, Kind::Run)?;
-    let started = std::time::Instant::now();
-    let output = sim::world::run::run(s, seed, true)?;
-    let wall_s = started.elapsed().as_secs_f64();
-    let summary_json = serde_json::to_string_pretty(&output.summary)?;
-    let ticks = output.ticks.as_deref().unwrap_or_default();
-    write_run_files(out, s, &summary_json, ticks)?;
-    if figures {
-        super::figures::run_figures(out, s, seed, ticks)?;
-        super::report::run(out)?;
-    }
-    Ok((output.summary, summary_json, wall_s))
-}
-
 /// A job of a sweep's output directory: its scenario (the plan's cell) and seed.
-pub fn sweep_job(dir: &Path, job: usize) -> Result<(scenarios::Scenario, u64)> {
+fn sweep_job(dir: &Path, job: usize) -> Result<(scenarios::Scenario, u64)> {
     let path = dir.join(super::plan_file::FILE);
     let text = std::fs::read_to_string(&path).with_context(|| {
         format!(
@@ -206,11 +107,6 @@ pub fn sweep_job(dir: &Path, job: usize) -> Result<(scenarios::Scenario, u64)> {
     Ok((s, seed))
 }
 
-/// Where a sweep keeps the run directory of job `job`.
-pub fn job_dir(sweep_dir: &Path, job: usize) -> PathBuf {
-    sweep_dir.join("runs").join(format!("job-{job}"))
-}
-
 /// The scenario and seed asked for: a sweep's job, or a scenario with its schedule and
 /// `--set` overrides.
 fn scenario_of(args: &RunArgs<'_>) -> Result<(scenarios::Scenario, u64)> {
@@ -229,12 +125,12 @@ fn scenario_of(args: &RunArgs<'_>) -> Result<(scenarios::Scenario, u64)> {
     let Some(name) = args.scenario else {
         bail!("give a SCENARIO (a built-in name or a file), or --from-sweep DIR --job N");
     };
-    let set = super::check::parse_set(args.set)?;
+    let set = super::scenario_input::parse_set(args.set)?;
     // With `--set`, the file is validated after the overrides: they may repair it.
     let mut s = if set.is_empty() {
-        load_scenario(name)?
+        super::scenario_input::load_scenario(name)?
     } else {
-        read_scenario(name)?
+        super::scenario_input::read_scenario(name)?
     };
     if let Some(path) = args.schedule {
         let text = std::fs::read_to_string(path)
@@ -261,14 +157,15 @@ pub fn run(args: &RunArgs<'_>) -> Result<()> {
     let (s, seed) = scenario_of(args)?;
     let out = match (&args.out, args.from_sweep) {
         (Some(out), _) => out.clone(),
-        (None, Some((dir, job))) => job_dir(dir, job),
+        (None, Some((dir, job))) => super::run_dir::job_dir(dir, job),
         (None, None) => default_run_dir(&s.name, seed, overrides_tag(args, &s)?.as_deref()),
     };
     // Every input is checked before the work: the scenario and the schedule (above, and
     // the scenario again with the schedule in it), then the output directory.
     scenarios::validate(&s).with_context(|| format!("scenario {}", s.name))?;
-    prepare_out_dir(&out, Kind::Run)?;
-    let (summary, summary_json, wall_s) = write_run_dir(&out, &s, seed, args.figures)?;
+    super::run_dir::prepare_out_dir(&out, Kind::Run)?;
+    let (summary, summary_json, wall_s) =
+        super::run_dir::write_run_dir(&out, &s, seed, args.figures)?;
     eprintln!(
         "{:.1} s simulated in {:.3} s of wall time ({:.0}x real time)",
         summary.sim_time_s,

@@ -13,7 +13,7 @@ const NAME_WIDTH_CHARS: usize = 16;
 /// `paddysim scenarios show NAME`).
 pub fn list() -> Result<()> {
     for name in scenarios::builtin::names() {
-        let s = super::run::load_scenario(name)?;
+        let s = super::scenario_input::load_scenario(name)?;
         let room = LIST_WIDTH_CHARS - NAME_WIDTH_CHARS - 1;
         println!(
             "{name:NAME_WIDTH_CHARS$} {}",
@@ -83,7 +83,7 @@ pub fn show(name: &str) -> Result<()> {
 /// Check a scenario file (or a built-in) without running it: the file read with its
 /// field paths, then every range and cross-check of `scenarios::validate`.
 pub fn validate(name_or_path: &str) -> Result<()> {
-    let s = super::run::load_scenario(name_or_path)?;
+    let s = super::scenario_input::load_scenario(name_or_path)?;
     println!("{name_or_path}: valid ({}: {})", s.name, s.description);
     Ok(())
 }

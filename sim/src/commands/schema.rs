@@ -496,7 +496,7 @@ type FieldRanges = (String, Vec<(&'static str, Measured)>);
 /// The range of every numeric field of the built-in `name`, list items as one: (the field
 /// without indices, its first path, its range), in the order of the built-in's JSON.
 fn ranges_in(name: &str) -> Result<Vec<(String, String, Measured)>> {
-    let s = super::run::load_scenario(name)?;
+    let s = super::scenario_input::load_scenario(name)?;
     let doc = serde_json::to_value(&s)?;
     let mut leaves = Vec::new();
     numeric_leaves(&doc, String::new(), &mut leaves);

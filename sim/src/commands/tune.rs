@@ -1007,7 +1007,7 @@ pub fn run(args: &TuneArgs<'_>) -> Result<()> {
         let fig = CompareFigure::new(&data);
         super::figures::write_png(out, "verification", &fig)?;
         super::figures::write_svg(out, "verification", &fig)?;
-        super::report::run(out)?;
+        super::pages::write(out)?;
     }
     // Not print!: it panics when stdout is closed (`paddysim tune | head`).
     std::io::stdout()

@@ -72,7 +72,7 @@ pub fn run(args: &ValidateArgs<'_>) -> Result<()> {
             &reports::figures::compare::CompareFigure::new(&data),
         )?;
     }
-    super::report::run(args.out)?;
+    super::pages::write(args.out)?;
     if args.json {
         println!("{json}");
     } else {

@@ -3,8 +3,9 @@
 //! Python package both build the table here, so `paddysim table --json` and
 //! `paddysim.table()` give the same records.
 
-use crate::lab::sweep::{CellSummary, SweepFile};
+use crate::lab::sweep::{self, CellSummary, SweepFile, SweepPlan};
 use reports::table::{SeedMetrics, SimCell, Table};
+use std::path::Path;
 
 /// The built-in table sweep ([`scenarios::builtin::TABLE1_SWEEP`]) with `seeds` seeds per
 /// cell (a count of 0 is refused when it is planned).
@@ -13,6 +14,13 @@ pub fn sweep_file(seeds: u32) -> Result<SweepFile, String> {
         .map_err(|e| format!("built-in table sweep: {e}"))?;
     file.seeds = seeds;
     Ok(file)
+}
+
+/// The table sweep planned with `seeds` seeds per cell: where `paddysim table --seeds`
+/// enters, once; the runs, the table and the page read the count from the plan.
+pub fn plan(seeds: u32) -> Result<SweepPlan, String> {
+    sweep::plan(&sweep_file(seeds)?, Path::new("."))
+        .map_err(|e| format!("built-in table sweep: {e}"))
 }
 
 fn value(c: &CellSummary, path: &str) -> f64 {
