@@ -28,14 +28,13 @@ use super::format::{cm, cm_ci};
 use super::provenance::Kind;
 use super::{args as counts, atomic, outdir};
 use anyhow::{bail, Context, Result};
-use controller::schedule::GainSchedule;
 use reports::figures::compare::CompareFigure;
 use serde::{Deserialize, Serialize};
 use serde_json::Value;
-use sim::lab::optimize::Cmaes;
-use sim::lab::sweep::{self, SeedStat};
-use sim::lab::tune::{self, Objective, TuneFile};
-use sim::lab::verification::{comparison_figure, GridResult, Scored, Verified, VerifiedTarget};
+use sim::lab::search::{self, run_key, Runs, SearchEvent, SearchResult, Values};
+use sim::lab::sweep;
+use sim::lab::tune::{self, TuneFile};
+use sim::lab::verification::{comparison_figure, verify, GridResult, VerifiedTarget};
 use sim::world::run::Summary;
 use std::collections::{BTreeMap, HashMap};
 use std::io::Write;
@@ -70,39 +69,6 @@ struct Evaluation {
     summary: Summary,
 }
 
-/// One generation in `search.json`.
-#[derive(Debug, Clone, Serialize, Deserialize)]
-struct Generation {
-    generation: u32,
-    sigma: f64,
-    best_objective_m: Option<f64>,
-    best_values: Vec<(String, Value)>,
-    runs_so_far: usize,
-}
-
-/// `search.json`.
-#[derive(Debug, Clone, Serialize, Deserialize)]
-struct SearchResult {
-    label: String,
-    soil: String,
-    speed_mps: f64,
-    /// The target's own gains (the paper's for the built-ins), on the search's seeds.
-    start: Scored,
-    /// The lowest objective found.
-    best: Scored,
-    /// What the schedule takes: `best` if it beats `start` beyond the seeds' noise, else
-    /// `start`.
-    chosen: Scored,
-    /// Objective of `start` minus that of `best`, m.
-    improvement_m: f64,
-    /// Standard error of the paired per-seed RMS differences, m.
-    improvement_se_m: f64,
-    generations: Vec<Generation>,
-    /// Distinct runs (candidate, seed) the search needed.
-    runs: usize,
-    converged: bool,
-}
-
 /// How a cache file's last line, written without its newline, is mended.
 enum Repair {
     /// It does not parse: cut the file to this length (the start of that line).
@@ -115,13 +81,8 @@ enum Repair {
 struct Cache {
     path: PathBuf,
     map: HashMap<String, Summary>,
-}
-
-fn key(values: &[(String, Value)], seed: u64) -> String {
-    format!(
-        "{}#{seed}",
-        serde_json::to_string(values).unwrap_or_default()
-    )
+    /// Worker threads of the runs it makes.
+    threads: Option<usize>,
 }
 
 impl Cache {
@@ -131,10 +92,10 @@ impl Cache {
     /// that appending starts on a fresh line. A bad line anywhere else was not written by
     /// a tune: an error naming the file and its line number (counting every line, blank
     /// ones too, as an editor does).
-    fn open(path: PathBuf) -> Result<Cache> {
+    fn open(path: PathBuf, threads: Option<usize>) -> Result<Cache> {
         let mut map = HashMap::new();
         if !path.exists() {
-            return Ok(Cache { path, map });
+            return Ok(Cache { path, map, threads });
         }
         // Not a regular file (a device, a fifo): reading it might never end.
         let meta =
@@ -152,7 +113,7 @@ impl Cache {
             if !piece.iter().all(u8::is_ascii_whitespace) {
                 match serde_json::from_slice::<Evaluation>(piece) {
                     Ok(e) => {
-                        map.insert(key(&e.values, e.seed), e.summary);
+                        map.insert(run_key(&e.values, e.seed), e.summary);
                         if !complete {
                             repair = Some(Repair::AddNewline);
                         }
@@ -188,24 +149,27 @@ impl Cache {
             }
             None => {}
         }
-        Ok(Cache { path, map })
+        Ok(Cache { path, map, threads })
     }
+}
+
+impl Runs for Cache {
+    type Error = anyhow::Error;
 
     /// The summaries of every candidate on `seeds` seeds from `first_seed`, running (in
     /// parallel, on the sweep engine) what is not cached; per candidate, in seed order.
     fn evaluate(
         &mut self,
         base: &Value,
-        candidates: &[Vec<(String, Value)>],
+        candidates: &[Values],
         seeds: u32,
         first_seed: u64,
-        threads: Option<usize>,
     ) -> Result<Vec<Vec<Summary>>> {
         let plan = tune::plan_of(base, candidates, seeds, first_seed);
         let pending: Vec<usize> = (0..plan.jobs())
             .filter(|&j| {
                 let (cell, seed) = plan.job(j);
-                !self.map.contains_key(&key(&candidates[cell], seed))
+                !self.map.contains_key(&run_key(&candidates[cell], seed))
             })
             .collect();
         if !pending.is_empty() {
@@ -221,7 +185,7 @@ impl Cache {
                 write_error: None,
             });
             // After a failed write the jobs not yet started are skipped: the tune stops.
-            sweep::run_jobs_until(&plan, &pending, threads, |r| {
+            sweep::run_jobs_until(&plan, &pending, self.threads, |r| {
                 let Ok(mut sink) = sink.lock() else {
                     return false;
                 };
@@ -254,7 +218,7 @@ impl Cache {
                 bail!("{} runs failed; first: {first}", errors.len());
             }
             for e in done {
-                self.map.insert(key(&e.values, e.seed), e.summary);
+                self.map.insert(run_key(&e.values, e.seed), e.summary);
             }
         }
         candidates
@@ -264,7 +228,7 @@ impl Cache {
                     .map(|k| {
                         let seed = first_seed + u64::from(k);
                         self.map
-                            .get(&key(values, seed))
+                            .get(&run_key(values, seed))
                             .cloned()
                             .with_context(|| format!("run of seed {seed} missing"))
                     })
@@ -539,189 +503,48 @@ fn search_target(
     let t = &file.targets[index];
     let tdir = target_dir(out, t)?;
     std::fs::create_dir_all(&tdir).with_context(|| format!("cannot create {}", tdir.display()))?;
-    let (base, scenario) = (&resolved.base, &resolved.scenario);
-    let mut cache = Cache::open(tdir.join("evaluations.jsonl"))?;
-    let score = |cache: &mut Cache, cands: &[Vec<(String, Value)>]| -> Result<Vec<Objective>> {
-        let runs = cache.evaluate(base, cands, file.seeds, file.first_seed, threads)?;
-        Ok(runs
-            .iter()
-            .map(|r| file.objective_of(&r.iter().collect::<Vec<_>>()))
-            .collect())
-    };
-    let mut touched = std::collections::HashSet::new();
-    let note = |touched: &mut std::collections::HashSet<String>, cands: &[Vec<(String, Value)>]| {
-        for c in cands {
-            for k in 0..file.seeds {
-                touched.insert(key(c, file.first_seed + u64::from(k)));
-            }
-        }
-    };
-    let x0 = file.unit_of(base);
-    let start_values = file.values_of(&x0);
-    let start_obj = score(&mut cache, std::slice::from_ref(&start_values))?[0];
-    note(&mut touched, std::slice::from_ref(&start_values));
-    let start = Scored {
-        values: start_values,
-        objective: start_obj,
-    };
-    let mut best = start.clone();
-    let seed = sim::world::rng::derive_seed(file.search.seed, index as u64, "tune.target");
-    let mut es = Cmaes::new(
-        &x0,
-        file.search.sigma0,
-        file.search.population as usize,
-        seed,
-    );
-    let mut generations = Vec::new();
-    let mut converged = false;
-    for g in 0..file.search.generations {
-        let cands = es.ask();
-        let values: Vec<Vec<(String, Value)>> =
-            cands.iter().map(|c| file.values_of(&c.x)).collect();
-        let objs = score(&mut cache, &values)?;
-        note(&mut touched, &values);
-        let fitness: Vec<f64> = objs
-            .iter()
-            .zip(&cands)
-            .map(|(o, c)| o.rank_m() + c.penalty)
-            .collect();
-        for (v, o) in values.iter().zip(&objs) {
-            if o.rank_m() < best.objective.rank_m() {
-                best = Scored {
-                    values: v.clone(),
-                    objective: *o,
-                };
-            }
-        }
-        es.tell(&fitness);
-        generations.push(Generation {
-            generation: g + 1,
-            sigma: es.sigma(),
-            best_objective_m: best.objective.value_m,
-            best_values: best.values.clone(),
-            runs_so_far: touched.len(),
-        });
-        eprintln!(
+    let mut cache = Cache::open(tdir.join("evaluations.jsonl"), threads)?;
+    let mut on = |event: SearchEvent<'_>| match event {
+        SearchEvent::Generation { generation, start } => eprintln!(
             "[{}] generation {}/{}: best {} cm (start {} cm) {}; {} runs",
             t.label,
-            g + 1,
+            generation.generation,
             file.search.generations,
-            cm(best.objective.value_m),
+            cm(generation.best_objective_m),
             cm(start.objective.value_m),
-            describe(&best.values),
-            touched.len()
-        );
-        if es.sigma() < 2e-3 {
-            converged = true;
-            break;
-        }
-    }
-    // Keep the start unless the best is better by more than the seeds' noise.
-    let runs_of = |cache: &mut Cache, v: &Vec<(String, Value)>| {
-        cache.evaluate(
-            base,
-            std::slice::from_ref(v),
-            file.seeds,
-            file.first_seed,
-            threads,
-        )
+            describe(&generation.best_values),
+            generation.runs_so_far
+        ),
+        SearchEvent::Decided {
+            gain_m,
+            se_m,
+            significant,
+        } => eprintln!(
+            "[{}] best beats the start by {} cm (paired standard error {} cm): {}",
+            t.label,
+            cm(Some(gain_m)),
+            cm(Some(se_m)),
+            if significant {
+                "taken"
+            } else {
+                "within the noise, the start is kept"
+            }
+        ),
     };
-    let start_runs = runs_of(&mut cache, &start.values)?.remove(0);
-    let best_runs = runs_of(&mut cache, &best.values)?.remove(0);
-    let (significant, gain_m, se_m) = tune::significant_improvement(
-        &file.objective,
-        &start_runs.iter().collect::<Vec<_>>(),
-        &best_runs.iter().collect::<Vec<_>>(),
-    );
-    eprintln!(
-        "[{}] best beats the start by {} cm (paired standard error {} cm): {}",
-        t.label,
-        cm(Some(gain_m)),
-        cm(Some(se_m)),
-        if significant {
-            "taken"
-        } else {
-            "within the noise, the start is kept"
-        }
-    );
-    let chosen = if significant {
-        best.clone()
-    } else {
-        start.clone()
-    };
-    let result = SearchResult {
-        label: t.label.clone(),
-        soil: t.soil.clone(),
-        speed_mps: scenario.run.speed_mps,
-        start,
-        best,
-        chosen,
-        improvement_m: gain_m,
-        improvement_se_m: se_m,
-        generations,
-        runs: touched.len(),
-        converged,
-    };
+    let result = search::search(
+        file,
+        index,
+        &resolved.base,
+        resolved.scenario.run.speed_mps,
+        &mut cache,
+        &mut on,
+    )?;
     // Atomic: it marks the search done, and a shard sharing the directory may read it.
     atomic::write_synced(
         &tdir.join("search.json"),
         format!("{}\n", serde_json::to_string_pretty(&result)?),
     )?;
     Ok(result)
-}
-
-/// The tuned scenario of a target: its base with the best values set.
-fn tuned_point(resolved: &Resolved, r: &SearchResult) -> Result<controller::schedule::GainPoint> {
-    let mut doc = resolved.base.clone();
-    for (p, v) in &r.chosen.values {
-        sweep::set_path(&mut doc, p, v.clone()).map_err(|e| anyhow::anyhow!("{p}: {e}"))?;
-    }
-    let s: scenarios::Scenario = serde_json::from_value(doc)?;
-    Ok(tune::gain_point(&s))
-}
-
-fn verify(
-    file: &TuneFile,
-    base: &Value,
-    schedule: Option<&GainSchedule>,
-    threads: Option<usize>,
-) -> Result<Verified> {
-    let mut doc = base.clone();
-    if let Some(s) = schedule {
-        doc["controller"]["guidance"]["schedule"] = serde_json::to_value(s)?;
-    }
-    let plan = tune::plan_of(
-        &doc,
-        &[Vec::new()],
-        file.holdout.seeds,
-        file.holdout.first_seed,
-    );
-    let jobs: Vec<usize> = (0..plan.jobs()).collect();
-    let done = Mutex::new(Vec::new());
-    sweep::run_jobs(&plan, &jobs, threads, |r| {
-        if let Ok(mut d) = done.lock() {
-            d.push(r);
-        }
-    })
-    .map_err(|e| anyhow::anyhow!("thread pool: {e}"))?;
-    let mut results = Vec::new();
-    for r in done
-        .into_inner()
-        .map_err(|_| anyhow::anyhow!("a worker panicked"))?
-    {
-        results.push(r.map_err(|(j, e)| anyhow::anyhow!("verification job {j}: {e}"))?);
-    }
-    results.sort_by_key(|r| r.job);
-    let s: Vec<&Summary> = results.iter().map(|r| &r.summary).collect();
-    let stat = |f: &dyn Fn(&Summary) -> Option<f64>| {
-        SeedStat::of_present(&s.iter().map(|x| f(x)).collect::<Vec<_>>())
-    };
-    Ok(Verified {
-        xte_rms: stat(&|x| x.metrics.xte_gps.rms_m),
-        true_rms: stat(&|x| x.metrics.true_offset.rms_m),
-        true_max_min: stat(&|x| x.metrics.true_offset.max_min_m),
-        objective: file.objective_of(&s),
-    })
 }
 
 fn grid(
@@ -733,9 +556,8 @@ fn grid(
     search_best: Option<f64>,
 ) -> Result<GridResult> {
     let t = &file.targets[index];
-    let mut cache = Cache::open(target_dir(out, t)?.join("evaluations.jsonl"))?;
-    let points = tune::grid_points(file.params.len(), file.grid_levels);
-    let values: Vec<Vec<(String, Value)>> = points.iter().map(|x| file.values_of(x)).collect();
+    let mut cache = Cache::open(target_dir(out, t)?.join("evaluations.jsonl"), threads)?;
+    let values = search::grid_candidates(file);
     eprintln!(
         "[{}] grid of {} levels: {} cells × {} seeds",
         t.label,
@@ -743,37 +565,15 @@ fn grid(
         values.len(),
         file.seeds
     );
-    let mut best: Option<Scored> = None;
-    // In chunks, so progress shows and a stop loses little.
-    for chunk in values.chunks(64) {
-        let runs = cache.evaluate(base, chunk, file.seeds, file.first_seed, threads)?;
-        for (v, r) in chunk.iter().zip(&runs) {
-            let o = file.objective_of(&r.iter().collect::<Vec<_>>());
-            if best
-                .as_ref()
-                .is_none_or(|b| o.rank_m() < b.objective.rank_m())
-            {
-                best = Some(Scored {
-                    values: v.clone(),
-                    objective: o,
-                });
-            }
-        }
-    }
-    let best = best.context("empty grid")?;
+    let g = search::grid(file, base, &values, &mut cache, search_best)?.context("empty grid")?;
     eprintln!(
         "[{}] grid best {} cm ({}); the search found {} cm",
         t.label,
-        cm(best.objective.value_m),
-        describe(&best.values),
+        cm(g.best.objective.value_m),
+        describe(&g.best.values),
         cm(search_best)
     );
-    Ok(GridResult {
-        levels: file.grid_levels,
-        runs: values.len() * file.seeds as usize,
-        best,
-        search_best_objective_m: search_best,
-    })
+    Ok(g)
 }
 
 fn markdown(file: &TuneFile, rows: &[VerifiedTarget], searches: &[SearchResult]) -> String {
@@ -945,13 +745,8 @@ pub fn run(args: &TuneArgs<'_>) -> Result<()> {
             serde_json::from_str(&text).with_context(|| format!("{}", path.display()))?;
         searches.push(r);
     }
-    let mut by_soil: BTreeMap<String, Vec<controller::schedule::GainPoint>> = BTreeMap::new();
-    for ((t, r), res) in file.targets.iter().zip(&searches).zip(&resolved) {
-        by_soil
-            .entry(t.soil.clone())
-            .or_default()
-            .push(tuned_point(res, r)?);
-    }
+    let bases: Vec<&Value> = resolved.iter().map(|r| &r.base).collect();
+    let by_soil = search::points_by_soil(&file, &searches, &bases).map_err(anyhow::Error::msg)?;
     let mut schedules = BTreeMap::new();
     for (soil, points) in by_soil {
         let schedule = tune::schedule_of(points);
@@ -973,8 +768,9 @@ pub fn run(args: &TuneArgs<'_>) -> Result<()> {
             t.label, file.holdout.seeds
         );
         let base = &resolved[i].base;
-        let own_gains = verify(&file, base, None, threads)?;
-        let schedule = verify(&file, base, schedules.get(&t.soil), threads)?;
+        let own_gains = verify(&file, base, None, threads).map_err(anyhow::Error::msg)?;
+        let schedule =
+            verify(&file, base, schedules.get(&t.soil), threads).map_err(anyhow::Error::msg)?;
         let grid = if file.grid_levels >= 2 && i % n == k {
             Some(grid(
                 &file,
@@ -1036,7 +832,7 @@ mod tests {
         let dir = tempfile::tempdir().unwrap();
         let path = dir.path().join("evaluations.jsonl");
         std::fs::write(&path, format!("{LINE}\n{}", other_seed())).unwrap();
-        let cache = Cache::open(path.clone()).unwrap();
+        let cache = Cache::open(path.clone(), None).unwrap();
         assert_eq!(cache.map.len(), 2);
         assert_eq!(
             std::fs::read_to_string(&path).unwrap(),
@@ -1051,12 +847,12 @@ mod tests {
         let path = dir.path().join("evaluations.jsonl");
         let cut = &other_seed()[..100];
         std::fs::write(&path, format!("{LINE}\n{cut}")).unwrap();
-        let cache = Cache::open(path.clone()).unwrap();
+        let cache = Cache::open(path.clone(), None).unwrap();
         assert_eq!(cache.map.len(), 1);
         assert_eq!(std::fs::read_to_string(&path).unwrap(), format!("{LINE}\n"));
         // The same cut with a newline after it is no stop in a write: an error, line 2.
         std::fs::write(&path, format!("{LINE}\n{cut}\n{LINE}\n")).unwrap();
-        let e = Cache::open(path.clone()).err().unwrap().to_string();
+        let e = Cache::open(path.clone(), None).err().unwrap().to_string();
         assert!(e.contains("evaluations.jsonl line 2:"), "{e}");
     }
 

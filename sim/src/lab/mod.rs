@@ -3,11 +3,13 @@
 //! - [`sweep`]: sweep files, plans, jobs, shards, the parallel runner, per-cell statistics;
 //! - [`keep_logs`]: which runs of a sweep keep their run directory;
 //! - [`tune`]: the tune file, the robust objective, the box ↔ gains mapping, the schedule;
+//! - [`search`]: a tune target's search (CMA-ES on a source of runs), its grid, the tuned
+//!   gain point;
 //! - [`optimize`]: CMA-ES on the unit box, ask/tell;
 //! - [`gate`]: the regression gate's suite, metrics, baseline and comparison;
 //! - [`bench`]: the benchmark workloads and `paddysim bench`'s timing;
 //! - [`table`]: the paper's Table 1 from the table sweep;
-//! - [`verification`]: a tuned schedule's verification on held-out seeds;
+//! - [`verification`]: a tuned schedule's verification on held-out seeds, and its figure;
 //! - [`validate`]: experiments against published measurements and the geometry;
 //! - [`figure_data`]: the figures' inputs from a log, a terrain and a sweep's cells.
 
@@ -16,6 +18,7 @@ pub mod figure_data;
 pub mod gate;
 pub mod keep_logs;
 pub mod optimize;
+pub mod search;
 pub mod sweep;
 pub mod table;
 pub mod tune;

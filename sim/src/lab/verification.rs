@@ -1,13 +1,16 @@
-//! A tuned gain schedule's verification on held-out seeds, as `paddysim tune` writes it
-//! to `verification.json` and the report page reads it back, and the figure's data made
-//! from it. Here rather than in the binary's tuner so that the report needs only the
-//! library (the tuner writes the page, the page does not call the tuner).
+//! A tuned gain schedule's verification on held-out seeds ([`verify`]), as `paddysim
+//! tune` writes it to `verification.json` and the report page reads it back, and the
+//! figure's data made from it. Here rather than in the binary's tuner so that the report
+//! needs only the library (the tuner writes the page, the page does not call the tuner).
 
-use crate::lab::sweep::SeedStat;
-use crate::lab::tune::Objective;
+use crate::lab::sweep::{self, SeedStat};
+use crate::lab::tune::{self, Objective, TuneFile};
+use crate::world::run::Summary;
+use controller::schedule::GainSchedule;
 use reports::figures::compare::{Comparison, MeanCi, Panel, Series};
 use serde::{Deserialize, Serialize};
 use serde_json::Value;
+use std::sync::Mutex;
 
 /// A candidate (field path, value pairs) and its objective.
 #[derive(Debug, Clone, Serialize, Deserialize)]
@@ -61,6 +64,53 @@ pub struct GridResult {
     pub best: Scored,
     /// The search's best objective on the same seeds, m.
     pub search_best_objective_m: Option<f64>,
+}
+
+/// A target's base scenario (`base`, as JSON) on the tune file's held-out seeds, driven by
+/// `schedule` or, with `None`, by its own gains.
+pub fn verify(
+    file: &TuneFile,
+    base: &Value,
+    schedule: Option<&GainSchedule>,
+    threads: Option<usize>,
+) -> Result<Verified, String> {
+    let mut doc = base.clone();
+    if let Some(s) = schedule {
+        doc["controller"]["guidance"]["schedule"] =
+            serde_json::to_value(s).map_err(|e| e.to_string())?;
+    }
+    let plan = tune::plan_of(
+        &doc,
+        &[Vec::new()],
+        file.holdout.seeds,
+        file.holdout.first_seed,
+    );
+    let jobs: Vec<usize> = (0..plan.jobs()).collect();
+    let done = Mutex::new(Vec::new());
+    sweep::run_jobs(&plan, &jobs, threads, |r| {
+        if let Ok(mut d) = done.lock() {
+            d.push(r);
+        }
+    })
+    .map_err(|e| format!("thread pool: {e}"))?;
+    let mut results = Vec::new();
+    for r in done
+        .into_inner()
+        .map_err(|_| "a worker panicked".to_string())?
+    {
+        results.push(r.map_err(|(j, e)| format!("verification job {j}: {e}"))?);
+    }
+    results.sort_by_key(|r| r.job);
+    let s: Vec<&Summary> = results.iter().map(|r| &r.summary).collect();
+    let stat = |f: &dyn Fn(&Summary) -> Option<f64>| {
+        SeedStat::of_present(&s.iter().map(|x| f(x)).collect::<Vec<_>>())
+    };
+    Ok(Verified {
+        xte_rms: stat(&|x| x.metrics.xte_gps.rms_m),
+        true_rms: stat(&|x| x.metrics.true_offset.rms_m),
+        true_max_min: stat(&|x| x.metrics.true_offset.max_min_m),
+        objective: file.objective_of(&s),
+    })
 }
 
 /// The verification figure's data.

@@ -1,0 +1,341 @@
+//! A tune target's search: CMA-ES over the unit box of its parameters, scored by the tune
+//! file's robust objective on a source of runs ([`Runs`]); the significance test that
+//! decides between the start and the best found; the full grid, for comparison; the
+//! tuned gain point the schedule takes.
+//!
+//! Here, not in the binary, so that tests and Python reach the search. The runs come
+//! through [`Runs`], so that where they are kept (`paddysim tune` caches them in
+//! `<label>/evaluations.jsonl`, so a stopped tune resumes) is the caller's business, and
+//! what is said while it searches goes to the caller's `on` ([`SearchEvent`]).
+
+use crate::lab::optimize::Cmaes;
+use crate::lab::sweep;
+use crate::lab::tune::{self, Objective, TuneFile};
+use crate::lab::verification::{GridResult, Scored};
+use crate::world::run::Summary;
+use controller::schedule::GainPoint;
+use serde::{Deserialize, Serialize};
+use serde_json::Value;
+use std::collections::HashSet;
+
+/// A candidate: (field path, value) pairs set on the target's base scenario.
+pub type Values = Vec<(String, Value)>;
+
+/// Where a search's runs come from.
+pub trait Runs {
+    /// What a run that cannot be made (or kept) fails with.
+    type Error;
+
+    /// The summaries of every candidate on `seeds` seeds from `first_seed`, per
+    /// candidate, in seed order: a run made before (the same values, the same seed) may be
+    /// served again, as common random numbers make it the same run.
+    fn evaluate(
+        &mut self,
+        base: &Value,
+        candidates: &[Values],
+        seeds: u32,
+        first_seed: u64,
+    ) -> Result<Vec<Vec<Summary>>, Self::Error>;
+}
+
+/// The key of one run (a candidate on a seed): what a cache of runs is looked up by, and
+/// what the search counts distinct runs by.
+pub fn run_key(values: &[(String, Value)], seed: u64) -> String {
+    format!(
+        "{}#{seed}",
+        serde_json::to_string(values).unwrap_or_default()
+    )
+}
+
+/// One generation of a search, as `search.json` records it.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct Generation {
+    /// Its number, from 1.
+    pub generation: u32,
+    /// CMA-ES's step size after it.
+    pub sigma: f64,
+    /// The lowest objective found so far, m.
+    pub best_objective_m: Option<f64>,
+    /// The values that found it.
+    pub best_values: Values,
+    /// Distinct runs (candidate, seed) so far.
+    pub runs_so_far: usize,
+}
+
+/// A target's search, as `<label>/search.json` holds it.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct SearchResult {
+    /// The target's label.
+    pub label: String,
+    /// The soil it is tuned on.
+    pub soil: String,
+    /// Its speed, m/s.
+    pub speed_mps: f64,
+    /// The target's own gains (the paper's for the built-ins), on the search's seeds.
+    pub start: Scored,
+    /// The lowest objective found.
+    pub best: Scored,
+    /// What the schedule takes: `best` if it beats `start` beyond the seeds' noise, else
+    /// `start`.
+    pub chosen: Scored,
+    /// Objective of `start` minus that of `best`, m.
+    pub improvement_m: f64,
+    /// Standard error of the paired per-seed RMS differences, m.
+    pub improvement_se_m: f64,
+    /// The generations run.
+    pub generations: Vec<Generation>,
+    /// Distinct runs (candidate, seed) the search needed.
+    pub runs: usize,
+    /// Whether the step size fell below [`CONVERGED_SIGMA`] before the last generation.
+    pub converged: bool,
+}
+
+/// The step size below which a search stops: the candidates no longer differ.
+pub const CONVERGED_SIGMA: f64 = 2e-3;
+
+/// What a search says while it runs.
+pub enum SearchEvent<'a> {
+    /// A generation is done; `start` is the target's own gains.
+    Generation {
+        /// The generation.
+        generation: &'a Generation,
+        /// The start, for comparison.
+        start: &'a Scored,
+    },
+    /// The best against the start ([`tune::significant_improvement`]).
+    Decided {
+        /// Objective of the start minus that of the best, m.
+        gain_m: f64,
+        /// The paired standard error, m.
+        se_m: f64,
+        /// Whether the best is taken.
+        significant: bool,
+    },
+}
+
+/// A search under way: the tune file, the target's base, its runs and the distinct runs
+/// it has touched.
+struct Searching<'a, R> {
+    file: &'a TuneFile,
+    base: &'a Value,
+    runs: &'a mut R,
+    touched: HashSet<String>,
+}
+
+impl<R: Runs> Searching<'_, R> {
+    /// The objective of each candidate on the search's seeds, its runs counted.
+    fn score(&mut self, candidates: &[Values]) -> Result<Vec<Objective>, R::Error> {
+        let f = self.file;
+        let runs = self
+            .runs
+            .evaluate(self.base, candidates, f.seeds, f.first_seed)?;
+        let objectives = runs
+            .iter()
+            .map(|r| f.objective_of(&r.iter().collect::<Vec<_>>()))
+            .collect();
+        for c in candidates {
+            for k in 0..f.seeds {
+                self.touched.insert(run_key(c, f.first_seed + u64::from(k)));
+            }
+        }
+        Ok(objectives)
+    }
+
+    /// The runs of one candidate on the search's seeds.
+    fn runs_of(&mut self, values: &Values) -> Result<Vec<Summary>, R::Error> {
+        let f = self.file;
+        Ok(self
+            .runs
+            .evaluate(
+                self.base,
+                std::slice::from_ref(values),
+                f.seeds,
+                f.first_seed,
+            )?
+            .remove(0))
+    }
+
+    /// The generations from the start `x0`: the best found, the generations and whether
+    /// the search converged.
+    fn generations(
+        &mut self,
+        x0: &[f64],
+        start: &Scored,
+        seed: u64,
+        on: &mut dyn FnMut(SearchEvent<'_>),
+    ) -> Result<(Scored, Vec<Generation>, bool), R::Error> {
+        let f = self.file;
+        let mut best = start.clone();
+        let mut es = Cmaes::new(x0, f.search.sigma0, f.search.population as usize, seed);
+        let mut generations = Vec::new();
+        for g in 0..f.search.generations {
+            let cands = es.ask();
+            let values: Vec<Values> = cands.iter().map(|c| f.values_of(&c.x)).collect();
+            let objs = self.score(&values)?;
+            let fitness: Vec<f64> = objs
+                .iter()
+                .zip(&cands)
+                .map(|(o, c)| o.rank_m() + c.penalty)
+                .collect();
+            for (v, o) in values.iter().zip(&objs) {
+                if o.rank_m() < best.objective.rank_m() {
+                    best = Scored {
+                        values: v.clone(),
+                        objective: *o,
+                    };
+                }
+            }
+            es.tell(&fitness);
+            generations.push(Generation {
+                generation: g + 1,
+                sigma: es.sigma(),
+                best_objective_m: best.objective.value_m,
+                best_values: best.values.clone(),
+                runs_so_far: self.touched.len(),
+            });
+            on(SearchEvent::Generation {
+                generation: generations.last().expect("just pushed"),
+                start,
+            });
+            if es.sigma() < CONVERGED_SIGMA {
+                return Ok((best, generations, true));
+            }
+        }
+        Ok((best, generations, false))
+    }
+}
+
+/// Search the gains of target `index` of `file` from its own (`base`, the target's
+/// resolved scenario as JSON, at `speed_mps`): CMA-ES seeded from the file's search seed
+/// and the target's index, then the best kept only if it beats the start beyond the
+/// seeds' noise.
+pub fn search<R: Runs>(
+    file: &TuneFile,
+    index: usize,
+    base: &Value,
+    speed_mps: f64,
+    runs: &mut R,
+    on: &mut dyn FnMut(SearchEvent<'_>),
+) -> Result<SearchResult, R::Error> {
+    let t = &file.targets[index];
+    let mut s = Searching {
+        file,
+        base,
+        runs,
+        touched: HashSet::new(),
+    };
+    let x0 = file.unit_of(base);
+    let start_values = file.values_of(&x0);
+    let start_obj = s.score(std::slice::from_ref(&start_values))?[0];
+    let start = Scored {
+        values: start_values,
+        objective: start_obj,
+    };
+    let seed = crate::world::rng::derive_seed(file.search.seed, index as u64, "tune.target");
+    let (best, generations, converged) = s.generations(&x0, &start, seed, on)?;
+    // Keep the start unless the best is better by more than the seeds' noise.
+    let start_runs = s.runs_of(&start.values)?;
+    let best_runs = s.runs_of(&best.values)?;
+    let (significant, gain_m, se_m) = tune::significant_improvement(
+        &file.objective,
+        &start_runs.iter().collect::<Vec<_>>(),
+        &best_runs.iter().collect::<Vec<_>>(),
+    );
+    on(SearchEvent::Decided {
+        gain_m,
+        se_m,
+        significant,
+    });
+    let chosen = if significant {
+        best.clone()
+    } else {
+        start.clone()
+    };
+    Ok(SearchResult {
+        label: t.label.clone(),
+        soil: t.soil.clone(),
+        speed_mps,
+        start,
+        best,
+        chosen,
+        improvement_m: gain_m,
+        improvement_se_m: se_m,
+        generations,
+        runs: s.touched.len(),
+        converged,
+    })
+}
+
+/// The candidates of the full grid of `file` (its `grid_levels` per parameter).
+pub fn grid_candidates(file: &TuneFile) -> Vec<Values> {
+    tune::grid_points(file.params.len(), file.grid_levels)
+        .iter()
+        .map(|x| file.values_of(x))
+        .collect()
+}
+
+/// Cells of the grid run per batch, so that a caller's cache keeps what is done and a stop
+/// loses little.
+const GRID_CHUNK: usize = 64;
+
+/// The full grid's best (`candidates` from [`grid_candidates`]) on the search's seeds,
+/// beside the search's best objective `search_best`; `None` for an empty grid.
+pub fn grid<R: Runs>(
+    file: &TuneFile,
+    base: &Value,
+    candidates: &[Values],
+    runs: &mut R,
+    search_best: Option<f64>,
+) -> Result<Option<GridResult>, R::Error> {
+    let mut best: Option<Scored> = None;
+    for chunk in candidates.chunks(GRID_CHUNK) {
+        let done = runs.evaluate(base, chunk, file.seeds, file.first_seed)?;
+        for (v, r) in chunk.iter().zip(&done) {
+            let o = file.objective_of(&r.iter().collect::<Vec<_>>());
+            if best
+                .as_ref()
+                .is_none_or(|b| o.rank_m() < b.objective.rank_m())
+            {
+                best = Some(Scored {
+                    values: v.clone(),
+                    objective: o,
+                });
+            }
+        }
+    }
+    Ok(best.map(|best| GridResult {
+        levels: file.grid_levels,
+        runs: candidates.len() * file.seeds as usize,
+        best,
+        search_best_objective_m: search_best,
+    }))
+}
+
+/// The tuned gain point of a target: its base (the resolved scenario as JSON) with the
+/// search's chosen values set.
+pub fn tuned_point(base: &Value, r: &SearchResult) -> Result<GainPoint, String> {
+    let mut doc = base.clone();
+    for (p, v) in &r.chosen.values {
+        sweep::set_path(&mut doc, p, v.clone()).map_err(|e| format!("{p}: {e}"))?;
+    }
+    let s: scenarios::Scenario = serde_json::from_value(doc).map_err(|e| e.to_string())?;
+    Ok(tune::gain_point(&s))
+}
+
+/// The tuned gain points by soil, each soil's in target order: what each soil's schedule
+/// ([`tune::schedule_of`]) is made of. `bases[i]` is target `i`'s resolved scenario as
+/// JSON, `searches[i]` its search.
+pub fn points_by_soil(
+    file: &TuneFile,
+    searches: &[SearchResult],
+    bases: &[&Value],
+) -> Result<std::collections::BTreeMap<String, Vec<GainPoint>>, String> {
+    let mut by_soil: std::collections::BTreeMap<String, Vec<GainPoint>> = Default::default();
+    for ((t, r), base) in file.targets.iter().zip(searches).zip(bases) {
+        by_soil
+            .entry(t.soil.clone())
+            .or_default()
+            .push(tuned_point(base, r)?);
+    }
+    Ok(by_soil)
+}
