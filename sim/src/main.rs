@@ -350,21 +350,13 @@ fn run(cli: Cli) -> Result<()> {
             strict,
             set,
             threads,
-        } => {
-            let outcome = commands::check::run(&commands::check::CheckArgs {
-                baseline: &baseline,
-                update,
-                strict,
-                set: &set,
-                threads: commands::args::threads(threads)?,
-            })?;
-            match outcome {
-                commands::check::Outcome::Pass => Ok(()),
-                commands::check::Outcome::Fail => {
-                    Err(commands::Failed("the gate failed".into()).into())
-                }
-            }
-        }
+        } => commands::check::run(&commands::check::CheckArgs {
+            baseline: &baseline,
+            update,
+            strict,
+            set: &set,
+            threads: commands::args::threads(threads)?,
+        }),
         Command::Replay {
             log,
             config,
@@ -435,15 +427,14 @@ fn run(cli: Cli) -> Result<()> {
             threads,
             no_figures,
             print_sweep,
-        } => {
-            if print_sweep {
-                print!("{}", scenarios::builtin::TABLE1_SWEEP);
-                return Ok(());
-            }
-            commands::args::at_least_one("--seeds", u64::from(seeds))?;
-            let threads = commands::args::threads(threads)?;
-            commands::table::run(seeds, &out, json, threads, !no_figures)
-        }
+        } => commands::table::run(&commands::table::TableArgs {
+            seeds,
+            out: &out,
+            json,
+            threads,
+            figures: !no_figures,
+            print_sweep,
+        }),
         Command::Tune {
             file,
             out,
@@ -454,29 +445,18 @@ fn run(cli: Cli) -> Result<()> {
             grid,
             no_figures,
             print_default,
-        } => {
-            if print_default {
-                return commands::tune::print_default();
-            }
-            let shard = shard
-                .as_deref()
-                .map(commands::args::parse_shard)
-                .transpose()?;
-            commands::tune::run(&commands::tune::TuneArgs {
-                file: file.as_deref(),
-                out: &out,
-                shard,
-                threads,
-                generations,
-                seeds,
-                grid,
-                figures: !no_figures,
-            })
-        }
-        Command::Bench { repeats, json } => {
-            commands::args::at_least_one("--repeats", repeats as u64)?;
-            commands::bench::run(repeats, json)
-        }
+        } => commands::tune::run(&commands::tune::TuneArgs {
+            file: file.as_deref(),
+            out: &out,
+            shard: shard.as_deref(),
+            threads,
+            generations,
+            seeds,
+            grid,
+            figures: !no_figures,
+            print_default,
+        }),
+        Command::Bench { repeats, json } => commands::bench::run(repeats, json),
         Command::Report { dir } => commands::report::run(&dir),
         Command::Scenarios { action } => match action {
             None => commands::scenarios::list(),

@@ -366,6 +366,145 @@ fn every_mod_rs_doc_names_its_modules() {
     assert_none("a mod.rs's module list omits a module", &missing);
 }
 
+/// The command modules of `sim/src/commands` (one per subcommand). Every other module
+/// there is shared, and no command (ARCHITECTURE.md).
+const COMMANDS: [&str; 12] = [
+    "run",
+    "replay",
+    "config",
+    "bench",
+    "scenarios",
+    "schema",
+    "sweep",
+    "table",
+    "tune",
+    "check",
+    "validate",
+    "report",
+];
+
+/// The modules a statement names through `super::` or `commands::`: the first segment of
+/// each path, a `{…}` group read item by item (`use super::{atomic, sweep::run}` names
+/// `atomic` and `sweep`).
+fn sibling_modules(statement: &str) -> Vec<String> {
+    let mut out = Vec::new();
+    for prefix in ["super::", "commands::"] {
+        let mut from = 0;
+        while let Some(at) = statement[from..].find(prefix) {
+            let start = from + at;
+            let rest = &statement[start + prefix.len()..];
+            from = start + prefix.len();
+            if statement[..start].ends_with(is_ident) {
+                continue;
+            }
+            if let Some(group) = rest.strip_prefix('{') {
+                let group = &group[..group.find('}').unwrap_or(group.len())];
+                for item in group.split(',') {
+                    let head: String = item.trim().chars().take_while(|&c| is_ident(c)).collect();
+                    if !head.is_empty() {
+                        out.push(head);
+                    }
+                }
+            } else {
+                let head: String = rest.chars().take_while(|&c| is_ident(c)).collect();
+                out.push(head);
+            }
+        }
+    }
+    out
+}
+
+/// The code of a file as statements: a `use` spread over lines joined into one (with the
+/// number of its first line), every other line as it is.
+fn statements(path: &Path) -> Vec<(usize, String)> {
+    let mut out: Vec<(usize, String)> = Vec::new();
+    let mut open_use = false;
+    for (n, line) in code_lines(path) {
+        let t = line.trim();
+        if open_use {
+            if let Some(last) = out.last_mut() {
+                last.1.push(' ');
+                last.1.push_str(t);
+            }
+        } else {
+            out.push((n, t.to_string()));
+        }
+        let starts_use = t.starts_with("use ") || t.starts_with("pub use ");
+        open_use = (open_use || starts_use) && !t.ends_with(';');
+    }
+    out
+}
+
+#[test]
+fn no_command_imports_another() {
+    let dir = "sim/src/commands";
+    let mut found = Vec::new();
+    for c in COMMANDS {
+        let path = root().join(dir).join(format!("{c}.rs"));
+        assert!(
+            path.is_file(),
+            "{dir}/{c}.rs: a command in COMMANDS is gone"
+        );
+        for (n, statement) in statements(&path) {
+            for m in sibling_modules(&statement) {
+                if COMMANDS.contains(&m.as_str()) {
+                    found.push(format!("{dir}/{c}.rs:{n}: command `{m}`: {statement}"));
+                }
+            }
+        }
+    }
+    assert_none(
+        "a command imports another command (share it through a module that is no command)",
+        &found,
+    );
+}
+
+/// `commands/` does arguments, files, the terminal and exit codes; the lab's algorithms
+/// are called there, never written there. What would show one written in `commands/`:
+/// the optimiser driven (CMA-ES asked and told), the objective or the significance test
+/// computed, statistics over seeds or a summary of cells made, a thread pool of runs
+/// built (the lab's runners, `lab::sweep::run_jobs` and `lab::gate::run_suite`, are the
+/// ones).
+#[test]
+fn commands_hold_no_search_or_sweep_algorithm() {
+    assert_none(
+        "commands/ holds a search or sweep algorithm (move it to sim::lab)",
+        &violations(
+            &["sim/src/commands"],
+            &[],
+            &[
+                "Cmaes",
+                ".ask()",
+                ".tell(",
+                "significant_improvement(",
+                "objective_of(",
+                "fn objective",
+                "SeedStat::of",
+                "fn summarise",
+                "grid_points(",
+                "derive_seed(",
+                "ThreadPoolBuilder",
+                "fn run_jobs",
+            ],
+        ),
+    );
+}
+
+#[test]
+fn sibling_modules_reads_paths_and_groups() {
+    assert_eq!(sibling_modules("use super::run::x;"), ["run"]);
+    assert_eq!(
+        sibling_modules("use super::{atomic, sweep::run, pages};"),
+        ["atomic", "sweep", "pages"]
+    );
+    assert_eq!(
+        sibling_modules("let x = super::report::write(d)?;"),
+        ["report"]
+    );
+    assert_eq!(sibling_modules("commands::tune::run(&a)"), ["tune"]);
+    assert!(sibling_modules("use sim::lab::sweep;").is_empty());
+}
+
 #[test]
 fn names_crate_sees_paths_not_suffixes() {
     assert!(names_crate("use sim::world;", "sim"));

@@ -59,6 +59,25 @@ pub fn seed(text: &str) -> Result<u64, String> {
     })
 }
 
+/// A shard `K/N`, parsed.
+pub fn parse_shard(text: &str) -> Result<(usize, usize)> {
+    let (k, n) = text
+        .split_once('/')
+        .with_context(|| format!("--shard {text:?}: expected K/N, such as 0/4"))?;
+    let k: usize = k
+        .trim()
+        .parse()
+        .with_context(|| format!("--shard {text:?}: K is not a number"))?;
+    let n: usize = n
+        .trim()
+        .parse()
+        .with_context(|| format!("--shard {text:?}: N is not a number"))?;
+    if n == 0 || k >= n {
+        bail!("--shard {text:?}: need 0 <= K < N");
+    }
+    Ok((k, n))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -106,23 +125,4 @@ mod tests {
         assert!(count_within("--seeds", 0, 1000, "x").is_err());
         assert!(count_within("--seeds", 1000, 1000, "x").is_ok());
     }
-}
-
-/// A shard `K/N`, parsed.
-pub fn parse_shard(text: &str) -> Result<(usize, usize)> {
-    let (k, n) = text
-        .split_once('/')
-        .with_context(|| format!("--shard {text:?}: expected K/N, such as 0/4"))?;
-    let k: usize = k
-        .trim()
-        .parse()
-        .with_context(|| format!("--shard {text:?}: K is not a number"))?;
-    let n: usize = n
-        .trim()
-        .parse()
-        .with_context(|| format!("--shard {text:?}: N is not a number"))?;
-    if n == 0 || k >= n {
-        bail!("--shard {text:?}: need 0 <= K < N");
-    }
-    Ok((k, n))
 }

@@ -5,6 +5,7 @@ use sim::lab::bench;
 
 /// Run `paddysim bench`: a table, or one JSON record.
 pub fn run(repeats: usize, json: bool) -> Result<()> {
+    super::args::at_least_one("--repeats", repeats as u64)?;
     let report = bench::measure(&[0.3, 0.7, 1.2], repeats, &|what| {
         eprintln!("timing {what} ...");
     })

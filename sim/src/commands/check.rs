@@ -3,9 +3,8 @@
 
 use super::progress::Progress;
 use anyhow::{bail, Context, Result};
-use sim::lab::gate::{self, Baseline, Report, SuiteRun, Verdict};
+use sim::lab::gate::{self, Baseline, Report, Verdict};
 use std::path::Path;
-use std::sync::Mutex;
 
 /// What `check` was asked to do.
 pub struct CheckArgs<'a> {
@@ -19,55 +18,6 @@ pub struct CheckArgs<'a> {
     pub set: &'a [String],
     /// Worker threads (all cores when `None`).
     pub threads: Option<usize>,
-}
-
-/// How the gate ended.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Outcome {
-    /// Within tolerance (and, with `--strict`, no digest changed), or the baseline was
-    /// rewritten.
-    Pass,
-    /// A regression (or, with `--strict`, a changed digest).
-    Fail,
-}
-
-/// Run every (scenario, seed) of the suite in parallel; results in suite order.
-fn run_suite(set: &[(String, serde_json::Value)], threads: Option<usize>) -> Result<Vec<SuiteRun>> {
-    use rayon::prelude::*;
-    let mut jobs = Vec::new();
-    for e in gate::SUITE {
-        let s = gate::entry_scenario(e, set)?;
-        for &seed in e.seeds {
-            jobs.push((s.clone(), seed));
-        }
-    }
-    let bar = Progress::new("the gate's suite", jobs.len() as u64);
-    let mut builder = rayon::ThreadPoolBuilder::new();
-    if let Some(n) = threads {
-        builder = builder.num_threads(n.max(1));
-    }
-    let pool = builder.build().context("thread pool")?;
-    let errors = Mutex::new(Vec::new());
-    let runs: Vec<Option<SuiteRun>> = pool.install(|| {
-        jobs.par_iter()
-            .map(|(s, seed)| {
-                let r = gate::run_one(s, *seed);
-                bar.inc();
-                r.map_err(|e| {
-                    if let Ok(mut errs) = errors.lock() {
-                        errs.push(format!("{} seed {seed}: {e}", s.name));
-                    }
-                })
-                .ok()
-            })
-            .collect()
-    });
-    bar.finish();
-    let errors = errors.into_inner().unwrap_or_default();
-    if let Some(first) = errors.first() {
-        bail!("{} runs of the suite failed; first: {first}", errors.len());
-    }
-    Ok(runs.into_iter().flatten().collect())
 }
 
 fn read_baseline(path: &Path) -> Result<Baseline> {
@@ -133,8 +83,9 @@ fn print_report(report: &Report, strict: bool) {
     }
 }
 
-/// Run the gate.
-pub fn run(args: &CheckArgs<'_>) -> Result<Outcome> {
+/// Run the gate: a regression (or, with `--strict`, a changed digest) is a failed verdict
+/// ([`super::Failed`], exit 1); within tolerance, or the baseline rewritten, passes.
+pub fn run(args: &CheckArgs<'_>) -> Result<()> {
     let set = super::scenario_input::parse_set(args.set)?;
     // Read the baseline first: a missing file fails before minutes of runs.
     let old = if args.update {
@@ -143,7 +94,11 @@ pub fn run(args: &CheckArgs<'_>) -> Result<Outcome> {
         Some(read_baseline(args.baseline)?)
     };
     let started = std::time::Instant::now();
-    let runs = run_suite(&set, args.threads)?;
+    let jobs = gate::suite_jobs(&set)?;
+    let bar = Progress::new("the gate's suite", jobs.len() as u64);
+    let runs = gate::run_suite(&jobs, args.threads, &|| bar.inc());
+    bar.finish();
+    let runs = runs.map_err(anyhow::Error::msg)?;
     let sim_s: f64 = runs.iter().map(|r| r.summary.sim_time_s).sum();
     eprintln!(
         "{} runs, {:.0} s simulated in {:.1} s",
@@ -187,7 +142,7 @@ pub fn run(args: &CheckArgs<'_>) -> Result<Outcome> {
         )?;
         super::provenance::claim(dir, super::provenance::Kind::Baseline)?;
         eprintln!("baseline written to {}", args.baseline.display());
-        return Ok(Outcome::Pass);
+        return Ok(());
     };
     let report = gate::compare(&old, &now)?;
     print_report(&report, args.strict);
@@ -203,9 +158,8 @@ pub fn run(args: &CheckArgs<'_>) -> Result<Outcome> {
     } else {
         println!("PASS");
     }
-    Ok(if worse || (args.strict && changed) {
-        Outcome::Fail
-    } else {
-        Outcome::Pass
-    })
+    if worse || (args.strict && changed) {
+        return Err(super::Failed("the gate failed".into()).into());
+    }
+    Ok(())
 }

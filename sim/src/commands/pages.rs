@@ -72,20 +72,9 @@ fn figure(caption: &str, png: Vec<u8>) -> Block {
     }
 }
 
-fn run_page(dir: &Path) -> Result<Page> {
-    let summary: Summary = read(&dir.join("summary.json"))?;
-    let scenario_text = std::fs::read_to_string(dir.join("scenario.json"))
-        .with_context(|| format!("cannot read {}", dir.join("scenario.json").display()))?;
-    let scenario = scenarios::parse(&scenario_text)
-        .with_context(|| format!("{}", dir.join("scenario.json").display()))?;
-    let log_path = dir.join("log.csv");
-    let log_text = std::fs::read_to_string(&log_path)
-        .with_context(|| format!("cannot read {}", log_path.display()))?;
-    let ticks = sim::world::log::parse_ticks_csv(&log_text)
-        .with_context(|| format!("{}", log_path.display()))?;
-    let title = format!("{}, seed {}", summary.scenario, summary.seed);
-    let trace = sim::lab::figure_data::run_trace(&scenario, &title, &ticks);
-    let map = sim::lab::figure_data::field_map(&scenario, summary.seed, &title, &ticks);
+/// The metrics table of a run's page: one row (metric, value, unit) per figure of its
+/// summary.
+fn run_rows(summary: &Summary) -> Vec<Vec<String>> {
     let m = &summary.metrics;
     let c = &summary.counts;
     let mut rows = vec![
@@ -183,6 +172,24 @@ fn run_page(dir: &Path) -> Result<Page> {
             String::new(),
         ]);
     }
+    rows
+}
+
+fn run_page(dir: &Path) -> Result<Page> {
+    let summary: Summary = read(&dir.join("summary.json"))?;
+    let scenario_text = std::fs::read_to_string(dir.join("scenario.json"))
+        .with_context(|| format!("cannot read {}", dir.join("scenario.json").display()))?;
+    let scenario = scenarios::parse(&scenario_text)
+        .with_context(|| format!("{}", dir.join("scenario.json").display()))?;
+    let log_path = dir.join("log.csv");
+    let log_text = std::fs::read_to_string(&log_path)
+        .with_context(|| format!("cannot read {}", log_path.display()))?;
+    let ticks = sim::world::log::parse_ticks_csv(&log_text)
+        .with_context(|| format!("{}", log_path.display()))?;
+    let title = format!("{}, seed {}", summary.scenario, summary.seed);
+    let trace = sim::lab::figure_data::run_trace(&scenario, &title, &ticks);
+    let map = sim::lab::figure_data::field_map(&scenario, summary.seed, &title, &ticks);
+    let rows = run_rows(&summary);
     Ok(Page {
         title: format!("paddysim run: {title}"),
         subtitle: format!("{}: {}", scenario.name, scenario.description),

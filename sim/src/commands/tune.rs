@@ -47,8 +47,8 @@ pub struct TuneArgs<'a> {
     pub file: Option<&'a Path>,
     /// Output directory.
     pub out: &'a Path,
-    /// Run only the targets `i mod N = K`.
-    pub shard: Option<(usize, usize)>,
+    /// Run only the targets `i mod N = K` (`--shard K/N`, parsed here).
+    pub shard: Option<&'a str>,
     /// Worker threads.
     pub threads: Option<usize>,
     /// Override the generations.
@@ -59,6 +59,8 @@ pub struct TuneArgs<'a> {
     pub grid: Option<u32>,
     /// Draw the verification figure.
     pub figures: bool,
+    /// Print the built-in tune file instead ([`print_default`]).
+    pub print_default: bool,
 }
 
 /// One line of `evaluations.jsonl`.
@@ -653,7 +655,7 @@ fn markdown(file: &TuneFile, rows: &[VerifiedTarget], searches: &[SearchResult])
 
 /// `tune --print-default`: the built-in tune file as it is compiled in, to copy and edit
 /// (`--help` and the README quote its budget; this is the file itself).
-pub fn print_default() -> Result<()> {
+fn print_default() -> Result<()> {
     let text = scenarios::builtin::TUNE;
     let mut stdout = std::io::stdout().lock();
     stdout
@@ -702,6 +704,10 @@ fn lock_dirs(
 
 /// Run the tune.
 pub fn run(args: &TuneArgs<'_>) -> Result<()> {
+    if args.print_default {
+        return print_default();
+    }
+    let shard = args.shard.map(counts::parse_shard).transpose()?;
     // `--threads 0` is refused (the pool took it for 1); a huge count is capped.
     let threads = counts::threads(args.threads)?;
     let (file, dir) = load_file(args)?;
@@ -711,10 +717,10 @@ pub fn run(args: &TuneArgs<'_>) -> Result<()> {
         .map(|t| target_base(t, &dir))
         .collect::<Result<Vec<_>>>()?;
     let out = args.out;
-    let (k, n) = args.shard.unwrap_or((0, 1));
+    let (k, n) = shard.unwrap_or((0, 1));
     let mine: Vec<usize> = (0..file.targets.len()).filter(|i| i % n == k).collect();
     // Held to the end of the run: dropped when `run` returns.
-    let _locks = lock_dirs(out, &file, &mine, args.shard.is_none())?;
+    let _locks = lock_dirs(out, &file, &mine, shard.is_none())?;
     ensure_same_tune(out, &file, &resolved)?;
     for &i in &mine {
         let done = target_dir(out, &file.targets[i])?.join("search.json");

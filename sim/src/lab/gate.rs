@@ -455,6 +455,56 @@ pub fn compare(baseline: &Baseline, now: &[ScenarioResult]) -> Result<Report, Ga
     })
 }
 
+/// The suite's runs: each (scenario, seed) pair, `set` applied to each scenario.
+pub fn suite_jobs(set: &[(String, Value)]) -> Result<Vec<(scenarios::Scenario, u64)>, GateError> {
+    let mut jobs = Vec::new();
+    for e in SUITE {
+        let s = entry_scenario(e, set)?;
+        for &seed in e.seeds {
+            jobs.push((s.clone(), seed));
+        }
+    }
+    Ok(jobs)
+}
+
+/// Run `jobs` ([`suite_jobs`]) in parallel on `threads` workers (all cores when `None`);
+/// results in the jobs' order. `on_done` is called as each run finishes (a progress bar).
+pub fn run_suite(
+    jobs: &[(scenarios::Scenario, u64)],
+    threads: Option<usize>,
+    on_done: &(dyn Fn() + Sync),
+) -> Result<Vec<SuiteRun>, String> {
+    use rayon::prelude::*;
+    let mut builder = rayon::ThreadPoolBuilder::new();
+    if let Some(n) = threads {
+        builder = builder.num_threads(n.max(1));
+    }
+    let pool = builder.build().map_err(|e| format!("thread pool: {e}"))?;
+    let errors = std::sync::Mutex::new(Vec::new());
+    let runs: Vec<Option<SuiteRun>> = pool.install(|| {
+        jobs.par_iter()
+            .map(|(s, seed)| {
+                let r = run_one(s, *seed);
+                on_done();
+                r.map_err(|e| {
+                    if let Ok(mut errs) = errors.lock() {
+                        errs.push(format!("{} seed {seed}: {e}", s.name));
+                    }
+                })
+                .ok()
+            })
+            .collect()
+    });
+    let errors = errors.into_inner().unwrap_or_default();
+    if let Some(first) = errors.first() {
+        return Err(format!(
+            "{} runs of the suite failed; first: {first}",
+            errors.len()
+        ));
+    }
+    Ok(runs.into_iter().flatten().collect())
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
