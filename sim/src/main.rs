@@ -398,6 +398,40 @@ fn run(cli: Cli) -> Result<()> {
             set: &set,
             from_sweep: from_sweep.as_deref().zip(job),
         }),
+        Command::Bench { repeats, json } => commands::bench::run(repeats, json),
+        Command::Report { dir } => commands::report::run(&dir),
+        Command::Scenarios { action } => match action {
+            None => commands::scenarios::list(),
+            Some(ScenariosAction::Show { name }) => commands::scenarios::show(&name),
+            Some(ScenariosAction::Validate { file }) => commands::scenarios::validate(&file),
+        },
+        Command::Schema { kind, out } => commands::schema::run(&kind, out.as_deref()),
+        Command::Config { config } => commands::config::run(config.as_deref()),
+        Command::Validate {
+            json,
+            out,
+            only,
+            tier,
+            threads,
+            seeds,
+        } => commands::validate::run(&commands::validate::ValidateArgs {
+            json,
+            out: &out,
+            only: only.as_deref(),
+            tier: &tier,
+            threads: commands::args::threads(threads)?,
+            seeds,
+        }),
+        lab @ (Command::Sweep { .. }
+        | Command::Merge { .. }
+        | Command::Table { .. }
+        | Command::Tune { .. }) => run_lab(lab),
+    }
+}
+
+/// The lab's commands: sweeps and their merge, the table, the tune.
+fn run_lab(command: Command) -> Result<()> {
+    match command {
         Command::Sweep {
             file,
             out,
@@ -456,30 +490,8 @@ fn run(cli: Cli) -> Result<()> {
             figures: !no_figures,
             print_default,
         }),
-        Command::Bench { repeats, json } => commands::bench::run(repeats, json),
-        Command::Report { dir } => commands::report::run(&dir),
-        Command::Scenarios { action } => match action {
-            None => commands::scenarios::list(),
-            Some(ScenariosAction::Show { name }) => commands::scenarios::show(&name),
-            Some(ScenariosAction::Validate { file }) => commands::scenarios::validate(&file),
-        },
-        Command::Schema { kind, out } => commands::schema::run(&kind, out.as_deref()),
-        Command::Config { config } => commands::config::run(config.as_deref()),
-        Command::Validate {
-            json,
-            out,
-            only,
-            tier,
-            threads,
-            seeds,
-        } => commands::validate::run(&commands::validate::ValidateArgs {
-            json,
-            out: &out,
-            only: only.as_deref(),
-            tier: &tier,
-            threads: commands::args::threads(threads)?,
-            seeds,
-        }),
+        // `run` passes these four only (its match names them).
+        _ => unreachable!("run_lab is given sweep, merge, table and tune only"),
     }
 }
 
