@@ -339,3 +339,87 @@ pub fn points_by_soil(
     }
     Ok(by_soil)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::collections::HashMap;
+
+    /// Runs kept in memory, each made once: what a test or Python gives the search instead
+    /// of `paddysim tune`'s file cache.
+    #[derive(Default)]
+    struct MemoryRuns {
+        made: HashMap<String, Summary>,
+        asked: usize,
+    }
+
+    impl Runs for MemoryRuns {
+        type Error = String;
+
+        fn evaluate(
+            &mut self,
+            base: &Value,
+            candidates: &[Values],
+            seeds: u32,
+            first_seed: u64,
+        ) -> Result<Vec<Vec<Summary>>, String> {
+            let plan = tune::plan_of(base, candidates, seeds, first_seed);
+            let mut out = vec![Vec::new(); candidates.len()];
+            for job in 0..plan.jobs() {
+                let (cell, seed) = plan.job(job);
+                self.asked += 1;
+                let key = run_key(&candidates[cell], seed);
+                if !self.made.contains_key(&key) {
+                    let r = sweep::run_job(&plan, job)?;
+                    self.made.insert(key.clone(), r.summary);
+                }
+                out[cell].push(self.made[&key].clone());
+            }
+            Ok(out)
+        }
+    }
+
+    fn small_tune() -> (TuneFile, Value) {
+        let file: TuneFile = serde_json::from_str(
+            r#"{
+              "targets": [{"label": "0.7", "base": "paper-row-0.7",
+                           "set": {"controller.field.row_length_m": 6.0, "run.duration_s": 6.0}}],
+              "params": [{"path": "controller.guidance.kp", "lo": 0.0, "hi": 2.0}],
+              "seeds": 1,
+              "first_seed": 1,
+              "objective": {"metric": "true", "k_std": 1.0, "w_max_min": 0.1,
+                            "off_track_m": 0.25, "off_track_penalty_m": 0.5},
+              "search": {"generations": 1, "population": 2, "sigma0": 0.3, "seed": 1},
+              "holdout": {"seeds": 1, "first_seed": 101}
+            }"#,
+        )
+        .unwrap();
+        file.validate().unwrap();
+        let t = &file.targets[0];
+        let base = sweep::load_base(&t.base, std::path::Path::new(".")).unwrap();
+        let set: Values = t.set.iter().map(|(p, v)| (p.clone(), v.clone())).collect();
+        let s = sweep::scenario_with_values(&serde_json::to_value(&base).unwrap(), &set).unwrap();
+        (file, serde_json::to_value(&s).unwrap())
+    }
+
+    /// The search runs from the library on any source of runs: the start, one generation
+    /// of two candidates, then the start and the best again (served from memory), and it
+    /// counts each distinct run once.
+    #[test]
+    fn a_search_runs_on_runs_kept_in_memory() {
+        let (file, base) = small_tune();
+        let mut runs = MemoryRuns::default();
+        let mut events = Vec::new();
+        let r = search(&file, 0, &base, 0.7, &mut runs, &mut |e| {
+            events.push(matches!(e, SearchEvent::Generation { .. }));
+        })
+        .unwrap();
+        assert_eq!(events, [true, false], "one generation, then the decision");
+        assert_eq!(r.generations.len(), 1);
+        assert_eq!(r.runs, runs.made.len(), "distinct runs, as made");
+        assert_eq!(runs.asked, 1 + 2 + 1 + 1);
+        assert!(r.chosen.values == r.start.values || r.chosen.values == r.best.values);
+        let points = points_by_soil(&file, std::slice::from_ref(&r), &[&base]).unwrap();
+        assert_eq!(points["default"].len(), 1);
+    }
+}
