@@ -435,26 +435,33 @@ fn statements(path: &Path) -> Vec<(usize, String)> {
     out
 }
 
+/// No command imports another, and no shared module of `commands/` imports a command
+/// (`provenance` asked `report` what a directory holds): what two commands share is in a
+/// module that is no command, so no command depends on another's code.
 #[test]
 fn no_command_imports_another() {
     let dir = "sim/src/commands";
-    let mut found = Vec::new();
     for c in COMMANDS {
-        let path = root().join(dir).join(format!("{c}.rs"));
         assert!(
-            path.is_file(),
+            root().join(dir).join(format!("{c}.rs")).is_file(),
             "{dir}/{c}.rs: a command in COMMANDS is gone"
         );
+    }
+    let mut found = Vec::new();
+    for path in rust_files(dir) {
+        if path.file_name().is_some_and(|n| n == "mod.rs") {
+            continue;
+        }
         for (n, statement) in statements(&path) {
             for m in sibling_modules(&statement) {
                 if COMMANDS.contains(&m.as_str()) {
-                    found.push(format!("{dir}/{c}.rs:{n}: command `{m}`: {statement}"));
+                    found.push(format!("{}:{n}: command `{m}`: {statement}", rel(&path)));
                 }
             }
         }
     }
     assert_none(
-        "a command imports another command (share it through a module that is no command)",
+        "a module of commands/ imports a command (share it through a module that is no command)",
         &found,
     );
 }
