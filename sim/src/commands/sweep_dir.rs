@@ -203,14 +203,7 @@ fn ensure_plan(dir: &Path, plan: &SweepPlan, shard: Option<(usize, usize)>) -> R
             );
         }
         let results = dir.join(results_name(None));
-        let mut kept = BTreeMap::new();
-        for r in read_results(&results, &old, None)? {
-            let index = r.seed - plan.first_seed;
-            if index < u64::from(plan.seeds) {
-                let job = r.cell * plan.seeds as usize + index as usize;
-                kept.insert(job, JobResult { job, ..r });
-            }
-        }
+        let kept = sweep::renumbered(plan, read_results(&results, &old, None)?);
         write_sorted(&results, &kept)?;
         eprintln!(
             "{}: {} seeds instead of {}: {} results kept",

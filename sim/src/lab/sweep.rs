@@ -543,6 +543,22 @@ pub fn shard_jobs(plan: &SweepPlan, shard: Option<(usize, usize)>) -> Vec<usize>
     (k..plan.jobs()).step_by(n.max(1)).collect()
 }
 
+/// The results of a sweep that differs from `plan` only in its seed count, renumbered
+/// into `plan`'s jobs, by job: a seed beyond `plan`'s count is dropped, so that
+/// `paddysim table --seeds 32` after `--seeds 8` keeps the 8 seeds' runs and runs only
+/// the others.
+pub fn renumbered(plan: &SweepPlan, results: Vec<JobResult>) -> BTreeMap<usize, JobResult> {
+    let mut kept = BTreeMap::new();
+    for r in results {
+        let index = r.seed - plan.first_seed;
+        if index < u64::from(plan.seeds) {
+            let job = r.cell * plan.seeds as usize + index as usize;
+            kept.insert(job, JobResult { job, ..r });
+        }
+    }
+    kept
+}
+
 /// Whether a result read back belongs to `plan` (and to `shard`): its job exists, its
 /// cell and seed are that job's. A results file edited by hand, or another sweep's, is
 /// refused rather than counted.
