@@ -350,21 +350,13 @@ fn run(cli: Cli) -> Result<()> {
             strict,
             set,
             threads,
-        } => {
-            let outcome = commands::check::run(&commands::check::CheckArgs {
-                baseline: &baseline,
-                update,
-                strict,
-                set: &set,
-                threads: commands::args::threads(threads)?,
-            })?;
-            match outcome {
-                commands::check::Outcome::Pass => Ok(()),
-                commands::check::Outcome::Fail => {
-                    Err(commands::Failed("the gate failed".into()).into())
-                }
-            }
-        }
+        } => commands::check::run(&commands::check::CheckArgs {
+            baseline: &baseline,
+            update,
+            strict,
+            set: &set,
+            threads: commands::args::threads(threads)?,
+        }),
         Command::Replay {
             log,
             config,
@@ -406,6 +398,40 @@ fn run(cli: Cli) -> Result<()> {
             set: &set,
             from_sweep: from_sweep.as_deref().zip(job),
         }),
+        Command::Bench { repeats, json } => commands::bench::run(repeats, json),
+        Command::Report { dir } => commands::report::run(&dir),
+        Command::Scenarios { action } => match action {
+            None => commands::scenarios::list(),
+            Some(ScenariosAction::Show { name }) => commands::scenarios::show(&name),
+            Some(ScenariosAction::Validate { file }) => commands::scenarios::validate(&file),
+        },
+        Command::Schema { kind, out } => commands::schema::run(&kind, out.as_deref()),
+        Command::Config { config } => commands::config::run(config.as_deref()),
+        Command::Validate {
+            json,
+            out,
+            only,
+            tier,
+            threads,
+            seeds,
+        } => commands::validate::run(&commands::validate::ValidateArgs {
+            json,
+            out: &out,
+            only: only.as_deref(),
+            tier: &tier,
+            threads: commands::args::threads(threads)?,
+            seeds,
+        }),
+        lab @ (Command::Sweep { .. }
+        | Command::Merge { .. }
+        | Command::Table { .. }
+        | Command::Tune { .. }) => run_lab(lab),
+    }
+}
+
+/// The lab's commands: sweeps and their merge, the table, the tune.
+fn run_lab(command: Command) -> Result<()> {
+    match command {
         Command::Sweep {
             file,
             out,
@@ -435,15 +461,14 @@ fn run(cli: Cli) -> Result<()> {
             threads,
             no_figures,
             print_sweep,
-        } => {
-            if print_sweep {
-                print!("{}", scenarios::builtin::TABLE1_SWEEP);
-                return Ok(());
-            }
-            commands::args::at_least_one("--seeds", u64::from(seeds))?;
-            let threads = commands::args::threads(threads)?;
-            commands::table::run(seeds, &out, json, threads, !no_figures)
-        }
+        } => commands::table::run(&commands::table::TableArgs {
+            seeds,
+            out: &out,
+            json,
+            threads,
+            figures: !no_figures,
+            print_sweep,
+        }),
         Command::Tune {
             file,
             out,
@@ -454,56 +479,19 @@ fn run(cli: Cli) -> Result<()> {
             grid,
             no_figures,
             print_default,
-        } => {
-            if print_default {
-                return commands::tune::print_default();
-            }
-            let shard = shard
-                .as_deref()
-                .map(commands::sweep::parse_shard)
-                .transpose()?;
-            commands::tune::run(&commands::tune::TuneArgs {
-                file: file.as_deref(),
-                out: &out,
-                shard,
-                threads,
-                generations,
-                seeds,
-                grid,
-                figures: !no_figures,
-            })
-        }
-        Command::Bench { repeats, json } => {
-            commands::args::at_least_one("--repeats", repeats as u64)?;
-            commands::bench::run(repeats, json)
-        }
-        Command::Report { dir } => {
-            let path = commands::report::run(&dir)?;
-            eprintln!("report written to {}", path.display());
-            Ok(())
-        }
-        Command::Scenarios { action } => match action {
-            None => commands::scenarios::list(),
-            Some(ScenariosAction::Show { name }) => commands::scenarios::show(&name),
-            Some(ScenariosAction::Validate { file }) => commands::scenarios::validate(&file),
-        },
-        Command::Schema { kind, out } => commands::schema::run(&kind, out.as_deref()),
-        Command::Config { config } => commands::config::run(config.as_deref()),
-        Command::Validate {
-            json,
-            out,
-            only,
-            tier,
-            threads,
-            seeds,
-        } => commands::validate::run(&commands::validate::ValidateArgs {
-            json,
+        } => commands::tune::run(&commands::tune::TuneArgs {
+            file: file.as_deref(),
             out: &out,
-            only: only.as_deref(),
-            tier: &tier,
-            threads: commands::args::threads(threads)?,
+            shard: shard.as_deref(),
+            threads,
+            generations,
             seeds,
+            grid,
+            figures: !no_figures,
+            print_default,
         }),
+        // `run` passes these four only (its match names them).
+        _ => unreachable!("run_lab is given sweep, merge, table and tune only"),
     }
 }
 

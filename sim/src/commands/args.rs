@@ -1,6 +1,6 @@
-//! Counts given on the command line, checked once for every command.
+//! Counts and shards given on the command line, checked once for every command.
 
-use anyhow::{bail, Result};
+use anyhow::{bail, Context, Result};
 
 /// Most worker threads per core: more only adds switching (the runs are CPU-bound).
 const THREADS_PER_CORE: usize = 4;
@@ -57,6 +57,25 @@ pub fn seed(text: &str) -> Result<u64, String> {
             u64::MAX
         )
     })
+}
+
+/// A shard `K/N`, parsed.
+pub fn parse_shard(text: &str) -> Result<(usize, usize)> {
+    let (k, n) = text
+        .split_once('/')
+        .with_context(|| format!("--shard {text:?}: expected K/N, such as 0/4"))?;
+    let k: usize = k
+        .trim()
+        .parse()
+        .with_context(|| format!("--shard {text:?}: K is not a number"))?;
+    let n: usize = n
+        .trim()
+        .parse()
+        .with_context(|| format!("--shard {text:?}: N is not a number"))?;
+    if n == 0 || k >= n {
+        bail!("--shard {text:?}: need 0 <= K < N");
+    }
+    Ok((k, n))
 }
 
 #[cfg(test)]
