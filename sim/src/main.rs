@@ -131,70 +131,9 @@ enum Command {
         #[arg(long, value_name = "N", requires = "from_sweep")]
         job: Option<usize>,
     },
-    /// Run every (cell, seed) of a sweep file in parallel, streaming results to DIR.
-    Sweep {
-        /// The sweep file (JSON; see the README).
-        file: PathBuf,
-        /// Output directory: plan.json, results*.jsonl, summary.json, summary.csv.
-        #[arg(long)]
-        out: PathBuf,
-        /// Run only shard K of N (jobs j with j mod N = K), e.g. 3/16.
-        #[arg(long)]
-        shard: Option<String>,
-        /// Worker threads (default: all cores).
-        #[arg(long)]
-        threads: Option<usize>,
-        /// Do not draw the heatmaps (a shard never draws them: `merge` does).
-        #[arg(long)]
-        no_figures: bool,
-        /// Keep job N's log, figures and page in OUT/runs/job-N (repeatable; beside the
-        /// sweep file's keep_logs.jobs).
-        #[arg(long, value_name = "N")]
-        keep_job: Vec<usize>,
-        /// Keep the logs of the K runs of the largest true-offset RMS.
-        #[arg(long, value_name = "K")]
-        keep_worst: Option<u32>,
-    },
-    /// Merge the output directories of shards into what one process gives.
-    Merge {
-        /// The shard output directories.
-        #[arg(required = true)]
-        dirs: Vec<PathBuf>,
-        /// Where to write the merged results, summary and heatmaps.
-        #[arg(long)]
-        out: PathBuf,
-        /// Do not draw the heatmaps.
-        #[arg(long)]
-        no_figures: bool,
-        /// Exit 0 even when jobs have no result (a shard missing or unfinished); without
-        /// it such a merge writes what it has, marked partial, and exits 1.
-        #[arg(long)]
-        allow_partial: bool,
-    },
-    /// Regenerate the paper's Table 1: offset RMS and max-min over L_T and speed.
-    Table {
-        /// Seeds per cell. Run again with more (or fewer) seeds on the same --out, the
-        /// results there are kept and only the new seeds run.
-        #[arg(long, default_value_t = 8)]
-        seeds: u32,
-        /// Write table.csv, table.json, table.md, the figures (table_rms and
-        /// table_max_min, .png and .svg), report.html and the sweep's files here.
-        #[arg(long, default_value = "out/table")]
-        out: PathBuf,
-        /// Print the table as JSON on stdout, one record per cell.
-        #[arg(long)]
-        json: bool,
-        /// Worker threads (default: all cores).
-        #[arg(long)]
-        threads: Option<usize>,
-        /// Do not draw the figures.
-        #[arg(long)]
-        no_figures: bool,
-        /// Print the built-in sweep behind the table (JSON, to copy and edit for
-        /// `paddysim sweep`) and exit.
-        #[arg(long)]
-        print_sweep: bool,
-    },
+    /// The lab's commands: sweeps and their merge, the table, the tune.
+    #[command(flatten)]
+    Lab(LabCommand),
     /// The tracking-regression gate: a fixed suite of scenarios against a baseline.
     ///
     /// Exit code 1 when a metric is worse than its tolerance (or, with --strict, when any
@@ -216,42 +155,6 @@ enum Command {
         /// Worker threads (default: all cores).
         #[arg(long)]
         threads: Option<usize>,
-    },
-    /// Search the gains per speed and write a gain schedule.
-    ///
-    /// CMA-ES over L_T, Kp, Ki, Kd and the stationary angle on the sweep engine; the
-    /// schedule is verified on held-out seeds.
-    Tune {
-        /// The tune file (default: the built-in search at the paper's three speeds, at most
-        /// 30 generations of 8 candidates on 6 seeds each, verified on 16 held-out seeds;
-        /// print it with --print-default to copy and edit).
-        file: Option<PathBuf>,
-        /// Output directory (resumable; one tune per directory, one writer at a time; see
-        /// the README).
-        #[arg(long, default_value = "out/tune")]
-        out: PathBuf,
-        /// Run only the targets i with i mod N = K, e.g. 1/3 (shards may share --out).
-        #[arg(long)]
-        shard: Option<String>,
-        /// Worker threads (default: all cores).
-        #[arg(long)]
-        threads: Option<usize>,
-        /// Most generations of the search, overriding the tune file's (the built-in's: 30).
-        #[arg(long)]
-        generations: Option<u32>,
-        /// Seeds per candidate, overriding the tune file's (the built-in's: 6).
-        #[arg(long)]
-        seeds: Option<u32>,
-        /// Also run a full grid of this many levels per parameter, for comparison,
-        /// overriding the tune file's (the built-in's: 0, no grid).
-        #[arg(long)]
-        grid: Option<u32>,
-        /// Do not draw the verification figure.
-        #[arg(long)]
-        no_figures: bool,
-        /// Print the built-in tune file as JSON (to copy and edit) and exit.
-        #[arg(long, exclusive = true)]
-        print_default: bool,
     },
     /// Time the simulator.
     ///
@@ -324,6 +227,111 @@ enum Command {
         /// A configuration to read back and validate.
         #[arg(long)]
         config: Option<PathBuf>,
+    },
+}
+
+/// The lab's commands (`sim::lab` behind them), dispatched by [`run_lab`].
+#[derive(Subcommand)]
+enum LabCommand {
+    /// Run every (cell, seed) of a sweep file in parallel, streaming results to DIR.
+    Sweep {
+        /// The sweep file (JSON; see the README).
+        file: PathBuf,
+        /// Output directory: plan.json, results*.jsonl, summary.json, summary.csv.
+        #[arg(long)]
+        out: PathBuf,
+        /// Run only shard K of N (jobs j with j mod N = K), e.g. 3/16.
+        #[arg(long)]
+        shard: Option<String>,
+        /// Worker threads (default: all cores).
+        #[arg(long)]
+        threads: Option<usize>,
+        /// Do not draw the heatmaps (a shard never draws them: `merge` does).
+        #[arg(long)]
+        no_figures: bool,
+        /// Keep job N's log, figures and page in OUT/runs/job-N (repeatable; beside the
+        /// sweep file's keep_logs.jobs).
+        #[arg(long, value_name = "N")]
+        keep_job: Vec<usize>,
+        /// Keep the logs of the K runs of the largest true-offset RMS.
+        #[arg(long, value_name = "K")]
+        keep_worst: Option<u32>,
+    },
+    /// Merge the output directories of shards into what one process gives.
+    Merge {
+        /// The shard output directories.
+        #[arg(required = true)]
+        dirs: Vec<PathBuf>,
+        /// Where to write the merged results, summary and heatmaps.
+        #[arg(long)]
+        out: PathBuf,
+        /// Do not draw the heatmaps.
+        #[arg(long)]
+        no_figures: bool,
+        /// Exit 0 even when jobs have no result (a shard missing or unfinished); without
+        /// it such a merge writes what it has, marked partial, and exits 1.
+        #[arg(long)]
+        allow_partial: bool,
+    },
+    /// Regenerate the paper's Table 1: offset RMS and max-min over L_T and speed.
+    Table {
+        /// Seeds per cell. Run again with more (or fewer) seeds on the same --out, the
+        /// results there are kept and only the new seeds run.
+        #[arg(long, default_value_t = 8)]
+        seeds: u32,
+        /// Write table.csv, table.json, table.md, the figures (table_rms and
+        /// table_max_min, .png and .svg), report.html and the sweep's files here.
+        #[arg(long, default_value = "out/table")]
+        out: PathBuf,
+        /// Print the table as JSON on stdout, one record per cell.
+        #[arg(long)]
+        json: bool,
+        /// Worker threads (default: all cores).
+        #[arg(long)]
+        threads: Option<usize>,
+        /// Do not draw the figures.
+        #[arg(long)]
+        no_figures: bool,
+        /// Print the built-in sweep behind the table (JSON, to copy and edit for
+        /// `paddysim sweep`) and exit.
+        #[arg(long)]
+        print_sweep: bool,
+    },
+    /// Search the gains per speed and write a gain schedule.
+    ///
+    /// CMA-ES over L_T, Kp, Ki, Kd and the stationary angle on the sweep engine; the
+    /// schedule is verified on held-out seeds.
+    Tune {
+        /// The tune file (default: the built-in search at the paper's three speeds, at most
+        /// 30 generations of 8 candidates on 6 seeds each, verified on 16 held-out seeds;
+        /// print it with --print-default to copy and edit).
+        file: Option<PathBuf>,
+        /// Output directory (resumable; one tune per directory, one writer at a time; see
+        /// the README).
+        #[arg(long, default_value = "out/tune")]
+        out: PathBuf,
+        /// Run only the targets i with i mod N = K, e.g. 1/3 (shards may share --out).
+        #[arg(long)]
+        shard: Option<String>,
+        /// Worker threads (default: all cores).
+        #[arg(long)]
+        threads: Option<usize>,
+        /// Most generations of the search, overriding the tune file's (the built-in's: 30).
+        #[arg(long)]
+        generations: Option<u32>,
+        /// Seeds per candidate, overriding the tune file's (the built-in's: 6).
+        #[arg(long)]
+        seeds: Option<u32>,
+        /// Also run a full grid of this many levels per parameter, for comparison,
+        /// overriding the tune file's (the built-in's: 0, no grid).
+        #[arg(long)]
+        grid: Option<u32>,
+        /// Do not draw the verification figure.
+        #[arg(long)]
+        no_figures: bool,
+        /// Print the built-in tune file as JSON (to copy and edit) and exit.
+        #[arg(long, exclusive = true)]
+        print_default: bool,
     },
 }
 
@@ -422,17 +430,14 @@ fn run(cli: Cli) -> Result<()> {
             threads: commands::args::threads(threads)?,
             seeds,
         }),
-        lab @ (Command::Sweep { .. }
-        | Command::Merge { .. }
-        | Command::Table { .. }
-        | Command::Tune { .. }) => run_lab(lab),
+        Command::Lab(lab) => run_lab(lab),
     }
 }
 
 /// The lab's commands: sweeps and their merge, the table, the tune.
-fn run_lab(command: Command) -> Result<()> {
+fn run_lab(command: LabCommand) -> Result<()> {
     match command {
-        Command::Sweep {
+        LabCommand::Sweep {
             file,
             out,
             shard,
@@ -448,13 +453,13 @@ fn run_lab(command: Command) -> Result<()> {
             };
             commands::sweep::run_file(&file, &out, shard.as_deref(), threads, !no_figures, &keep)
         }
-        Command::Merge {
+        LabCommand::Merge {
             dirs,
             out,
             no_figures,
             allow_partial,
         } => commands::sweep::merge_dirs(&dirs, &out, !no_figures, allow_partial),
-        Command::Table {
+        LabCommand::Table {
             seeds,
             out,
             json,
@@ -469,7 +474,7 @@ fn run_lab(command: Command) -> Result<()> {
             figures: !no_figures,
             print_sweep,
         }),
-        Command::Tune {
+        LabCommand::Tune {
             file,
             out,
             shard,
@@ -490,8 +495,6 @@ fn run_lab(command: Command) -> Result<()> {
             figures: !no_figures,
             print_default,
         }),
-        // `run` passes these four only (its match names them).
-        _ => unreachable!("run_lab is given sweep, merge, table and tune only"),
     }
 }
 
@@ -500,7 +503,9 @@ impl Command {
     fn resumes(&self) -> bool {
         matches!(
             self,
-            Command::Sweep { .. } | Command::Table { .. } | Command::Tune { .. }
+            Command::Lab(
+                LabCommand::Sweep { .. } | LabCommand::Table { .. } | LabCommand::Tune { .. }
+            )
         )
     }
 }
