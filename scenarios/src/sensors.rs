@@ -61,6 +61,16 @@ impl Checker {
             Err(self.err(field, value, "must be finite and > 0"))
         }
     }
+
+    /// `value` must be finite and in `[0, max]` (a delay or time constant with a bounded
+    /// buffer or a sane range).
+    pub(crate) fn at_most(self, field: &str, value: f64, max: f64) -> Result<(), ParamError> {
+        if (0.0..=max).contains(&value) {
+            Ok(())
+        } else {
+            Err(self.err(field, value, &format!("must be in [0, {max}]")))
+        }
+    }
 }
 
 /// A time interval `[start_s, end_s)` of simulation time, seconds.
@@ -312,7 +322,22 @@ pub struct AttitudeParams {
     pub roll_pitch_sigma_deg: f64,
     /// `false` makes the sensor exact: no gyro error, no rate or tilt noise.
     pub noise_enabled: bool,
+    /// Output latency, s: a sample reaches the computer this long after its epoch, queued
+    /// like the GGA sentence. Default 0 (delivered at its epoch). Prior 0–0.1 s, an
+    /// assumption: the RAH150's latency was not found (speed-mechanisms notes §6); a serial
+    /// frame at 20 Hz takes up to one sample period. At most 1 s.
+    pub latency_s: f64,
+    /// Time constant of the sensor's internal low-pass, s: a first-order lag on the true roll,
+    /// pitch and yaw rate (and so on the heading, which integrates the rate), before the
+    /// noise. Default 0 (no lag). Prior 0–0.2 s, an assumption (RAH150 bandwidth not found).
+    /// At most 10 s.
+    pub filter_tau_s: f64,
 }
+
+/// Longest attitude latency accepted, s: it sizes the queue of samples in flight.
+pub const MAX_ATTITUDE_LATENCY_S: f64 = 1.0;
+/// Longest attitude filter time constant accepted, s.
+pub const MAX_ATTITUDE_FILTER_TAU_S: f64 = 10.0;
 
 impl Default for AttitudeParams {
     fn default() -> Self {
@@ -326,6 +351,8 @@ impl Default for AttitudeParams {
             rate_noise_dps: 0.056,
             roll_pitch_sigma_deg: 0.1,
             noise_enabled: true,
+            latency_s: 0.0,
+            filter_tau_s: 0.0,
         }
     }
 }
@@ -348,7 +375,20 @@ impl AttitudeParams {
         }
         c.non_negative("rate_noise_dps", self.rate_noise_dps)?;
         c.non_negative("roll_pitch_sigma_deg", self.roll_pitch_sigma_deg)?;
-        Ok(())
+        c.at_most("latency_s", self.latency_s, MAX_ATTITUDE_LATENCY_S)?;
+        c.at_most("filter_tau_s", self.filter_tau_s, MAX_ATTITUDE_FILTER_TAU_S)
+    }
+
+    /// Most samples in flight at once with [`Self::latency_s`]: one per epoch within the
+    /// latency, and the one just taken.
+    pub fn samples_in_flight(&self) -> usize {
+        let n = (self.latency_s * self.rate_hz).ceil();
+        if n.is_finite() && n > 0.0 {
+            // latency ≤ 1 s and rate ≤ the physics rate: a small number.
+            n as usize + 1
+        } else {
+            1
+        }
     }
 }
 

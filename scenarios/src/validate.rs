@@ -953,6 +953,48 @@ mod tests {
     }
 
     #[test]
+    fn the_machine_timing_elements_are_refused_out_of_range_by_their_path() {
+        let cases: [(&str, fn(&mut Scenario)); 7] = [
+            ("sensors.attitude.latency_s", |s| {
+                s.sensors.attitude.latency_s = -0.1;
+            }),
+            ("sensors.attitude.filter_tau_s", |s| {
+                s.sensors.attitude.filter_tau_s = f64::NAN;
+            }),
+            ("actuator.linkage.dead_time_s", |s| {
+                s.actuator.linkage.dead_time_s = 3.0;
+            }),
+            ("actuator.linkage.valve_deadband_rad", |s| {
+                s.actuator.linkage.valve_deadband_rad = -0.01;
+            }),
+            ("actuator.linkage.compliance_rad_per_nm", |s| {
+                s.actuator.linkage.compliance_rad_per_nm = f64::INFINITY;
+            }),
+            ("actuator.linkage.max_wheel_rate_dps", |s| {
+                s.actuator.linkage.max_wheel_rate_dps = Some(0.0);
+            }),
+            ("actuator.linkage.shaft_torque_nm", |s| {
+                s.actuator.linkage.shaft_torque_nm = -1.0;
+            }),
+        ];
+        for (path, edit) in cases {
+            let mut s = row();
+            edit(&mut s);
+            let (got, msg) = refusal(&s);
+            assert_eq!(got, path, "{msg}");
+        }
+        let mut s = row();
+        s.sensors.attitude.latency_s = 0.1;
+        s.sensors.attitude.filter_tau_s = 0.05;
+        s.actuator.linkage.dead_time_s = 0.1;
+        s.actuator.linkage.valve_deadband_rad = 0.01;
+        s.actuator.linkage.compliance_rad_per_nm = 0.001;
+        s.actuator.linkage.max_wheel_rate_dps = Some(15.0);
+        s.actuator.linkage.shaft_torque_nm = 3.0;
+        validate(&s).unwrap();
+    }
+
+    #[test]
     fn sensor_rates_above_the_physics_rate_are_refused() {
         let mut s = row();
         s.sensors.gps.rate_hz = 1e9;

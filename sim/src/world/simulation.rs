@@ -48,7 +48,8 @@ use crate::world::run::{
 };
 use crate::world::sensors::{AttitudeSensor, GpsReceiver};
 use crate::world::subsystems::{
-    ActuatorInput, Advance, DriverPort, Now, Potentiometer, Sensed, Sensors, SpeedHold, Synchronize,
+    ActuatorInput, Advance, AttitudeLine, DriverPort, Now, Potentiometer, Sensed, Sensors,
+    SpeedHold, Synchronize,
 };
 use crate::world::truth_line::TrueLines;
 use crate::world::wheel_stats::{WheelStats, WheelSummary};
@@ -493,11 +494,19 @@ impl Parts {
             driver: DriverPort {
                 driver,
                 queue: VecDeque::new(),
+                attitude: AttitudeLine::new(
+                    s.sensors.attitude.latency_s,
+                    s.sensors.attitude.samples_in_flight(),
+                ),
                 command_hz: 0.0,
                 tick_every,
                 tick_phase: (s.run.control_phase_s * s.run.physics_hz).round() as u64 % tick_every,
             },
-            actuator: SteeringActuator::new(s.actuator.stepper.clone(), s.actuator.linkage.clone()),
+            actuator: SteeringActuator::new(
+                s.actuator.stepper.clone(),
+                s.actuator.linkage.clone(),
+                params.dt_s,
+            ),
             speed: SpeedHold {
                 speed_mps: s.run.speed_mps,
                 ramp_s: s.run.speed_ramp_s,

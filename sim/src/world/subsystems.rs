@@ -121,13 +121,49 @@ impl Synchronize for Sensors {
     }
 }
 
-/// The machine's computer's side of the loop: the serial line's queue of sentences in
-/// flight, the [`Driver`] and the stepper command it gave last.
+/// The attitude samples on their way to the machine's computer: each arrives the sensor's
+/// `latency_s` after its epoch (at once for 0, the default). The queue's capacity is set at
+/// construction to the most samples in flight, so a step allocates nothing.
+pub struct AttitudeLine {
+    /// The sensor's output latency, s.
+    latency_s: f64,
+    /// Samples sent and not yet arrived: (arrival time, sample), in time order.
+    in_flight: VecDeque<(f64, AttitudeSample)>,
+}
+
+impl AttitudeLine {
+    /// A line with `latency_s` that holds up to `capacity` samples without reallocating.
+    pub fn new(latency_s: f64, capacity: usize) -> Self {
+        AttitudeLine {
+            latency_s,
+            in_flight: VecDeque::with_capacity(capacity),
+        }
+    }
+
+    /// Send the sample taken at `t_s`.
+    fn send(&mut self, t_s: f64, sample: AttitudeSample) {
+        self.in_flight.push_back((t_s + self.latency_s, sample));
+    }
+
+    /// The next sample that has arrived by `t_s`, with its arrival time.
+    fn arrived(&mut self, t_s: f64) -> Option<(f64, AttitudeSample)> {
+        if self.in_flight.front()?.0 <= t_s {
+            self.in_flight.pop_front()
+        } else {
+            None
+        }
+    }
+}
+
+/// The machine's computer's side of the loop: the serial lines' queues of sentences and
+/// attitude samples in flight, the [`Driver`] and the stepper command it gave last.
 pub struct DriverPort {
     /// What drives the machine.
     pub driver: Box<dyn Driver>,
     /// Sentences sent and not yet arrived: (arrival time, bytes), in time order.
     pub queue: VecDeque<(f64, Vec<u8>)>,
+    /// Attitude samples sent and not yet arrived.
+    pub attitude: AttitudeLine,
     /// The stepper command from the last reading or tick, signed steps/s.
     pub command_hz: f64,
     /// The driver ticks every this many physics steps…
@@ -142,8 +178,8 @@ impl Synchronize for DriverPort {
     type Output = Option<DriverTick>;
 
     /// The fix's sentence goes on the line; every sentence that arrived by `t` is
-    /// delivered (stamped with its arrival), then the attitude sample and the
-    /// potentiometer reading (which returns a stepper command). At a control tick, the
+    /// delivered (stamped with its arrival), then every attitude sample that arrived by `t`
+    /// (likewise; with no latency, the one taken at `t`), then the potentiometer reading (which returns a stepper command). At a control tick, the
     /// driver's tick (`None` otherwise, or when the driver refused it).
     fn synchronize(&mut self, now: &Now, input: (Sensed, &mut Counts)) -> Option<DriverTick> {
         let (sensed, counts) = input;
@@ -160,7 +196,10 @@ impl Synchronize for DriverPort {
             }
         }
         if let Some(a) = sensed.attitude {
-            if self.driver.on_attitude(t, a).is_err() {
+            self.attitude.send(t, a);
+        }
+        while let Some((arrival, a)) = self.attitude.arrived(t) {
+            if self.driver.on_attitude(arrival, a).is_err() {
                 counts.inputs_refused += 1;
             }
         }

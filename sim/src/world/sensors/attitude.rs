@@ -24,6 +24,13 @@
 //! The gyro error is integrated at every call of [`AttitudeSensor::step`] over the step it
 //! is given (the ARW is scaled by `√dt`, so its variance is right whatever the step);
 //! samples are emitted at the epochs `k / rate_hz`, the first at `t = 0`.
+//!
+//! # Lag and latency (issue 25, both off by default)
+//! With `filter_tau_s > 0` the sensor sees the truth through a first-order low-pass of that
+//! time constant ([`Lag`], exact for an input held over each step), updated every physics
+//! step: roll, pitch, yaw rate and the heading change (a lag of the heading is the integral of
+//! the lagged rate). Its `latency_s` is not applied here: the sample is stamped at its epoch and
+//! [`crate::world::subsystems::DriverPort`] delivers it `latency_s` later.
 
 use super::{normal, EpochClock, GaussMarkov};
 use crate::world::rng::{self, Stream};
@@ -53,6 +60,62 @@ pub struct AttitudeSensor {
     turn_on_bias_radps: f64,
     /// The integrated gyro error so far, rad (unwrapped).
     heading_error_rad: f64,
+    /// The internal low-pass, `None` when `filter_tau_s` is 0.
+    lag: Option<Lag>,
+}
+
+/// What the attitude sensor's internal low-pass acts on, the truth at one step.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct AttitudeTruth {
+    /// Heading change since the start, rad (continuous: a lagged angle must not jump by 2π).
+    pub heading_change_rad: f64,
+    /// Yaw rate, rad/s.
+    pub yaw_rate_radps: f64,
+    /// Roll, rad.
+    pub roll_rad: f64,
+    /// Pitch, rad.
+    pub pitch_rad: f64,
+}
+
+/// A first-order low-pass `τ ẏ = x − y`, in its exact discrete form for an input held over
+/// the step: `y ← y + (1 − e^{−dt/τ}) (x − y)`, so a unit step reaches `1 − e^{−t/τ}` at every
+/// step whatever `dt`. It starts at its first input (the sensor at rest in its state).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Lag {
+    tau_s: f64,
+    state: Option<AttitudeTruth>,
+}
+
+impl Lag {
+    /// A lag of time constant `tau_s` (> 0), not yet started.
+    pub fn new(tau_s: f64) -> Self {
+        Lag { tau_s, state: None }
+    }
+
+    /// The output after a step `dt_s` toward `x`; the first call returns `x` itself.
+    pub fn step(&mut self, dt_s: f64, x: AttitudeTruth) -> AttitudeTruth {
+        let Some(y) = self.state else {
+            self.state = Some(x);
+            return x;
+        };
+        let alpha = if dt_s.is_finite() && dt_s > 0.0 {
+            1.0 - (-dt_s / self.tau_s).exp()
+        } else {
+            0.0
+        };
+        let toward = |y: f64, x: f64| y + alpha * (x - y);
+        // The heading change follows the shortest way round, so a wrapped truth does not jump.
+        let heading_target =
+            y.heading_change_rad + wrap_angle_rad(x.heading_change_rad - y.heading_change_rad);
+        let out = AttitudeTruth {
+            heading_change_rad: toward(y.heading_change_rad, heading_target),
+            yaw_rate_radps: toward(y.yaw_rate_radps, x.yaw_rate_radps),
+            roll_rad: toward(y.roll_rad, x.roll_rad),
+            pitch_rad: toward(y.pitch_rad, x.pitch_rad),
+        };
+        self.state = Some(out);
+        out
+    }
 }
 
 impl AttitudeSensor {
@@ -91,6 +154,7 @@ impl AttitudeSensor {
             bias,
             turn_on_bias_radps,
             heading_error_rad: 0.0,
+            lag: (params.filter_tau_s > 0.0).then(|| Lag::new(params.filter_tau_s)),
             params,
         })
     }
@@ -140,15 +204,21 @@ impl AttitudeSensor {
             self.heading_error_rad += (self.turn_on_bias_radps + bias_mean) * dt_s
                 + self.arw_rad_per_sqrt_s * dt_s.sqrt() * normal(&mut self.gyro_rng);
         }
+        let mut truth = AttitudeTruth {
+            heading_change_rad: true_heading_rad - self.initial_true_heading_rad,
+            yaw_rate_radps: true_yaw_rate_radps,
+            roll_rad: true_roll_rad,
+            pitch_rad: true_pitch_rad,
+        };
+        if let Some(lag) = &mut self.lag {
+            truth = lag.step(dt_s, truth);
+        }
         if self.clock.due(t_s).is_empty() {
             return None;
         }
         let p = &self.params;
-        let heading_rad = wrap_angle_rad(
-            p.heading_zero_rad
-                + (true_heading_rad - self.initial_true_heading_rad)
-                + self.heading_error_rad,
-        );
+        let heading_rad =
+            wrap_angle_rad(p.heading_zero_rad + truth.heading_change_rad + self.heading_error_rad);
         let (rate_noise, roll_noise, pitch_noise) = if p.noise_enabled {
             let tilt = p.roll_pitch_sigma_deg.to_radians();
             (
@@ -161,9 +231,9 @@ impl AttitudeSensor {
         };
         Some(AttitudeSample {
             heading_rad,
-            yaw_rate_radps: true_yaw_rate_radps + self.gyro_bias_radps() + rate_noise,
-            roll_rad: true_roll_rad + roll_noise,
-            pitch_rad: true_pitch_rad + pitch_noise,
+            yaw_rate_radps: truth.yaw_rate_radps + self.gyro_bias_radps() + rate_noise,
+            roll_rad: truth.roll_rad + roll_noise,
+            pitch_rad: truth.pitch_rad + pitch_noise,
         })
     }
 }
