@@ -312,3 +312,61 @@ impl SpeedHold {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn sample(roll_rad: f64) -> AttitudeSample {
+        AttitudeSample {
+            heading_rad: 0.0,
+            yaw_rate_radps: 0.0,
+            roll_rad,
+            pitch_rad: 0.0,
+        }
+    }
+
+    #[test]
+    fn attitude_samples_arrive_their_latency_after_their_epoch() {
+        // 20 Hz samples, 200 Hz steps, 0.1 s latency: each arrives 20 steps after it was taken.
+        let p = scenarios::sensors::AttitudeParams {
+            latency_s: 0.1,
+            ..Default::default()
+        };
+        let mut line = AttitudeLine::new(p.latency_s, p.samples_in_flight());
+        let capacity = line.in_flight.capacity();
+        let dt_s = 0.005;
+        let mut delivered = Vec::new();
+        for k in 0..400u32 {
+            let t = f64::from(k) * dt_s;
+            if k % 10 == 0 {
+                line.send(t, sample(f64::from(k)));
+            }
+            while let Some((arrival, a)) = line.arrived(t) {
+                assert!(arrival <= t && t - arrival < dt_s, "{arrival} at {t}");
+                delivered.push((k, a.roll_rad));
+            }
+            assert!(line.in_flight.len() <= p.samples_in_flight());
+        }
+        assert_eq!(line.in_flight.capacity(), capacity, "the queue reallocated");
+        assert_eq!(delivered.len(), 38);
+        for (k, taken) in delivered {
+            // At the first step at or after `epoch + latency`: 20 steps, or 21 where the sum
+            // rounds a hair above the 20th step's time.
+            let arrival = taken * dt_s + 0.1;
+            let first = (0..400u32)
+                .find(|&j| f64::from(j) * dt_s >= arrival)
+                .unwrap();
+            assert_eq!(k, first);
+            assert!((20.0..=21.0).contains(&(f64::from(k) - taken)));
+        }
+    }
+
+    #[test]
+    fn no_latency_delivers_the_sample_at_its_epoch() {
+        let mut line = AttitudeLine::new(0.0, 1);
+        line.send(0.35, sample(1.0));
+        assert_eq!(line.arrived(0.35), Some((0.35, sample(1.0))));
+        assert_eq!(line.arrived(0.35), None);
+    }
+}

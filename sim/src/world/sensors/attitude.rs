@@ -427,6 +427,83 @@ mod tests {
     }
 
     #[test]
+    fn filter_lag_reaches_one_minus_exp_of_minus_t_over_tau() {
+        let tau_s = 0.2;
+        let p = AttitudeParams {
+            noise_enabled: false,
+            filter_tau_s: tau_s,
+            ..AttitudeParams::default()
+        };
+        // dt does not matter: the discrete form is exact for a held input.
+        for dt_s in [0.005_f64, 0.01] {
+            let mut s = AttitudeSensor::new(p.clone(), 1, 0.0).unwrap();
+            s.step(0.0, 0.0, 0.0, 0.0, 0.0, 0.0).unwrap();
+            let steps = (2.0 / dt_s).round() as u32;
+            let mut seen = 0;
+            for k in 1..=steps {
+                let t = f64::from(k) * dt_s;
+                // Unit steps of roll, pitch and yaw rate at t = 0+.
+                if let Some(a) = s.step(t, dt_s, 0.0, 1.0, 1.0, -1.0) {
+                    let expect = 1.0 - (-t / tau_s).exp();
+                    assert!((a.roll_rad - expect).abs() < 1e-12, "t {t}: {}", a.roll_rad);
+                    assert!((a.pitch_rad + expect).abs() < 1e-12);
+                    assert!((a.yaw_rate_radps - expect).abs() < 1e-12);
+                    seen += 1;
+                }
+            }
+            assert_eq!(seen, 40);
+        }
+    }
+
+    #[test]
+    fn filter_lag_follows_the_heading_across_the_wrap() {
+        let p = AttitudeParams {
+            noise_enabled: false,
+            filter_tau_s: 0.1,
+            ..AttitudeParams::default()
+        };
+        let mut s = AttitudeSensor::new(p, 1, 3.0).unwrap();
+        let rate = 0.5;
+        let mut last = None;
+        for k in 0..400 {
+            let dt = if k == 0 { 0.0 } else { 0.01 };
+            let t = f64::from(k) * 0.01;
+            // The true heading wraps from +π to −π at t ≈ 0.28 s.
+            let psi = wrap_angle_rad(3.0 + rate * t);
+            if let Some(a) = s.step(t, dt, psi, rate, 0.0, 0.0) {
+                if let Some(prev) = last {
+                    let step = wrap_angle_rad(a.heading_rad - prev);
+                    assert!((0.0..=rate * 0.05 + 1e-12).contains(&step), "t {t}: {step}");
+                }
+                last = Some(a.heading_rad);
+            }
+        }
+        // After 4 s (20 τ) it lags the truth by τ·ω, the ramp's steady lag.
+        let behind = wrap_angle_rad(rate * 3.95 - last.unwrap());
+        assert!((behind - 0.1 * rate).abs() < 2e-3, "{behind}");
+    }
+
+    #[test]
+    fn the_lag_off_gives_the_truth_and_draws_nothing() {
+        // filter_tau_s = 0: no lag state; the samples equal those of the default sensor.
+        let on = AttitudeParams {
+            filter_tau_s: 0.0,
+            ..AttitudeParams::default()
+        };
+        let mut a = AttitudeSensor::new(on, 9, 0.0).unwrap();
+        let mut b = AttitudeSensor::new(AttitudeParams::default(), 9, 0.0).unwrap();
+        assert!(a.lag.is_none());
+        for n in 0..100 {
+            let dt = if n == 0 { 0.0 } else { 0.01 };
+            let t = f64::from(n) * 0.01;
+            assert_eq!(
+                a.step(t, dt, 0.1 * t, 0.1, 0.02, 0.01),
+                b.step(t, dt, 0.1 * t, 0.1, 0.02, 0.01)
+            );
+        }
+    }
+
+    #[test]
     fn validate_names_the_field() {
         let bad = |p: AttitudeParams| p.validate().unwrap_err().field;
         assert_eq!(
