@@ -478,9 +478,14 @@ mod tests {
                 last = Some(a.heading_rad);
             }
         }
-        // After 4 s (20 τ) it lags the truth by τ·ω, the ramp's steady lag.
+        // After 4 s (40 τ) it lags the ramp by its steady lag, with the input held at its
+        // value at the step's end: `a ω dt / (1 − a)`, `a = e^{−dt/τ}` (≈ τω − ω dt / 2).
         let behind = wrap_angle_rad(rate * 3.95 - last.unwrap());
-        assert!((behind - 0.1 * rate).abs() < 2e-3, "{behind}");
+        let a = (-0.01_f64 / 0.1).exp();
+        assert!(
+            (behind - a * rate * 0.01 / (1.0 - a)).abs() < 1e-9,
+            "{behind}"
+        );
     }
 
     #[test]
