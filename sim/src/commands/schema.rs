@@ -26,8 +26,9 @@ use std::cell::RefCell;
 pub const KINDS: [&str; 3] = ["scenario", "sweep", "tune"];
 
 /// Units by field-name suffix, the longest suffixes first.
-const UNITS: [(&str, &str); 32] = [
+const UNITS: [(&str, &str); 33] = [
     ("_radps_per_sqrt_s", "rad/s/√s"),
+    ("_rad_per_nm", "rad/(N·m)"),
     ("_mps_per_sqrt_s", "m/s/√s"),
     ("_rad_per_sqrt_s", "rad/√s"),
     ("_deg_per_sqrt_h", "°/√h"),
@@ -644,6 +645,7 @@ mod tests {
         assert_eq!(unit_of("speed_mps"), Some("m/s"));
         assert_eq!(unit_of("q_yaw_rate_radps_per_sqrt_s"), Some("rad/s/√s"));
         assert_eq!(unit_of("hardpan_damping_n_s_per_m"), Some("N·s/m"));
+        assert_eq!(unit_of("compliance_rad_per_nm"), Some("rad/(N·m)"));
         assert_eq!(unit_of("kp"), None);
     }
 
