@@ -952,9 +952,12 @@ mod tests {
         assert!(msg.contains("0.05 s or 0.055 s"), "{msg}");
     }
 
+    /// A field's path, and the edit that puts a bad value in it.
+    type BadValue = (&'static str, fn(&mut Scenario));
+
     #[test]
     fn the_machine_timing_elements_are_refused_out_of_range_by_their_path() {
-        let cases: [(&str, fn(&mut Scenario)); 7] = [
+        let cases: [BadValue; 7] = [
             ("sensors.attitude.latency_s", |s| {
                 s.sensors.attitude.latency_s = -0.1;
             }),

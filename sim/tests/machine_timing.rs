@@ -13,6 +13,9 @@ fn short_row() -> Scenario {
     s
 }
 
+/// One element switched on: its path, and the edit that does it.
+type Edit = (&'static str, fn(&mut Scenario));
+
 fn summary(s: &Scenario) -> Summary {
     scenarios::validate(s).unwrap();
     run(s, 1, false).unwrap().summary
@@ -22,7 +25,7 @@ fn summary(s: &Scenario) -> Summary {
 fn each_timing_element_changes_the_run() {
     let base = summary(&short_row());
     assert_eq!(base.counts.steps_lost, 0);
-    let edits: [(&str, fn(&mut Scenario)); 6] = [
+    let edits: [Edit; 6] = [
         ("sensors.attitude.latency_s", |s| {
             s.sensors.attitude.latency_s = 0.1;
         }),

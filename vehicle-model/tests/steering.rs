@@ -117,7 +117,7 @@ fn actuator(edit: impl FnOnce(&mut SteeringLinkage)) -> SteeringActuator {
         ..SteeringLinkage::default()
     };
     edit(&mut l);
-    l.validate().unwrap();
+    assert_eq!(l.validate(), Ok(()));
     SteeringActuator::new(StepperParams::default(), l, DT)
 }
 
