@@ -332,6 +332,11 @@ pub struct AttitudeParams {
     /// noise. Default 0 (no lag). Prior 0–0.2 s, an assumption (RAH150 bandwidth not found).
     /// At most 10 s.
     pub filter_tau_s: f64,
+    /// Share of the lateral acceleration's tilt `atan(a_y / g)`, `a_y = v ω`, that the sensor
+    /// takes for roll (1: levelled by its accelerometers alone; 0: ideal, the default). Prior
+    /// 0–0.5, an assumption: no source in the notes; Bell 2000: "1° (1σ)" of roll is "up to
+    /// 4 cm" of position at the antenna. At most 1.
+    pub lateral_accel_roll_gain: f64,
 }
 
 /// Longest attitude latency accepted, s: it sizes the queue of samples in flight.
@@ -353,6 +358,7 @@ impl Default for AttitudeParams {
             noise_enabled: true,
             latency_s: 0.0,
             filter_tau_s: 0.0,
+            lateral_accel_roll_gain: 0.0,
         }
     }
 }
@@ -376,7 +382,8 @@ impl AttitudeParams {
         c.non_negative("rate_noise_dps", self.rate_noise_dps)?;
         c.non_negative("roll_pitch_sigma_deg", self.roll_pitch_sigma_deg)?;
         c.at_most("latency_s", self.latency_s, MAX_ATTITUDE_LATENCY_S)?;
-        c.at_most("filter_tau_s", self.filter_tau_s, MAX_ATTITUDE_FILTER_TAU_S)
+        c.at_most("filter_tau_s", self.filter_tau_s, MAX_ATTITUDE_FILTER_TAU_S)?;
+        c.at_most("lateral_accel_roll_gain", self.lateral_accel_roll_gain, 1.0)
     }
 
     /// Most samples in flight at once with [`Self::latency_s`]: one per epoch within the

@@ -957,12 +957,15 @@ mod tests {
 
     #[test]
     fn the_machine_timing_elements_are_refused_out_of_range_by_their_path() {
-        let cases: [BadValue; 7] = [
+        let cases: [BadValue; 8] = [
             ("sensors.attitude.latency_s", |s| {
                 s.sensors.attitude.latency_s = -0.1;
             }),
             ("sensors.attitude.filter_tau_s", |s| {
                 s.sensors.attitude.filter_tau_s = f64::NAN;
+            }),
+            ("sensors.attitude.lateral_accel_roll_gain", |s| {
+                s.sensors.attitude.lateral_accel_roll_gain = 1.5;
             }),
             ("actuator.linkage.dead_time_s", |s| {
                 s.actuator.linkage.dead_time_s = 3.0;
@@ -989,6 +992,7 @@ mod tests {
         let mut s = row();
         s.sensors.attitude.latency_s = 0.1;
         s.sensors.attitude.filter_tau_s = 0.05;
+        s.sensors.attitude.lateral_accel_roll_gain = 0.5;
         s.actuator.linkage.dead_time_s = 0.1;
         s.actuator.linkage.valve_deadband_rad = 0.01;
         s.actuator.linkage.compliance_rad_per_nm = 0.001;

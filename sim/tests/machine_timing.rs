@@ -25,12 +25,15 @@ fn summary(s: &Scenario) -> Summary {
 fn each_timing_element_changes_the_run() {
     let base = summary(&short_row());
     assert_eq!(base.counts.steps_lost, 0);
-    let edits: [Edit; 6] = [
+    let edits: [Edit; 7] = [
         ("sensors.attitude.latency_s", |s| {
             s.sensors.attitude.latency_s = 0.1;
         }),
         ("sensors.attitude.filter_tau_s", |s| {
             s.sensors.attitude.filter_tau_s = 0.2;
+        }),
+        ("sensors.attitude.lateral_accel_roll_gain", |s| {
+            s.sensors.attitude.lateral_accel_roll_gain = 1.0;
         }),
         ("actuator.linkage.dead_time_s", |s| {
             s.actuator.linkage.dead_time_s = 0.1;

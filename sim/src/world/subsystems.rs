@@ -16,6 +16,7 @@
 use crate::world::driver::{Driver, DriverTick, RigState};
 use crate::world::physics::{ChassisState, StepInput, World};
 use crate::world::run::Counts;
+use crate::world::sensors::attitude::TrueMotion;
 use crate::world::sensors::{AttitudeSensor, GpsFix, GpsReceiver};
 use controller::controller::{AttitudeSample, PotentiometerReading};
 use nalgebra::Vector3;
@@ -104,14 +105,14 @@ impl Synchronize for Sensors {
         let fix = self.gps.step(now.t_s, now.antenna_m);
         let dt_since = if now.k == 0 { 0.0 } else { now.dt_s };
         let c = &now.chassis;
-        let attitude = self.attitude.step(
-            now.t_s,
-            dt_since,
-            c.heading_rad,
-            c.yaw_rate_radps,
-            c.roll_rad,
-            c.pitch_rad,
-        );
+        let truth = TrueMotion {
+            heading_rad: c.heading_rad,
+            yaw_rate_radps: c.yaw_rate_radps,
+            roll_rad: c.roll_rad,
+            pitch_rad: c.pitch_rad,
+            velocity_xy_mps: [c.velocity_mps.x, c.velocity_mps.y],
+        };
+        let attitude = self.attitude.step_motion(now.t_s, dt_since, &truth);
         let pot = now.k.is_multiple_of(self.pot.every).then(|| {
             let noise: f64 = StandardNormal.sample(&mut self.pot.noise);
             let counts = self.pot.params.reading_counts(now.wheel_angle_rad, noise);

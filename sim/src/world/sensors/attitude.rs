@@ -64,6 +64,22 @@ pub struct AttitudeSensor {
     lag: Option<Lag>,
 }
 
+/// The truth the attitude sensor senses at one physics step.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TrueMotion {
+    /// Heading, rad, clockwise from field `+y`.
+    pub heading_rad: f64,
+    /// Yaw rate, rad/s, positive turning right.
+    pub yaw_rate_radps: f64,
+    /// Roll, rad, right side down positive.
+    pub roll_rad: f64,
+    /// Pitch, rad, nose up positive.
+    pub pitch_rad: f64,
+    /// Horizontal velocity (field x, y), m/s: its part along the heading with the yaw rate
+    /// gives the lateral acceleration `v ω`.
+    pub velocity_xy_mps: [f64; 2],
+}
+
 /// What the attitude sensor's internal low-pass acts on, the truth at one step.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct AttitudeTruth {
@@ -179,14 +195,25 @@ impl AttitudeSensor {
         }
     }
 
-    /// Called every physics step: integrates the gyro error over the step `dt_s` that ended
-    /// at `t_s`, and returns a sample if an output epoch was reached.
-    ///
-    /// Arguments are the truth at `t_s`: heading (rad, clockwise from field `+y`), yaw rate
-    /// (rad/s, positive turning right), roll (rad, right side down positive) and pitch (rad,
-    /// nose up positive). The first call is at `t_s = 0` with `dt_s = 0`; a non-finite or
-    /// negative `dt_s` integrates nothing. A step that jumps over several epochs yields one
-    /// sample.
+    /// The roll the sensor levels to: the true roll, less `gain · atan(a_y / g)` for the
+    /// lateral acceleration `a_y = v ω` (positive to the right): an accelerometer-levelled
+    /// sensor takes the outward pull of a turn for a roll with its outer side down. The true
+    /// roll itself at gain 0 (the default).
+    fn levelled_roll_rad(&self, truth: &TrueMotion) -> f64 {
+        let gain = self.params.lateral_accel_roll_gain;
+        if gain > 0.0 {
+            let (sin_psi, cos_psi) = truth.heading_rad.sin_cos();
+            let [vx, vy] = truth.velocity_xy_mps;
+            let a_y_mps2 = (vx * sin_psi + vy * cos_psi) * truth.yaw_rate_radps;
+            truth.roll_rad - gain * (a_y_mps2 / vehicle_model::STANDARD_GRAVITY_MPS2).atan()
+        } else {
+            truth.roll_rad
+        }
+    }
+
+    /// [`Self::step_motion`] for a sensor at rest (no lateral acceleration): the
+    /// heading (rad, clockwise from field `+y`), yaw rate (rad/s, positive turning right),
+    /// roll (rad, right side down positive) and pitch (rad, nose up positive) at `t_s`.
     pub fn step(
         &mut self,
         t_s: f64,
@@ -196,6 +223,34 @@ impl AttitudeSensor {
         true_roll_rad: f64,
         true_pitch_rad: f64,
     ) -> Option<AttitudeSample> {
+        let truth = TrueMotion {
+            heading_rad: true_heading_rad,
+            yaw_rate_radps: true_yaw_rate_radps,
+            roll_rad: true_roll_rad,
+            pitch_rad: true_pitch_rad,
+            velocity_xy_mps: [0.0, 0.0],
+        };
+        self.step_motion(t_s, dt_s, &truth)
+    }
+
+    /// Called every physics step: integrates the gyro error over the step `dt_s` that ended
+    /// at `t_s`, and returns a sample if an output epoch was reached, from the truth at `t_s`.
+    ///
+    /// The first call is at `t_s = 0` with `dt_s = 0`; a non-finite or negative `dt_s`
+    /// integrates nothing. A step that jumps over several epochs yields one sample.
+    pub fn step_motion(
+        &mut self,
+        t_s: f64,
+        dt_s: f64,
+        truth_now: &TrueMotion,
+    ) -> Option<AttitudeSample> {
+        let TrueMotion {
+            heading_rad: true_heading_rad,
+            yaw_rate_radps: true_yaw_rate_radps,
+            pitch_rad: true_pitch_rad,
+            ..
+        } = *truth_now;
+        let true_roll_rad = self.levelled_roll_rad(truth_now);
         if self.params.noise_enabled && dt_s.is_finite() && dt_s > 0.0 {
             // Trapezoid over the bias path, exact Gauss–Markov step, ARW as √dt·N(0, 1).
             let bias_before = self.bias.value();
@@ -505,6 +560,34 @@ mod tests {
                 a.step(t, dt, 0.1 * t, 0.1, 0.02, 0.01),
                 b.step(t, dt, 0.1 * t, 0.1, 0.02, 0.01)
             );
+        }
+    }
+
+    #[test]
+    fn lateral_acceleration_tilts_the_levelled_roll_outward() {
+        let g = vehicle_model::STANDARD_GRAVITY_MPS2;
+        for gain in [0.0, 0.5, 1.0] {
+            let p = AttitudeParams {
+                noise_enabled: false,
+                lateral_accel_roll_gain: gain,
+                ..AttitudeParams::default()
+            };
+            let mut s = AttitudeSensor::new(p, 1, 0.0).unwrap();
+            // 1.2 m/s along heading 0.3 rad (clockwise from +y), turning right at 0.2 rad/s,
+            // on a 0.01 rad roll: a_y = 0.24 m/s², the roll read 0.01 − gain·atan(a_y / g).
+            let truth = TrueMotion {
+                heading_rad: 0.3,
+                yaw_rate_radps: 0.2,
+                roll_rad: 0.01,
+                pitch_rad: 0.0,
+                velocity_xy_mps: [1.2 * 0.3_f64.sin(), 1.2 * 0.3_f64.cos()],
+            };
+            let a = s.step_motion(0.0, 0.0, &truth).unwrap();
+            let expect = 0.01 - gain * (1.2 * 0.2 / g).atan();
+            assert!((a.roll_rad - expect).abs() < 1e-15, "gain {gain}");
+            if gain == 0.0 {
+                assert_eq!(a.roll_rad, 0.01);
+            }
         }
     }
 
