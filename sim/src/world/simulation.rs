@@ -16,7 +16,8 @@
 //!    integrates its gyro and samples at its rate; the potentiometer is read at its rate.
 //!    The observers hear of the measured fix.
 //! 2. **The driver synchronises**: every sentence whose arrival is at or before `t`
-//!    (stamped with its arrival time), the attitude sample, the potentiometer reading
+//!    (stamped with its arrival time), every attitude sample that arrived by `t` (its
+//!    sensor's `latency_s` after its epoch: at once by default), the potentiometer reading
 //!    (which returns a stepper command). At the control ticks (`control_phase_s` after
 //!    each whole second and every `1 / control_hz` from there) the driver ticks: the
 //!    stepper command and the status; the tick's record goes to the observers.

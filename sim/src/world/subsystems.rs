@@ -6,8 +6,9 @@
 //!
 //! - [`Sensors`] synchronise: the GPS receiver, the attitude sensor and the potentiometer
 //!   sample the truth at `t` ([`Sensed`]);
-//! - [`DriverPort`] synchronises: what reached the machine's computer by `t` is delivered
-//!   to the [`Driver`], and at its control ticks the driver ticks;
+//! - [`DriverPort`] synchronises: what reached the machine's computer by `t` (the GGA
+//!   sentences, and the attitude samples `latency_s` after their epochs, [`AttitudeLine`])
+//!   is delivered to the [`Driver`], and at its control ticks the driver ticks;
 //! - the steering actuator advances: the stepper runs the last command for `dt` against
 //!   the steering load ([`ActuatorInput`]);
 //! - the [`World`] advances: one physics step with the wheel angle the actuator reached
