@@ -13,7 +13,10 @@
 //!
 //! Between the gears' output `g` and the wheel `w` sit the power steering's elements (issue 25),
 //! each off at its default, in this order:
-//! 1. a dead time (`dead_time_s`): a FIFO of `g`, one entry per physics step;
+//! 1. a dead time (`dead_time_s`): a FIFO of `g`, one entry per physics step. The play and
+//!    the end stop are time-invariant and start at rest, so the wheel is exactly what a FIFO
+//!    of the linkage input `θ` before them would give; putting it after the gears keeps the
+//!    motor's load on the gears' own play (the motor feels the gears at once);
 //! 2. the hydraulic valve's dead band (`valve_deadband_rad`), a second play operator: after the
 //!    dead time, where the backlash is before it (with no dead time the two add);
 //! 3. the compliance (`compliance_rad_per_nm`): the wheel deflects by `c · T` under the torque
