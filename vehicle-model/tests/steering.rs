@@ -150,6 +150,29 @@ fn dead_time_shifts_the_wheel_by_whole_physics_steps() {
 }
 
 #[test]
+fn dead_time_with_backlash_delays_the_wheel_of_the_machine_without_it() {
+    let b = 0.5_f64.to_radians();
+    let mut delayed = actuator(|l| {
+        l.backlash_rad = b;
+        l.dead_time_s = 0.1;
+    });
+    let mut prompt = actuator(|l| l.backlash_rad = b);
+    let mut wheel = Vec::new();
+    for k in 0..600usize {
+        let rate = if (k / 150) % 2 == 0 {
+            4_000.0
+        } else {
+            -4_000.0
+        };
+        delayed.step(rate, 0.0, DT);
+        prompt.step(rate, 0.0, DT);
+        wheel.push(prompt.wheel_angle_rad());
+        let expect = if k >= 20 { wheel[k - 20] } else { 0.0 };
+        assert_eq!(delayed.wheel_angle_rad(), expect, "step {k}");
+    }
+}
+
+#[test]
 fn valve_dead_band_is_a_play_hysteresis_after_the_dead_time() {
     let d = 1.0_f64.to_radians();
     let mut a = actuator(|l| l.valve_deadband_rad = d);
