@@ -94,8 +94,10 @@ pub struct RunSpec {
     pub control_hz: f64,
     /// Delay of the controller's ticks after each whole second, seconds: the GGA frame of
     /// the fix at the second arrives about 45 ms after it, and the paper's controller ran
-    /// on its arrival.
-    pub control_phase_s: f64,
+    /// on its arrival. `null`: the ticks follow the sentences instead, the grid of
+    /// `1 / control_hz` restarting at the physics step each GGA sentence arrives in (so a
+    /// receiver latency moves them with it; issue 25).
+    pub control_phase_s: Option<f64>,
     /// Rate of the potentiometer readings and of the servo loop, Hz.
     pub pot_rate_hz: f64,
     /// The start pose.
@@ -118,7 +120,7 @@ impl Default for RunSpec {
             stop_when_finished: true,
             physics_hz: 200.0,
             control_hz: 5.0,
-            control_phase_s: 0.05,
+            control_phase_s: Some(0.05),
             pot_rate_hz: 50.0,
             start: StartSpec::default(),
             metrics: MetricsSpec::default(),

@@ -319,13 +319,10 @@ fn check_run_rates(s: &Scenario) -> Result<(), ScenarioError> {
     check_range("run.physics_hz", run.physics_hz, 20.0, 5000.0)?;
     check_range("run.control_hz", run.control_hz, 0.5, run.physics_hz)?;
     check_divides("run.control_hz", run.control_hz, 0.5, run.physics_hz)?;
-    check_range(
-        "run.control_phase_s",
-        run.control_phase_s,
-        0.0,
-        1.0 / run.control_hz,
-    )?;
-    check_whole_steps("run.control_phase_s", run.control_phase_s, run.physics_hz)?;
+    if let Some(phase_s) = run.control_phase_s {
+        check_range("run.control_phase_s", phase_s, 0.0, 1.0 / run.control_hz)?;
+        check_whole_steps("run.control_phase_s", phase_s, run.physics_hz)?;
+    }
     check_range("run.pot_rate_hz", run.pot_rate_hz, 1.0, run.physics_hz)?;
     check_divides("run.pot_rate_hz", run.pot_rate_hz, 1.0, run.physics_hz)?;
     // The sensors are sampled once a physics step: a faster rate cannot give more outputs,
@@ -928,7 +925,7 @@ mod tests {
         assert!(msg.contains("7.143 Hz (28 steps)"), "{msg}");
         assert!(msg.contains("whole rates 5 Hz and 8 Hz"), "{msg}");
         s.run.control_hz = 8.0;
-        s.run.control_phase_s = 0.05;
+        s.run.control_phase_s = Some(0.05);
         validate(&s).unwrap();
     }
 
@@ -945,7 +942,7 @@ mod tests {
     #[test]
     fn control_phase_between_steps_is_refused_with_its_neighbours() {
         let mut s = row();
-        s.run.control_phase_s = 0.0525;
+        s.run.control_phase_s = Some(0.0525);
         let (path, msg) = refusal(&s);
         assert_eq!(path, "run.control_phase_s");
         assert!(msg.contains("10.500 steps"), "{msg}");
@@ -1137,7 +1134,7 @@ mod tests {
         let mut s = row();
         s.run.physics_hz = 50.0;
         s.run.pot_rate_hz = 50.0;
-        s.run.control_phase_s = 0.04;
+        s.run.control_phase_s = Some(0.04);
         let (path, msg) = refusal(&s);
         assert_eq!(path, "run.physics_hz");
         assert!(msg.contains("use at least 59 Hz"), "{msg}");

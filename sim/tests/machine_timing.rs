@@ -65,3 +65,30 @@ fn a_heavy_steering_wheel_makes_the_stepper_lose_steps() {
     let got = summary(&s);
     assert!(got.counts.steps_lost > 0, "{:?}", got.counts);
 }
+
+#[test]
+fn a_null_control_phase_ticks_on_each_sentences_arrival() {
+    // The receiver 0.3 s late: each GGA sentence arrives 0.3 s + its ~45 ms frame after
+    // the second, and the 5 Hz ticks follow it (with the default they stay at 0.05 s).
+    let phases = |phase_s: Option<f64>| -> Vec<f64> {
+        let mut s = short_row();
+        s.sensors.gps.latency_s = 0.3;
+        s.run.control_phase_s = phase_s;
+        scenarios::validate(&s).unwrap();
+        let ticks = run(&s, 1, true).unwrap().ticks.unwrap();
+        ticks
+            .iter()
+            .filter(|t| t.t_s > 1.5)
+            .map(|t| (t.t_s % 0.2 * 1e3).round() / 1e3)
+            .collect()
+    };
+    let fixed = phases(Some(0.05));
+    assert!(fixed.iter().all(|&p| p == 0.05), "{fixed:?}");
+    let follow = phases(None);
+    assert!(!follow.is_empty());
+    // 0.3 + 0.045 s mod 0.2 s = 0.145 s, rounded up to the 5 ms step the sentence lands in.
+    assert!(
+        follow.iter().all(|&p| (0.14..=0.155).contains(&p)),
+        "{follow:?}"
+    );
+}

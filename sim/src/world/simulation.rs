@@ -19,7 +19,8 @@
 //!    (stamped with its arrival time), every attitude sample that arrived by `t` (its
 //!    sensor's `latency_s` after its epoch: at once by default), the potentiometer reading
 //!    (which returns a stepper command). At the control ticks (`control_phase_s` after
-//!    each whole second and every `1 / control_hz` from there) the driver ticks: the
+//!    each whole second, or after each sentence's arrival when it is `null`, and every
+//!    `1 / control_hz` from there) the driver ticks: the
 //!    stepper command and the status; the tick's record goes to the observers.
 //! 3. **The actuator advances**: the stepper runs the last command for `dt` against the
 //!    steering load; the linkage gives the front-wheel angle.
@@ -501,7 +502,10 @@ impl Parts {
                 ),
                 command_hz: 0.0,
                 tick_every,
-                tick_phase: (s.run.control_phase_s * s.run.physics_hz).round() as u64 % tick_every,
+                tick_phase: s.run.control_phase_s.map_or(0, |phase_s| {
+                    (phase_s * s.run.physics_hz).round() as u64 % tick_every
+                }),
+                ticks_follow_sentences: s.run.control_phase_s.is_none(),
             },
             actuator: SteeringActuator::new(
                 s.actuator.stepper.clone(),

@@ -172,6 +172,9 @@ pub struct DriverPort {
     pub tick_every: u64,
     /// … at steps `k` with `k mod tick_every` this.
     pub tick_phase: u64,
+    /// Whether the phase moves to each GGA sentence's arrival step (`run.control_phase_s`
+    /// null), so the driver ticks on the step a sentence arrives in.
+    pub ticks_follow_sentences: bool,
 }
 
 impl Synchronize for DriverPort {
@@ -192,6 +195,9 @@ impl Synchronize for DriverPort {
         while self.queue.front().is_some_and(|(arrival, _)| *arrival <= t) {
             if let Some((arrival, line)) = self.queue.pop_front() {
                 counts.sentences_delivered += 1;
+                if self.ticks_follow_sentences {
+                    self.tick_phase = now.k % self.tick_every;
+                }
                 if self.driver.on_nmea(arrival, &line).is_err() {
                     counts.inputs_refused += 1;
                 }
