@@ -319,13 +319,10 @@ fn check_run_rates(s: &Scenario) -> Result<(), ScenarioError> {
     check_range("run.physics_hz", run.physics_hz, 20.0, 5000.0)?;
     check_range("run.control_hz", run.control_hz, 0.5, run.physics_hz)?;
     check_divides("run.control_hz", run.control_hz, 0.5, run.physics_hz)?;
-    check_range(
-        "run.control_phase_s",
-        run.control_phase_s,
-        0.0,
-        1.0 / run.control_hz,
-    )?;
-    check_whole_steps("run.control_phase_s", run.control_phase_s, run.physics_hz)?;
+    if let Some(phase_s) = run.control_phase_s {
+        check_range("run.control_phase_s", phase_s, 0.0, 1.0 / run.control_hz)?;
+        check_whole_steps("run.control_phase_s", phase_s, run.physics_hz)?;
+    }
     check_range("run.pot_rate_hz", run.pot_rate_hz, 1.0, run.physics_hz)?;
     check_divides("run.pot_rate_hz", run.pot_rate_hz, 1.0, run.physics_hz)?;
     // The sensors are sampled once a physics step: a faster rate cannot give more outputs,
@@ -928,7 +925,7 @@ mod tests {
         assert!(msg.contains("7.143 Hz (28 steps)"), "{msg}");
         assert!(msg.contains("whole rates 5 Hz and 8 Hz"), "{msg}");
         s.run.control_hz = 8.0;
-        s.run.control_phase_s = 0.05;
+        s.run.control_phase_s = Some(0.05);
         validate(&s).unwrap();
     }
 
@@ -945,11 +942,60 @@ mod tests {
     #[test]
     fn control_phase_between_steps_is_refused_with_its_neighbours() {
         let mut s = row();
-        s.run.control_phase_s = 0.0525;
+        s.run.control_phase_s = Some(0.0525);
         let (path, msg) = refusal(&s);
         assert_eq!(path, "run.control_phase_s");
         assert!(msg.contains("10.500 steps"), "{msg}");
         assert!(msg.contains("0.05 s or 0.055 s"), "{msg}");
+    }
+
+    /// A field's path, and the edit that puts a bad value in it.
+    type BadValue = (&'static str, fn(&mut Scenario));
+
+    #[test]
+    fn the_machine_timing_elements_are_refused_out_of_range_by_their_path() {
+        let cases: [BadValue; 8] = [
+            ("sensors.attitude.latency_s", |s| {
+                s.sensors.attitude.latency_s = -0.1;
+            }),
+            ("sensors.attitude.filter_tau_s", |s| {
+                s.sensors.attitude.filter_tau_s = f64::NAN;
+            }),
+            ("sensors.attitude.lateral_accel_roll_gain", |s| {
+                s.sensors.attitude.lateral_accel_roll_gain = 1.5;
+            }),
+            ("actuator.linkage.dead_time_s", |s| {
+                s.actuator.linkage.dead_time_s = 3.0;
+            }),
+            ("actuator.linkage.valve_deadband_rad", |s| {
+                s.actuator.linkage.valve_deadband_rad = -0.01;
+            }),
+            ("actuator.linkage.compliance_rad_per_nm", |s| {
+                s.actuator.linkage.compliance_rad_per_nm = f64::INFINITY;
+            }),
+            ("actuator.linkage.max_wheel_rate_dps", |s| {
+                s.actuator.linkage.max_wheel_rate_dps = Some(0.0);
+            }),
+            ("actuator.linkage.shaft_torque_nm", |s| {
+                s.actuator.linkage.shaft_torque_nm = -1.0;
+            }),
+        ];
+        for (path, edit) in cases {
+            let mut s = row();
+            edit(&mut s);
+            let (got, msg) = refusal(&s);
+            assert_eq!(got, path, "{msg}");
+        }
+        let mut s = row();
+        s.sensors.attitude.latency_s = 0.1;
+        s.sensors.attitude.filter_tau_s = 0.05;
+        s.sensors.attitude.lateral_accel_roll_gain = 0.5;
+        s.actuator.linkage.dead_time_s = 0.1;
+        s.actuator.linkage.valve_deadband_rad = 0.01;
+        s.actuator.linkage.compliance_rad_per_nm = 0.001;
+        s.actuator.linkage.max_wheel_rate_dps = Some(15.0);
+        s.actuator.linkage.shaft_torque_nm = 3.0;
+        validate(&s).unwrap();
     }
 
     #[test]
@@ -1088,7 +1134,7 @@ mod tests {
         let mut s = row();
         s.run.physics_hz = 50.0;
         s.run.pot_rate_hz = 50.0;
-        s.run.control_phase_s = 0.04;
+        s.run.control_phase_s = Some(0.04);
         let (path, msg) = refusal(&s);
         assert_eq!(path, "run.physics_hz");
         assert!(msg.contains("use at least 59 Hz"), "{msg}");

@@ -16,9 +16,11 @@
 //!    integrates its gyro and samples at its rate; the potentiometer is read at its rate.
 //!    The observers hear of the measured fix.
 //! 2. **The driver synchronises**: every sentence whose arrival is at or before `t`
-//!    (stamped with its arrival time), the attitude sample, the potentiometer reading
+//!    (stamped with its arrival time), every attitude sample that arrived by `t` (its
+//!    sensor's `latency_s` after its epoch: at once by default), the potentiometer reading
 //!    (which returns a stepper command). At the control ticks (`control_phase_s` after
-//!    each whole second and every `1 / control_hz` from there) the driver ticks: the
+//!    each whole second, or after each sentence's arrival when it is `null`, and every
+//!    `1 / control_hz` from there) the driver ticks: the
 //!    stepper command and the status; the tick's record goes to the observers.
 //! 3. **The actuator advances**: the stepper runs the last command for `dt` against the
 //!    steering load; the linkage gives the front-wheel angle.
@@ -48,7 +50,8 @@ use crate::world::run::{
 };
 use crate::world::sensors::{AttitudeSensor, GpsReceiver};
 use crate::world::subsystems::{
-    ActuatorInput, Advance, DriverPort, Now, Potentiometer, Sensed, Sensors, SpeedHold, Synchronize,
+    ActuatorInput, Advance, AttitudeLine, DriverPort, Now, Potentiometer, Sensed, Sensors,
+    SpeedHold, Synchronize,
 };
 use crate::world::truth_line::TrueLines;
 use crate::world::wheel_stats::{WheelStats, WheelSummary};
@@ -493,11 +496,22 @@ impl Parts {
             driver: DriverPort {
                 driver,
                 queue: VecDeque::new(),
+                attitude: AttitudeLine::new(
+                    s.sensors.attitude.latency_s,
+                    s.sensors.attitude.samples_in_flight(),
+                ),
                 command_hz: 0.0,
                 tick_every,
-                tick_phase: (s.run.control_phase_s * s.run.physics_hz).round() as u64 % tick_every,
+                tick_phase: s.run.control_phase_s.map_or(0, |phase_s| {
+                    (phase_s * s.run.physics_hz).round() as u64 % tick_every
+                }),
+                ticks_follow_sentences: s.run.control_phase_s.is_none(),
             },
-            actuator: SteeringActuator::new(s.actuator.stepper.clone(), s.actuator.linkage.clone()),
+            actuator: SteeringActuator::new(
+                s.actuator.stepper.clone(),
+                s.actuator.linkage.clone(),
+                params.dt_s,
+            ),
             speed: SpeedHold {
                 speed_mps: s.run.speed_mps,
                 ramp_s: s.run.speed_ramp_s,

@@ -6,8 +6,9 @@
 //!
 //! - [`Sensors`] synchronise: the GPS receiver, the attitude sensor and the potentiometer
 //!   sample the truth at `t` ([`Sensed`]);
-//! - [`DriverPort`] synchronises: what reached the machine's computer by `t` is delivered
-//!   to the [`Driver`], and at its control ticks the driver ticks;
+//! - [`DriverPort`] synchronises: what reached the machine's computer by `t` (the GGA
+//!   sentences, and the attitude samples `latency_s` after their epochs, [`AttitudeLine`])
+//!   is delivered to the [`Driver`], and at its control ticks the driver ticks;
 //! - the steering actuator advances: the stepper runs the last command for `dt` against
 //!   the steering load ([`ActuatorInput`]);
 //! - the [`World`] advances: one physics step with the wheel angle the actuator reached
@@ -16,6 +17,7 @@
 use crate::world::driver::{Driver, DriverTick, RigState};
 use crate::world::physics::{ChassisState, StepInput, World};
 use crate::world::run::Counts;
+use crate::world::sensors::attitude::TrueMotion;
 use crate::world::sensors::{AttitudeSensor, GpsFix, GpsReceiver};
 use controller::controller::{AttitudeSample, PotentiometerReading};
 use nalgebra::Vector3;
@@ -104,14 +106,14 @@ impl Synchronize for Sensors {
         let fix = self.gps.step(now.t_s, now.antenna_m);
         let dt_since = if now.k == 0 { 0.0 } else { now.dt_s };
         let c = &now.chassis;
-        let attitude = self.attitude.step(
-            now.t_s,
-            dt_since,
-            c.heading_rad,
-            c.yaw_rate_radps,
-            c.roll_rad,
-            c.pitch_rad,
-        );
+        let truth = TrueMotion {
+            heading_rad: c.heading_rad,
+            yaw_rate_radps: c.yaw_rate_radps,
+            roll_rad: c.roll_rad,
+            pitch_rad: c.pitch_rad,
+            velocity_xy_mps: [c.velocity_mps.x, c.velocity_mps.y],
+        };
+        let attitude = self.attitude.step_motion(now.t_s, dt_since, &truth);
         let pot = now.k.is_multiple_of(self.pot.every).then(|| {
             let noise: f64 = StandardNormal.sample(&mut self.pot.noise);
             let counts = self.pot.params.reading_counts(now.wheel_angle_rad, noise);
@@ -121,19 +123,58 @@ impl Synchronize for Sensors {
     }
 }
 
-/// The machine's computer's side of the loop: the serial line's queue of sentences in
-/// flight, the [`Driver`] and the stepper command it gave last.
+/// The attitude samples on their way to the machine's computer: each arrives the sensor's
+/// `latency_s` after its epoch (at once for 0, the default). The queue's capacity is set at
+/// construction to the most samples in flight, so a step allocates nothing.
+pub struct AttitudeLine {
+    /// The sensor's output latency, s.
+    latency_s: f64,
+    /// Samples sent and not yet arrived: (arrival time, sample), in time order.
+    in_flight: VecDeque<(f64, AttitudeSample)>,
+}
+
+impl AttitudeLine {
+    /// A line with `latency_s` that holds up to `capacity` samples without reallocating.
+    pub fn new(latency_s: f64, capacity: usize) -> Self {
+        AttitudeLine {
+            latency_s,
+            in_flight: VecDeque::with_capacity(capacity),
+        }
+    }
+
+    /// Send the sample taken at `t_s`.
+    fn send(&mut self, t_s: f64, sample: AttitudeSample) {
+        self.in_flight.push_back((t_s + self.latency_s, sample));
+    }
+
+    /// The next sample that has arrived by `t_s`, with its arrival time.
+    fn arrived(&mut self, t_s: f64) -> Option<(f64, AttitudeSample)> {
+        if self.in_flight.front()?.0 <= t_s {
+            self.in_flight.pop_front()
+        } else {
+            None
+        }
+    }
+}
+
+/// The machine's computer's side of the loop: the serial lines' queues of sentences and
+/// attitude samples in flight, the [`Driver`] and the stepper command it gave last.
 pub struct DriverPort {
     /// What drives the machine.
     pub driver: Box<dyn Driver>,
     /// Sentences sent and not yet arrived: (arrival time, bytes), in time order.
     pub queue: VecDeque<(f64, Vec<u8>)>,
+    /// Attitude samples sent and not yet arrived.
+    pub attitude: AttitudeLine,
     /// The stepper command from the last reading or tick, signed steps/s.
     pub command_hz: f64,
     /// The driver ticks every this many physics steps…
     pub tick_every: u64,
     /// … at steps `k` with `k mod tick_every` this.
     pub tick_phase: u64,
+    /// Whether the phase moves to each GGA sentence's arrival step (`run.control_phase_s`
+    /// null), so the driver ticks on the step a sentence arrives in.
+    pub ticks_follow_sentences: bool,
 }
 
 impl Synchronize for DriverPort {
@@ -142,8 +183,8 @@ impl Synchronize for DriverPort {
     type Output = Option<DriverTick>;
 
     /// The fix's sentence goes on the line; every sentence that arrived by `t` is
-    /// delivered (stamped with its arrival), then the attitude sample and the
-    /// potentiometer reading (which returns a stepper command). At a control tick, the
+    /// delivered (stamped with its arrival), then every attitude sample that arrived by `t`
+    /// (likewise; with no latency, the one taken at `t`), then the potentiometer reading (which returns a stepper command). At a control tick, the
     /// driver's tick (`None` otherwise, or when the driver refused it).
     fn synchronize(&mut self, now: &Now, input: (Sensed, &mut Counts)) -> Option<DriverTick> {
         let (sensed, counts) = input;
@@ -154,13 +195,19 @@ impl Synchronize for DriverPort {
         while self.queue.front().is_some_and(|(arrival, _)| *arrival <= t) {
             if let Some((arrival, line)) = self.queue.pop_front() {
                 counts.sentences_delivered += 1;
+                if self.ticks_follow_sentences {
+                    self.tick_phase = now.k % self.tick_every;
+                }
                 if self.driver.on_nmea(arrival, &line).is_err() {
                     counts.inputs_refused += 1;
                 }
             }
         }
         if let Some(a) = sensed.attitude {
-            if self.driver.on_attitude(t, a).is_err() {
+            self.attitude.send(t, a);
+        }
+        while let Some((arrival, a)) = self.attitude.arrived(t) {
+            if self.driver.on_attitude(arrival, a).is_err() {
                 counts.inputs_refused += 1;
             }
         }
@@ -271,5 +318,63 @@ impl SpeedHold {
         } else {
             planned_mps * (1.0 + self.slip_allowance)
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn sample(roll_rad: f64) -> AttitudeSample {
+        AttitudeSample {
+            heading_rad: 0.0,
+            yaw_rate_radps: 0.0,
+            roll_rad,
+            pitch_rad: 0.0,
+        }
+    }
+
+    #[test]
+    fn attitude_samples_arrive_their_latency_after_their_epoch() {
+        // 20 Hz samples, 200 Hz steps, 0.1 s latency: each arrives 20 steps after it was taken.
+        let p = scenarios::sensors::AttitudeParams {
+            latency_s: 0.1,
+            ..Default::default()
+        };
+        let mut line = AttitudeLine::new(p.latency_s, p.samples_in_flight());
+        let capacity = line.in_flight.capacity();
+        let dt_s = 0.005;
+        let mut delivered = Vec::new();
+        for k in 0..400u32 {
+            let t = f64::from(k) * dt_s;
+            if k % 10 == 0 {
+                line.send(t, sample(f64::from(k)));
+            }
+            while let Some((arrival, a)) = line.arrived(t) {
+                assert!(arrival <= t && t - arrival < dt_s, "{arrival} at {t}");
+                delivered.push((k, a.roll_rad));
+            }
+            assert!(line.in_flight.len() <= p.samples_in_flight());
+        }
+        assert_eq!(line.in_flight.capacity(), capacity, "the queue reallocated");
+        assert_eq!(delivered.len(), 38);
+        for (k, taken) in delivered {
+            // At the first step at or after `epoch + latency`: 20 steps, or 21 where the sum
+            // rounds a hair above the 20th step's time.
+            let arrival = taken * dt_s + 0.1;
+            let first = (0..400u32)
+                .find(|&j| f64::from(j) * dt_s >= arrival)
+                .unwrap();
+            assert_eq!(k, first);
+            assert!((20.0..=21.0).contains(&(f64::from(k) - taken)));
+        }
+    }
+
+    #[test]
+    fn no_latency_delivers_the_sample_at_its_epoch() {
+        let mut line = AttitudeLine::new(0.0, 1);
+        line.send(0.35, sample(1.0));
+        assert_eq!(line.arrived(0.35), Some((0.35, sample(1.0))));
+        assert_eq!(line.arrived(0.35), None);
     }
 }

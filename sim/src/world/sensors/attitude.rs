@@ -24,6 +24,13 @@
 //! The gyro error is integrated at every call of [`AttitudeSensor::step`] over the step it
 //! is given (the ARW is scaled by `√dt`, so its variance is right whatever the step);
 //! samples are emitted at the epochs `k / rate_hz`, the first at `t = 0`.
+//!
+//! # Lag and latency (issue 25, both off by default)
+//! With `filter_tau_s > 0` the sensor sees the truth through a first-order low-pass of that
+//! time constant ([`Lag`], exact for an input held over each step), updated every physics
+//! step: roll, pitch, yaw rate and the heading change (a lag of the heading is the integral of
+//! the lagged rate). Its `latency_s` is not applied here: the sample is stamped at its epoch and
+//! [`crate::world::subsystems::DriverPort`] delivers it `latency_s` later.
 
 use super::{normal, EpochClock, GaussMarkov};
 use crate::world::rng::{self, Stream};
@@ -53,6 +60,78 @@ pub struct AttitudeSensor {
     turn_on_bias_radps: f64,
     /// The integrated gyro error so far, rad (unwrapped).
     heading_error_rad: f64,
+    /// The internal low-pass, `None` when `filter_tau_s` is 0.
+    lag: Option<Lag>,
+}
+
+/// The truth the attitude sensor senses at one physics step.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TrueMotion {
+    /// Heading, rad, clockwise from field `+y`.
+    pub heading_rad: f64,
+    /// Yaw rate, rad/s, positive turning right.
+    pub yaw_rate_radps: f64,
+    /// Roll, rad, right side down positive.
+    pub roll_rad: f64,
+    /// Pitch, rad, nose up positive.
+    pub pitch_rad: f64,
+    /// Horizontal velocity (field x, y), m/s: its part along the heading with the yaw rate
+    /// gives the lateral acceleration `v ω`.
+    pub velocity_xy_mps: [f64; 2],
+}
+
+/// What the attitude sensor's internal low-pass acts on, the truth at one step.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct AttitudeTruth {
+    /// Heading change since the start, rad (continuous: a lagged angle must not jump by 2π).
+    pub heading_change_rad: f64,
+    /// Yaw rate, rad/s.
+    pub yaw_rate_radps: f64,
+    /// Roll, rad.
+    pub roll_rad: f64,
+    /// Pitch, rad.
+    pub pitch_rad: f64,
+}
+
+/// A first-order low-pass `τ ẏ = x − y`, in its exact discrete form for an input held over
+/// the step: `y ← y + (1 − e^{−dt/τ}) (x − y)`, so a unit step reaches `1 − e^{−t/τ}` at every
+/// step whatever `dt`. It starts at its first input (the sensor at rest in its state).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Lag {
+    tau_s: f64,
+    state: Option<AttitudeTruth>,
+}
+
+impl Lag {
+    /// A lag of time constant `tau_s` (> 0), not yet started.
+    pub fn new(tau_s: f64) -> Self {
+        Lag { tau_s, state: None }
+    }
+
+    /// The output after a step `dt_s` toward `x`; the first call returns `x` itself.
+    pub fn step(&mut self, dt_s: f64, x: AttitudeTruth) -> AttitudeTruth {
+        let Some(y) = self.state else {
+            self.state = Some(x);
+            return x;
+        };
+        let alpha = if dt_s.is_finite() && dt_s > 0.0 {
+            1.0 - (-dt_s / self.tau_s).exp()
+        } else {
+            0.0
+        };
+        let toward = |y: f64, x: f64| y + alpha * (x - y);
+        // The heading change follows the shortest way round, so a wrapped truth does not jump.
+        let heading_target =
+            y.heading_change_rad + wrap_angle_rad(x.heading_change_rad - y.heading_change_rad);
+        let out = AttitudeTruth {
+            heading_change_rad: toward(y.heading_change_rad, heading_target),
+            yaw_rate_radps: toward(y.yaw_rate_radps, x.yaw_rate_radps),
+            roll_rad: toward(y.roll_rad, x.roll_rad),
+            pitch_rad: toward(y.pitch_rad, x.pitch_rad),
+        };
+        self.state = Some(out);
+        out
+    }
 }
 
 impl AttitudeSensor {
@@ -91,6 +170,7 @@ impl AttitudeSensor {
             bias,
             turn_on_bias_radps,
             heading_error_rad: 0.0,
+            lag: (params.filter_tau_s > 0.0).then(|| Lag::new(params.filter_tau_s)),
             params,
         })
     }
@@ -115,14 +195,25 @@ impl AttitudeSensor {
         }
     }
 
-    /// Called every physics step: integrates the gyro error over the step `dt_s` that ended
-    /// at `t_s`, and returns a sample if an output epoch was reached.
-    ///
-    /// Arguments are the truth at `t_s`: heading (rad, clockwise from field `+y`), yaw rate
-    /// (rad/s, positive turning right), roll (rad, right side down positive) and pitch (rad,
-    /// nose up positive). The first call is at `t_s = 0` with `dt_s = 0`; a non-finite or
-    /// negative `dt_s` integrates nothing. A step that jumps over several epochs yields one
-    /// sample.
+    /// The roll the sensor levels to: the true roll, less `gain · atan(a_y / g)` for the
+    /// lateral acceleration `a_y = v ω` (positive to the right): an accelerometer-levelled
+    /// sensor takes the outward pull of a turn for a roll with its outer side down. The true
+    /// roll itself at gain 0 (the default).
+    fn levelled_roll_rad(&self, truth: &TrueMotion) -> f64 {
+        let gain = self.params.lateral_accel_roll_gain;
+        if gain > 0.0 {
+            let (sin_psi, cos_psi) = truth.heading_rad.sin_cos();
+            let [vx, vy] = truth.velocity_xy_mps;
+            let a_y_mps2 = (vx * sin_psi + vy * cos_psi) * truth.yaw_rate_radps;
+            truth.roll_rad - gain * (a_y_mps2 / vehicle_model::STANDARD_GRAVITY_MPS2).atan()
+        } else {
+            truth.roll_rad
+        }
+    }
+
+    /// [`Self::step_motion`] for a sensor at rest (no lateral acceleration): the
+    /// heading (rad, clockwise from field `+y`), yaw rate (rad/s, positive turning right),
+    /// roll (rad, right side down positive) and pitch (rad, nose up positive) at `t_s`.
     pub fn step(
         &mut self,
         t_s: f64,
@@ -132,6 +223,34 @@ impl AttitudeSensor {
         true_roll_rad: f64,
         true_pitch_rad: f64,
     ) -> Option<AttitudeSample> {
+        let truth = TrueMotion {
+            heading_rad: true_heading_rad,
+            yaw_rate_radps: true_yaw_rate_radps,
+            roll_rad: true_roll_rad,
+            pitch_rad: true_pitch_rad,
+            velocity_xy_mps: [0.0, 0.0],
+        };
+        self.step_motion(t_s, dt_s, &truth)
+    }
+
+    /// Called every physics step: integrates the gyro error over the step `dt_s` that ended
+    /// at `t_s`, and returns a sample if an output epoch was reached, from the truth at `t_s`.
+    ///
+    /// The first call is at `t_s = 0` with `dt_s = 0`; a non-finite or negative `dt_s`
+    /// integrates nothing. A step that jumps over several epochs yields one sample.
+    pub fn step_motion(
+        &mut self,
+        t_s: f64,
+        dt_s: f64,
+        truth_now: &TrueMotion,
+    ) -> Option<AttitudeSample> {
+        let TrueMotion {
+            heading_rad: true_heading_rad,
+            yaw_rate_radps: true_yaw_rate_radps,
+            pitch_rad: true_pitch_rad,
+            ..
+        } = *truth_now;
+        let true_roll_rad = self.levelled_roll_rad(truth_now);
         if self.params.noise_enabled && dt_s.is_finite() && dt_s > 0.0 {
             // Trapezoid over the bias path, exact Gauss–Markov step, ARW as √dt·N(0, 1).
             let bias_before = self.bias.value();
@@ -140,15 +259,21 @@ impl AttitudeSensor {
             self.heading_error_rad += (self.turn_on_bias_radps + bias_mean) * dt_s
                 + self.arw_rad_per_sqrt_s * dt_s.sqrt() * normal(&mut self.gyro_rng);
         }
+        let mut truth = AttitudeTruth {
+            heading_change_rad: true_heading_rad - self.initial_true_heading_rad,
+            yaw_rate_radps: true_yaw_rate_radps,
+            roll_rad: true_roll_rad,
+            pitch_rad: true_pitch_rad,
+        };
+        if let Some(lag) = &mut self.lag {
+            truth = lag.step(dt_s, truth);
+        }
         if self.clock.due(t_s).is_empty() {
             return None;
         }
         let p = &self.params;
-        let heading_rad = wrap_angle_rad(
-            p.heading_zero_rad
-                + (true_heading_rad - self.initial_true_heading_rad)
-                + self.heading_error_rad,
-        );
+        let heading_rad =
+            wrap_angle_rad(p.heading_zero_rad + truth.heading_change_rad + self.heading_error_rad);
         let (rate_noise, roll_noise, pitch_noise) = if p.noise_enabled {
             let tilt = p.roll_pitch_sigma_deg.to_radians();
             (
@@ -161,9 +286,9 @@ impl AttitudeSensor {
         };
         Some(AttitudeSample {
             heading_rad,
-            yaw_rate_radps: true_yaw_rate_radps + self.gyro_bias_radps() + rate_noise,
-            roll_rad: true_roll_rad + roll_noise,
-            pitch_rad: true_pitch_rad + pitch_noise,
+            yaw_rate_radps: truth.yaw_rate_radps + self.gyro_bias_radps() + rate_noise,
+            roll_rad: truth.roll_rad + roll_noise,
+            pitch_rad: truth.pitch_rad + pitch_noise,
         })
     }
 }
@@ -354,6 +479,116 @@ mod tests {
         let a = s.step(0.05, 0.05, 0.0, 0.3, 0.0, 0.0).unwrap();
         assert_eq!(a.yaw_rate_radps, 0.3 + s.gyro_bias_radps());
         assert!(s.gyro_bias_radps() != 0.0);
+    }
+
+    #[test]
+    fn filter_lag_reaches_one_minus_exp_of_minus_t_over_tau() {
+        let tau_s = 0.2;
+        let p = AttitudeParams {
+            noise_enabled: false,
+            filter_tau_s: tau_s,
+            ..AttitudeParams::default()
+        };
+        // dt does not matter: the discrete form is exact for a held input.
+        for dt_s in [0.005_f64, 0.01] {
+            let mut s = AttitudeSensor::new(p.clone(), 1, 0.0).unwrap();
+            s.step(0.0, 0.0, 0.0, 0.0, 0.0, 0.0).unwrap();
+            let steps = (2.0 / dt_s).round() as u32;
+            let mut seen = 0;
+            for k in 1..=steps {
+                let t = f64::from(k) * dt_s;
+                // Unit steps of roll, pitch and yaw rate at t = 0+.
+                if let Some(a) = s.step(t, dt_s, 0.0, 1.0, 1.0, -1.0) {
+                    let expect = 1.0 - (-t / tau_s).exp();
+                    assert!((a.roll_rad - expect).abs() < 1e-12, "t {t}: {}", a.roll_rad);
+                    assert!((a.pitch_rad + expect).abs() < 1e-12);
+                    assert!((a.yaw_rate_radps - expect).abs() < 1e-12);
+                    seen += 1;
+                }
+            }
+            assert_eq!(seen, 40);
+        }
+    }
+
+    #[test]
+    fn filter_lag_follows_the_heading_across_the_wrap() {
+        let p = AttitudeParams {
+            noise_enabled: false,
+            filter_tau_s: 0.1,
+            ..AttitudeParams::default()
+        };
+        let mut s = AttitudeSensor::new(p, 1, 3.0).unwrap();
+        let rate = 0.5;
+        let mut last = None;
+        for k in 0..400 {
+            let dt = if k == 0 { 0.0 } else { 0.01 };
+            let t = f64::from(k) * 0.01;
+            // The true heading wraps from +π to −π at t ≈ 0.28 s.
+            let psi = wrap_angle_rad(3.0 + rate * t);
+            if let Some(a) = s.step(t, dt, psi, rate, 0.0, 0.0) {
+                if let Some(prev) = last {
+                    let step = wrap_angle_rad(a.heading_rad - prev);
+                    assert!((0.0..=rate * 0.05 + 1e-12).contains(&step), "t {t}: {step}");
+                }
+                last = Some(a.heading_rad);
+            }
+        }
+        // After 4 s (40 τ) it lags the ramp by its steady lag, with the input held at its
+        // value at the step's end: `a ω dt / (1 − a)`, `a = e^{−dt/τ}` (≈ τω − ω dt / 2).
+        let behind = wrap_angle_rad(rate * 3.95 - last.unwrap());
+        let a = (-0.01_f64 / 0.1).exp();
+        assert!(
+            (behind - a * rate * 0.01 / (1.0 - a)).abs() < 1e-9,
+            "{behind}"
+        );
+    }
+
+    #[test]
+    fn the_lag_off_gives_the_truth_and_draws_nothing() {
+        // filter_tau_s = 0: no lag state; the samples equal those of the default sensor.
+        let on = AttitudeParams {
+            filter_tau_s: 0.0,
+            ..AttitudeParams::default()
+        };
+        let mut a = AttitudeSensor::new(on, 9, 0.0).unwrap();
+        let mut b = AttitudeSensor::new(AttitudeParams::default(), 9, 0.0).unwrap();
+        assert!(a.lag.is_none());
+        for n in 0..100 {
+            let dt = if n == 0 { 0.0 } else { 0.01 };
+            let t = f64::from(n) * 0.01;
+            assert_eq!(
+                a.step(t, dt, 0.1 * t, 0.1, 0.02, 0.01),
+                b.step(t, dt, 0.1 * t, 0.1, 0.02, 0.01)
+            );
+        }
+    }
+
+    #[test]
+    fn lateral_acceleration_tilts_the_levelled_roll_outward() {
+        let g = vehicle_model::STANDARD_GRAVITY_MPS2;
+        for gain in [0.0, 0.5, 1.0] {
+            let p = AttitudeParams {
+                noise_enabled: false,
+                lateral_accel_roll_gain: gain,
+                ..AttitudeParams::default()
+            };
+            let mut s = AttitudeSensor::new(p, 1, 0.0).unwrap();
+            // 1.2 m/s along heading 0.3 rad (clockwise from +y), turning right at 0.2 rad/s,
+            // on a 0.01 rad roll: a_y = 0.24 m/s², the roll read 0.01 − gain·atan(a_y / g).
+            let truth = TrueMotion {
+                heading_rad: 0.3,
+                yaw_rate_radps: 0.2,
+                roll_rad: 0.01,
+                pitch_rad: 0.0,
+                velocity_xy_mps: [1.2 * 0.3_f64.sin(), 1.2 * 0.3_f64.cos()],
+            };
+            let a = s.step_motion(0.0, 0.0, &truth).unwrap();
+            let expect = 0.01 - gain * (1.2 * 0.2 / g).atan();
+            assert!((a.roll_rad - expect).abs() < 1e-15, "gain {gain}");
+            if gain == 0.0 {
+                assert_eq!(a.roll_rad, 0.01);
+            }
+        }
     }
 
     #[test]
