@@ -83,17 +83,19 @@ fn stderr_that_cannot_be_written_still_exits_2_not_101() {
 #[test]
 fn a_replay_to_a_closed_pipe_exits_141_quietly() {
     // `paddysim replay examples/logs/straight-row.log | head -1`, with the reader gone before
-    // the first row so that every write meets the closed pipe.
+    // the first row so that every write meets the closed pipe. The read end is closed before
+    // the child starts: closed after the spawn, a child quicker than this test could write
+    // its whole output into the pipe's buffer first and exit 0 (seen once on a loaded machine).
     let log = Path::new(env!("CARGO_MANIFEST_DIR")).join("../examples/logs/straight-row.log");
-    let mut child = paddysim()
+    let (reader, writer) = std::io::pipe().unwrap();
+    drop(reader);
+    let o = paddysim()
         .arg("replay")
         .arg(log)
-        .stdout(Stdio::piped())
+        .stdout(writer)
         .stderr(Stdio::piped())
-        .spawn()
+        .output()
         .unwrap();
-    drop(child.stdout.take());
-    let o = child.wait_with_output().unwrap();
     assert_eq!(o.status.code(), Some(141), "{}", text(&o));
     assert_eq!(String::from_utf8_lossy(&o.stderr), "");
 }
