@@ -21,7 +21,7 @@ pub fn write(path: &Path, bytes: impl AsRef<[u8]>) -> Result<()> {
     write_with(path, ToDisk::No, |f| f.write_all(bytes.as_ref()))
 }
 
-/// [`write`], synced: the file's data before the rename, the directory's entry after it.
+/// [`write()`], synced: the file's data before the rename, the directory's entry after it.
 pub fn write_synced(path: &Path, bytes: impl AsRef<[u8]>) -> Result<()> {
     write_with(path, ToDisk::Yes, |f| f.write_all(bytes.as_ref()))
 }

@@ -1,5 +1,5 @@
 //! The HTML page of an output directory (`DIR/report.html`): what kind of output a
-//! directory holds ([`kind`]), each kind's page drawn from its files ([`write`], behind
+//! directory holds ([`kind`]), each kind's page drawn from its files ([`write()`], behind
 //! `paddysim report DIR`), and the pages a command draws from the data it has in memory
 //! ([`table_page`], [`write_page`]). Shared by every command that writes a page, so that
 //! none of them reaches into `report` (or `report` into `replay`).

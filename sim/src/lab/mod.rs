@@ -7,7 +7,7 @@
 //!   gain point;
 //! - [`optimize`]: CMA-ES on the unit box, ask/tell;
 //! - [`gate`]: the regression gate's suite, metrics, baseline and comparison;
-//! - [`bench`]: the benchmark workloads and `paddysim bench`'s timing;
+//! - [`bench`](mod@bench): the benchmark workloads and `paddysim bench`'s timing;
 //! - [`table`]: the paper's Table 1 from the table sweep;
 //! - [`verification`]: a tuned schedule's verification on held-out seeds, and its figure;
 //! - [`validate`]: experiments against published measurements and the geometry;

@@ -191,7 +191,7 @@ struct FixSample {
     fixes: Vec<Llh>,
 }
 
-/// The most fixes [`FixSample`] keeps.
+/// The most fixes `FixSample` keeps.
 pub const FIX_SAMPLE_MAX: usize = 4096;
 
 /// The farthest the capture's median fix may lie from every pass of the line, m: a

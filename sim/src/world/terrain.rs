@@ -291,7 +291,7 @@ impl Terrain {
     }
 
     /// [`Self::hardpan_height_m`] on every node of the grid `xs × ys` (row-major, `ys`
-    /// outer), the waves summed by [`waves_on_grid`]: what the physics bakes into its
+    /// outer), the waves summed by `waves_on_grid`: what the physics bakes into its
     /// height field.
     pub fn hardpan_heights_on_grid_m(&self, xs: &[f64], ys: &[f64]) -> Vec<f64> {
         let waves: Vec<Wave> = self
