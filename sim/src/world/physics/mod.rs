@@ -308,13 +308,17 @@ impl World {
         let under = self.underfoot();
         // The force elements, each from the state at the start of the step.
         let set = self.drive_train.drives(input, &state, &self.terrain);
-        let contacts: [_; 3] = std::array::from_fn(|k| {
-            self.tyres[k].forces(&state, &under, set.drives[k], input.steer_rad)
-        });
-        self.drive_train
-            .advance(&set, contacts.map(|c| c.thrust), state.dt_s);
-        self.wheels = contacts.map(|c| c.report);
-        static_friction::hold(&mut self.wheels, &contacts.map(|c| c.stick));
+        // Written as a literal, each contact is made in its place: `array::from_fn` made
+        // them elsewhere and copied them over (some 900 bytes a step, seen as memmove in a
+        // profile).
+        let contact =
+            |k: usize| self.tyres[k].forces(&state, &under, set.drives[k], input.steer_rad);
+        let contacts = [contact(0), contact(1), contact(2)];
+        let thrusts = [contacts[0].thrust, contacts[1].thrust, contacts[2].thrust];
+        self.drive_train.advance(&set, thrusts, state.dt_s);
+        self.wheels = [contacts[0].report, contacts[1].report, contacts[2].report];
+        let sticks = [contacts[0].stick, contacts[1].stick, contacts[2].stick];
+        static_friction::hold(&mut self.wheels, &sticks);
         let wheels: [AppliedForce; 3] =
             std::array::from_fn(|k| contacts[k].frame.applied(&self.wheels[k].forces));
         self.tow_n = input.tow_n.max(0.0);
