@@ -50,8 +50,8 @@ use crate::world::run::{
 };
 use crate::world::sensors::{AttitudeSensor, GpsReceiver};
 use crate::world::subsystems::{
-    ActuatorInput, Advance, AttitudeLine, DriverPort, Now, Potentiometer, Sensed, Sensors,
-    SpeedHold, Synchronize,
+    ActuatorInput, Advance, DriverPort, InFlight, Now, Potentiometer, Sensed, Sensors, SpeedHold,
+    Synchronize,
 };
 use crate::world::truth_line::TrueLines;
 use crate::world::wheel_stats::{WheelStats, WheelSummary};
@@ -60,7 +60,6 @@ use controller::uturn::Mode;
 use nalgebra::Vector3;
 use scenarios::driver::DriverSpec;
 use scenarios::Scenario;
-use std::collections::VecDeque;
 use vehicle_model::steering::SteeringActuator;
 use vehicle_model::vehicle::BodyPoint;
 
@@ -495,8 +494,10 @@ impl Parts {
             sensors,
             driver: DriverPort {
                 driver,
-                queue: VecDeque::new(),
-                attitude: AttitudeLine::new(
+                // Room for two sentences in flight (a latency under one fix period, plus
+                // the serial time); a longer latency grows the queue once.
+                sentences: InFlight::new(0.0, 2),
+                attitude: InFlight::new(
                     s.sensors.attitude.latency_s,
                     s.sensors.attitude.samples_in_flight(),
                 ),

@@ -7,7 +7,7 @@
 //! - [`Sensors`] synchronise: the GPS receiver, the attitude sensor and the potentiometer
 //!   sample the truth at `t` ([`Sensed`]);
 //! - [`DriverPort`] synchronises: what reached the machine's computer by `t` (the GGA
-//!   sentences, and the attitude samples `latency_s` after their epochs, [`AttitudeLine`])
+//!   sentences, and the attitude samples `latency_s` after their epochs, [`InFlight`])
 //!   is delivered to the [`Driver`], and at its control ticks the driver ticks;
 //! - the steering actuator advances: the stepper runs the last command for `dt` against
 //!   the steering load ([`ActuatorInput`]);
@@ -123,32 +123,35 @@ impl Synchronize for Sensors {
     }
 }
 
-/// The attitude samples on their way to the machine's computer: each arrives the sensor's
-/// `latency_s` after its epoch (at once for 0, the default). The queue's capacity is set at
-/// construction to the most samples in flight, so a step allocates nothing.
-pub struct AttitudeLine {
-    /// The sensor's output latency, s.
+/// What is on its way to the machine's computer over a serial line: each item arrives
+/// `latency_s` after it is sent, in the order sent. The attitude sensor's line has its
+/// output latency (at once for 0, the default); the receiver's has none of its own, as the
+/// receiver sends each sentence stamped with its arrival (its latency and serial time). The
+/// queue's capacity is set at construction to the most items in flight, so a step
+/// allocates nothing.
+pub struct InFlight<T> {
+    /// The line's latency, s.
     latency_s: f64,
-    /// Samples sent and not yet arrived: (arrival time, sample), in time order.
-    in_flight: VecDeque<(f64, AttitudeSample)>,
+    /// Items sent and not yet arrived: (arrival time, item), in time order.
+    in_flight: VecDeque<(f64, T)>,
 }
 
-impl AttitudeLine {
-    /// A line with `latency_s` that holds up to `capacity` samples without reallocating.
+impl<T> InFlight<T> {
+    /// A line with `latency_s` that holds up to `capacity` items without reallocating.
     pub fn new(latency_s: f64, capacity: usize) -> Self {
-        AttitudeLine {
+        InFlight {
             latency_s,
             in_flight: VecDeque::with_capacity(capacity),
         }
     }
 
-    /// Send the sample taken at `t_s`.
-    fn send(&mut self, t_s: f64, sample: AttitudeSample) {
-        self.in_flight.push_back((t_s + self.latency_s, sample));
+    /// Send `item` at `t_s`.
+    fn send(&mut self, t_s: f64, item: T) {
+        self.in_flight.push_back((t_s + self.latency_s, item));
     }
 
-    /// The next sample that has arrived by `t_s`, with its arrival time.
-    fn arrived(&mut self, t_s: f64) -> Option<(f64, AttitudeSample)> {
+    /// The next item that has arrived by `t_s`, with its arrival time.
+    fn arrived(&mut self, t_s: f64) -> Option<(f64, T)> {
         if self.in_flight.front()?.0 <= t_s {
             self.in_flight.pop_front()
         } else {
@@ -162,10 +165,10 @@ impl AttitudeLine {
 pub struct DriverPort {
     /// What drives the machine.
     pub driver: Box<dyn Driver>,
-    /// Sentences sent and not yet arrived: (arrival time, bytes), in time order.
-    pub queue: VecDeque<(f64, Vec<u8>)>,
+    /// Sentences sent and not yet arrived, each sent at its arrival time.
+    pub sentences: InFlight<Vec<u8>>,
     /// Attitude samples sent and not yet arrived.
-    pub attitude: AttitudeLine,
+    pub attitude: InFlight<AttitudeSample>,
     /// The stepper command from the last reading or tick, signed steps/s.
     pub command_hz: f64,
     /// The driver ticks every this many physics steps…
@@ -190,17 +193,15 @@ impl Synchronize for DriverPort {
         let (sensed, counts) = input;
         let t = now.t_s;
         if let Some(fix) = sensed.fix.filter(|f| f.delivered) {
-            self.queue.push_back((fix.arrival_s, fix.sentence));
+            self.sentences.send(fix.arrival_s, fix.sentence);
         }
-        while self.queue.front().is_some_and(|(arrival, _)| *arrival <= t) {
-            if let Some((arrival, line)) = self.queue.pop_front() {
-                counts.sentences_delivered += 1;
-                if self.ticks_follow_sentences {
-                    self.tick_phase = now.k % self.tick_every;
-                }
-                if self.driver.on_nmea(arrival, &line).is_err() {
-                    counts.inputs_refused += 1;
-                }
+        while let Some((arrival, line)) = self.sentences.arrived(t) {
+            counts.sentences_delivered += 1;
+            if self.ticks_follow_sentences {
+                self.tick_phase = now.k % self.tick_every;
+            }
+            if self.driver.on_nmea(arrival, &line).is_err() {
+                counts.inputs_refused += 1;
             }
         }
         if let Some(a) = sensed.attitude {
@@ -341,7 +342,7 @@ mod tests {
             latency_s: 0.1,
             ..Default::default()
         };
-        let mut line = AttitudeLine::new(p.latency_s, p.samples_in_flight());
+        let mut line = InFlight::new(p.latency_s, p.samples_in_flight());
         let capacity = line.in_flight.capacity();
         let dt_s = 0.005;
         let mut delivered = Vec::new();
@@ -372,7 +373,7 @@ mod tests {
 
     #[test]
     fn no_latency_delivers_the_sample_at_its_epoch() {
-        let mut line = AttitudeLine::new(0.0, 1);
+        let mut line = InFlight::new(0.0, 1);
         line.send(0.35, sample(1.0));
         assert_eq!(line.arrived(0.35), Some((0.35, sample(1.0))));
         assert_eq!(line.arrived(0.35), None);
