@@ -35,7 +35,7 @@ use crate::geodesy::{FieldFrame, Llh};
 use crate::guidance::{Geometry, GuidanceLaw, LawInput, PidTerms, RowLaw};
 use crate::nmea::{self, FixQuality, NmeaError, Sentence};
 use crate::servo::{SteeringServo, StepperCommand};
-use crate::speed::{SpeedInputs, SpeedLaw};
+use crate::speed::{SpeedInputs, SpeedLaw, SpeedStatus};
 use crate::uturn::{self, Event, Mode, PathErrors, Supervisor, TurnParams};
 use nalgebra::Vector2;
 
@@ -149,6 +149,10 @@ pub struct Status {
     pub nmea_errors: u64,
     /// Fixes fused so far.
     pub fixes_used: u64,
+    /// The ground-speed law at this tick: the share of the set speed it commands, its
+    /// demand, severity, slip and phase (`None` when `speed.enabled` is false, or before
+    /// its first tick).
+    pub speed: Option<SpeedStatus>,
 }
 
 /// How close to full lock the U-turn's steering demand must come for the inner rear wheel's
@@ -599,19 +603,16 @@ impl Controller {
                 t_s: t_fix_s,
             },
         };
-        let mut z = vec![
-            Measurement {
-                index: IX,
-                value: pos.x,
+        // The order of the scalar updates is the filter's: position, heading, yaw rate, speed.
+        let mut z = Batch::default();
+        for (index, value) in [(IX, pos.x), (IY, pos.y)] {
+            z.push(Measurement {
+                index,
+                value,
                 sigma,
-            },
-            Measurement {
-                index: IY,
-                value: pos.y,
-                sigma,
-            },
-        ];
-        z.extend(self.rate_and_heading_measurements(attitude));
+            });
+        }
+        self.rate_and_heading_measurements(attitude, &mut z);
         if let Some(v) = speed_meas {
             z.push(Measurement {
                 index: IV,
@@ -619,17 +620,16 @@ impl Controller {
                 sigma: e.r_speed_mps,
             });
         }
-        let (posterior, _) = estimator::update(&prior, &z);
+        let (posterior, _) = estimator::update(&prior, z.as_slice());
         self.local = Some(posterior.clone());
         self.global = Some(posterior);
         self.fresh_global = true;
         self.fixes_used += 1;
     }
 
-    /// A sample's heading and yaw rate as measurements, where a sample exists.
-    fn rate_and_heading_measurements(&self, sample: Option<AttitudeSample>) -> Vec<Measurement> {
+    /// A sample's heading and yaw rate as measurements, where a sample exists, added to `z`.
+    fn rate_and_heading_measurements(&self, sample: Option<AttitudeSample>, z: &mut Batch) {
         let e = &self.cfg.estimator;
-        let mut z = Vec::with_capacity(2);
         if let Some(h) = self.measured_heading_rad(sample) {
             z.push(Measurement {
                 index: IPSI,
@@ -644,7 +644,6 @@ impl Controller {
                 sigma: e.r_yaw_rate_dps.to_radians(),
             });
         }
-        z
     }
 
     /// The 5 Hz guidance step at `t_s`.
@@ -767,6 +766,7 @@ impl Controller {
             heading_offset_rad: self.heading_offset_rad,
             nmea_errors: self.nmea_errors,
             fixes_used: self.fixes_used,
+            speed: self.speed_law.as_ref().and_then(SpeedLaw::status),
         }
     }
 
@@ -784,7 +784,8 @@ impl Controller {
             self.local = Some(predicted);
             return;
         }
-        let mut z = self.rate_and_heading_measurements(self.attitude);
+        let mut z = Batch::default();
+        self.rate_and_heading_measurements(self.attitude, &mut z);
         if let Some((t_v, v)) = self.speed {
             if t_s - t_v <= 2.0 * self.cfg.gps.max_speed_baseline_s {
                 z.push(Measurement {
@@ -794,7 +795,7 @@ impl Controller {
                 });
             }
         }
-        self.local = Some(estimator::update(&predicted, &z).0);
+        self.local = Some(estimator::update(&predicted, z.as_slice()).0);
     }
 
     fn on_event(&mut self, event: Event) {
@@ -916,5 +917,37 @@ impl Controller {
                 est.p[(k, ICRAB)] = 0.0;
             }
         }
+    }
+}
+/// The measurements of one filter update, held on the stack: a tick or a fix has at most
+/// five (heading, yaw rate, x, y, speed), and the 5 Hz loop should not allocate.
+#[derive(Debug, Clone, Copy)]
+struct Batch {
+    z: [Measurement; 5],
+    n: usize,
+}
+
+impl Default for Batch {
+    fn default() -> Self {
+        let unused = Measurement {
+            index: 0,
+            value: 0.0,
+            sigma: 0.0,
+        };
+        Batch {
+            z: [unused; 5],
+            n: 0,
+        }
+    }
+}
+
+impl Batch {
+    fn push(&mut self, m: Measurement) {
+        self.z[self.n] = m;
+        self.n += 1;
+    }
+
+    fn as_slice(&self) -> &[Measurement] {
+        &self.z[..self.n]
     }
 }

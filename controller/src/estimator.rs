@@ -127,6 +127,56 @@ pub struct Innovation {
     pub test_ratio: f64,
 }
 
+/// The innovations of one [`update`], in the order fused (a slice through `Deref`): up to
+/// [`STATE_DIM`] are held inline, more on the heap. The controller fuses a few measurements
+/// at every tick and fix; a `Vec` for them was an allocation per tick.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Innovations {
+    inline: [Innovation; STATE_DIM],
+    len: usize,
+    /// All of them once there are more than `STATE_DIM` (empty until then).
+    spilled: Vec<Innovation>,
+}
+
+impl Innovations {
+    fn new() -> Self {
+        let none = Innovation {
+            index: 0,
+            innovation: 0.0,
+            test_ratio: 0.0,
+        };
+        Innovations {
+            inline: [none; STATE_DIM],
+            len: 0,
+            spilled: Vec::new(),
+        }
+    }
+
+    fn push(&mut self, innovation: Innovation) {
+        if self.len < STATE_DIM {
+            self.inline[self.len] = innovation;
+        } else {
+            if self.spilled.is_empty() {
+                self.spilled.extend_from_slice(&self.inline);
+            }
+            self.spilled.push(innovation);
+        }
+        self.len += 1;
+    }
+}
+
+impl std::ops::Deref for Innovations {
+    type Target = [Innovation];
+
+    fn deref(&self) -> &[Innovation] {
+        if self.len <= STATE_DIM {
+            &self.inline[..self.len]
+        } else {
+            &self.spilled
+        }
+    }
+}
+
 /// How the covariance is carried through the PV model.
 ///
 /// The mean moves the same way in both; they differ in what a position fix may correct.
@@ -226,10 +276,10 @@ pub fn predict(est: &Estimate, dt_s: f64, model: &PvModel) -> Estimate {
 /// Fuse scalar measurements one after another (Joseph form).
 ///
 /// A measurement with a non-finite value or a non-positive sigma is skipped, not fused.
-pub fn update(est: &Estimate, measurements: &[Measurement]) -> (Estimate, Vec<Innovation>) {
+pub fn update(est: &Estimate, measurements: &[Measurement]) -> (Estimate, Innovations) {
     let mut x = est.x;
     let mut p = est.p;
-    let mut innovations = Vec::with_capacity(measurements.len());
+    let mut innovations = Innovations::new();
     for m in measurements {
         if m.index >= STATE_DIM || !m.value.is_finite() || !(m.sigma > 0.0 && m.sigma.is_finite()) {
             continue;
@@ -357,6 +407,30 @@ mod tests {
         assert!((wrap_angle_rad(-PI) - PI).abs() < 1e-15);
         assert!((wrap_angle_rad(3.0 * PI / 2.0) + PI / 2.0).abs() < 1e-12);
         assert!((wrap_angle_rad(0.1 + 4.0 * PI) - 0.1).abs() < 1e-12);
+    }
+
+    #[test]
+    fn innovations_are_kept_in_order_inline_and_beyond() {
+        let e = est([1.0, 2.0, 0.3, 0.0, 0.5, 0.0], [0.5; 6]);
+        // Each measurement fused alone gives the innovation the batch's must equal in turn.
+        for n in [0, 1, 6, 7, 13] {
+            let zs: Vec<Measurement> = (0..n)
+                .map(|k| Measurement {
+                    index: k % STATE_DIM,
+                    value: 0.1 * k as f64,
+                    sigma: 0.2,
+                })
+                .collect();
+            let (_, innovations) = update(&e, &zs);
+            assert_eq!(innovations.len(), n, "{n} measurements");
+            let mut one_by_one = e.clone();
+            for (z, got) in zs.iter().zip(innovations.iter()) {
+                let (next, single) = update(&one_by_one, std::slice::from_ref(z));
+                assert_eq!(single.len(), 1);
+                assert_eq!(*got, single[0], "measurement {z:?} of {n}");
+                one_by_one = next;
+            }
+        }
     }
 
     #[test]

@@ -48,6 +48,50 @@ pub struct SpeedInputs {
     pub roll_rad: Option<f64>,
 }
 
+/// What the law's output is doing at a tick.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize))]
+#[cfg_attr(feature = "serde", serde(rename_all = "snake_case"))]
+pub enum SpeedPhase {
+    /// The output is the demand (no trouble, or trouble that has not grown).
+    Steady,
+    /// A lower demand took over at this tick.
+    Slowing,
+    /// The demand is above the output, which waits `hold_s` from the last trouble.
+    Holding,
+    /// The output rises towards the demand at `recovery_per_s`.
+    Recovering,
+}
+
+impl SpeedPhase {
+    /// Its name in logs and in Python (`steady`, `slowing`, `holding`, `recovering`).
+    pub fn as_str(self) -> &'static str {
+        match self {
+            SpeedPhase::Steady => "steady",
+            SpeedPhase::Slowing => "slowing",
+            SpeedPhase::Holding => "holding",
+            SpeedPhase::Recovering => "recovering",
+        }
+    }
+}
+
+/// The ground-speed law at a tick, for the controller's status: what it commands and why.
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize))]
+pub struct SpeedStatus {
+    /// The share of the operator's set speed commanded from this tick on, in
+    /// `[min_fraction, 1]`: the commanded speed is this times the set speed.
+    pub fraction: f64,
+    /// This tick's demand, `1 − severity · (1 − min_fraction)`.
+    pub demand: f64,
+    /// The worst sign of trouble's severity at this tick, in [0, 1].
+    pub severity: f64,
+    /// The drive wheels' slip last judged, if it was.
+    pub slip: Option<f64>,
+    /// What the output is doing.
+    pub phase: SpeedPhase,
+}
+
 /// The severity of one sign of trouble: 0 at or below `start`, 1 at or beyond `full`,
 /// linear between (`full > start`, as validated).
 pub fn severity(x: f64, start: f64, full: f64) -> f64 {
@@ -75,6 +119,8 @@ pub struct SpeedLaw {
     slip_fix_s: Option<f64>,
     /// The slip last judged, while the wheels turned faster than `min_wheel_speed_mps`.
     slip: Option<f64>,
+    /// The last tick's demand, severity and phase (`None` before the first tick).
+    last: Option<(f64, f64, SpeedPhase)>,
 }
 
 /// Wheel readings kept for the slip's window: 32, 6.4 s at 5 Hz (a window is at most 5 s,
@@ -95,7 +141,19 @@ impl SpeedLaw {
             pulses_total: 0,
             slip_fix_s: None,
             slip: None,
+            last: None,
         }
+    }
+
+    /// The law at the last tick, for the controller's status (`None` before the first).
+    pub fn status(&self) -> Option<SpeedStatus> {
+        self.last.map(|(demand, severity, phase)| SpeedStatus {
+            fraction: self.fraction,
+            demand,
+            severity,
+            slip: self.slip,
+            phase,
+        })
     }
 
     /// The share of the set speed given at the last tick (1 before the first).
@@ -184,13 +242,25 @@ impl SpeedLaw {
         self.last_tick_s = Some(t_s);
         self.judge_slip(inputs.gps_speed);
         let c = &self.cfg;
-        let demand = 1.0 - self.worst(inputs) * (1.0 - c.min_fraction);
-        if demand < self.fraction {
+        let severity = self.worst(inputs);
+        let demand = 1.0 - severity * (1.0 - c.min_fraction);
+        let phase = if demand < self.fraction {
             self.fraction = demand;
             self.trouble_s = Some(t_s);
+            SpeedPhase::Slowing
         } else if self.trouble_s.is_none_or(|since| t_s - since >= c.hold_s) {
             self.fraction = demand.min(self.fraction + c.recovery_per_s * dt_s);
-        }
+            if self.fraction < demand {
+                SpeedPhase::Recovering
+            } else {
+                SpeedPhase::Steady
+            }
+        } else if demand > self.fraction {
+            SpeedPhase::Holding
+        } else {
+            SpeedPhase::Steady
+        };
+        self.last = Some((demand, severity, phase));
         self.fraction
     }
 }

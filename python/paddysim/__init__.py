@@ -42,7 +42,10 @@ from ._errors import PaddysimError, ScenarioError, SweepError
 #: ``config`` a scenario's ``controller`` section (a dict or JSON text); ``on_nmea(t_s,
 #: line)``, ``on_attitude(t_s, heading_rad, yaw_rate_radps, roll_rad, pitch_rad)``,
 #: ``on_potentiometer(t_s, counts)`` (the stepper command) and ``tick(t_s)`` (the serve
-#: protocol's ``stepper`` and ``status``). A refused input raises ``ValueError``.
+#: protocol's ``stepper`` and ``status``); with the ground-speed law on,
+#: ``on_wheel_speed(t_s, pulses)`` and ``speed()`` (the law's state at the last tick:
+#: ``fraction`` of the set speed commanded, ``demand``, ``severity``, ``slip``, ``phase``;
+#: ``None`` when it is off). A refused input raises ``ValueError``.
 Controller = _native.Controller
 
 __version__ = _native.__version__
@@ -282,9 +285,10 @@ class Simulation:
     ``TypeError`` or :class:`PaddysimError` naming the key and the value; an exception in the
     driver stops the simulation and comes out of :meth:`step` (later steps raise
     :class:`PaddysimError`). The GIL is held while a Python driver runs. A driver has no
-    mode or pass, so the summary's metrics (the controller's row following) count nothing
-    and the log's ``mode`` is empty: use the log's ``true_offset_m`` (from the first pass's
-    line), or :attr:`state`; nor does it finish a plan, so the run goes on to
+    mode or pass, so the summary's metrics are taken along the first row (past its first
+    ``run.metrics.skip_row_start_m``, up to the row's end) and the log's ``mode`` is empty;
+    the log's ``true_offset_m`` (from the first pass's line) or :attr:`state` give the rest;
+    nor does it finish a plan, so the run goes on to
     ``run.duration_s`` (stop stepping when you like: :meth:`finish` takes the run so far).
     The drive train is the scenario's speed program (``run.speed_mps`` after its ramp).
     """
@@ -370,6 +374,22 @@ class SweepResults(list):
         return pd.json_normalize(list(self))
 
 
+def _spec_text(spec, kind):
+    """A sweep's or compare file's text, the directory its scenario files are relative to
+    (the file's, or the working directory for a dict) and its path (``None`` for a dict)."""
+    if isinstance(spec, dict):
+        return _to_json(spec, "spec"), ".", None
+    if isinstance(spec, (str, os.PathLike)):
+        source = os.fspath(spec)
+        try:
+            with open(source, encoding="utf-8") as f:
+                text = f.read()
+        except OSError as e:
+            raise SweepError(f"cannot read {kind} file {source}: {e}") from e
+        return text, os.path.dirname(source) or ".", source
+    raise TypeError(f"spec must be a dict or a path, not {type(spec).__name__}")
+
+
 def sweep(spec, threads=None, progress=None):
     """Run a sweep on the sweep engine (every cell × seed in parallel on ``threads``
     workers, all cores when ``None``), with the GIL released.
@@ -384,18 +404,7 @@ def sweep(spec, threads=None, progress=None):
     Returns :class:`SweepResults`. Raises :class:`SweepError` for a sweep that is not
     valid, :class:`PaddysimError` when runs fail."""
     threads = _threads(threads)
-    if isinstance(spec, dict):
-        text, base_dir, source = _to_json(spec, "spec"), ".", None
-    elif isinstance(spec, (str, os.PathLike)):
-        source = os.fspath(spec)
-        try:
-            with open(source, encoding="utf-8") as f:
-                text = f.read()
-        except OSError as e:
-            raise SweepError(f"cannot read sweep file {source}: {e}") from e
-        base_dir = os.path.dirname(source) or "."
-    else:
-        raise TypeError(f"spec must be a dict or a path, not {type(spec).__name__}")
+    text, base_dir, source = _spec_text(spec, "sweep")
     bar = _Progress(progress, "sweep")
     try:
         jsonl, cells = _native.sweep(text, base_dir, source, threads, bar.callback)
@@ -434,18 +443,7 @@ def compare(spec, seeds=None, threads=None, progress=None):
             raise TypeError("seeds must be an integer")
         if not 1 <= seeds <= 1000:
             raise ValueError(f"seeds = {seeds}: must be in [1, 1000]")
-    if isinstance(spec, dict):
-        text, base_dir, source = _to_json(spec, "spec"), ".", None
-    elif isinstance(spec, (str, os.PathLike)):
-        source = os.fspath(spec)
-        try:
-            with open(source, encoding="utf-8") as f:
-                text = f.read()
-        except OSError as e:
-            raise SweepError(f"cannot read compare file {source}: {e}") from e
-        base_dir = os.path.dirname(source) or "."
-    else:
-        raise TypeError(f"spec must be a dict or a path, not {type(spec).__name__}")
+    text, base_dir, source = _spec_text(spec, "compare")
     bar = _Progress(progress, "compare")
     try:
         text = _native.compare(text, base_dir, source, seeds, threads, bar.callback)

@@ -7,7 +7,10 @@
 //! `on_potentiometer` and `tick`. What they return is what the native protocol's
 //! `command` carries (docs/serve-protocol.md): `on_potentiometer` the `stepper` value
 //! (`{"rate_hz", "direction"}`) and `tick` the command's `stepper` and `status`, so a
-//! client with servo `client` sends them as they are. They are built exactly as
+//! client with servo `client` sends them as they are. With the ground-speed law on
+//! (`speed.enabled`), `on_wheel_speed` feeds it the wheel-speed pickup's pulses and
+//! `speed()` gives its state (the share of the set speed it commands, what the client
+//! sends as `speed_mps` times the set speed), apart from `tick`'s command. They are built exactly as
 //! `sim/tests/serve_native.rs`'s client builds them, the client that gives `paddysim run`'s
 //! bytes over the link. Numbers cross as Python floats (the same `f64`).
 //!
@@ -17,7 +20,9 @@
 //! nothing, as in Rust; the simulation counts refused sentences and goes on, so a client
 //! mirroring it catches the `ValueError` of `on_nmea` and `on_attitude`.
 
-use controller::controller::{AttitudeSample, PotentiometerReading, RearWheel, Status};
+use controller::controller::{
+    AttitudeSample, PotentiometerReading, RearWheel, Status, WheelSpeedReading,
+};
 use controller::servo::{Direction, StepperCommand};
 use pyo3::exceptions::{PyTypeError, PyValueError};
 use pyo3::prelude::*;
@@ -73,6 +78,22 @@ fn status_dict<'py>(py: Python<'py>, st: &Status) -> PyResult<Bound<'py, PyDict>
         None => None,
     };
     d.set_item("brake", brake)?;
+    Ok(d)
+}
+
+/// The ground-speed law's state at the last tick (`controller::speed::SpeedStatus`) as a
+/// dict: `fraction` (the share of the set speed commanded), `demand`, `severity`, `slip`
+/// (or `None`) and `phase` (`steady`, `slowing`, `holding`, `recovering`).
+fn speed_dict<'py>(
+    py: Python<'py>,
+    s: &controller::speed::SpeedStatus,
+) -> PyResult<Bound<'py, PyDict>> {
+    let d = PyDict::new(py);
+    d.set_item("fraction", s.fraction)?;
+    d.set_item("demand", s.demand)?;
+    d.set_item("severity", s.severity)?;
+    d.set_item("slip", s.slip)?;
+    d.set_item("phase", s.phase.as_str())?;
     Ok(d)
 }
 
@@ -158,5 +179,30 @@ impl PyController {
         d.set_item("stepper", stepper_dict(py, &st.command)?)?;
         d.set_item("status", status_dict(py, &st)?)?;
         Ok(d)
+    }
+
+    /// A reading of the transmission's wheel-speed pickup at `t_s`: the pulses counted
+    /// since the last reading (`speed.wheel_pulses_per_m` of rim travel each), for the
+    /// ground-speed law's slip (kept only when `speed.enabled`). `ValueError` for a time
+    /// stamp before the last input's or a count past 2³² − 1.
+    fn on_wheel_speed(&mut self, t_s: f64, pulses: i64) -> PyResult<()> {
+        let pulses = u32::try_from(pulses).map_err(|_| {
+            value_error(format!(
+                "pulses = {pulses}: must be a count in 0..=4294967295"
+            ))
+        })?;
+        self.ctl
+            .on_wheel_speed(t_s, WheelSpeedReading { pulses })
+            .map_err(value_error)
+    }
+
+    /// The ground-speed law at the last tick: `{"fraction", "demand", "severity", "slip",
+    /// "phase"}` (`fraction` the share of the set speed it commands), or `None` when
+    /// `speed.enabled` is false or before its first tick with an estimate.
+    fn speed<'py>(&self, py: Python<'py>) -> PyResult<Option<Bound<'py, PyDict>>> {
+        (self.ctl.speed_law())
+            .and_then(controller::speed::SpeedLaw::status)
+            .map(|s| speed_dict(py, &s))
+            .transpose()
     }
 }

@@ -35,8 +35,9 @@
 //! as deterministic as it is.
 //!
 //! A Python driver has no mode, pass or estimate: the log's `mode` is empty and its `pass`
-//! 0, and the summary's metrics (the controller's row following) count nothing; the log's
-//! `true_offset_m` (from pass 0's line) is the measure.
+//! 0, and the summary's metrics are taken along the first row (past its first
+//! `run.metrics.skip_row_start_m`, up to the row's end, `MetricsWindow::Rows`); the log's
+//! `true_offset_m` (from pass 0's line) covers the rest of the run.
 
 use crate::{columns, columns_dict, json_error, paddysim_error, scenario_error, summary_json};
 use controller::controller::{AttitudeSample, PotentiometerReading};

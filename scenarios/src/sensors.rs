@@ -158,6 +158,15 @@ pub struct GpsParams {
     /// error) and no sentence is dropped at random. The scheduled float and no-fix windows
     /// still set the quality, as they are scenario events, not noise.
     pub noise_enabled: bool,
+    /// Send a `VTG` (course and speed over ground) after each `GGA`, as receivers set up
+    /// for AgOpenGPS do. `false` by default: the paper's receiver sent `$GPGGA` alone. The
+    /// `VTG` takes its own time on the serial line after the `GGA`'s, so the `GGA`
+    /// arrives when it did without it.
+    pub vtg: bool,
+    /// White noise of the velocity a `VTG` reports, per horizontal axis, m/s (1σ).
+    /// 0.02 m/s is an assumption: between the 0.007 m/s survey receivers quote and the
+    /// 0.05 m/s of a low-cost RTK module (datasheet figures not read here).
+    pub velocity_sigma_mps: f64,
 }
 
 impl Default for GpsParams {
@@ -184,6 +193,8 @@ impl Default for GpsParams {
             station_id: None,
             utc_start_s: 3.0 * 3600.0,
             noise_enabled: true,
+            vtg: false,
+            velocity_sigma_mps: 0.02,
         }
     }
 }
@@ -232,6 +243,7 @@ impl GpsParams {
             return Err(c.err("baud", self.baud, "must be > 0"));
         }
         c.non_negative("latency_s", self.latency_s)?;
+        c.non_negative("velocity_sigma_mps", self.velocity_sigma_mps)?;
         if self.decimals_minutes > GgaFormat::MAX_DECIMALS_MINUTES {
             return Err(c.err(
                 "decimals_minutes",

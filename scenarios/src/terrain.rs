@@ -245,6 +245,15 @@ pub struct TerrainSpec {
     /// `c` at each wheel's contact point. The notes' prior: a cone-index CV of 20–40 % in
     /// the puddled layer (§4, an inference).
     pub soil_strength_field: RandomField,
+    /// The machine's crab over the field: a random field `β(x, y)` in **degrees**, the
+    /// course over ground minus the heading where the rear axle's centre stands, that no
+    /// sensor on the machine sees (its gyro measures the heading, not the course). Default
+    /// off (`sigma` 0). Prior: SD 0–2°, correlation 2–10 m, an inference of the
+    /// speed-mechanisms notes (§2): Nagasaka et al. 2004 measured a mean heading error of
+    /// 0.0044–0.0421 rad per path on a transplanter in paddy and saw the machine run
+    /// straight with its steering at 0 and its yaw 0.04 rad off ("sideslip"); no
+    /// correlation length was found. How the world renders it: see `sim::world::crab`.
+    pub crab_field: RandomField,
     /// The ground (soil, or firm ground) everywhere outside the soil regions.
     pub ground: Ground,
     /// Regions with another ground.
@@ -272,6 +281,7 @@ impl Default for TerrainSpec {
             roughness: Roughness::default(),
             hardpan_depth_field: RandomField::default(),
             soil_strength_field: RandomField::default(),
+            crab_field: RandomField::default(),
             ground: Ground::default(),
             soil_regions: Vec::new(),
             water_depth_m: 0.03,

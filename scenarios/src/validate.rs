@@ -135,21 +135,33 @@ fn check_terrain(t: &TerrainSpec) -> Result<(), ScenarioError> {
         1.0,
         "a log-normal SD of 1 already spans a factor of 7 between ±1 SD",
     )?;
+    check_field(
+        "terrain.crab_field",
+        &t.crab_field,
+        5.0,
+        "a crab of more than 5° (SD) is a machine sliding sideways down its row, not one following it",
+    )?;
     check_soils(t)?;
     check_range("terrain.water_depth_m", t.water_depth_m, 0.0, 1.0)
 }
 
-/// The area and its grid: the height field is stored cell by cell, so a fine grid over a
-/// wide area is refused before it fills the memory.
+/// Cells along one side of the area the grid may have. The fields are made in tiles where
+/// the wheels are, so neither memory nor set-up grows with the area; what bounds the grid is
+/// the hardpan's height field, which finds a wheel's cell in rapier's `f32` coordinates
+/// across the whole area: at a million cells a side a cell is about 16 of their steps wide, and
+/// beyond it a ray would soon be cast against the wrong cell.
+const MAX_CELLS_PER_SIDE: f64 = 1e6;
+
+/// The area and its grid.
 fn check_terrain_grid(t: &TerrainSpec) -> Result<(), ScenarioError> {
     check_rect("terrain.area", &t.area)?;
     check_range("terrain.grid_m", t.grid_m, 0.02, 5.0)?;
-    let cells = ((t.area.x1_m - t.area.x0_m) / t.grid_m) * ((t.area.y1_m - t.area.y0_m) / t.grid_m);
-    if cells > 4e6 {
+    let side_m = (t.area.x1_m - t.area.x0_m).max(t.area.y1_m - t.area.y0_m);
+    if side_m / t.grid_m > MAX_CELLS_PER_SIDE {
         return Err(invalid(
             "terrain.grid_m",
             t.grid_m,
-            "gives more than 4 million cells over terrain.area: use a coarser grid",
+            "gives more than a million cells along a side of terrain.area: use a coarser grid",
         ));
     }
     Ok(())

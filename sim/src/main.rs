@@ -239,14 +239,14 @@ enum Command {
         /// compare or replay.
         dir: PathBuf,
     },
-    /// Print the JSON Schema (draft 7) of scenario, sweep or tune files.
+    /// Print the JSON Schema (draft 7) of scenario, sweep, tune, calibrate or compare files.
     ///
     /// Each field's description, unit and valid range, for an editor (see the README).
     Schema {
-        /// scenario, sweep, tune or calibrate.
+        /// scenario, sweep, tune, calibrate or compare.
         #[arg(default_value = "scenario")]
         kind: String,
-        /// Write all four here as KIND.schema.json instead.
+        /// Write all five here as KIND.schema.json instead.
         #[arg(long)]
         out: Option<PathBuf>,
     },

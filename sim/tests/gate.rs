@@ -62,8 +62,29 @@ fn update_then_strict_and_a_changed_digest() {
     let ok = check(&["--baseline", p, "--strict", "--threads", "2"]);
     assert_eq!(ok.status.code(), Some(0), "{}", text(&ok));
 
-    let mut doc: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(&path).unwrap()).unwrap();
+    // An update keeps the tolerances its baseline set, and gives a metric the gate has
+    // gained since (here: one the file lacks) its default, so the result can be checked.
+    let read = || -> serde_json::Value {
+        serde_json::from_str(&std::fs::read_to_string(&path).unwrap()).unwrap()
+    };
+    let mut doc = read();
+    doc["tolerances"]["xte_rms_m"]["abs"] = serde_json::json!(0.003);
+    doc["tolerances"]
+        .as_object_mut()
+        .unwrap()
+        .remove("seedling_rms_m");
+    std::fs::write(&path, doc.to_string()).unwrap();
+    let up = check(&["--baseline", p, "--update"]);
+    assert!(up.status.success(), "{}", text(&up));
+    let mut doc = read();
+    assert_eq!(doc["tolerances"]["xte_rms_m"]["abs"], 0.003);
+    assert_eq!(
+        doc["tolerances"]["seedling_rms_m"],
+        serde_json::json!({"abs": 0.002, "rel": 0.05})
+    );
+    let ok = check(&["--baseline", p]);
+    assert_eq!(ok.status.code(), Some(0), "{}", text(&ok));
+
     doc["scenarios"][0]["digests"]["1"] = serde_json::json!("0000000000000000");
     std::fs::write(&path, doc.to_string()).unwrap();
     let lax = check(&["--baseline", p]);

@@ -101,7 +101,12 @@ fn a_replay_to_a_closed_pipe_exits_141_quietly() {
 }
 
 /// Send SIGINT to `child` (as Ctrl-C does) once `started` holds, and wait for it.
-fn interrupt(mut child: Child, started: impl Fn() -> bool) -> Output {
+fn interrupt(child: Child, started: impl Fn() -> bool) -> Output {
+    signal(child, "-INT", started)
+}
+
+/// Send `signal` (a `kill` option) to `child` once `started` holds, and wait for it.
+fn signal(mut child: Child, signal: &str, started: impl Fn() -> bool) -> Output {
     let since = Instant::now();
     while !started() {
         assert!(
@@ -110,12 +115,12 @@ fn interrupt(mut child: Child, started: impl Fn() -> bool) -> Output {
         );
         assert!(
             child.try_wait().unwrap().is_none(),
-            "it ended before Ctrl-C"
+            "it ended before the signal"
         );
         std::thread::sleep(Duration::from_millis(20));
     }
     let kill = std::process::Command::new("kill")
-        .args(["-INT", &child.id().to_string()])
+        .args([signal, &child.id().to_string()])
         .status()
         .unwrap();
     assert!(kill.success());
@@ -177,6 +182,38 @@ fn ctrl_c_says_interrupted_and_whether_the_same_command_resumes() {
         .and_then(|(head, _)| head.rsplit(' ').next()?.parse().ok())
         .unwrap_or_else(|| panic!("{said}"));
     assert!(done >= 1, "{said}");
+
+    // SIGTERM (scancel, a Slurm time limit) says so too: a longer sweep, so it is still
+    // running when the signal comes.
+    let long = tmp.path().join("long.json");
+    std::fs::write(
+        &long,
+        r#"{"base": "paper-row-0.7", "set": {"run.duration_s": 60.0},
+            "axes": [{"path": "controller.guidance.kp", "values": [0.2, 0.3, 0.4, 0.5]}],
+            "seeds": 8}"#,
+    )
+    .unwrap();
+    let long_out = tmp.path().join("long");
+    let child = paddysim()
+        .arg("sweep")
+        .arg(&long)
+        .arg("--out")
+        .arg(&long_out)
+        .args(["--threads", "1", "--no-figures"])
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let long_results = long_out.join("results.jsonl");
+    let o = signal(child, "-TERM", || {
+        std::fs::read_to_string(&long_results).is_ok_and(|r| r.lines().count() >= 1)
+    });
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.signal(), Some(15), "{stderr}");
+    assert!(
+        stderr.ends_with("terminated (SIGTERM); run the same command again to resume\n"),
+        "{stderr}"
+    );
 
     // A command that does not resume says only that it was interrupted.
     let run_dir = tmp.path().join("run");

@@ -132,6 +132,15 @@ fn gps_rate_of_a_gigahertz_is_refused_at_once_not_computed_for_hours() {
 }
 
 #[test]
+fn a_negative_vtg_velocity_noise_is_refused_by_its_path() {
+    let edits = [
+        ("sensors.gps.vtg", true.into()),
+        ("sensors.gps.velocity_sigma_mps", (-0.5).into()),
+    ];
+    check_refused(ROW, &edits, &["sensors.gps.velocity_sigma_mps = -0.5"]);
+}
+
+#[test]
 fn attitude_rate_above_the_physics_rate_is_refused() {
     let needles = ["sensors.attitude.rate_hz = 1000", "run.physics_hz = 200"];
     check_refused(

@@ -63,6 +63,18 @@ fn the_built_ins_and_examples_validate() {
     let tune = schema("tune");
     let t: Value = serde_json::from_str(scenarios::builtin::TUNE).unwrap();
     assert_eq!(errors(&tune, &t), Vec::<String>::new());
+    let compare = schema("compare");
+    for name in ["compare-laws.json", "compare-presets.json"] {
+        assert_eq!(
+            errors(&compare, &example(name)),
+            Vec::<String>::new(),
+            "{name}"
+        );
+    }
+    // A misspelt field is refused, as `paddysim compare` refuses it.
+    let mut bad = example("compare-laws.json");
+    bad["referense"] = Value::from("pid");
+    assert!(!compare.is_valid(&bad));
 }
 
 #[test]

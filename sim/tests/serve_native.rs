@@ -333,3 +333,47 @@ fn an_oversize_frame_loses_the_link() {
     assert_eq!(out.counts.oversize, 1);
     assert!(out.ended.starts_with("link lost"), "{}", out.ended);
 }
+
+#[test]
+fn a_receiver_set_to_send_vtg_sends_it_after_each_gga() {
+    let mut s = scenario("paper-row-0.7");
+    s.sensors.gps.vtg = true;
+    let listener = TcpListener::bind("127.0.0.1:0").unwrap();
+    let port = listener.local_addr().unwrap().port();
+    let client = std::thread::spawn(move || {
+        let (mut r, mut w, _) = connect(port, json!({"type": "hello", "version": 1}));
+        let mut lines = Vec::new();
+        loop {
+            match next(&mut r) {
+                Frame::Nmea(t, bytes) => lines.push((t, bytes)),
+                Frame::Json(m) if m["type"] == "tick" => {
+                    let answer =
+                        json!({"type": "command", "answers": m["request"], "steer_angle_rad": 0.0});
+                    write_json(&mut w, &answer).unwrap();
+                }
+                Frame::Json(m) if m["type"] == "end" => return lines,
+                Frame::Closed => return lines,
+                _ => {}
+            }
+        }
+    });
+    let mut quiet = |_: &str| {};
+    serve_native(&s, 2, &listener, &LOCKSTEP, &mut quiet).expect("the session runs");
+    let lines = client.join().unwrap();
+    assert!(lines.len() >= 20, "{} lines", lines.len());
+    for pair in lines.chunks(2) {
+        let [(t_gga, gga), (t_vtg, vtg)] = pair else {
+            panic!("a GGA without its VTG")
+        };
+        assert!(gga.starts_with(b"$GPGGA,") && vtg.starts_with(b"$GPVTG,"));
+        assert!(t_vtg > t_gga);
+        let controller::nmea::Sentence::Vtg(v) = controller::nmea::parse(vtg).unwrap() else {
+            panic!("not a VTG")
+        };
+        // The machine drives its row at 0.7 m/s; the first fix has no velocity yet.
+        if *t_gga > 1.5 {
+            let speed = v.speed_mps().unwrap();
+            assert!((speed - 0.7).abs() < 0.15, "{speed} m/s at {t_gga} s");
+        }
+    }
+}

@@ -276,13 +276,13 @@ impl BekkerSoil {
 
     /// Mohr–Coulomb shear strength at normal pressure `p`: `τ_max = c + p tan φ`, Pa.
     pub fn shear_strength_pa(&self, normal_pressure_pa: f64) -> f64 {
-        self.cohesion_pa + normal_pressure_pa.max(0.0) * self.friction_angle_rad.tan()
+        self.cohesion_pa + normal_pressure_pa.max(0.0) * tan_of(self.friction_angle_rad)
     }
 
     /// Largest thrust the soil can give a contact of area `area_m2` carrying `load_n`:
     /// `A c + W tan φ`, N.
     pub fn max_thrust_n(&self, area_m2: f64, load_n: f64) -> f64 {
-        (area_m2.max(0.0) * self.cohesion_pa + load_n.max(0.0) * self.friction_angle_rad.tan())
+        (area_m2.max(0.0) * self.cohesion_pa + load_n.max(0.0) * tan_of(self.friction_angle_rad))
             .min(f64::MAX)
     }
 
@@ -299,6 +299,23 @@ impl BekkerSoil {
         self.max_thrust_n(area_m2, load_n)
             * janosi_hanamoto_factor(slip * contact_length_m.max(0.0), self.shear_modulus_k_m)
     }
+}
+
+/// `angle_rad.tan()`, from this thread's last computation when the angle is the same: the
+/// shear strength asks for its friction angle's tangent at every wheel and physics step (a
+/// pure function of the angle's bits: the memo changes no result, only the time).
+fn tan_of(angle_rad: f64) -> f64 {
+    thread_local! {
+        static LAST: std::cell::Cell<Option<(u64, f64)>> = const { std::cell::Cell::new(None) };
+    }
+    LAST.with(|last| match last.get() {
+        Some((bits, tan)) if bits == angle_rad.to_bits() => tan,
+        _ => {
+            let tan = angle_rad.tan();
+            last.set(Some((angle_rad.to_bits(), tan)));
+            tan
+        }
+    })
 }
 
 /// The terms of [`BekkerSoil::bulldozing_resistance_n`] that depend on the friction angle
@@ -614,6 +631,30 @@ impl Ground {
                 check_non_negative("hardpan_damping_n_s_per_m", *hardpan_damping_n_s_per_m)?;
                 check_non_negative("hardpan_friction_coeff", *hardpan_friction_coeff)
             }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_tangent_memo_is_tan_bit_for_bit() {
+        // Alternating angles: every call after the first of a run hits or replaces the memo.
+        for phi in [
+            0.1745,
+            0.1745,
+            0.3,
+            0.1745,
+            0.0,
+            -0.0,
+            1.5,
+            1.5,
+            f64::NAN,
+            0.3,
+        ] {
+            assert_eq!(tan_of(phi).to_bits(), phi.tan().to_bits(), "{phi}");
         }
     }
 }

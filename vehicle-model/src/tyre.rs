@@ -244,23 +244,34 @@ impl Tyre {
         state: &WheelContactState,
         soil_strength: f64,
     ) -> WheelForces {
-        self.forces_of(ground, state, soil_strength, true)
+        self.forces_of(ground, state, soil_strength, None).0
     }
 
-    /// The gross thrust alone ([`WheelForces::thrust_n`] of [`Self::forces_in`], bit for
-    /// bit): what a differential needs to find its split, without the motion resistance,
-    /// whose bulldozing term is the costliest part of the force law.
-    pub fn thrust_in(&self, ground: &Ground, state: &WheelContactState, soil_strength: f64) -> f64 {
-        self.forces_of(ground, state, soil_strength, false).thrust_n
+    /// [`Self::forces_in`] and the gross thrust the wheel would have driven at
+    /// `rim_speed_mps` instead (the `thrust_n` of `forces_in` with that drive, bit for bit):
+    /// what a differential needs for its thrust's slope in the rim speed. Only the slips
+    /// depend on the rim speed, so the second thrust reuses the normal force, the contact
+    /// length and the shear limits, and costs one shear law.
+    pub fn forces_and_thrust_at(
+        &self,
+        ground: &Ground,
+        state: &WheelContactState,
+        soil_strength: f64,
+        rim_speed_mps: f64,
+    ) -> (WheelForces, f64) {
+        let (f, thrust) = self.forces_of(ground, state, soil_strength, Some(rim_speed_mps));
+        (f, thrust.unwrap_or(0.0))
     }
 
+    /// The force laws; with `other_rim_mps`, also the gross thrust of the wheel driven at that
+    /// rim speed.
     fn forces_of(
         &self,
         ground: &Ground,
         state: &WheelContactState,
         soil_strength: f64,
-        with_resistance: bool,
-    ) -> WheelForces {
+        other_rim_mps: Option<f64>,
+    ) -> (WheelForces, Option<f64>) {
         let d = self.diameter_m();
         let b = self.width();
         let v_reg = if self.model.low_speed_regularisation_mps.is_finite() {
@@ -274,13 +285,17 @@ impl Tyre {
         let v_x = speed(state.v_long_mps);
         let v_y = speed(state.v_lat_mps);
 
+        // The longitudinal slip and the slip angle's tangent of a wheel turning at `rim`.
+        let slips = |rim: f64, driven: bool| {
+            let denom = rim.abs().max(v_x.abs()).max(v_reg);
+            let slip = if driven { (rim - v_x) / denom } else { 0.0 };
+            (slip, v_y / denom)
+        };
         let (rim, driven) = match state.drive {
             Drive::Free => (v_x, false),
             Drive::Speed { rim_speed_mps } => (speed(rim_speed_mps), true),
         };
-        let denom = rim.abs().max(v_x.abs()).max(v_reg);
-        let slip = if driven { (rim - v_x) / denom } else { 0.0 };
-        let tan_alpha = v_y / denom;
+        let (slip, tan_alpha) = slips(rim, driven);
         let slip_angle_rad = tan_alpha.atan();
         // Direction of motion for the rolling resistance, linear below v_reg.
         let motion = (v_x / v_reg).clamp(-1.0, 1.0);
@@ -299,27 +314,26 @@ impl Tyre {
             slip,
             tan_alpha,
             motion,
+            other_slips: other_rim_mps.map(|r| slips(speed(r), true)),
         };
-        match ground {
+        let other_thrust = match ground {
             Ground::Firm { .. } => firm_forces(ground, &c, &mut out),
-            Ground::Paddy { .. } => {
-                self.paddy_forces(ground, state, &c, soil_strength, with_resistance, &mut out);
-            }
-        }
-        out
+            Ground::Paddy { .. } => self.paddy_forces(ground, state, &c, soil_strength, &mut out),
+        };
+        (out, other_thrust)
     }
 
-    /// The paddy laws of [`Self::forces_of`] (see the module documentation) into `out`;
-    /// `ground` is the paddy one the caller matched (another leaves `out` as it is).
+    /// The paddy laws of [`Self::forces_of`] (see the module documentation) into `out`, and
+    /// the gross thrust at `c.other_slips`; `ground` is the paddy one the caller matched
+    /// (another leaves `out` as it is).
     fn paddy_forces(
         &self,
         ground: &Ground,
         state: &WheelContactState,
         c: &ContactInputs,
         soil_strength: f64,
-        with_resistance: bool,
         out: &mut WheelForces,
-    ) {
+    ) -> Option<f64> {
         let Ground::Paddy {
             soil,
             hardpan_stiffness_n_per_m,
@@ -331,7 +345,7 @@ impl Tyre {
             ..
         } = ground
         else {
-            return;
+            return None;
         };
         let &ContactInputs {
             d,
@@ -341,6 +355,7 @@ impl Tyre {
             slip,
             tan_alpha,
             motion,
+            other_slips,
         } = c;
         let scaled;
         let soil = if soil_strength == 1.0 {
@@ -386,12 +401,8 @@ impl Tyre {
         } else {
             0.0
         };
-        let rr = if with_resistance {
-            soil.compaction_resistance_n(z, b)
-                + soil.bulldozing_resistance_n(z, d, b, *slurry_unit_weight_n_per_m3)
-        } else {
-            0.0
-        };
+        let rr = soil.compaction_resistance_n(z, b)
+            + soil.bulldozing_resistance_n(z, d, b, *slurry_unit_weight_n_per_m3);
         out.normal_n = normal;
         out.long_n = fx - rr * motion;
         out.thrust_n = fx;
@@ -401,6 +412,7 @@ impl Tyre {
         out.side_limit_n = side_limit;
         out.contact_length_m = l;
         out.soil_sinkage_m = z;
+        other_slips.map(|(slip, tan_alpha)| paddy_shear(soil, limit, l, slip, tan_alpha).0)
     }
 
     /// Static sinkage (depth of the lowest point below the soil surface) at which this wheel
@@ -478,11 +490,15 @@ struct ContactInputs {
     tan_alpha: f64,
     /// Direction of motion for the rolling resistance, linear below `v_reg`.
     motion: f64,
+    /// `(slip, tan_alpha)` of the same wheel driven at another rim speed, whose gross thrust
+    /// is asked too.
+    other_slips: Option<(f64, f64)>,
 }
 
-/// The firm-ground laws of [`Tyre::forces`] (see the module documentation) into `out`;
-/// `ground` is the firm one the caller matched (another leaves `out` as it is).
-fn firm_forces(ground: &Ground, c: &ContactInputs, out: &mut WheelForces) {
+/// The firm-ground laws of [`Tyre::forces`] (see the module documentation) into `out`, and
+/// the gross thrust at `c.other_slips`; `ground` is the firm one the caller matched (another
+/// leaves `out` as it is).
+fn firm_forces(ground: &Ground, c: &ContactInputs, out: &mut WheelForces) -> Option<f64> {
     let Ground::Firm {
         friction_coeff,
         rolling_resistance_coeff,
@@ -492,7 +508,7 @@ fn firm_forces(ground: &Ground, c: &ContactInputs, out: &mut WheelForces) {
         damping_n_s_per_m,
     } = ground
     else {
-        return;
+        return None;
     };
     let &ContactInputs {
         s,
@@ -500,6 +516,7 @@ fn firm_forces(ground: &Ground, c: &ContactInputs, out: &mut WheelForces) {
         slip,
         tan_alpha,
         motion,
+        other_slips,
         ..
     } = c;
     let normal = if s > 0.0 {
@@ -507,10 +524,13 @@ fn firm_forces(ground: &Ground, c: &ContactInputs, out: &mut WheelForces) {
     } else {
         0.0
     };
-    let fx = longitudinal_stiffness * normal * slip;
-    let fy = -cornering_stiffness_per_rad * normal * tan_alpha;
     let limit = friction_coeff.max(0.0) * normal;
-    let (fx, fy) = limit_resultant(fx, fy, limit);
+    let shear = |slip: f64, tan_alpha: f64| {
+        let fx = longitudinal_stiffness * normal * slip;
+        let fy = -cornering_stiffness_per_rad * normal * tan_alpha;
+        limit_resultant(fx, fy, limit)
+    };
+    let (fx, fy) = shear(slip, tan_alpha);
     let rr = rolling_resistance_coeff.max(0.0) * normal;
     out.normal_n = normal;
     out.long_n = fx - rr * motion;
@@ -519,6 +539,7 @@ fn firm_forces(ground: &Ground, c: &ContactInputs, out: &mut WheelForces) {
     out.rolling_resistance_n = rr;
     out.shear_limit_n = limit;
     out.side_limit_n = limit;
+    other_slips.map(|(slip, tan_alpha)| shear(slip, tan_alpha).0)
 }
 
 /// Janosi–Hanamoto combined-slip shear force `(F_x, F_y)` on paddy: resultant

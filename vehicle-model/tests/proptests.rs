@@ -3,7 +3,7 @@
 use proptest::prelude::*;
 use vehicle_model::{
     cap_force_to_stop, BekkerSoil, Drive, Ground, PotentiometerParams, SteeringActuator, Tyre,
-    VehicleParams, WheelContactState, WheelId,
+    VehicleParams, WheelContactState, WheelForces, WheelId,
 };
 
 fn finite() -> impl Strategy<Value = f64> {
@@ -34,6 +34,24 @@ fn tyre() -> impl Strategy<Value = Tyre> {
     ]
 }
 
+/// Every field of `f`, as bits.
+fn bits(f: &WheelForces) -> [u64; 11] {
+    [
+        f.normal_n,
+        f.long_n,
+        f.lat_n,
+        f.slip,
+        f.slip_angle_rad,
+        f.rolling_resistance_n,
+        f.thrust_n,
+        f.shear_limit_n,
+        f.side_limit_n,
+        f.contact_length_m,
+        f.soil_sinkage_m,
+    ]
+    .map(f64::to_bits)
+}
+
 proptest! {
     #[test]
     fn tyre_forces_are_finite(
@@ -53,12 +71,15 @@ proptest! {
             drive,
         };
         let f = t.forces(&g, &st);
-        // The differential's thrust-only evaluation is the full law's thrust, bit for bit.
-        prop_assert_eq!(t.thrust_in(&g, &st, 1.0).to_bits(), f.thrust_n.to_bits());
-        prop_assert_eq!(
-            t.thrust_in(&g, &st, 1.3).to_bits(),
-            t.forces_in(&g, &st, 1.3).thrust_n.to_bits()
-        );
+        // The differential's second thrust is the full law's at that rim speed, bit for
+        // bit, and the forces beside it are the plain law's.
+        for strength in [1.0, 1.3] {
+            let other_rim = rim + 1e-4;
+            let (both, thrust) = t.forces_and_thrust_at(&g, &st, strength, other_rim);
+            let other = WheelContactState { drive: Drive::Speed { rim_speed_mps: other_rim }, ..st };
+            prop_assert_eq!(thrust.to_bits(), t.forces_in(&g, &other, strength).thrust_n.to_bits());
+            prop_assert_eq!(bits(&both), bits(&t.forces_in(&g, &st, strength)));
+        }
         for x in [f.normal_n, f.long_n, f.lat_n, f.slip, f.slip_angle_rad,
                   f.rolling_resistance_n, f.shear_limit_n, f.contact_length_m, f.soil_sinkage_m] {
             prop_assert!(x.is_finite(), "{f:?} for {st:?}");

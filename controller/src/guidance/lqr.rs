@@ -278,17 +278,7 @@ impl GuidanceLaw for Lqr {
         let d = self.design_for(input.speed_mps, input.dt_s);
         let e = input.line.offset_m(&input.position_m);
         let x = Vector3::new(e, input.relative_course_rad(), input.steer_rad);
-        let u = -(d.k * x)[0];
-        LawOutput {
-            steer_rad: if u.is_finite() {
-                u.clamp(-g.max_steer_rad, g.max_steer_rad)
-            } else {
-                0.0
-            },
-            offset_m: e,
-            relative_heading_rad: input.line.relative_heading_rad(input.heading_rad),
-            ..LawOutput::default()
-        }
+        LawOutput::steering(-(d.k * x)[0], input, &g)
     }
 
     fn reset(&mut self) {

@@ -248,6 +248,25 @@ pub struct LawOutput {
     pub stationary_active: bool,
 }
 
+impl LawOutput {
+    /// What a law without the PID's terms returns: its demand clamped to the machine's
+    /// limit, with the estimated point's offset and heading for the status. A non-finite
+    /// demand (a degenerate design or geometry) steers straight rather than hand NaN to
+    /// the servo.
+    pub fn steering(steer_rad: f64, input: &LawInput, g: &Geometry) -> LawOutput {
+        LawOutput {
+            steer_rad: if steer_rad.is_finite() {
+                steer_rad.clamp(-g.max_steer_rad, g.max_steer_rad)
+            } else {
+                0.0
+            },
+            offset_m: input.line.offset_m(&input.position_m),
+            relative_heading_rad: input.line.relative_heading_rad(input.heading_rad),
+            ..LawOutput::default()
+        }
+    }
+}
+
 /// A row-following law. It is given the estimate at each tick of row following and
 /// acquisition and returns the front-wheel demand; the controller clamps it and hands it
 /// to the servo.

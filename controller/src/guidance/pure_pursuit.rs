@@ -90,12 +90,7 @@ impl GuidanceLaw for PurePursuit {
         let alpha =
             wrap_angle_rad(to_goal.x.atan2(to_goal.y) - (input.heading_rad + input.crab_rad));
         let steer = pure_pursuit_rad(alpha, g.wheelbase_m, ld);
-        LawOutput {
-            steer_rad: steer.clamp(-g.max_steer_rad, g.max_steer_rad),
-            offset_m: line.offset_m(&input.position_m),
-            relative_heading_rad: line.relative_heading_rad(input.heading_rad),
-            ..LawOutput::default()
-        }
+        LawOutput::steering(steer, input, &g)
     }
 
     fn reset(&mut self) {}

@@ -82,12 +82,7 @@ impl GuidanceLaw for Stanley {
             input.speed_mps,
             &self.cfg,
         );
-        LawOutput {
-            steer_rad: steer.clamp(-g.max_steer_rad, g.max_steer_rad),
-            offset_m: line.offset_m(&input.position_m),
-            relative_heading_rad: line.relative_heading_rad(input.heading_rad),
-            ..LawOutput::default()
-        }
+        LawOutput::steering(steer, input, &g)
     }
 
     fn reset(&mut self) {}

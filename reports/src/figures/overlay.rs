@@ -65,24 +65,16 @@ impl Figure for OverlayFigure<'_> {
                 .filter(|p| p[0].is_finite() && p[1].is_finite())
         };
         let (x0, x1) = points().fold((0.0_f64, 1.0_f64), |(a, b), p| (a.min(p[0]), b.max(p[0])));
-        let peak_cm = points().fold(5.0_f64, |m, p| m.max(p[1].abs() * 100.0)) * 1.1;
-        let xs = style::axis(name, "distance", (x0, x1))?;
-        let ys = style::axis(name, "offset", (-peak_cm, peak_cm))?;
-        let mut c = ChartBuilder::on(&body)
-            .margin(12)
-            .x_label_area_size(44)
-            .y_label_area_size(64)
-            .build_cartesian_2d(xs.clone(), ys.clone())
-            .map_err(fail(name))?;
-        style::mesh(
-            c.configure_mesh()
-                .x_desc("distance along the line (m)")
-                .y_desc("cross-track error (cm), + right")
-                .y_label_formatter(&|v| format!("{v:.0}"))
-                .x_label_formatter(&|v| format!("{v:.0}")),
-        )
-        .draw()
-        .map_err(fail(name))?;
+        let (mut c, xs, ys) = style::offset_chart(
+            &body,
+            name,
+            (x0, x1),
+            points(),
+            (
+                "distance along the line (m)",
+                "cross-track error (cm), + right",
+            ),
+        )?;
         for (s, &colour) in self.data.series.iter().zip(COLOURS.iter().cycle()) {
             c.draw_series(LineSeries::new(
                 s.points_m

@@ -82,24 +82,16 @@ impl Figure for SeedlingFigure<'_> {
         } else {
             (0.0, 1.0)
         };
-        let peak_cm = points().fold(5.0_f64, |m, p| m.max(p[1].abs() * 100.0)) * 1.1;
-        let xs = style::axis(name, "distance", (x0, x1))?;
-        let ys = style::axis(name, "offset", (-peak_cm, peak_cm))?;
-        let mut c = ChartBuilder::on(&body)
-            .margin(12)
-            .x_label_area_size(44)
-            .y_label_area_size(64)
-            .build_cartesian_2d(xs.clone(), ys.clone())
-            .map_err(fail(name))?;
-        style::mesh(
-            c.configure_mesh()
-                .x_desc("distance along the pass (m)")
-                .y_desc("seedling offset from the rope (cm), + right of travel")
-                .y_label_formatter(&|v| format!("{v:.0}"))
-                .x_label_formatter(&|v| format!("{v:.0}")),
-        )
-        .draw()
-        .map_err(fail(name))?;
+        let (mut c, xs, ys) = style::offset_chart(
+            &body,
+            name,
+            (x0, x1),
+            points(),
+            (
+                "distance along the pass (m)",
+                "seedling offset from the rope (cm), + right of travel",
+            ),
+        )?;
         for (row, &colour) in self.data.rows.iter().zip(COLOURS.iter().cycle()) {
             c.draw_series(
                 row.iter()

@@ -315,6 +315,42 @@ where
         .light_line_style(WHITE)
 }
 
+/// An offset chart and its two axis ranges (distance in m, offset in cm).
+pub type OffsetChart<'a, DB> = (Chart<'a, DB>, std::ops::Range<f64>, std::ops::Range<f64>);
+
+/// An offset chart on `body`: distance `x_m` (m) across, a symmetric offset in cm up, its
+/// half-height 10 % above the largest |offset| of `points` (metres, `[along, offset]`; at
+/// least 5 cm), whole numbers on both axes, described by `desc` (across, up). Returns the
+/// chart and its two ranges, which [`near`] needs. The overlay and seedling figures draw
+/// on it.
+pub fn offset_chart<'a, 'p, DB: DrawingBackend>(
+    body: &'a DrawingArea<DB, Shift>,
+    figure: &str,
+    x_m: (f64, f64),
+    points: impl Iterator<Item = &'p [f64; 2]>,
+    desc: (&str, &str),
+) -> Result<OffsetChart<'a, DB>, FigureError> {
+    let peak_cm = points.fold(5.0_f64, |m, p| m.max(p[1].abs() * 100.0)) * 1.1;
+    let xs = axis(figure, "distance", x_m)?;
+    let ys = axis(figure, "offset", (-peak_cm, peak_cm))?;
+    let mut c = ChartBuilder::on(body)
+        .margin(12)
+        .x_label_area_size(44)
+        .y_label_area_size(64)
+        .build_cartesian_2d(xs.clone(), ys.clone())
+        .map_err(fail(figure))?;
+    mesh(
+        c.configure_mesh()
+            .x_desc(desc.0)
+            .y_desc(desc.1)
+            .y_label_formatter(&|v| format!("{v:.0}"))
+            .x_label_formatter(&|v| format!("{v:.0}")),
+    )
+    .draw()
+    .map_err(fail(figure))?;
+    Ok((c, xs, ys))
+}
+
 /// Largest magnitude an axis end may have. No quantity a figure shows comes near it
 /// (positions within ±1e5 m and the few thousand kilometres a run could cover, offsets
 /// and angles far smaller); plotters' range arithmetic overflows and loops near 1e306,

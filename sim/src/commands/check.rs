@@ -119,9 +119,12 @@ pub fn run(args: &CheckArgs<'_>) -> Result<()> {
                 );
             }
         }
-        let tolerances = read_baseline(args.baseline)
-            .map(|b| b.tolerances)
-            .unwrap_or_else(|_| gate::default_tolerances());
+        // The old baseline's tolerances are kept as its author set them; a metric the
+        // gate has gained since gets its default, so the new baseline can be checked.
+        let mut tolerances = gate::default_tolerances();
+        if let Ok(b) = read_baseline(args.baseline) {
+            tolerances.extend(b.tolerances);
+        }
         let baseline = Baseline {
             format: gate::FORMAT.into(),
             tolerances,

@@ -9,6 +9,7 @@ use reports::figures::track::TrackFigure;
 use reports::render::{self, Figure};
 use reports::table::Table;
 use sim::lab::sweep::CellSummary;
+use sim::world::planting::Seedling;
 use sim::world::run::TickRecord;
 use std::path::{Path, PathBuf};
 
@@ -65,4 +66,38 @@ pub fn sweep_figures(dir: &Path, title: &str, cells: &[CellSummary]) -> Result<V
         out.push(write_svg(dir, &stem, &fig)?);
     }
     Ok(out)
+}
+
+/// The seedlings' figures of a run that planted, into `out`: `field.png` again with the
+/// hills on it, and `seedlings-pass-K.png`, each pass's rows against their ropes (the
+/// paper's Fig. 6(b)–(c)). The run draws them from its hills, `paddysim report` from
+/// `seedlings.csv`. Returns how many figures were written (none without a hill).
+pub fn seedling_figures(
+    out: &Path,
+    s: &scenarios::Scenario,
+    seed: u64,
+    ticks: &[TickRecord],
+    seedlings: &[Seedling],
+) -> Result<usize> {
+    use reports::figures::seedlings::{SeedlingFigure, SeedlingPass};
+    if seedlings.is_empty() {
+        return Ok(0);
+    }
+    let title = format!("{}, seed {seed}", s.name);
+    let map = sim::lab::figure_data::field_map(s, seed, &title, ticks);
+    let hills: Vec<[f64; 2]> = seedlings.iter().map(|h| [h.x_m, h.y_m]).collect();
+    let png = render::png(&FieldFigure::new(&map).with_seedlings(&hills))?;
+    super::atomic::write(&out.join("field.png"), png)?;
+    let lines = sim::world::truth_line::TrueLines::new(&s.controller.field);
+    let mut passes: Vec<u32> = seedlings.iter().map(|h| h.pass).collect();
+    passes.dedup();
+    for &pass in &passes {
+        let data = SeedlingPass {
+            title: format!("{title}: seedlings of pass {pass}"),
+            rows: sim::world::planting::pass_rows(seedlings, &s.vehicle.planting, &lines, pass),
+        };
+        let png = render::png(&SeedlingFigure::new(&data))?;
+        super::atomic::write(&out.join(format!("seedlings-pass-{pass}.png")), png)?;
+    }
+    Ok(1 + passes.len())
 }

@@ -98,42 +98,8 @@ pub fn write_output(
     write_run_files(out, s, &summary_json, ticks, seedlings)?;
     if figures {
         super::figures::run_figures(out, s, seed, ticks)?;
-        seedling_figures(out, s, seed, ticks, seedlings)?;
+        super::figures::seedling_figures(out, s, seed, ticks, seedlings)?;
         super::pages::write(out)?;
     }
     Ok(summary_json)
-}
-
-/// The seedlings' figures of a run that planted: `field.png` again with the hills on it,
-/// and `seedlings-pass-K.png`, each pass's rows against their ropes (the paper's
-/// Fig. 6(b)–(c)).
-fn seedling_figures(
-    out: &Path,
-    s: &scenarios::Scenario,
-    seed: u64,
-    ticks: &[TickRecord],
-    seedlings: &[Seedling],
-) -> Result<()> {
-    use reports::figures::field::FieldFigure;
-    use reports::figures::seedlings::{SeedlingFigure, SeedlingPass};
-    if seedlings.is_empty() {
-        return Ok(());
-    }
-    let title = format!("{}, seed {seed}", s.name);
-    let map = sim::lab::figure_data::field_map(s, seed, &title, ticks);
-    let hills: Vec<[f64; 2]> = seedlings.iter().map(|h| [h.x_m, h.y_m]).collect();
-    let png = reports::render::png(&FieldFigure::new(&map).with_seedlings(&hills))?;
-    super::atomic::write(&out.join("field.png"), png)?;
-    let lines = sim::world::truth_line::TrueLines::new(&s.controller.field);
-    let mut passes: Vec<u32> = seedlings.iter().map(|h| h.pass).collect();
-    passes.dedup();
-    for pass in passes {
-        let data = SeedlingPass {
-            title: format!("{title}: seedlings of pass {pass}"),
-            rows: sim::world::planting::pass_rows(seedlings, &s.vehicle.planting, &lines, pass),
-        };
-        let png = reports::render::png(&SeedlingFigure::new(&data))?;
-        super::atomic::write(&out.join(format!("seedlings-pass-{pass}.png")), png)?;
-    }
-    Ok(())
 }

@@ -1,5 +1,5 @@
-//! `paddysim schema`: the JSON Schema (draft 7) of scenario, sweep, tune and calibrate files, for an
-//! editor to complete and check them.
+//! `paddysim schema`: the JSON Schema (draft 7) of scenario, sweep, tune, calibrate and compare
+//! files, for an editor to complete and check them.
 //!
 //! The shape and the one-line descriptions come from the serde types and their doc
 //! comments (schemars). Two things are added here:
@@ -25,7 +25,7 @@ use serde_json::{Map, Value};
 use std::cell::RefCell;
 
 /// The files a schema describes.
-pub const KINDS: [&str; 4] = ["scenario", "sweep", "tune", "calibrate"];
+pub const KINDS: [&str; 5] = ["scenario", "sweep", "tune", "calibrate", "compare"];
 
 /// Units by field-name suffix, the longest suffixes first.
 const UNITS: [(&str, &str); 33] = [
@@ -86,6 +86,9 @@ pub fn schema(kind: &str) -> Result<Value> {
         "calibrate" => settings
             .into_generator()
             .into_root_schema_for::<sim::lab::calibrate::CalibrateFile>(),
+        "compare" => settings
+            .into_generator()
+            .into_root_schema_for::<sim::lab::compare::CompareFile>(),
         other => bail!("no schema {other:?}: give one of {}", KINDS.join(", ")),
     }
     .to_value();

@@ -43,7 +43,7 @@ use serde_json::Value;
 use sim::lab::search::{self, SearchEvent, SearchResult};
 use sim::lab::sweep;
 use sim::lab::tune::{self, TuneFile};
-use sim::lab::verification::{comparison_figure, verify, GridResult, VerifiedTarget};
+use sim::lab::verification::{comparison_figure, verify, GridResult, Verified, VerifiedTarget};
 use std::collections::BTreeMap;
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -330,27 +330,35 @@ fn markdown(
         ("Tuned parameters", "tuned")
     };
     let mut s = format!("# {title} against the targets' own gains\n\n");
+    let o = &file.objective;
     s.push_str(&format!(
-        "Held-out seeds {}–{} ({} per configuration); the search used seeds {}–{}. Objective ({} offset): mean RMS + {}·std + {}·max−min + {} m × share of runs off the track (> {} m).\n\n",
+        "Held-out seeds {}–{} ({} per configuration); the search used seeds {}–{}. Objective ({}): mean RMS + {}·std + {}·max−min + {} m × share of runs off the track (> {} m){}.\n\n",
         file.holdout.first_seed,
         file.holdout.first_seed + u64::from(file.holdout.seeds) - 1,
         file.holdout.seeds,
         file.first_seed,
         file.first_seed + u64::from(file.seeds) - 1,
-        match file.objective.metric {
-            tune::MetricKind::True => "true",
-            tune::MetricKind::Xte => "XTE",
-        },
-        file.objective.k_std,
-        file.objective.w_max_min,
-        file.objective.off_track_penalty_m,
-        file.objective.off_track_m
+        o.metric.describe(),
+        o.k_std,
+        o.w_max_min,
+        o.off_track_penalty_m,
+        o.off_track_m,
+        o.field_time.map_or_else(String::new, |t| format!(
+            " + {} m × (time to finish / the same seed's at constant speed − 1)",
+            t.weight_m
+        ))
     ));
-    s.push_str("| target | soil | v (m/s) | config | XTE RMS (cm) | true RMS (cm) | true max−min (cm) | objective (cm) | off track |\n|---|---|---|---|---|---|---|---|---|\n");
+    let timed = o.field_time.is_some();
+    s.push_str("| target | soil | v (m/s) | config | XTE RMS (cm) | true RMS (cm) | true max−min (cm) | objective (cm) | off track |");
+    s.push_str(if timed {
+        " metric mean (cm) | time / constant speed |\n|---|---|---|---|---|---|---|---|---|---|---|\n"
+    } else {
+        "\n|---|---|---|---|---|---|---|---|---|\n"
+    });
     for r in rows {
         for (name, v) in [("own gains", &r.own_gains), (tuned, &r.schedule)] {
             s.push_str(&format!(
-                "| {} | {} | {} | {name} | {} | {} | {} | {} | {}/{} |\n",
+                "| {} | {} | {} | {name} | {} | {} | {} | {} | {}/{} |",
                 r.label,
                 r.soil,
                 r.speed_mps,
@@ -361,6 +369,16 @@ fn markdown(
                 v.objective.off_track_runs,
                 v.objective.runs
             ));
+            if timed {
+                s.push_str(&format!(
+                    " {} | {} |",
+                    cm(v.objective.mean_rms_m),
+                    v.objective
+                        .time_ratio
+                        .map_or_else(|| "—".into(), |x| format!("{x:.3}"))
+                ));
+            }
+            s.push('\n');
         }
     }
     s.push_str("\n## The search\n\n| target | start | best found | start objective (cm) | best objective (cm) | improvement ± paired SE (cm) | schedule takes | runs |\n|---|---|---|---|---|---|---|---|\n");
@@ -507,6 +525,30 @@ fn write_tuned(out: &Path, searches: &[SearchResult], resolved: &[Resolved]) -> 
     Ok(bases)
 }
 
+/// A target's own configuration (`base`) and its tuned one (`tuned`, the base with the
+/// schedule or the chosen values) on the held-out seeds. A time term needs the held-out
+/// seeds at constant speed too: then each is the search's values on the target's base.
+fn verify_target(
+    file: &TuneFile,
+    base: &Value,
+    tuned: &Value,
+    r: &SearchResult,
+    threads: Option<usize>,
+) -> Result<(Verified, Verified)> {
+    if file.objective.field_time.is_some() {
+        let mut fresh = search::FreshRuns { threads };
+        let mut on_holdout = |values| {
+            search::verify_on_holdout(file, base, values, &mut fresh).map_err(anyhow::Error::msg)
+        };
+        Ok((on_holdout(&r.start.values)?, on_holdout(&r.chosen.values)?))
+    } else {
+        Ok((
+            verify(file, base, None, threads).map_err(anyhow::Error::msg)?,
+            verify(file, tuned, None, threads).map_err(anyhow::Error::msg)?,
+        ))
+    }
+}
+
 /// Run the tune.
 pub fn run(args: &TuneArgs<'_>) -> Result<()> {
     if args.print_default {
@@ -557,11 +599,16 @@ pub fn run(args: &TuneArgs<'_>) -> Result<()> {
             serde_json::from_str(&text).with_context(|| format!("{}", path.display()))?;
         searches.push(r);
     }
-    // The gain schedule is the target-angle PID's; another law is verified with each
-    // target's tuned values instead.
+    // The gain schedule is the target-angle PID's gains; another law, or parameters
+    // beside the gains (the speed law's), are verified with each target's tuned values
+    // instead.
     let scheduled = resolved
         .iter()
-        .all(|r| r.scenario.controller.guidance.law == LawKind::TargetAnglePid);
+        .all(|r| r.scenario.controller.guidance.law == LawKind::TargetAnglePid)
+        && file
+            .params
+            .iter()
+            .all(|p| p.path.starts_with("controller.guidance."));
     let tuned_bases = if scheduled {
         let schedules = write_schedules(out, &file, &searches, &resolved)?;
         resolved
@@ -579,8 +626,7 @@ pub fn run(args: &TuneArgs<'_>) -> Result<()> {
             t.label, file.holdout.seeds
         );
         let base = &resolved[i].base;
-        let own_gains = verify(&file, base, None, threads).map_err(anyhow::Error::msg)?;
-        let schedule = verify(&file, &tuned_bases[i], None, threads).map_err(anyhow::Error::msg)?;
+        let (own_gains, schedule) = verify_target(&file, base, &tuned_bases[i], r, threads)?;
         let grid = if file.grid_levels >= 2 && i % n == k {
             Some(grid(
                 &file,

@@ -10,8 +10,9 @@
 
 use crate::lab::optimize::Cmaes;
 use crate::lab::sweep;
+use crate::lab::sweep::SeedStat;
 use crate::lab::tune::{self, Objective, TuneFile};
-use crate::lab::verification::{GridResult, Scored};
+use crate::lab::verification::{GridResult, Scored, Verified};
 use crate::world::run::Summary;
 use controller::schedule::GainPoint;
 use serde::{Deserialize, Serialize};
@@ -113,6 +114,43 @@ pub enum SearchEvent<'a> {
     },
 }
 
+/// The batch of runs for `candidates`: the candidates, then (with a time term) each
+/// distinct constant-speed reference once; and for each candidate the index of its
+/// reference among those.
+fn with_references(file: &TuneFile, candidates: &[Values]) -> (Vec<Values>, Vec<Option<usize>>) {
+    let mut batch = candidates.to_vec();
+    if file.objective.field_time.is_none() {
+        return (batch, vec![None; candidates.len()]);
+    }
+    let mut references: Vec<Values> = Vec::new();
+    let mut index = Vec::with_capacity(candidates.len());
+    for c in candidates {
+        let r = tune::reference_values(c);
+        let i = references.iter().position(|x| *x == r).unwrap_or_else(|| {
+            references.push(r);
+            references.len() - 1
+        });
+        index.push(Some(i));
+    }
+    batch.extend(references);
+    (batch, index)
+}
+
+/// A candidate's runs on the search's seeds and, with a time term, its constant-speed
+/// reference's.
+type CandidateRuns = (Vec<Summary>, Option<Vec<Summary>>);
+
+/// References to runs, as the objective takes them.
+fn refs(runs: &[Summary]) -> Vec<&Summary> {
+    runs.iter().collect()
+}
+
+/// The objective of a candidate's runs and its reference's.
+fn objective_of(file: &TuneFile, runs: &[Summary], reference: Option<&[Summary]>) -> Objective {
+    let reference: Option<Vec<&Summary>> = reference.map(|r| r.iter().collect());
+    file.objective_with(&runs.iter().collect::<Vec<_>>(), reference.as_deref())
+}
+
 /// A search under way: the tune file, the target's base, its runs and the distinct runs
 /// it has touched.
 struct Searching<'a, R> {
@@ -123,35 +161,45 @@ struct Searching<'a, R> {
 }
 
 impl<R: Runs> Searching<'_, R> {
-    /// The objective of each candidate on the search's seeds, its runs counted.
-    fn score(&mut self, candidates: &[Values]) -> Result<Vec<Objective>, R::Error> {
+    /// The runs of each candidate on the search's seeds and, with a time term, those of
+    /// its constant-speed reference ([`tune::reference_values`]; each distinct reference
+    /// once), all in one batch, their runs counted.
+    fn runs_with_reference(
+        &mut self,
+        candidates: &[Values],
+    ) -> Result<Vec<CandidateRuns>, R::Error> {
         let f = self.file;
-        let runs = self
+        let (batch, reference_of) = with_references(f, candidates);
+        let mut runs = self
             .runs
-            .evaluate(self.base, candidates, f.seeds, f.first_seed)?;
-        let objectives = runs
-            .iter()
-            .map(|r| f.objective_of(&r.iter().collect::<Vec<_>>()))
-            .collect();
-        for c in candidates {
+            .evaluate(self.base, &batch, f.seeds, f.first_seed)?;
+        for c in &batch {
             for k in 0..f.seeds {
                 self.touched.insert(run_key(c, f.first_seed + u64::from(k)));
             }
         }
-        Ok(objectives)
+        let references: Vec<Vec<Summary>> = runs.split_off(candidates.len());
+        Ok(runs
+            .into_iter()
+            .zip(reference_of)
+            .map(|(r, i)| (r, i.map(|i| references[i].clone())))
+            .collect())
     }
 
-    /// The runs of one candidate on the search's seeds.
-    fn runs_of(&mut self, values: &Values) -> Result<Vec<Summary>, R::Error> {
+    /// The objective of each candidate on the search's seeds, its runs counted.
+    fn score(&mut self, candidates: &[Values]) -> Result<Vec<Objective>, R::Error> {
         let f = self.file;
         Ok(self
-            .runs
-            .evaluate(
-                self.base,
-                std::slice::from_ref(values),
-                f.seeds,
-                f.first_seed,
-            )?
+            .runs_with_reference(candidates)?
+            .iter()
+            .map(|(r, reference)| objective_of(f, r, reference.as_deref()))
+            .collect())
+    }
+
+    /// The runs of one candidate on the search's seeds, and its reference's.
+    fn runs_of(&mut self, values: &Values) -> Result<CandidateRuns, R::Error> {
+        Ok(self
+            .runs_with_reference(std::slice::from_ref(values))?
             .remove(0))
     }
 
@@ -234,12 +282,16 @@ pub fn search<R: Runs>(
     let seed = crate::world::rng::derive_seed(file.search.seed, index as u64, "tune.target");
     let (best, generations, converged) = s.generations(&x0, &start, seed, on)?;
     // Keep the start unless the best is better by more than the seeds' noise.
-    let start_runs = s.runs_of(&start.values)?;
-    let best_runs = s.runs_of(&best.values)?;
+    let (start_runs, start_reference) = s.runs_of(&start.values)?;
+    let (best_runs, best_reference) = s.runs_of(&best.values)?;
+    let (start_ref, best_ref) = (
+        start_reference.as_deref().map(refs),
+        best_reference.as_deref().map(refs),
+    );
     let (significant, gain_m, se_m) = tune::significant_improvement(
         &file.objective,
-        &start_runs.iter().collect::<Vec<_>>(),
-        &best_runs.iter().collect::<Vec<_>>(),
+        (&refs(&start_runs), start_ref.as_deref()),
+        (&refs(&best_runs), best_ref.as_deref()),
     );
     on(SearchEvent::Decided {
         gain_m,
@@ -289,9 +341,11 @@ pub fn grid<R: Runs>(
 ) -> Result<Option<GridResult>, R::Error> {
     let mut best: Option<Scored> = None;
     for chunk in candidates.chunks(GRID_CHUNK) {
-        let done = runs.evaluate(base, chunk, file.seeds, file.first_seed)?;
-        for (v, r) in chunk.iter().zip(&done) {
-            let o = file.objective_of(&r.iter().collect::<Vec<_>>());
+        let (batch, reference_of) = with_references(file, chunk);
+        let mut done = runs.evaluate(base, &batch, file.seeds, file.first_seed)?;
+        let references = done.split_off(chunk.len());
+        for ((v, r), i) in chunk.iter().zip(&done).zip(reference_of) {
+            let o = objective_of(file, r, i.map(|i| references[i].as_slice()));
             if best
                 .as_ref()
                 .is_none_or(|b| o.rank_m() < b.objective.rank_m())
@@ -345,6 +399,71 @@ pub fn points_by_soil(
             .push(tuned_point(base, r)?);
     }
     Ok(by_soil)
+}
+
+/// Runs made afresh on the sweep engine and kept nowhere: a verification's held-out runs,
+/// which no later search asks for again.
+pub struct FreshRuns {
+    /// Worker threads (all cores when `None`).
+    pub threads: Option<usize>,
+}
+
+impl Runs for FreshRuns {
+    type Error = String;
+
+    fn evaluate(
+        &mut self,
+        base: &Value,
+        candidates: &[Values],
+        seeds: u32,
+        first_seed: u64,
+    ) -> Result<Vec<Vec<Summary>>, String> {
+        let plan = tune::plan_of(base, candidates, seeds, first_seed);
+        let jobs: Vec<usize> = (0..plan.jobs()).collect();
+        let done = std::sync::Mutex::new(Vec::new());
+        sweep::run_jobs(&plan, &jobs, self.threads, |r| {
+            if let Ok(mut d) = done.lock() {
+                d.push(r);
+            }
+        })
+        .map_err(|e| format!("thread pool: {e}"))?;
+        let mut out = vec![Vec::new(); candidates.len()];
+        let mut results = done
+            .into_inner()
+            .map_err(|_| "a worker panicked".to_string())?
+            .into_iter()
+            .map(|r| r.map_err(|(j, e)| format!("job {j}: {e}")))
+            .collect::<Result<Vec<_>, _>>()?;
+        results.sort_by_key(|r| r.job);
+        for r in results {
+            out[plan.job(r.job).0].push(r.summary);
+        }
+        Ok(out)
+    }
+}
+
+/// A candidate (`values` on the target's `base`) on the tune file's held-out seeds and,
+/// for a time term, the same seeds at constant speed ([`tune::reference_values`]): the
+/// verification of a time-weighted search, whose objective needs both.
+pub fn verify_on_holdout<R: Runs>(
+    file: &TuneFile,
+    base: &Value,
+    values: &Values,
+    runs: &mut R,
+) -> Result<Verified, R::Error> {
+    let (batch, reference_of) = with_references(file, std::slice::from_ref(values));
+    let mut done = runs.evaluate(base, &batch, file.holdout.seeds, file.holdout.first_seed)?;
+    let references = done.split_off(1);
+    let s = &done[0];
+    let stat = |f: &dyn Fn(&Summary) -> Option<f64>| {
+        SeedStat::of_present(&s.iter().map(f).collect::<Vec<_>>())
+    };
+    Ok(Verified {
+        xte_rms: stat(&|x| x.metrics.xte_gps.rms_m),
+        true_rms: stat(&|x| x.metrics.true_offset.rms_m),
+        true_max_min: stat(&|x| x.metrics.true_offset.max_min_m),
+        objective: objective_of(file, s, reference_of[0].map(|i| references[i].as_slice())),
+    })
 }
 
 #[cfg(test)]
@@ -428,6 +547,50 @@ mod tests {
         assert!(r.chosen.values == r.start.values || r.chosen.values == r.best.values);
         let points = points_by_soil(&file, std::slice::from_ref(&r), &[&base]).unwrap();
         assert_eq!(points["default"].len(), 1);
+    }
+
+    /// A time-weighted search on `ditch-crossing` (shortened to the ditch's first metres):
+    /// the candidates' constant-speed reference, the same for all as they differ only in
+    /// the law's values, is run once per seed, and every objective carries its time ratio;
+    /// the held-out verification pairs the same way.
+    #[test]
+    fn a_time_weighted_search_runs_the_constant_speed_reference_once() {
+        let (mut file, _) = small_tune();
+        file.targets[0].base = "ditch-crossing".into();
+        file.targets[0].set = [
+            ("controller.field.row_length_m", Value::from(20.0)),
+            ("run.speed_mps", Value::from(1.2)),
+            ("controller.speed.enabled", Value::Bool(true)),
+        ]
+        .into_iter()
+        .map(|(p, v)| (p.to_string(), v))
+        .collect();
+        file.params = vec![tune::ParamSpec {
+            path: "controller.speed.min_fraction".into(),
+            lo: 0.3,
+            hi: 0.9,
+        }];
+        file.objective.metric = tune::MetricKind::TrueMax;
+        file.objective.field_time = Some(tune::FieldTimeSpec { weight_m: 0.7 });
+        file.validate().unwrap();
+        let t = &file.targets[0];
+        let base = sweep::load_base(&t.base, std::path::Path::new(".")).unwrap();
+        let set: Values = t.set.iter().map(|(p, v)| (p.clone(), v.clone())).collect();
+        let s = sweep::scenario_with_values(&serde_json::to_value(&base).unwrap(), &set).unwrap();
+        let base = serde_json::to_value(&s).unwrap();
+        let mut runs = MemoryRuns::default();
+        let r = search(&file, 0, &base, 1.2, &mut runs, &mut |_| {}).unwrap();
+        let reference = run_key(&tune::reference_values(&r.start.values), 1);
+        assert!(runs.made.contains_key(&reference));
+        // The start, two candidates and the one reference: four distinct runs at most.
+        assert!(r.runs <= 4 && r.runs == runs.made.len(), "{}", r.runs);
+        let ratio = r.start.objective.time_ratio.unwrap();
+        assert!(ratio >= 1.0, "the law only slows the machine: {ratio}");
+        let v = verify_on_holdout(&file, &base, &r.chosen.values, &mut runs).unwrap();
+        assert!(v.objective.value_m.is_some() && v.objective.time_ratio.is_some());
+        assert!(runs
+            .made
+            .contains_key(&run_key(&tune::reference_values(&r.chosen.values), 101)));
     }
 
     /// A tune file without params on a Stanley target searches Stanley's own space, from

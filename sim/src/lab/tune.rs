@@ -44,7 +44,8 @@ pub struct ParamSpec {
     pub hi: f64,
 }
 
-/// Which offset the objective measures.
+/// Which offset the objective measures: per run a level (the "RMS" of the objective's
+/// terms) and a max−min.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
 #[derive(schemars::JsonSchema)]
@@ -54,12 +55,60 @@ pub enum MetricKind {
     /// The cross-track error of the GPS fixes (the paper's metric; holds GPS noise no gain
     /// can remove).
     Xte,
+    /// The largest |true offset| while following a row, in place of the RMS (the max−min
+    /// is the true offset's): on `ditch-crossing`, whose one row crosses the ditch, the
+    /// ditch's largest offset, what ground-speed control is judged by (issue 30).
+    #[serde(rename = "true_max")]
+    TrueMax,
+    /// The seedlings' offset RMS from their tensed ropes (`Summary.planting`), in place of
+    /// the RMS; it has no max−min, so `w_max_min` must be 0.
+    Seedlings,
+}
+
+impl MetricKind {
+    /// A run's level and max−min, m (`None` where the run has no sample).
+    pub fn pick(self, s: &Summary) -> (Option<f64>, Option<f64>) {
+        let t = &s.metrics.true_offset;
+        match self {
+            MetricKind::True => (t.rms_m, t.max_min_m),
+            MetricKind::Xte => (s.metrics.xte_gps.rms_m, s.metrics.xte_gps.max_min_m),
+            MetricKind::TrueMax => (t.max_abs_m, t.max_min_m),
+            MetricKind::Seedlings => (s.planting.offset_rms_m, None),
+        }
+    }
+
+    /// Its name in tables: what the objective's level is.
+    pub fn describe(self) -> &'static str {
+        match self {
+            MetricKind::True => "true offset",
+            MetricKind::Xte => "XTE",
+            MetricKind::TrueMax => "largest |true offset| in place of the RMS",
+            MetricKind::Seedlings => "seedlings' offset RMS from the rope",
+        }
+    }
+}
+
+/// The objective's time term: `weight_m · (mean over seeds of T / T_const − 1)`, with `T`
+/// a run's time to finish and `T_const` the same seed's at constant speed (the candidate
+/// with `controller.speed.enabled = false`, [`reference_values`]): the share of field time
+/// the ground-speed law costs, paired on seeds (common random numbers), priced in metres
+/// of the metric.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+#[derive(schemars::JsonSchema)]
+pub struct FieldTimeSpec {
+    /// Metres of the metric one whole field time more is worth: 0.7 m makes issue 30's
+    /// target (30 % off the ditch's 23.4 cm at 1.2 m/s for 10 % more time, 7 cm per 0.1)
+    /// break even with constant speed.
+    pub weight_m: f64,
 }
 
 /// The robust objective over seeds, metres:
 /// `mean(RMS) + k_std·std(RMS) + w_max_min·mean(max−min) + off_track_penalty_m·(share of
-/// runs off the track)`. A run is off the track when its largest |true offset| while
-/// following a row exceeds `off_track_m`, when a turn fails or when it does not finish.
+/// runs off the track)`, plus with `field_time` its time term ([`FieldTimeSpec`]). A run
+/// is off the track when its largest |true offset| while following a row exceeds
+/// `off_track_m`, when a turn fails or when it does not finish. "RMS" is the metric's
+/// level ([`MetricKind::pick`]).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 #[derive(schemars::JsonSchema)]
@@ -74,6 +123,9 @@ pub struct ObjectiveSpec {
     pub off_track_m: f64,
     /// Penalty of a run off the track, m.
     pub off_track_penalty_m: f64,
+    /// The field time's price (none: tracking only).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub field_time: Option<FieldTimeSpec>,
 }
 
 /// CMA-ES settings.
@@ -247,6 +299,7 @@ impl TuneFile {
                 return Err(bad(field, v, format!("must be in [{lo}, {hi}]")));
             }
         }
+        self.validate_objective()?;
         if self.grid_levels == 1 {
             return Err(bad("grid_levels", 1, "0 (no grid) or at least 2"));
         }
@@ -280,6 +333,28 @@ impl TuneFile {
         Ok(())
     }
 
+    /// The objective's terms that the numbers' ranges do not cover.
+    fn validate_objective(&self) -> Result<(), TuneError> {
+        let o = &self.objective;
+        if o.metric == MetricKind::Seedlings && o.w_max_min != 0.0 {
+            return Err(bad(
+                "objective.w_max_min",
+                o.w_max_min,
+                "must be 0 with metric seedlings (the seedlings' offset has no max−min)",
+            ));
+        }
+        if let Some(t) = o.field_time {
+            if !(t.weight_m.is_finite() && (0.0..=100.0).contains(&t.weight_m)) {
+                return Err(bad(
+                    "objective.field_time.weight_m",
+                    t.weight_m,
+                    "must be in [0, 100]",
+                ));
+            }
+        }
+        Ok(())
+    }
+
     /// Parameter values of a point of the unit box, rounded to 1/10,000 of each range (so
     /// that they print cleanly and identify a candidate exactly in the cache).
     pub fn values_of(&self, x: &[f64]) -> Vec<(String, Value)> {
@@ -309,11 +384,36 @@ impl TuneFile {
             .collect()
     }
 
-    /// The objective of one candidate's runs (one per seed).
+    /// The objective of one candidate's runs (one per seed). With a time term it needs the
+    /// runs at constant speed ([`TuneFile::objective_with`]) and has no value without them.
     pub fn objective_of(&self, runs: &[&Summary]) -> Objective {
-        objective(&self.objective, runs)
+        objective(&self.objective, runs, None)
+    }
+
+    /// The objective of one candidate's runs (one per seed) and, for the time term, the
+    /// same seeds' runs at constant speed (`reference`, of [`reference_values`]).
+    pub fn objective_with(&self, runs: &[&Summary], reference: Option<&[&Summary]>) -> Objective {
+        objective(&self.objective, runs, reference)
     }
 }
+
+/// The candidate at constant speed, for the time term: its values outside the speed law's
+/// (`controller.speed.*`, which do nothing while the law is off) and the law off. Two
+/// candidates that differ only in the law's parameters share one reference, run once.
+pub fn reference_values(values: &[(String, Value)]) -> Vec<(String, Value)> {
+    values
+        .iter()
+        .filter(|(p, _)| !p.starts_with(SPEED_LAW_PREFIX))
+        .cloned()
+        .chain([(SPEED_LAW_ENABLED.to_string(), Value::Bool(false))])
+        .collect()
+}
+
+/// The speed law's scenario fields.
+const SPEED_LAW_PREFIX: &str = "controller.speed.";
+
+/// The field that turns the speed law on.
+const SPEED_LAW_ENABLED: &str = "controller.speed.enabled";
 
 /// The search space of the targets' law, as scenario paths (`controller.` and the law's
 /// own path, [`controller::guidance::LawKind::search_space`]): what a tune file without
@@ -397,6 +497,10 @@ pub struct Objective {
     pub off_track_runs: usize,
     /// Runs.
     pub runs: usize,
+    /// With a time term: the mean over seeds of the time to finish over the same seed's at
+    /// constant speed.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub time_ratio: Option<f64>,
 }
 
 impl Objective {
@@ -418,27 +522,45 @@ pub fn off_track(spec: &ObjectiveSpec, s: &Summary) -> bool {
         || s.events.turns_succeeded() < s.events.turns.len()
 }
 
-/// The objective of runs (one per seed).
-pub fn objective(spec: &ObjectiveSpec, runs: &[&Summary]) -> Objective {
-    let pick = |s: &Summary| match spec.metric {
-        MetricKind::True => (s.metrics.true_offset.rms_m, s.metrics.true_offset.max_min_m),
-        MetricKind::Xte => (s.metrics.xte_gps.rms_m, s.metrics.xte_gps.max_min_m),
-    };
-    let rms: Vec<Option<f64>> = runs.iter().map(|s| pick(s).0).collect();
-    let mm: Vec<Option<f64>> = runs.iter().map(|s| pick(s).1).collect();
+/// The objective of runs (one per seed) and, for the time term, the same seeds' runs at
+/// constant speed (`reference`; without it a time term has no value).
+pub fn objective(
+    spec: &ObjectiveSpec,
+    runs: &[&Summary],
+    reference: Option<&[&Summary]>,
+) -> Objective {
+    let rms: Vec<Option<f64>> = runs.iter().map(|s| spec.metric.pick(s).0).collect();
+    let mm: Vec<Option<f64>> = runs.iter().map(|s| spec.metric.pick(s).1).collect();
     let r = SeedStat::of_present(&rms);
     let m = SeedStat::of_present(&mm);
     let off = runs.iter().filter(|s| off_track(spec, s)).count();
     let n = runs.len().max(1) as f64;
-    let complete = r.n == runs.len() && m.n == runs.len() && !runs.is_empty();
+    // A metric without a max−min (the seedlings') is complete with its level alone; it
+    // is validated to weigh the max−min 0.
+    let mm_needed = spec.w_max_min != 0.0;
+    let complete = r.n == runs.len() && (m.n == runs.len() || !mm_needed) && !runs.is_empty();
+    let mm_mean = if mm_needed {
+        m.mean_m
+    } else {
+        m.mean_m.or(Some(0.0))
+    };
+    let time_ratio = spec
+        .field_time
+        .and_then(|_| mean_time_ratio(runs, reference?));
     // One seed has no spread: the k_std term is then 0, as it was before the spread
     // became undefined there.
-    let value = match (r.mean_m, m.mean_m) {
-        (Some(rms), Some(mm)) if complete => Some(
-            rms + spec.k_std * r.std_m.unwrap_or(0.0)
+    let value = match (r.mean_m, mm_mean) {
+        (Some(rms), Some(mm)) if complete => {
+            let tracking = rms
+                + spec.k_std * r.std_m.unwrap_or(0.0)
                 + spec.w_max_min * mm
-                + spec.off_track_penalty_m * off as f64 / n,
-        ),
+                + spec.off_track_penalty_m * off as f64 / n;
+            match (spec.field_time, time_ratio) {
+                (None, _) => Some(tracking),
+                (Some(t), Some(ratio)) => Some(tracking + t.weight_m * (ratio - 1.0)),
+                (Some(_), None) => None,
+            }
+        }
         _ => None,
     };
     Objective {
@@ -448,34 +570,67 @@ pub fn objective(spec: &ObjectiveSpec, runs: &[&Summary]) -> Objective {
         mean_max_min_m: m.mean_m,
         off_track_runs: off,
         runs: runs.len(),
+        time_ratio,
     }
+}
+
+/// Runs of a candidate, one per seed, and the same seeds' runs at constant speed (for a
+/// time term; `None` without one).
+pub type WithReference<'a> = (&'a [&'a Summary], Option<&'a [&'a Summary]>);
+
+/// The mean over seeds of `T / T_const` (time to finish against the same seed's at
+/// constant speed); `None` unless every run has its reference with a positive time.
+pub fn mean_time_ratio(runs: &[&Summary], reference: &[&Summary]) -> Option<f64> {
+    if runs.is_empty() || runs.len() != reference.len() {
+        return None;
+    }
+    let mut sum = 0.0;
+    for (s, r) in runs.iter().zip(reference) {
+        // A NaN time is no positive time either.
+        if r.sim_time_s.is_nan() || r.sim_time_s <= 0.0 {
+            return None;
+        }
+        sum += s.sim_time_s / r.sim_time_s;
+    }
+    Some(sum / runs.len() as f64)
 }
 
 /// Whether `best` beats `start` by more than the noise of the seeds: with common random
 /// numbers, seed k of both ran on the same noise, so the per-seed differences of the RMS
-/// are paired; the improvement of the objective must exceed twice their standard error.
-/// Returns the verdict, the improvement and the standard error, m. A search that only
-/// found a lucky draw keeps the start (at 0.7 m/s the paper's gains were kept so).
+/// (with a time term, of the RMS plus the seed's time term against `reference`, the
+/// seeds' runs at constant speed) are paired; the improvement of the objective must
+/// exceed twice their standard error. Each side comes with its own constant-speed runs
+/// (one and the same when the two differ only in the speed law's values). Returns the verdict, the improvement and the
+/// standard error, m. A search that only found a lucky draw keeps the start (at 0.7 m/s
+/// the paper's gains were kept so).
 pub fn significant_improvement(
     spec: &ObjectiveSpec,
-    start: &[&Summary],
-    best: &[&Summary],
+    (start, start_reference): WithReference<'_>,
+    (best, best_reference): WithReference<'_>,
 ) -> (bool, f64, f64) {
-    let pick = |s: &Summary| match spec.metric {
-        MetricKind::True => s.metrics.true_offset.rms_m,
-        MetricKind::Xte => s.metrics.xte_gps.rms_m,
+    let per_seed = |s: &Summary, reference: Option<&[&Summary]>, k: usize| {
+        let level = spec.metric.pick(s).0?;
+        match spec.field_time {
+            None => Some(level),
+            Some(t) => {
+                let r = reference?.get(k)?;
+                (r.sim_time_s > 0.0)
+                    .then(|| level + t.weight_m * (s.sim_time_s / r.sim_time_s - 1.0))
+            }
+        }
     };
     let d: Vec<Option<f64>> = start
         .iter()
         .zip(best)
-        .map(|(a, b)| Some(pick(a)? - pick(b)?))
+        .enumerate()
+        .map(|(k, (a, b))| Some(per_seed(a, start_reference, k)? - per_seed(b, best_reference, k)?))
         .collect();
     let n = d.iter().flatten().count();
     // One pair has no spread: its standard error is taken as 0 (any gain counts).
     let se = SeedStat::of_present(&d).std_m.unwrap_or(0.0) / (n.max(1) as f64).sqrt();
     let (start_value, best_value) = (
-        objective(spec, start).value_m,
-        objective(spec, best).value_m,
+        objective(spec, start, start_reference).value_m,
+        objective(spec, best, best_reference).value_m,
     );
     match (start_value, best_value) {
         (Some(a), Some(b)) => {
@@ -675,11 +830,14 @@ mod tests {
         let better = runs(&[0.019, 0.014, 0.029, 0.017]);
         // Better on average by 0.25 mm, but worse on half of the seeds.
         let noisy = runs(&[0.015, 0.019, 0.026, 0.022]);
-        let (taken, gain, se) = significant_improvement(&spec, &refs(&start), &refs(&better));
+        let (taken, gain, se) =
+            significant_improvement(&spec, (&refs(&start), None), (&refs(&better), None));
         assert!(taken && gain > 0.0 && se < 1e-9, "{gain} {se}");
-        let (taken, _, _) = significant_improvement(&spec, &refs(&start), &refs(&noisy));
+        let (taken, _, _) =
+            significant_improvement(&spec, (&refs(&start), None), (&refs(&noisy), None));
         assert!(!taken);
-        let (taken, gain, _) = significant_improvement(&spec, &refs(&better), &refs(&start));
+        let (taken, gain, _) =
+            significant_improvement(&spec, (&refs(&better), None), (&refs(&start), None));
         assert!(!taken && gain < 0.0);
     }
 
@@ -692,8 +850,8 @@ mod tests {
         empty[1].metrics.true_offset = crate::world::metrics::Accumulator::default().stat();
         empty[1].metrics.xte_gps = empty[1].metrics.true_offset;
         let (g, e) = (
-            objective(&spec, &refs(&good)),
-            objective(&spec, &refs(&empty)),
+            objective(&spec, &refs(&good), None),
+            objective(&spec, &refs(&empty), None),
         );
         assert!(g.value_m.is_some() && e.value_m.is_none(), "{e:?}");
         assert!(e.rank_m() > g.rank_m());
@@ -701,10 +859,133 @@ mod tests {
             e.off_track_runs, 1,
             "a run without samples was never on the track"
         );
-        let (taken, _, _) = significant_improvement(&spec, &refs(&good), &refs(&empty));
+        let (taken, _, _) =
+            significant_improvement(&spec, (&refs(&good), None), (&refs(&empty), None));
         assert!(!taken);
-        let (taken, _, _) = significant_improvement(&spec, &refs(&empty), &refs(&good));
+        let (taken, _, _) =
+            significant_improvement(&spec, (&refs(&empty), None), (&refs(&good), None));
         assert!(taken, "a best with a value beats a start without one");
+    }
+
+    /// A run of `max_abs_m` largest offset finishing at `t_s`.
+    fn timed(max_abs_m: f64, t_s: f64) -> Summary {
+        let mut s = summary(max_abs_m / 2.0);
+        s.sim_time_s = t_s;
+        s
+    }
+
+    /// The time-weighted objective on a closed form: two seeds, the largest offsets 0.10
+    /// and 0.14 m (mean 0.12, SD 0.04/√2), max−min 4·RMS = 2·max (0.20, 0.28: mean
+    /// 0.24), times 33 and 36 s against 30 s at constant speed on both seeds (ratios 1.1
+    /// and 1.2: mean 1.15), weight 0.7 m: 0.12 + 0.5·0.028284 + 0.1·0.24 + 0.7·0.15.
+    #[test]
+    fn the_time_weighted_objective_is_its_closed_form() {
+        let spec = ObjectiveSpec {
+            metric: MetricKind::TrueMax,
+            k_std: 0.5,
+            w_max_min: 0.1,
+            off_track_m: 0.25,
+            off_track_penalty_m: 0.5,
+            field_time: Some(FieldTimeSpec { weight_m: 0.7 }),
+        };
+        let runs = [timed(0.10, 33.0), timed(0.14, 36.0)];
+        let reference = [timed(0.20, 30.0), timed(0.22, 30.0)];
+        let o = objective(&spec, &refs(&runs), Some(&refs(&reference)));
+        let std = 0.04 / 2f64.sqrt();
+        let want = 0.12 + 0.5 * std + 0.1 * 0.24 + 0.7 * 0.15;
+        assert!((o.value_m.unwrap() - want).abs() < 1e-12, "{o:?} {want}");
+        assert!((o.time_ratio.unwrap() - 1.15).abs() < 1e-12);
+        // Without the constant-speed runs (or with too few) a time term has no value.
+        assert_eq!(objective(&spec, &refs(&runs), None).value_m, None);
+        assert_eq!(
+            objective(&spec, &refs(&runs), Some(&refs(&reference[..1]))).value_m,
+            None
+        );
+        // A run off the track (0.30 m > 0.25 m) pays its penalty on top: half the runs.
+        let off = [timed(0.10, 33.0), timed(0.30, 36.0)];
+        let o = objective(&spec, &refs(&off), Some(&refs(&reference)));
+        let std = 0.2 / 2f64.sqrt();
+        let want = 0.2 + 0.5 * std + 0.1 * 0.4 + 0.5 * 0.5 + 0.7 * 0.15;
+        assert!((o.value_m.unwrap() - want).abs() < 1e-12, "{o:?} {want}");
+        // The same runs at the constant speed's time cost nothing: the tracking alone.
+        let tracking = ObjectiveSpec {
+            field_time: None,
+            ..spec
+        };
+        let same = objective(&spec, &refs(&reference), Some(&refs(&reference)));
+        let alone = objective(&tracking, &refs(&reference), None);
+        assert_eq!(same.value_m, alone.value_m);
+        assert_eq!(alone.time_ratio, None);
+    }
+
+    /// With a time term the paired test weighs each seed's time: a candidate 2 cm better
+    /// on every seed but 10 % slower, at 0.7 m a field time, is 5 cm worse, and is not
+    /// taken over the start.
+    #[test]
+    fn the_significance_test_pairs_the_time_term_on_seeds() {
+        let spec = ObjectiveSpec {
+            metric: MetricKind::TrueMax,
+            k_std: 0.0,
+            w_max_min: 0.0,
+            off_track_m: 0.25,
+            off_track_penalty_m: 0.5,
+            field_time: Some(FieldTimeSpec { weight_m: 0.7 }),
+        };
+        let reference = [timed(0.20, 30.0), timed(0.22, 40.0), timed(0.18, 35.0)];
+        let start = [timed(0.15, 30.0), timed(0.16, 40.0), timed(0.14, 35.0)];
+        let slower = [timed(0.13, 33.0), timed(0.14, 44.0), timed(0.12, 38.5)];
+        let r = refs(&reference);
+        let (taken, gain, se) =
+            significant_improvement(&spec, (&refs(&start), Some(&r)), (&refs(&slower), Some(&r)));
+        assert!(
+            !taken && (gain + 0.05).abs() < 1e-12 && se < 1e-9,
+            "{gain} {se}"
+        );
+        let (taken, gain, _) =
+            significant_improvement(&spec, (&refs(&slower), Some(&r)), (&refs(&start), Some(&r)));
+        assert!(taken && (gain - 0.05).abs() < 1e-12, "{gain}");
+    }
+
+    /// The seedlings' metric has no max−min: weighing one is refused, naming the field, and
+    /// a bad time weight is too.
+    #[test]
+    fn the_seedlings_metric_and_the_time_weight_are_checked() {
+        let mut f = file();
+        f.objective.metric = MetricKind::Seedlings;
+        assert_eq!(f.validate().unwrap_err().field, "objective.w_max_min");
+        f.objective.w_max_min = 0.0;
+        f.validate().unwrap();
+        let mut s = summary(0.02);
+        s.planting.offset_rms_m = Some(0.031);
+        let o = objective(&f.objective, &[&s], None);
+        assert_eq!(o.mean_rms_m, Some(0.031));
+        assert!((o.value_m.unwrap() - 0.031).abs() < 1e-15, "{o:?}");
+        f.objective.field_time = Some(FieldTimeSpec { weight_m: -1.0 });
+        let e = f.validate().unwrap_err();
+        assert_eq!(
+            (e.field.as_str(), e.value.as_str()),
+            ("objective.field_time.weight_m", "-1")
+        );
+    }
+
+    /// The constant-speed reference keeps a candidate's other values and drops the speed
+    /// law's, which do nothing while it is off.
+    #[test]
+    fn the_reference_is_the_candidate_at_constant_speed() {
+        let values = vec![
+            ("controller.guidance.kp".to_string(), Value::from(0.4)),
+            (
+                "controller.speed.min_fraction".to_string(),
+                Value::from(0.6),
+            ),
+        ];
+        assert_eq!(
+            reference_values(&values),
+            [
+                ("controller.guidance.kp".to_string(), Value::from(0.4)),
+                ("controller.speed.enabled".to_string(), Value::Bool(false)),
+            ]
+        );
     }
 
     /// Caught: `grid_levels = 50` on the built-in's 5 parameters asked for 312,500,000

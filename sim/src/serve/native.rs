@@ -293,6 +293,9 @@ fn status_of(s: WireStatus, steering: &Option<Steering>) -> Result<Status, Strin
         heading_offset_rad: 0.0,
         nmea_errors: 0,
         fixes_used: 0,
+        // The client commands its speed as `speed_mps`; the machine reads nothing of a
+        // speed law's state.
+        speed: None,
     })
 }
 

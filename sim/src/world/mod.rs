@@ -2,6 +2,7 @@
 //! sensors, the closed loop that drives the real controller, and what a run records.
 //!
 //! - [`terrain`]: the terrain as a query interface;
+//! - [`crab`]: the machine's crab over the field, which its gyro does not see;
 //! - [`physics`]: the rapier world (hardpan height field, chassis, three soil–tyre wheels);
 //! - [`sensors`]: the RTK-GPS receiver and the attitude sensor;
 //! - [`simulation`]: the closed loop as an object, [`simulation::Simulation`], advanced one
@@ -28,6 +29,7 @@
 //!   from the controller's line geometry;
 //! - [`rng`]: random streams derived from (seed, stream name).
 
+pub mod crab;
 pub mod driver;
 pub mod events;
 pub mod guard;

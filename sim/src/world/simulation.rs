@@ -38,6 +38,7 @@
 //! summary says where and why (`events.diverged`) and `finished` is false. No non-finite
 //! number reaches the actuator, the metrics or the log.
 
+use crate::world::crab::CrabField;
 use crate::world::driver::{ControllerDriver, Driver, DriverTick, ProgramDriver, RigState};
 use crate::world::events::{EventTracker, Events};
 use crate::world::guard::{self, Divergence};
@@ -530,6 +531,7 @@ impl Parts {
                 every: (s.run.physics_hz / s.run.pot_rate_hz).round().max(1.0) as u64,
             },
             wheel_speed: WheelSpeedSensor::new(&s.sensors.wheel_speed),
+            crab: CrabField::of(&s.terrain.crab_field, seed),
         };
         let tick_every = (s.run.physics_hz / s.run.control_hz).round().max(1.0) as u64;
         Ok(Parts {

@@ -3,6 +3,7 @@
 use rand_distr::{Distribution, StandardNormal};
 use scenarios::Scenario;
 
+use super::crab::CrabField;
 use super::rng;
 
 /// The draws are cut here, in standard deviations, so that validation can check that
@@ -14,6 +15,11 @@ const CUT_SD: f64 = 3.0;
 /// `heading_error_sd_deg` above 0 the offset and heading get a normal draw each (offset
 /// first) from the seed's `run.start` stream; at 0 nothing is drawn, so a scenario without
 /// a spread starts exactly where it always did.
+///
+/// With a crab field (`terrain.crab_field`) the heading is turned by the field's `β` at the
+/// start point: the world renders the crab in the gyro, not in the chassis (see
+/// [`super::crab`]), so a machine that stands lined up with its row and will crab by `β`
+/// is one whose course, the true heading here, is the line's plus `β`.
 pub fn start_pose(s: &Scenario, line_heading_rad: f64, seed: u64) -> (f64, f64, f64) {
     let st = &s.run.start;
     let (mut offset_m, mut heading_deg) = (st.offset_m, st.heading_error_deg);
@@ -27,7 +33,11 @@ pub fn start_pose(s: &Scenario, line_heading_rad: f64, seed: u64) -> (f64, f64, 
         heading_deg += st.heading_error_sd_deg * draw();
     }
     let (x_m, y_m) = s.on_first_pass_m(st.along_m, offset_m);
-    (x_m, y_m, line_heading_rad + heading_deg.to_radians())
+    let heading_rad = line_heading_rad + heading_deg.to_radians();
+    match CrabField::of(&s.terrain.crab_field, seed) {
+        Some(crab) => (x_m, y_m, heading_rad + crab.at_rad(x_m, y_m)),
+        None => (x_m, y_m, heading_rad),
+    }
 }
 
 #[cfg(test)]
@@ -61,5 +71,22 @@ mod tests {
         let sd = (headings.iter().map(|h| h * h).sum::<f64>() / 200.0).sqrt();
         assert!((1.6..2.4).contains(&sd), "heading SD {sd}");
         assert!(headings.iter().any(|h| *h > 0.5) && headings.iter().any(|h| *h < -0.5));
+    }
+
+    /// A crab field turns the start's heading by its `β` at the start point, and nothing
+    /// else.
+    #[test]
+    fn a_crab_field_turns_the_start_by_its_crab_there() {
+        let mut s = row();
+        let (x0, y0, h0) = start_pose(&s, 0.25, 3);
+        s.terrain.crab_field.sigma = 1.5;
+        s.terrain.crab_field.seed = 5;
+        let (x, y, h) = start_pose(&s, 0.25, 3);
+        let beta = CrabField::of(&s.terrain.crab_field, 3)
+            .unwrap()
+            .at_rad(x0, y0);
+        assert_eq!((x, y), (x0, y0));
+        assert!(beta.abs() > 1e-4, "β {beta}");
+        assert!((h - (h0 + beta)).abs() < 1e-15, "{h} against {h0} + {beta}");
     }
 }

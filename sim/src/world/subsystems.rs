@@ -15,6 +15,7 @@
 //!   and the drive train the driver and the [`SpeedHold`] give (the pickup counts the rim
 //!   travel of the step).
 
+use crate::world::crab::CrabField;
 use crate::world::driver::{Driver, DriverTick, RigState};
 use crate::world::physics::{ChassisState, StepInput, World};
 use crate::world::run::Counts;
@@ -87,6 +88,8 @@ pub struct Sensors {
     pub pot: Potentiometer,
     /// The transmission's wheel-speed pickup.
     pub wheel_speed: WheelSpeedSensor,
+    /// The crab the gyro does not see (`terrain.crab_field`; `None`: off).
+    pub crab: Option<CrabField>,
 }
 
 /// What the sensors gave at one step (each `None` between its epochs).
@@ -117,6 +120,10 @@ impl Synchronize for Sensors {
             roll_rad: c.roll_rad,
             pitch_rad: c.pitch_rad,
             velocity_xy_mps: [c.velocity_mps.x, c.velocity_mps.y],
+            unseen_crab_rad: self
+                .crab
+                .as_ref()
+                .map_or(0.0, |f| f.at_rad(c.origin_m.x, c.origin_m.y)),
         };
         let attitude = self.attitude.step_motion(now.t_s, dt_since, &truth);
         let pot = now.k.is_multiple_of(self.pot.every).then(|| {
@@ -205,10 +212,14 @@ impl Synchronize for DriverPort {
         let t = now.t_s;
         if let Some(fix) = sensed.fix.filter(|f| f.delivered) {
             self.sentences.send(fix.arrival_s, fix.sentence);
+            if let Some((arrival_s, line)) = fix.vtg {
+                self.sentences.send(arrival_s, line);
+            }
         }
         while let Some((arrival, line)) = self.sentences.arrived(t) {
             counts.sentences_delivered += 1;
-            if self.ticks_follow_sentences {
+            // The ticks follow the position's sentence, not a VTG after it.
+            if self.ticks_follow_sentences && line.get(3..6) == Some(b"GGA".as_slice()) {
                 self.tick_phase = now.k % self.tick_every;
             }
             if self.driver.on_nmea(arrival, &line).is_err() {

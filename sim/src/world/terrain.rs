@@ -16,7 +16,7 @@ use vehicle_model::soil::Ground;
 
 /// One plane wave of the hardpan roughness.
 #[derive(Debug, Clone, Copy, PartialEq)]
-struct Wave {
+pub(crate) struct Wave {
     kx_per_m: f64,
     ky_per_m: f64,
     phase_rad: f64,
@@ -143,6 +143,58 @@ impl<T: Copy> NodeTiles<T> {
     }
 }
 
+/// Cells kept by a [`RecentCells`]: the three wheels' cells and room for the ones they are
+/// leaving (a wheel that stays in its cell while another crosses several keeps its own).
+const RECENT_CELLS: usize = 6;
+
+/// One entry of a [`RecentCells`]: a cell `(a, b)` and its value.
+type CellSlot<V> = Option<((usize, usize), V)>;
+
+/// What the last few cells asked for gave, by cell index: a wheel stays in its cell of a
+/// 0.25 m grid for dozens of steps, so a step finds its cell's corners (or triangles) here
+/// instead of looking the tile up and reading it again. A value is a function of its cell
+/// alone, so the memo changes no result; the oldest entry makes room.
+#[derive(Debug)]
+pub(crate) struct RecentCells<V> {
+    slots: std::cell::RefCell<[CellSlot<V>; RECENT_CELLS]>,
+    next: std::cell::Cell<usize>,
+}
+
+/// A copy starts empty: it is a cache.
+impl<V: Copy> Clone for RecentCells<V> {
+    fn clone(&self) -> Self {
+        RecentCells::new()
+    }
+}
+
+impl<V: Copy> RecentCells<V> {
+    /// No cell yet.
+    pub(crate) fn new() -> Self {
+        RecentCells {
+            slots: std::cell::RefCell::new([None; RECENT_CELLS]),
+            next: std::cell::Cell::new(0),
+        }
+    }
+
+    /// The value of `cell`, from the memo or made by `make` (and kept).
+    pub(crate) fn get_or(&self, cell: (usize, usize), make: impl FnOnce() -> V) -> V {
+        if let Some(v) = self
+            .slots
+            .borrow()
+            .iter()
+            .flatten()
+            .find_map(|(c, v)| (*c == cell).then_some(*v))
+        {
+            return v;
+        }
+        let v = make();
+        let k = self.next.get();
+        self.slots.borrow_mut()[k] = Some((cell, v));
+        self.next.set((k + 1) % RECENT_CELLS);
+        v
+    }
+}
+
 /// The soft layer's strength factor sampled on a grid (bilinear between the nodes):
 /// evaluating its waves at every wheel and physics step would cost more than the rest of the
 /// wheel's force. The nodes are made in tiles where the wheels ask.
@@ -157,6 +209,8 @@ struct StrengthField {
     half_var: f64,
     waves: Vec<Wave>,
     nodes: NodeTiles<f64>,
+    /// The corners of the cells the wheels are in.
+    recent: RecentCells<[f64; 4]>,
 }
 
 impl StrengthField {
@@ -168,20 +222,22 @@ impl StrengthField {
             (fy as usize).min(self.ny - 2),
         );
         let (u, v) = (fx - i as f64, fy - j as f64);
-        let [f00, f10, f01, f11] = self.nodes.corners(i, j, |is, js| {
-            let xs: Vec<f64> = is.map(|i| self.x0_m + i as f64 * self.step_m).collect();
-            let ys: Vec<f64> = js.map(|j| self.y0_m + j as f64 * self.step_m).collect();
-            waves_on_grid(&self.waves, &xs, &ys)
-                .into_iter()
-                .map(|w| (w - self.half_var).exp())
-                .collect()
+        let [f00, f10, f01, f11] = self.recent.get_or((i, j), || {
+            self.nodes.corners(i, j, |is, js| {
+                let xs: Vec<f64> = is.map(|i| self.x0_m + i as f64 * self.step_m).collect();
+                let ys: Vec<f64> = js.map(|j| self.y0_m + j as f64 * self.step_m).collect();
+                waves_on_grid(&self.waves, &xs, &ys)
+                    .into_iter()
+                    .map(|w| (w - self.half_var).exp())
+                    .collect()
+            })
         });
         (1.0 - v) * ((1.0 - u) * f00 + u * f10) + v * ((1.0 - u) * f01 + u * f11)
     }
 }
 
 /// The plane waves of a Gaussian random field (see [`RandomField`]).
-fn field_waves(f: &RandomField, stream_name: &str) -> Vec<Wave> {
+pub(crate) fn field_waves(f: &RandomField, stream_name: &str) -> Vec<Wave> {
     if f.sigma <= 0.0 || f.waves == 0 {
         return Vec::new();
     }
@@ -227,7 +283,7 @@ fn spectrum_waves(sp: &RoughnessSpectrum, n: u32, seed: u64) -> Vec<Wave> {
         .collect()
 }
 
-fn waves_at(waves: &[Wave], x_m: f64, y_m: f64) -> f64 {
+pub(crate) fn waves_at(waves: &[Wave], x_m: f64, y_m: f64) -> f64 {
     waves
         .iter()
         .map(|w| w.amplitude_m * (w.kx_per_m * x_m + w.ky_per_m * y_m + w.phase_rad).sin())
@@ -322,6 +378,7 @@ impl Terrain {
                 half_var: 0.5 * spec.soil_strength_field.sigma.powi(2),
                 waves: strength_waves,
                 nodes: NodeTiles::new(nx, ny),
+                recent: RecentCells::new(),
             }
         });
         Terrain {

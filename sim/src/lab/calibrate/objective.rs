@@ -158,7 +158,7 @@ impl Bound {
     /// The share of `runs` where it holds, `(k + ½)/(S + 1)` (never 0 or 1).
     pub fn share(&self, runs: &[SimRun]) -> f64 {
         let k = runs.iter().filter(|r| self.holds(r)).count();
-        off_track_mass(k, runs.len())
+        smoothed_share(k, runs.len())
     }
 }
 
@@ -197,9 +197,10 @@ impl Score {
     }
 }
 
-/// The off-track mass of `k` runs without metrics out of `s`: `(k + ½)/(s + 1)`, never 0
-/// or 1, so that neither a run off the track nor one on it is ever impossible.
-pub fn off_track_mass(k: usize, s: usize) -> f64 {
+/// The share of `k` runs out of `s`, smoothed to `(k + ½)/(s + 1)`: never 0 or 1, so that
+/// no outcome seen or unseen in a cell's runs is ever impossible. It is a cell's off-track
+/// mass (`k` runs without metrics) and a finding's share (`k` runs where it holds).
+pub fn smoothed_share(k: usize, s: usize) -> f64 {
     (k as f64 + 0.5) / (s as f64 + 1.0)
 }
 
@@ -331,7 +332,7 @@ pub fn score(
             CellScore {
                 nll: Some(0.0),
                 finished: c.logs.len(),
-                off_track_mass: off_track_mass(c.runs - c.logs.len(), c.runs),
+                off_track_mass: smoothed_share(c.runs - c.logs.len(), c.runs),
                 typical_m: (0..d).map(|k| mean.as_ref().map(|m| m[k].exp())).collect(),
                 finding_share: None,
             }
@@ -375,7 +376,7 @@ fn trial_nll(
     let (sigma, nu) = scale?;
     let n = cell.logs.len();
     let mean = cell.mean(slots.len())?;
-    let pi = off_track_mass(cell.runs - n, cell.runs);
+    let pi = smoothed_share(cell.runs - n, cell.runs);
     let m = measured.len();
     let z = DVector::from_fn(m, |i, _| t.metrics[slots[measured[i]]].unwrap_or(1.0).ln());
     let mu = DVector::from_fn(m, |i, _| mean[measured[i]]);

@@ -48,7 +48,7 @@ use std::path::Path;
 pub use paired::{compare, CellComparison, Comparison};
 
 /// One scenario of the comparison.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct ScenarioSpec {
     /// Built-in scenario name, or a scenario file relative to the compare file.
@@ -62,7 +62,7 @@ pub struct ScenarioSpec {
 }
 
 /// One candidate: a name and the fields it sets.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct CandidateSpec {
     /// Its name in tables, figures and files (a plain name: letters, digits, `-`, `_`, `.`).
@@ -78,7 +78,7 @@ pub struct CandidateSpec {
 
 /// How `--tune-first` tunes: on `seeds` training seeds from `first_seed` (disjoint from
 /// the comparison's), by a tune file's objective and search.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct TuneSettings {
     /// Training seeds per candidate evaluation.
@@ -92,7 +92,7 @@ pub struct TuneSettings {
 }
 
 /// A compare file as written.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct CompareFile {
     /// The scenarios.

@@ -3,16 +3,18 @@
 //!
 //! The field is parry's `HeightField` of the whole area, made lazily: its heights are made in
 //! tiles around the wheels ([`NodeTiles`]), and a ray is cast against the two triangles of
-//! the cell under it, built as `HeightField::triangles_at` builds them, with parry's own
-//! ray–triangle cast. For a vertical ray that is all of `HeightField`'s ray cast (its walk
-//! from cell to cell stops at the first), so the hits are those of the whole-area height
-//! field, bit for bit, and set-up and memory do not grow with the area.
+//! the cell under it, built as `HeightField::triangles_at` builds them, with parry's
+//! ray–triangle cast (written out in `DownTriangle`, what depends on the triangle alone made
+//! once per cell, and pinned to parry's by a test). For a vertical ray that is all of
+//! `HeightField`'s ray cast (its walk from cell to cell stops at the first), so the hits are
+//! those of the whole-area height field, bit for bit, and set-up and memory do not grow with
+//! the area. The cells the wheels are in keep their triangles ([`RecentCells`]).
 
 use super::body::{from_rapier, to_rapier};
-use crate::world::terrain::{NodeTiles, Terrain};
+use crate::world::terrain::{NodeTiles, RecentCells, Terrain};
 use nalgebra::Vector3;
-use rapier3d::parry::query::{Ray, RayCast, RayIntersection};
-use rapier3d::parry::shape::Triangle;
+use rapier3d::parry::query::{Ray, RayIntersection};
+use rapier3d::parry::shape::{FeatureId, Triangle};
 use rapier3d::prelude::*;
 
 /// The hardpan of the terrain's area as a height field of `nrows × ncols` nodes: row `i`
@@ -32,6 +34,10 @@ pub(super) struct HardpanField {
     sy_m: f64,
     /// Heights by (column, row).
     nodes: NodeTiles<f32>,
+    /// The triangles of the cells the wheels are in, by (row, column).
+    recent: RecentCells<(DownTriangle, DownTriangle)>,
+    /// A ray straight down in the field's frame, as `Ray::inverse_transform_by` turns it.
+    down_local: Vector,
 }
 
 impl HardpanField {
@@ -55,6 +61,8 @@ impl HardpanField {
             sx_m,
             sy_m,
             nodes: NodeTiles::new(ncols, nrows),
+            recent: RecentCells::new(),
+            down_local: Ray::new(Vector::ZERO, DOWN).inverse_transform_by(&pose).dir,
         }
     }
 
@@ -92,9 +100,15 @@ impl HardpanField {
             return None;
         }
         let (i, j) = self.cell_at(o)?;
-        let (tri1, tri2) = self.triangles_at(terrain, i, j);
-        let hit1 = tri1.cast_local_ray_and_get_normal(&local, max_toi, true);
-        let hit2 = tri2.cast_local_ray_and_get_normal(&local, max_toi, true);
+        let (tri1, tri2) = self.recent.get_or((i, j), || {
+            let (t1, t2) = self.triangles_at(terrain, i, j);
+            (
+                DownTriangle::new(&t1, self.down_local),
+                DownTriangle::new(&t2, self.down_local),
+            )
+        });
+        let hit1 = tri1.cast(&local, max_toi);
+        let hit2 = tri2.cast(&local, max_toi);
         let hit = match (hit1, hit2) {
             (Some(h1), Some(h2)) => Some(if h1.time_of_impact < h2.time_of_impact {
                 h1
@@ -145,6 +159,88 @@ impl HardpanField {
     }
 }
 
+/// The direction of the wheels' rays, rapier axes: straight down.
+const DOWN: Vector = Vector::new(0.0, -1.0, 0.0);
+
+/// A cell's triangle made ready for rays straight down: parry's ray–triangle cast
+/// (`Triangle::cast_local_ray_and_get_normal`, its `local_ray_intersection_with_triangle`)
+/// written out with what depends on the triangle and the ray's direction alone (the edges,
+/// the normal, its component along the ray, its unit vector and the inverse) computed once per
+/// cell instead of once per ray; the rest with parry's operations in its order. The test at
+/// the end casts both ways and compares every bit; it is what fails if a parry upgrade changes
+/// its cast.
+#[derive(Debug, Clone, Copy)]
+struct DownTriangle {
+    a: Vector,
+    ab: Vector,
+    ac: Vector,
+    /// `ab × ac`.
+    n: Vector,
+    /// `n · dir`, signed.
+    d: Real,
+    /// `1 / |d|`.
+    inv_d: Real,
+    /// `n` normalised (`n` itself where `d = 0`, which no ray hits).
+    unit_n: Vector,
+}
+
+impl DownTriangle {
+    /// `tri` for rays along `dir`.
+    fn new(tri: &Triangle, dir: Vector) -> Self {
+        let (ab, ac) = (tri.b - tri.a, tri.c - tri.a);
+        let n = ab.cross(ac);
+        let d = n.dot(dir);
+        DownTriangle {
+            a: tri.a,
+            ab,
+            ac,
+            n,
+            d,
+            inv_d: 1.0 / d.abs(),
+            unit_n: if d == 0.0 { n } else { n.normalize() },
+        }
+    }
+
+    /// The hit of `ray` (along the direction this was made for) within `max_toi`, as
+    /// `Triangle::cast_local_ray_and_get_normal(ray, max_toi, true)` gives it.
+    fn cast(&self, ray: &Ray, max_toi: Real) -> Option<RayIntersection> {
+        if self.d == 0.0 {
+            return None;
+        }
+        let ap = ray.origin - self.a;
+        let t = ap.dot(self.n);
+        if (t < 0.0 && self.d < 0.0) || (t > 0.0 && self.d > 0.0) {
+            return None;
+        }
+        let fid = if self.d < 0.0 { 0 } else { 1 };
+        let d = self.d.abs();
+        let e = -ray.dir.cross(ap);
+        let (time_of_impact, normal) = if t < 0.0 {
+            let v = -self.ac.dot(e);
+            if v < 0.0 || v > d {
+                return None;
+            }
+            let w = self.ab.dot(e);
+            if w < 0.0 || v + w > d {
+                return None;
+            }
+            (-t * self.inv_d, -self.unit_n)
+        } else {
+            let v = self.ac.dot(e);
+            if v < 0.0 || v > d {
+                return None;
+            }
+            let w = -self.ab.dot(e);
+            if w < 0.0 || v + w > d {
+                return None;
+            }
+            (t * self.inv_d, self.unit_n)
+        };
+        (time_of_impact <= max_toi)
+            .then(|| RayIntersection::new(time_of_impact, normal, FeatureId::Face(fid)))
+    }
+}
+
 /// What lies under the machine in one step: the terrain's queries and the hardpan's height
 /// field.
 pub(super) struct Underfoot<'a> {
@@ -160,10 +256,7 @@ impl Underfoot<'_> {
     /// on a grid line).
     pub fn hardpan_below(&self, p: &Vector3<f64>) -> (f64, Vector3<f64>) {
         let top = 2.0;
-        let ray = Ray::new(
-            to_rapier(&(p + Vector3::new(0.0, 0.0, top))),
-            Vector::new(0.0, -1.0, 0.0),
-        );
+        let ray = Ray::new(to_rapier(&(p + Vector3::new(0.0, 0.0, top))), DOWN);
         if let Some(hit) = self
             .hardpan
             .cast_down(self.terrain, &ray, 2.0 * top as f32 + 2.0)
@@ -174,5 +267,80 @@ impl Underfoot<'_> {
             }
         }
         (self.terrain.hardpan_height_m(p.x, p.y), Vector3::z())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rapier3d::parry::query::RayCast;
+
+    /// The bits of a hit: its time, its normal and its face.
+    fn bits(h: Option<RayIntersection>) -> Option<(u32, [u32; 3], FeatureId)> {
+        h.map(|h| {
+            let n = h.normal;
+            (
+                h.time_of_impact.to_bits(),
+                [n.x.to_bits(), n.y.to_bits(), n.z.to_bits()],
+                h.feature,
+            )
+        })
+    }
+
+    #[test]
+    fn the_prepared_cast_is_parrys_bit_for_bit() {
+        // A fixed stream of numbers in [-1, 1) (an LCG: no seed to manage).
+        let mut state: u64 = 0x2545_f491_4f6c_dd1d;
+        let mut next = move || {
+            state = state
+                .wrapping_mul(6_364_136_223_846_793_005)
+                .wrapping_add(1_442_695_040_888_963_407);
+            (state >> 40) as f32 / (1u64 << 23) as f32 - 1.0
+        };
+        let mut hits = 0;
+        for _ in 0..2_000 {
+            // Triangles like a cell's (both windings: the second flips the normal down), and
+            // ones tilted anyhow.
+            let (x0, z0, w) = (next() * 100.0, next() * 100.0, 0.25 + 0.2 * next());
+            let h = [next(), next(), next()].map(|v| 0.3 * v);
+            let cell = Triangle::new(
+                Vector::new(x0, h[0], z0),
+                Vector::new(x0, h[1], z0 + w),
+                Vector::new(x0 + w, h[2], z0),
+            );
+            let flipped = Triangle::new(cell.a, cell.c, cell.b);
+            let tilted = Triangle::new(
+                Vector::new(x0, h[0], z0),
+                Vector::new(x0 + w * next(), 2.0 * h[1], z0 + w),
+                Vector::new(x0 + w, h[2], z0 + w * next()),
+            );
+            for tri in [cell, flipped, tilted] {
+                let prepared = DownTriangle::new(&tri, DOWN);
+                // Inside, on the edges and corners (the diagonal shared with the next
+                // triangle), outside, from above and from below.
+                for (u, v) in [(0.3, 0.3), (0.0, 0.5), (0.5, 0.5), (1.0, 0.0), (0.0, 0.0)]
+                    .into_iter()
+                    .chain((0..6).map(|_| (0.5 + 0.7 * next(), 0.5 + 0.7 * next())))
+                {
+                    for y in [2.0, 0.05, -2.0] {
+                        let o = tri.a + (tri.b - tri.a) * u + (tri.c - tri.a) * v;
+                        let ray = Ray::new(Vector::new(o.x, y, o.z), DOWN);
+                        let theirs = tri.cast_local_ray_and_get_normal(&ray, 6.0, true);
+                        hits += usize::from(theirs.is_some());
+                        assert_eq!(
+                            bits(prepared.cast(&ray, 6.0)),
+                            bits(theirs),
+                            "{tri:?} {ray:?}"
+                        );
+                        assert_eq!(
+                            bits(prepared.cast(&ray, 0.5)),
+                            bits(tri.cast_local_ray_and_get_normal(&ray, 0.5, true)),
+                            "{tri:?} {ray:?} within 0.5"
+                        );
+                    }
+                }
+            }
+        }
+        assert!(hits > 20_000, "{hits} hits: the cases reach the triangles");
     }
 }

@@ -124,18 +124,18 @@ impl TyreContact {
             v_lat_mps: v_lat,
             drive,
         };
-        let mut f = tyre.forces_in(soil.ground, &state, soil.strength);
-        let mut thrust = (0.0, 0.0);
-        if let Drive::Speed { rim_speed_mps } = drive {
-            let nudged = WheelContactState {
-                drive: Drive::Speed {
-                    rim_speed_mps: rim_speed_mps + DIFF_EPS_MPS,
-                },
-                ..state
-            };
-            let up = tyre.thrust_in(soil.ground, &nudged, soil.strength);
-            thrust = (f.thrust_n, (up - f.thrust_n) / DIFF_EPS_MPS);
-        }
+        // A driven wheel's thrust slope for the differentials: its thrust at a nudged rim
+        // speed, computed with its forces.
+        let (mut f, thrust) = if let Drive::Speed { rim_speed_mps } = drive {
+            let nudged_mps = rim_speed_mps + DIFF_EPS_MPS;
+            let (f, up) = tyre.forces_and_thrust_at(soil.ground, &state, soil.strength, nudged_mps);
+            (f, (f.thrust_n, (up - f.thrust_n) / DIFF_EPS_MPS))
+        } else {
+            (
+                tyre.forces_in(soil.ground, &state, soil.strength),
+                (0.0, 0.0),
+            )
+        };
         let frame = ContactFrame {
             normal,
             long_dir,
@@ -179,7 +179,8 @@ impl TyreContact {
         };
         let slide_lat = v_lat + g_lat;
         let v_stick = self.tyre.model.low_speed_regularisation_mps;
-        let standing = v_long.hypot(v_lat) < v_stick && rim.is_none_or(|r| r.abs() < v_stick);
+        // The rim first: a driven wheel at working speed is not standing, and needs no hypot.
+        let standing = rim.is_none_or(|r| r.abs() < v_stick) && v_long.hypot(v_lat) < v_stick;
         if standing {
             // Static friction, resolved for all wheels together.
             let long_limit = match drive {

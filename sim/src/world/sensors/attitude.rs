@@ -62,6 +62,8 @@ pub struct AttitudeSensor {
     heading_error_rad: f64,
     /// The internal low-pass, `None` when `filter_tau_s` is 0.
     lag: Option<Lag>,
+    /// The unseen crab at the last step, rad, for its rate (`None` before the first).
+    last_crab_rad: Option<f64>,
 }
 
 /// The truth the attitude sensor senses at one physics step.
@@ -78,6 +80,10 @@ pub struct TrueMotion {
     /// Horizontal velocity (field x, y), m/s: its part along the heading with the yaw rate
     /// gives the lateral acceleration `v ω`.
     pub velocity_xy_mps: [f64; 2],
+    /// The machine's crab where it stands, rad (`world::crab`): its course minus its
+    /// heading as the gyro would see it. The sensor reports the heading less this (and the
+    /// yaw rate less its rate of change); 0 without a crab field.
+    pub unseen_crab_rad: f64,
 }
 
 /// What the attitude sensor's internal low-pass acts on, the truth at one step.
@@ -171,6 +177,7 @@ impl AttitudeSensor {
             turn_on_bias_radps,
             heading_error_rad: 0.0,
             lag: (params.filter_tau_s > 0.0).then(|| Lag::new(params.filter_tau_s)),
+            last_crab_rad: None,
             params,
         })
     }
@@ -229,6 +236,7 @@ impl AttitudeSensor {
             roll_rad: true_roll_rad,
             pitch_rad: true_pitch_rad,
             velocity_xy_mps: [0.0, 0.0],
+            unseen_crab_rad: 0.0,
         };
         self.step_motion(t_s, dt_s, &truth)
     }
@@ -248,6 +256,7 @@ impl AttitudeSensor {
             heading_rad: true_heading_rad,
             yaw_rate_radps: true_yaw_rate_radps,
             pitch_rad: true_pitch_rad,
+            unseen_crab_rad: crab_rad,
             ..
         } = *truth_now;
         let true_roll_rad = self.levelled_roll_rad(truth_now);
@@ -259,9 +268,16 @@ impl AttitudeSensor {
             self.heading_error_rad += (self.turn_on_bias_radps + bias_mean) * dt_s
                 + self.arw_rad_per_sqrt_s * dt_s.sqrt() * normal(&mut self.gyro_rng);
         }
+        // What the gyro senses of the crab: nothing, so its heading is the course less `β`
+        // (with `β` = 0 both subtractions are exact no-ops).
+        let crab_rate_radps = match self.last_crab_rad {
+            Some(prev) if dt_s.is_finite() && dt_s > 0.0 => (crab_rad - prev) / dt_s,
+            _ => 0.0,
+        };
+        self.last_crab_rad = Some(crab_rad);
         let mut truth = AttitudeTruth {
-            heading_change_rad: true_heading_rad - self.initial_true_heading_rad,
-            yaw_rate_radps: true_yaw_rate_radps,
+            heading_change_rad: true_heading_rad - self.initial_true_heading_rad - crab_rad,
+            yaw_rate_radps: true_yaw_rate_radps - crab_rate_radps,
             roll_rad: true_roll_rad,
             pitch_rad: true_pitch_rad,
         };
@@ -354,6 +370,46 @@ mod tests {
             );
             assert!(median > 0.0);
         }
+    }
+
+    /// An unseen crab `β(t)` comes out of the heading and its rate out of the yaw rate:
+    /// with noise off, heading = zero + Δψ − β and rate = ω − (β − β_prev)/dt, exactly.
+    #[test]
+    fn an_unseen_crab_is_taken_off_the_heading_and_its_rate_off_the_yaw_rate() {
+        let p = AttitudeParams {
+            noise_enabled: false,
+            heading_zero_rad: 0.2,
+            ..AttitudeParams::default()
+        };
+        let mut s = AttitudeSensor::new(p, 1, 1.0).unwrap();
+        let beta = |t: f64| 0.02 * (0.5 * t).sin();
+        let dt = 0.05;
+        let mut n = 0;
+        for k in 0..200u32 {
+            let t = f64::from(k) * dt;
+            let psi = 1.0 + 0.1 * t;
+            let truth = TrueMotion {
+                heading_rad: psi,
+                yaw_rate_radps: 0.1,
+                roll_rad: 0.0,
+                pitch_rad: 0.0,
+                velocity_xy_mps: [0.0, 0.7],
+                unseen_crab_rad: beta(t),
+            };
+            let a = s
+                .step_motion(t, if k == 0 { 0.0 } else { dt }, &truth)
+                .unwrap();
+            let expect = wrap_angle_rad(0.2 + 0.1 * t - beta(t));
+            assert!((a.heading_rad - expect).abs() < 1e-12, "t {t}");
+            let rate = if k == 0 {
+                0.1
+            } else {
+                0.1 - (beta(t) - beta(t - dt)) / dt
+            };
+            assert!((a.yaw_rate_radps - rate).abs() < 1e-12, "t {t}");
+            n += 1;
+        }
+        assert_eq!(n, 200);
     }
 
     #[test]
@@ -581,6 +637,7 @@ mod tests {
                 roll_rad: 0.01,
                 pitch_rad: 0.0,
                 velocity_xy_mps: [1.2 * 0.3_f64.sin(), 1.2 * 0.3_f64.cos()],
+                unseen_crab_rad: 0.0,
             };
             let a = s.step_motion(0.0, 0.0, &truth).unwrap();
             let expect = 0.01 - gain * (1.2 * 0.2 / g).atan();

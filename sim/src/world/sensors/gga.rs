@@ -178,17 +178,23 @@ pub fn sentence(epoch: &GgaEpoch, decimals: GgaDecimals) -> Vec<u8> {
         body.push(b',');
         body.extend_from_slice(f.as_bytes());
     }
+    framed(&body)
+}
+
+/// `$`, the body (address and fields), `*` and the XOR of the body's bytes as two
+/// uppercase hex digits: every sentence the receiver prints ends so.
+pub(super) fn framed(body: &[u8]) -> Vec<u8> {
     let xor = body.iter().fold(0u8, |acc, b| acc ^ b);
     let mut line = Vec::with_capacity(body.len() + 4);
     line.push(b'$');
-    line.extend_from_slice(&body);
+    line.extend_from_slice(body);
     line.push(b'*');
     line.extend_from_slice(&hex_byte(xor));
     line
 }
 
 /// Whether a talker can be sent as given: two uppercase letters, not a proprietary `P…`.
-fn is_talker(t: [u8; 2]) -> bool {
+pub(super) fn is_talker(t: [u8; 2]) -> bool {
     t[0].is_ascii_uppercase() && t[1].is_ascii_uppercase() && t[0] != b'P'
 }
 
@@ -209,7 +215,7 @@ fn quality_digit(q: FixQuality) -> u8 {
 
 /// `x` to `decimals` decimals, kept within `lo..=hi` (the field's width), empty if not
 /// finite. Compared, not `max`/`min`, so that a `-0.0` stays `-0.0` whatever the platform.
-fn fixed(x: f64, decimals: usize, lo: f64, hi: f64) -> String {
+pub(super) fn fixed(x: f64, decimals: usize, lo: f64, hi: f64) -> String {
     if !x.is_finite() {
         return String::new();
     }

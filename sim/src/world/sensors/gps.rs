@@ -35,6 +35,7 @@
 //! not those a receiver stepped at every epoch would have made.
 
 use super::gga::{self, ClockTime, GgaDecimals, GgaEpoch, Solution};
+use super::vtg::{self, VtgEpoch};
 use super::{normal, EpochClock, GaussMarkov};
 use crate::world::rng::{self, Stream};
 use controller::geodesy::FieldFrame;
@@ -70,6 +71,10 @@ pub struct GpsFix {
     /// `false` when the sentence was lost on the way: the caller must not hand it to the
     /// controller. It is returned anyway so the log can record the loss.
     pub delivered: bool,
+    /// With `vtg` set: the epoch's `VTG` line (without CR LF) and when its last byte
+    /// arrives, seconds. It follows the `GGA` on the line, so it arrives after it by its
+    /// own bytes' time, and it is lost with it.
+    pub vtg: Option<(f64, Vec<u8>)>,
 }
 
 /// The simulated RTK-GPS receiver. Build it with [`GpsReceiver::new`], call
@@ -92,6 +97,12 @@ pub struct GpsReceiver {
     float_error: [GaussMarkov; 3],
     /// The epoch of the last fix made, which the error processes stand at.
     last_k: Option<u64>,
+    /// The velocity's white noise (`"gps.velocity"`), drawn only when `vtg` is set.
+    velocity_rng: Stream,
+    /// With `vtg` set, the last call's time and true antenna position: the velocity a
+    /// `VTG` reports is the antenna's over the last physics step, as the receiver's
+    /// Doppler sees the antenna move (its sway on the mast included).
+    last_truth: Option<(f64, Vector3<f64>)>,
 }
 
 impl GpsReceiver {
@@ -132,6 +143,8 @@ impl GpsReceiver {
             bias,
             float_error,
             last_k: None,
+            velocity_rng: rng::stream(seed, "gps.velocity"),
+            last_truth: None,
             params,
             frame,
         })
@@ -150,8 +163,45 @@ impl GpsReceiver {
     /// documentation): work follows the fixes delivered, not the epochs passed.
     pub fn step(&mut self, t_s: f64, antenna_true_field_m: Vector3<f64>) -> Option<GpsFix> {
         let due = self.clock.due(t_s);
+        let before = if self.params.vtg {
+            self.last_truth.replace((t_s, antenna_true_field_m))
+        } else {
+            None
+        };
         let k = due.end.checked_sub(1).filter(|_| !due.is_empty())?;
-        Some(self.fix(k, antenna_true_field_m))
+        let mut fix = self.fix(k, antenna_true_field_m);
+        if self.params.vtg {
+            let velocity = match before {
+                Some((t0, p0)) if t_s > t0 => (antenna_true_field_m - p0) / (t_s - t0),
+                _ => Vector3::zeros(),
+            };
+            fix.vtg = Some(self.vtg_line(&fix, velocity));
+        }
+        Some(fix)
+    }
+
+    /// The `VTG` of `fix`: the antenna's true horizontal velocity plus white noise, as a
+    /// course from true north and a speed, sent after the `GGA`.
+    fn vtg_line(&mut self, fix: &GpsFix, velocity_field_mps: Vector3<f64>) -> (f64, Vec<u8>) {
+        let p = &self.params;
+        let sigma = if p.noise_enabled {
+            p.velocity_sigma_mps
+        } else {
+            0.0
+        };
+        let vx = velocity_field_mps.x + sigma * normal(&mut self.velocity_rng);
+        let vy = velocity_field_mps.y + sigma * normal(&mut self.velocity_rng);
+        // A field heading is clockwise from +y; the frame turns it to an azimuth.
+        let course_rad = self.frame.azimuth_from_field_heading(vx.atan2(vy));
+        let line = vtg::sentence(&VtgEpoch {
+            talker: self.talker,
+            quality: fix.quality,
+            course_rad,
+            speed_mps: vx.hypot(vy),
+        });
+        let transmission_s =
+            (line.len() + LINE_ENDING_BYTES) as f64 * BITS_PER_BYTE / f64::from(p.baud);
+        (fix.arrival_s + transmission_s, line)
     }
 
     /// Advances the error processes to epoch `k` and makes its fix.
@@ -231,6 +281,7 @@ impl GpsReceiver {
             true_field_m: truth_m,
             quality,
             delivered: !(p.noise_enabled && lost),
+            vtg: None,
         }
     }
 }
@@ -313,6 +364,76 @@ mod tests {
             ));
             assert!((back - truth()).norm() < 1e-3);
         }
+    }
+
+    /// The fixes of a receiver stepped at 200 Hz along a straight track at `speed_mps` and
+    /// field heading `heading_rad` (clockwise from +y), the antenna 2.5 m up.
+    fn moving(params: GpsParams, seed: u64, heading_rad: f64, speed_mps: f64) -> Vec<GpsFix> {
+        let mut rx = GpsReceiver::new(params, frame(), seed).unwrap();
+        let v = Vector3::new(heading_rad.sin(), heading_rad.cos(), 0.0) * speed_mps;
+        (0..2_000)
+            .filter_map(|k| {
+                let t = f64::from(k) * 0.005;
+                rx.step(t, truth() + v * t)
+            })
+            .collect()
+    }
+
+    fn parse_vtg(line: &[u8]) -> controller::nmea::Vtg {
+        match parse(line).unwrap() {
+            Sentence::Vtg(v) => v,
+            other => panic!("not VTG: {other:?}"),
+        }
+    }
+
+    #[test]
+    fn without_vtg_set_no_vtg_is_made() {
+        assert!(moving(GpsParams::default(), 1, 0.3, 0.7)
+            .iter()
+            .all(|f| f.vtg.is_none()));
+    }
+
+    #[test]
+    fn a_vtg_reports_the_antennas_course_and_speed_after_the_gga() {
+        let fr = frame();
+        let exact = GpsParams {
+            vtg: true,
+            noise_enabled: false,
+            ..GpsParams::default()
+        };
+        for (heading_rad, v) in [(0.3, 0.7), (-2.0, 0.3), (std::f64::consts::PI, 1.2)] {
+            let fixes = moving(exact.clone(), 4, heading_rad, v);
+            assert_eq!(fixes.len(), 10);
+            // The first fix has no step before it to take a velocity from.
+            for f in &fixes[1..] {
+                let (arrival_s, line) = f.vtg.as_ref().unwrap();
+                let g = parse_vtg(line);
+                assert!((g.speed_mps().unwrap() - v).abs() < 1e-3, "{g:?}");
+                let course = fr.field_heading_from_azimuth(g.course_true_deg.unwrap().to_radians());
+                let diff = wrap(course - heading_rad);
+                assert!(diff.abs() < 1e-4, "course {course} against {heading_rad}");
+                assert_eq!(g.mode, Some('D'));
+                let wire_s = (line.len() + 2) as f64 * 10.0 / 19_200.0;
+                assert!((arrival_s - f.arrival_s - wire_s).abs() < 1e-12);
+            }
+        }
+        // With noise, the speed scatters by about velocity_sigma_mps.
+        let noisy = GpsParams {
+            vtg: true,
+            velocity_sigma_mps: 0.05,
+            ..GpsParams::default()
+        };
+        let errors: Vec<f64> = (0..40)
+            .flat_map(|seed| moving(noisy.clone(), seed, 0.3, 0.7).into_iter().skip(1))
+            .map(|f| parse_vtg(&f.vtg.unwrap().1).speed_mps().unwrap() - 0.7)
+            .collect();
+        let rms = (errors.iter().map(|e| e * e).sum::<f64>() / errors.len() as f64).sqrt();
+        assert!((0.035..0.065).contains(&rms), "speed error RMS {rms}");
+    }
+
+    fn wrap(a: f64) -> f64 {
+        use std::f64::consts::{PI, TAU};
+        (a + PI).rem_euclid(TAU) - PI
     }
 
     #[test]

@@ -7,6 +7,8 @@
 //! - [`gga`]: the receiver's own `GGA` printer (ddmm.mmmm with its rounding and carry, the
 //!   time with its carry, the checksum), written apart from the controller's formatter so
 //!   that a bug in either shows as a disagreement (`sim/tests/gga_oracle.rs`).
+//! - [`vtg`]: the receiver's `VTG` printer (course from true north, knots and km/h, the
+//!   mode letter), for a receiver set to send one after each `GGA` (`gps.vtg`).
 //! - [`attitude`]: the strapdown attitude sensor (RAH150 in the paper): a heading integrated
 //!   from a gyro that drifts (angle random walk, bias instability, turn-on bias), the yaw
 //!   rate, roll and pitch.
@@ -28,6 +30,7 @@
 pub mod attitude;
 pub mod gga;
 pub mod gps;
+pub mod vtg;
 pub mod wheel_speed;
 
 pub use attitude::AttitudeSensor;
