@@ -19,6 +19,10 @@ pub const BUILTIN: &[(&str, &str)] = &[
         "paper-row-1.2",
         include_str!("../builtin/paper-row-1.2.json"),
     ),
+    (
+        "paper-machine-0.7",
+        include_str!("../builtin/paper-machine-0.7.json"),
+    ),
     ("go-turn-back", include_str!("../builtin/go-turn-back.json")),
     ("paddy-field", include_str!("../builtin/paddy-field.json")),
     (
@@ -28,7 +32,9 @@ pub const BUILTIN: &[(&str, &str)] = &[
 ];
 
 /// The sweep behind `paddysim table`: the paper's Table 1, 3 speeds with their gains × 9
-/// target point distances (a `sim::sweep::SweepFile`).
+/// target point distances on the paper's machine (`paper-machine-0.7`), the PID alone (the
+/// stationary angle's limit out of reach: the paper tuned the PID on these trials and tried
+/// the stationary angle only afterwards) (a `sim::sweep::SweepFile`).
 pub const TABLE1_SWEEP: &str = include_str!("../builtin/table1-sweep.json");
 
 /// The default search of `paddysim tune`: L_T, Kp, Ki, Kd and the stationary steering

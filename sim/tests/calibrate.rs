@@ -161,7 +161,8 @@ fn the_built_in_calibrate_file_is_printed() {
     ok(&o);
     let doc: Value = serde_json::from_slice(&o.stdout).unwrap();
     assert_eq!(doc["observations"], "builtin:table1");
-    assert_eq!(doc["params"].as_array().unwrap().len(), 6);
+    assert_eq!(doc["params"].as_array().unwrap().len(), 3);
+    assert_eq!(doc["findings"].as_array().unwrap().len(), 3);
 }
 
 /// Shards are independent restarts: each searches in its own `restart-K/`, the first done

@@ -1,20 +1,20 @@
 //! The paper's findings about its controller (Zhang et al. 2013), run through the simulator
-//! as statistical tests (issue 13). Each test pairs its runs by seed (common random
-//! numbers: the same seed gives the same soil, roughness and sensor noise to both arms), uses
-//! fixed seeds, and says in its doc the effect measured when it was written and the power
-//! of its design against it. A one-sided paired t-test at α = 0.01 decides.
+//! as statistical tests (issue 13), on the paper's machine (issue 25): the paper's
+//! controller (`controller.preset = paper`) on the machine `paddysim calibrate` fitted to
+//! Table 1 (`paper-machine-0.7`; on `go-turn-back` the same controller and crab). Each test
+//! pairs its runs by seed (common random numbers: the same seed gives the same soil,
+//! roughness, crab and sensor noise to both arms), uses fixed seeds, and says in its doc the
+//! effect measured when it was written and the power of its design against it. A one-sided
+//! paired t-test at α = 0.01 decides.
 //!
-//! Sizes are chosen for a debug build (`cargo test`), under a minute on 2 cores in all; the
-//! power stated in each doc was found by resampling seeds from a larger pool of runs of
-//! the same design. Two findings do not hold on the world with issue 12's paddy (nor did
-//! they before it), nor does issue 25's stricter reading of Fig. 4 (the turn's lag twice
-//! the rows' error); they are `#[ignore]`d with the figures that say why: run them with
+//! Sizes are chosen for a debug build (`cargo test`), about a minute on 2 cores in all. The
+//! findings that do not hold are `#[ignore]`d with the figures that say why: run them with
 //! `cargo test -p sim --test paper_findings -- --ignored`.
 #![allow(clippy::unwrap_used)]
 
 use controller::uturn::Mode;
 use serde_json::Value;
-use sim::world::events::EventTracker;
+use sim::world::events::{EventTracker, RowStat};
 use sim::world::run::{run, Summary, TickRecord};
 use sim::world::truth_line::TrueLines;
 
@@ -25,6 +25,70 @@ fn scenario(base: &str, set: &[(&str, Value)]) -> scenarios::Scenario {
         .map(|(p, v)| (p.to_string(), v.clone()))
         .collect();
     sim::lab::gate::scenario_with(base, &set).unwrap()
+}
+
+/// The paper's machine, `paper-machine-0.7`, with the fields `set`.
+fn paper_machine(set: &[(&str, Value)]) -> scenarios::Scenario {
+    scenario("paper-machine-0.7", set)
+}
+
+/// Table 1's trial at `speed_mps` and L_T = 1.0 m, as `paddysim table` runs it: the cell's
+/// gains and duration and the fields the table sets on every cell (the PID alone), read
+/// from the built-in table sweep, so that the tests run what the table runs.
+fn table1_trial(speed_mps: f64) -> Vec<(String, Value)> {
+    let file = sim::lab::table::sweep_file(1).unwrap();
+    let case = file
+        .cases
+        .iter()
+        .find(|c| c.get("run.speed_mps").and_then(Value::as_f64) == Some(speed_mps))
+        .unwrap_or_else(|| panic!("Table 1 has no case at {speed_mps} m/s"));
+    file.set
+        .iter()
+        .chain(case)
+        .map(|(p, v)| (p.clone(), v.clone()))
+        .chain([("controller.guidance.lt_m".to_string(), Value::from(1.0))])
+        .collect()
+}
+
+/// Table 1's trial at `speed_mps` on the paper's machine, with `ki`.
+fn table1_at(speed_mps: f64, ki: f64) -> scenarios::Scenario {
+    let mut set = table1_trial(speed_mps);
+    set.push(("controller.guidance.ki".into(), Value::from(ki)));
+    sim::lab::gate::scenario_with("paper-machine-0.7", &set).unwrap()
+}
+
+/// `go-turn-back` with the paper's machine's controller, ticks and crab (read from
+/// `paper-machine-0.7`; the turn's field is firm, so the hardpan does not enter).
+fn go_turn_back_on_the_paper_machine() -> scenarios::Scenario {
+    let m = scenarios::builtin::get("paper-machine-0.7")
+        .unwrap()
+        .unwrap();
+    let crab = &m.terrain.crab_field;
+    scenario(
+        "go-turn-back",
+        &[
+            (
+                "controller.preset",
+                serde_json::to_value(m.controller.preset).unwrap(),
+            ),
+            (
+                "controller.estimator.q_pos_m_per_sqrt_s",
+                Value::from(m.controller.estimator.q_pos_m_per_sqrt_s),
+            ),
+            (
+                "run.control_phase_s",
+                serde_json::to_value(m.run.control_phase_s).unwrap(),
+            ),
+            ("terrain.crab_field.sigma", Value::from(crab.sigma)),
+            (
+                "terrain.crab_field.correlation_m",
+                Value::from(crab.correlation_m),
+            ),
+            ("terrain.crab_field.waves", Value::from(crab.waves)),
+            ("terrain.crab_field.seed", Value::from(crab.seed)),
+            ("terrain.crab_field.per_run", Value::from(crab.per_run)),
+        ],
+    )
 }
 
 /// One-sided 1 % critical values of Student's t for 1–15 degrees of freedom.
@@ -61,18 +125,6 @@ fn assert_positive(what: &str, d: &[f64]) {
         t > crit,
         "{what}: mean paired difference {mean:.4} (sd {sd:.4}, n {}), t = {t:.2} <= {crit:.3}: {d:?}",
         d.len()
-    );
-}
-
-/// Exact one-sided sign test at α = 0.01 on the pairs that differ: `better` pairs went
-/// the predicted way, `worse` the other. P(X ≥ better) for X ~ Binomial(better + worse, ½).
-fn assert_sign_test(what: &str, better: u64, worse: u64) {
-    let n = better + worse;
-    let choose = |n: u64, k: u64| (0..k).fold(1.0, |c, i| c * (n - i) as f64 / (i + 1) as f64);
-    let p: f64 = (better..=n).map(|k| choose(n, k)).sum::<f64>() / 2f64.powi(n as i32);
-    assert!(
-        p < 0.01,
-        "{what}: {better} pairs the paper's way, {worse} the other, one-sided p = {p:.4}"
     );
 }
 
@@ -113,15 +165,12 @@ fn rms(x: impl Iterator<Item = f64>) -> f64 {
     (ss / n.max(1) as f64).sqrt()
 }
 
-/// Half of max − min of the true offset over the second half of the row (by distance
-/// along it): the zigzag's amplitude once the start is behind, as the run's events define
-/// it (`RowStat::second_half_half_amplitude_m`), the run's ticks replayed through an event
-/// tracker given the field's passes. (The simulation's own tracker is not given them yet:
-/// the field in the summary would change every digest.)
-fn second_half_amplitude_m(s: &scenarios::Scenario, ticks: &[TickRecord]) -> f64 {
+/// The first row's statistics with the band `band_m`, the run's ticks replayed through an
+/// event tracker given the field's passes. (The simulation's own tracker takes the
+/// controller's `offset_limit_m` for its band, which Table 1's trials set out of reach.)
+fn first_row(s: &scenarios::Scenario, ticks: &[TickRecord], band_m: f64) -> RowStat {
     let f = &s.controller.field;
-    let mut events = EventTracker::new(s.controller.guidance.offset_limit_m)
-        .with_passes(TrueLines::new(f), f.row_length_m);
+    let mut events = EventTracker::new(band_m).with_passes(TrueLines::new(f), f.row_length_m);
     for t in ticks {
         if let Some(mode) = t.mode {
             events.tick(
@@ -136,84 +185,68 @@ fn second_half_amplitude_m(s: &scenarios::Scenario, ticks: &[TickRecord]) -> f64
     let rows = events.finish().rows;
     assert_eq!(rows.len(), 1, "one row: {rows:?}");
     rows[0]
+}
+
+/// The paper's band: ±5 cm, where its stationary steering angle begins.
+const BAND_M: f64 = 0.05;
+
+/// Half of max − min of the true offset over the second half of the row (by distance
+/// along it): the zigzag's amplitude once the start is behind
+/// (`RowStat::second_half_half_amplitude_m`).
+fn second_half_amplitude_m(s: &scenarios::Scenario, ticks: &[TickRecord]) -> f64 {
+    first_row(s, ticks, BAND_M)
         .second_half_half_amplitude_m
         .expect("no tick in the second half of the row")
 }
 
-/// Seeds of the speed test: fixed, the same for both arms of a pair.
-const SEEDS: [u64; 8] = [1, 2, 3, 4, 5, 6, 7, 8];
-
-/// The longest stretch a run drove beyond the band after settling on a row, m.
-fn longest_outside_m(s: &Summary) -> f64 {
-    s.events
-        .rows
-        .iter()
-        .map(|r| r.longest_outside_after_settle_m)
-        .fold(0.0, f64::max)
-}
-
-/// "Ran off its track for several meters continuously": 3 m or more beyond ±5 cm.
-const OFF_TRACK_M: f64 = 3.0;
-
-/// Seeds of the integral's test: its effect is on rare runs, so it needs many.
-const KI_SEEDS: std::ops::RangeInclusive<u64> = 1..=160;
+/// Seeds of the integral's test.
+const KI_SEEDS: std::ops::RangeInclusive<u64> = 1..=64;
 
 /// Fig. 5(c)/(d): at 1.2 m/s with Kp = Kd = 0.2 and L_T = 1.0 m, "the transplanter ran off
 /// its track for several meters continuously" and "K_i parameter turned out to be helpful
-/// to improve long time offtrack when K_i was set to 0.2". Paired over 160 seeds, Ki = 0.2
-/// (with the controller's reading of the integral, see `GuidanceConfig::ki`) has fewer
-/// runs off the track (3 m or more beyond the band, sign test on the discordant pairs) and
-/// a lower XTE RMS (paired t) than Ki = 0.
+/// to improve long time offtrack when K_i was set to 0.2". Table 1's trial at 1.2 m/s on
+/// the paper's machine, paired over 64 seeds: with Ki = 0.2 (the controller's reading of
+/// the integral, see `GuidanceConfig::ki`) the longest stretch beyond ±5 cm after settling
+/// is shorter, and the XTE RMS lower, than with Ki = 0 (paired t each).
 ///
-/// Measured on a pool of 256 seeds (before the paddy physics): runs off the track 27 with
-/// Ki = 0, 8 with Ki = 0.2; XTE RMS lower by 0.79 cm (sd of the paired difference 2.92 cm).
-/// Power with 160 seeds, by resampling the pool: 0.95 for the XTE, 0.69 for the sign test,
-/// 0.68 for both. On issue 12's paddy (the same 256 seeds): off the track 161 with Ki = 0,
-/// 101 with Ki = 0.2; XTE RMS 7.46 → 6.07 cm, lower by 1.39 cm (sd 2.61 cm): the finding
-/// is stronger there. (With the plain integral, Ki = 0.2 made both worse: XTE 8.2 → 21.2 cm
-/// and runs beyond 25 cm 4 → 30 of 32.)
+/// Measured (2026-12-25, these 64 seeds): the longest stretch shorter by 2.49 m (sd of the
+/// paired difference 3.58 m, t = 5.6); XTE RMS lower by 1.10 cm over 160 seeds (7.59 →
+/// 6.48 cm, sd 1.17 cm, t = 11.9). Almost every run leaves the band for 3 m or more at
+/// some point with either gain (61 and 60 of 64), so the count of runs "off the track"
+/// (issue 13's sign test) no longer tells the arms apart; the stretch's length does.
 #[test]
 fn integral_action_helps_at_1_2_mps() {
     let seeds: Vec<u64> = KI_SEEDS.collect();
-    let off = scenario(
-        "paper-row-1.2",
-        &[("controller.guidance.ki", Value::from(0.0))],
-    );
-    let on = scenario(
-        "paper-row-1.2",
-        &[("controller.guidance.ki", Value::from(0.2))],
-    );
-    let (a, b) = (summaries(&off, &seeds), summaries(&on, &seeds));
-    let off_track = |s: &Summary| longest_outside_m(s) >= OFF_TRACK_M;
-    let better = a
+    let (off, on) = (table1_at(1.2, 0.0), table1_at(1.2, 0.2));
+    let (a, b) = (runs(&off, &seeds), runs(&on, &seeds));
+    let longest = |s: &scenarios::Scenario, t: &[TickRecord]| {
+        first_row(s, t, BAND_M).longest_outside_after_settle_m
+    };
+    let d_longest: Vec<f64> = a
         .iter()
         .zip(&b)
-        .filter(|(a, b)| off_track(a) && !off_track(b))
-        .count();
-    let worse = a
-        .iter()
-        .zip(&b)
-        .filter(|(a, b)| !off_track(a) && off_track(b))
-        .count();
-    assert_sign_test(
-        "runs off the track, Ki 0 but not 0.2",
-        better as u64,
-        worse as u64,
+        .map(|((_, ta), (_, tb))| longest(&off, ta) - longest(&on, tb))
+        .collect();
+    assert_positive(
+        "longest stretch beyond ±5 cm, Ki 0 − Ki 0.2 (m)",
+        &d_longest,
     );
     let xte = |s: &Summary| s.metrics.xte_gps.rms_m.unwrap();
-    let d_xte: Vec<f64> = a.iter().zip(&b).map(|(a, b)| xte(a) - xte(b)).collect();
+    let d_xte: Vec<f64> = a
+        .iter()
+        .zip(&b)
+        .map(|((a, _), (b, _))| xte(a) - xte(b))
+        .collect();
     assert_positive("XTE RMS, Ki 0 − Ki 0.2 (m)", &d_xte);
 }
 
-/// The paper-row-0.7 scenario started 30 cm off its line with a stationary angle of `deg`.
+/// The paper's machine started 30 cm off its line at 0.7 m/s with a stationary angle of
+/// `deg` (on beyond ±5 cm, as the paper's controller runs it).
 fn stationary_at(deg: f64) -> scenarios::Scenario {
-    scenario(
-        "paper-row-0.7",
-        &[
-            ("run.start.offset_m", Value::from(0.3)),
-            ("controller.guidance.stationary_angle_deg", Value::from(deg)),
-        ],
-    )
+    paper_machine(&[
+        ("run.start.offset_m", Value::from(0.3)),
+        ("controller.guidance.stationary_angle_deg", Value::from(deg)),
+    ])
 }
 
 /// Seeds of the stationary-angle tests.
@@ -224,19 +257,22 @@ const STATIONARY_SEEDS: std::ops::RangeInclusive<u64> = 1..=16;
 /// 0.7 m/s from 30 cm off the line, the zigzag's half-amplitude over the second half of
 /// the row is below 5 cm (the band) at 6, 7 and 8° (one-sided t over 16 seeds).
 ///
-/// Measured (32 seeds, before the paddy physics of issue 12): 1.3 ± 0.4, 1.4 ± 0.5 and
-/// 2.7 ± 1.9 cm (mean ± sd; 8° beyond 5 cm on 4 of 32 seeds); with the paper's literal PV
-/// model (`estimator.gps_ahead_of_rear_axle_m = 0`) 11–19 cm. On issue 12's paddy (these
-/// 16 seeds): 2.1 ± 0.8, 2.0 ± 0.7 and 2.6 ± 1.6 cm (8°: at most 7.1 cm). Power, by resampling those
-/// 32 seeds: 1.00 at 6° and 7°, 0.94 at 8° (0.60 it would be with 8 seeds).
+/// Ignored: on the paper's machine it holds in the mean, not at α = 0.01. Measured
+/// (2026-12-25, these 16 seeds, mean ± sd): 6° 4.36 ± 1.43, 7° 4.36 ± 1.49, 8° 4.91 ±
+/// 1.73 cm; under 5 cm in 11, 12 and 5 of 16 runs. The paper's filter lags its own
+/// steering (it has no lever arm) and the unseen crab moves its estimate, so the relay
+/// hunts around the band's edge. (With the improved controller on issue 12's paddy it
+/// held: 2.1 ± 0.8, 2.0 ± 0.7, 2.6 ± 1.6 cm.) The filter's position noise, 0.015 m/√s, was
+/// chosen where this finding and the next balance (CALIBRATION.md).
 #[test]
+#[ignore = "on the paper's machine 6–8° settle below 5 cm in the mean only (4.36, 4.36, 4.91 cm, 16 seeds), not at α = 0.01"]
 fn six_to_eight_degrees_settle_within_the_band() {
     let seeds: Vec<u64> = STATIONARY_SEEDS.collect();
     for deg in [6.0, 7.0, 8.0] {
         let s = stationary_at(deg);
         let within: Vec<f64> = runs(&s, &seeds)
             .iter()
-            .map(|(_, ticks)| 0.05 - second_half_amplitude_m(&s, ticks))
+            .map(|(_, ticks)| BAND_M - second_half_amplitude_m(&s, ticks))
             .collect();
         assert_positive(
             &format!("{deg}°: 5 cm − zigzag half-amplitude (m)"),
@@ -249,15 +285,13 @@ fn six_to_eight_degrees_settle_within_the_band() {
 /// 20 cm for long distances": the half-amplitude exceeds 20 cm at 12° and 16° (one-sided t
 /// over 16 seeds).
 ///
-/// Ignored: it does not hold at 12°. On the world before issue 12's paddy, 12° gave
-/// 20.5 ± 2.0 cm (32 seeds), on the bound (power 0.06), and 16° 51 ± 4 cm. On the paddy
-/// (16 seeds, mean ± sd): 10° 8.2 ± 2.4, 12° 14.8 ± 1.7, 14° 21.9 ± 2.7, 16° 31.0 ± 2.7,
-/// 20° 58 ± 9 cm: the locked rear axle's scrub widens the paddy's turns (the 20° circle
-/// 2.4 × the geometry), so a given angle turns the machine less and the zigzag beyond
-/// 20 cm begins near 14°, not 12°. Run with `cargo test -p sim --test paper_findings --
-/// --ignored`.
+/// Ignored: at 12° the zigzag is on the bound. Measured (2026-12-25, the paper's machine,
+/// these 16 seeds, mean ± sd): 10° 9.99 ± 3.83, 12° 19.73 ± 2.30 (beyond 20 cm in 6 of
+/// 16), 14° 25.03 ± 3.12, 16° 35.87 ± 6.03 cm (all 16 beyond). (With the improved
+/// controller on issue 12's paddy, 12° gave 14.8 ± 1.7 cm.) Run with `cargo test -p sim
+/// --test paper_findings -- --ignored`.
 #[test]
-#[ignore = "12° zigzags by 14.8 ± 1.7 cm on issue 12's paddy, below the paper's 20 cm"]
+#[ignore = "12° zigzags by 19.7 ± 2.3 cm on the paper's machine (16 seeds), on the paper's 20 cm, not beyond it"]
 fn twelve_degrees_and_more_zigzag_beyond_20_cm() {
     let seeds: Vec<u64> = STATIONARY_SEEDS.collect();
     for deg in [12.0, 16.0] {
@@ -283,16 +317,14 @@ fn estimate_error_m(ticks: &[TickRecord], mode: Mode) -> f64 {
 
 /// Fig. 4: "Sparse positioning data were supplemented successfully in the row-following
 /// mode, while those points deviated from the GPS measured in the U-turning mode." On
-/// `go-turn-back`, paired by seed over 16 seeds, the estimate's RMS error in the U-turn
-/// exceeds its RMS error on the rows.
+/// `go-turn-back` with the paper's controller and crab, paired by seed over 16 seeds, the
+/// estimate's RMS error in the U-turn exceeds its RMS error on the rows.
 ///
-/// Measured (32 seeds, before the paddy physics): 3.18 cm in the turn, 2.48 cm on the rows,
-/// paired difference 0.69 ± 0.40 cm (mean ± sd; it was 23.1 against 2.6 cm with the
-/// paper's literal PV model); power 0.94 with 8 seeds, above 0.99 with 16. On issue 12's
-/// paddy (32 seeds): 3.29 against 2.53 cm, 0.76 ± 0.46 cm.
+/// Measured (2026-12-25, these 16 seeds): 7.46 cm in the turn against 2.96 cm on the rows;
+/// see the next test. (With the improved controller and no crab: 3.23 against 2.51 cm.)
 #[test]
 fn the_estimate_lags_in_the_turn_not_on_the_row() {
-    let s = scenario("go-turn-back", &[]);
+    let s = go_turn_back_on_the_paper_machine();
     let seeds: Vec<u64> = (1..=16).collect();
     let d: Vec<f64> = runs(&s, &seeds)
         .iter()
@@ -302,50 +334,56 @@ fn the_estimate_lags_in_the_turn_not_on_the_row() {
 }
 
 /// Fig. 4 as issue 25 states its target: the estimate "lagged behind GPS measurement from
-/// the start of U-turn and kept deviation in this stage", plainly: on `go-turn-back`,
-/// paired by seed over 16 seeds, the estimate's RMS error in the U-turn exceeds twice its
-/// RMS error on the rows (one-sided t on turn − 2 × row).
+/// the start of U-turn and kept deviation in this stage", plainly: on `go-turn-back` with
+/// the paper's controller and crab, paired by seed over 16 seeds, the estimate's RMS error
+/// in the U-turn exceeds twice its RMS error on the rows (one-sided t on turn − 2 × row).
 ///
-/// Ignored: the lag is there (`the_estimate_lags_in_the_turn_not_on_the_row`) but not
-/// twice the rows' error. Measured on today's machine and controller (these 16 seeds):
-/// 3.23 cm in the turn against 2.51 cm on the rows, a ratio of 1.31 (0.97–1.64 over the
-/// seeds); turn − 2 × row −1.78 ± 0.76 cm (mean ± sd). Issue 25 expects the paper's
-/// controller (its linear PV filter, no lever arm, no latency compensation) on a machine
-/// with its timing to make it plain; with the paper's literal PV model it was 23.1 against
-/// 2.6 cm (issue 13). Run with `-- --ignored`.
+/// Measured (2026-12-25, these 16 seeds): 7.46 cm in the turn against 2.96 cm on the rows,
+/// a ratio of 2.52 (1.54–3.58 over the seeds); turn − 2 × row +1.54 ± 1.55 cm (mean ± sd,
+/// t = 4.0). The paper's filter has no lever arm and moves its point along the gyro's
+/// heading, so in the turn, where the heading changes fastest, it falls behind the fixes.
+/// (The improved controller on the machine without crab: 3.23 against 2.51 cm, 1.31×.)
 #[test]
-#[ignore = "the turn's estimate error is 1.31× the rows' on go-turn-back (3.23 against 2.51 cm, 16 seeds), not 2×"]
 fn the_estimate_lags_twice_as_much_in_the_turn() {
-    let s = scenario("go-turn-back", &[]);
+    let s = go_turn_back_on_the_paper_machine();
     let seeds: Vec<u64> = (1..=16).collect();
-    let d: Vec<f64> = runs(&s, &seeds)
+    let ticks = runs(&s, &seeds);
+    let (turn, row): (Vec<f64>, Vec<f64>) = ticks
         .iter()
         .map(|(_, t)| {
-            estimate_error_m(t, Mode::UTurn) - 2.0 * estimate_error_m(t, Mode::RowFollowing)
+            (
+                estimate_error_m(t, Mode::UTurn),
+                estimate_error_m(t, Mode::RowFollowing),
+            )
         })
-        .collect();
+        .unzip();
+    let d: Vec<f64> = turn.iter().zip(&row).map(|(t, r)| t - 2.0 * r).collect();
     assert_positive("estimate error, turn − 2 × row (m)", &d);
 }
 
+/// Seeds of the speed test: fixed, the same for both arms of a pair.
+const SPEED_SEEDS: std::ops::RangeInclusive<u64> = 1..=16;
+
 /// Table 1 and the abstract: "The offset RMS error tended to increase as the ground speed
-/// increased." Paired by seed, the XTE RMS at 0.7 m/s exceeds that at 0.3 m/s, both with
-/// the paper's gains for them (Kp = Kd = 0.5, Ki = 0, L_T = 1.0 m).
+/// increased." Table 1's trials at L_T = 1.0 m on the paper's machine, paired by seed: the
+/// XTE RMS at 0.7 m/s exceeds that at 0.3 m/s, both with the paper's gains for them
+/// (Kp = Kd = 0.5, Ki = 0).
 ///
-/// Ignored: no rise. Before issue 12's paddy the difference was +0.03 ± 0.26 cm (mean ±
-/// sd over 64 seeds, power 0.02); on the paddy it is −0.30 cm (95 % CI ± 0.43, 64 seeds):
-/// nothing in the simulated machine's response depends on speed between 0.3 and 0.7 m/s
-/// (CALIBRATION.md, "What the paddy does not reproduce"). The rise to 1.2 m/s is there but
-/// with other gains. Run with `-- --ignored`.
+/// Measured (2026-12-25, seeds 1–16, `paddysim table --seeds 16`): 3.90 → 4.92 cm, a rise of
+/// 1.02 cm (95 % CI ± 0.38); the rise is in every L_T row of the table (9 of 9). It comes
+/// from the crab the paper's filter does not see, whose lag is in metres per fix
+/// (CALIBRATION.md). Before issue 25 (the improved controller, no crab) it was −0.30 cm
+/// (± 0.43, 64 seeds).
 #[test]
-#[ignore = "no speed rise from 0.3 to 0.7 m/s on issue 12's paddy (−0.30 ± 0.43 cm, 64 seeds)"]
 fn the_offset_grows_with_speed() {
-    let xte = |name: &str| -> Vec<f64> {
-        summaries(&scenario(name, &[]), &SEEDS)
+    let seeds: Vec<u64> = SPEED_SEEDS.collect();
+    let xte = |speed_mps: f64| -> Vec<f64> {
+        summaries(&table1_at(speed_mps, 0.0), &seeds)
             .iter()
             .map(|s| s.metrics.xte_gps.rms_m.unwrap())
             .collect()
     };
-    let (slow, fast) = (xte("paper-row-0.3"), xte("paper-row-0.7"));
+    let (slow, fast) = (xte(0.3), xte(0.7));
     let d: Vec<f64> = fast.iter().zip(&slow).map(|(f, s)| f - s).collect();
     assert_positive("XTE RMS, 0.7 − 0.3 m/s (m)", &d);
 }

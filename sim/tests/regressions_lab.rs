@@ -309,7 +309,7 @@ fn names_are_listed_and_the_built_in_sweep_prints() {
     let o = run(&["table", "--print-sweep"]);
     ok(&o);
     let sweep: sim::lab::sweep::SweepFile = serde_json::from_slice(&o.stdout).unwrap();
-    assert_eq!(sweep.base, "paper-row-0.7");
+    assert_eq!(sweep.base, "paper-machine-0.7");
     let o = run(&["report", "--help"]);
     assert!(text(&o).contains("a tune"), "{}", text(&o));
 }

@@ -458,15 +458,22 @@ mod tests {
     }
 
     #[test]
-    fn the_built_in_file_resolves_to_table1_and_six_parameters() {
+    fn the_built_in_file_resolves_to_table1_the_findings_and_three_parameters() {
         let f = builtin();
         let obs = observations::table1(&f.base).unwrap();
         let p = Problem::resolve(&f, obs, Path::new(".")).unwrap();
-        assert_eq!((p.cells.len(), p.groups.len(), p.params.len()), (27, 3, 6));
+        // Table 1's 27 cells in its 3 speed columns, and the 3 findings, each its own cell
+        // and group.
+        assert_eq!((p.cells.len(), p.groups.len(), p.params.len()), (30, 6, 3));
+        assert_eq!(p.cells.iter().filter(|c| c.finding).count(), 3);
         assert_eq!(p.bases.len(), 1);
-        // The antenna's belief follows its truth.
-        let v = p.params.values_of(&[0.5; 6]);
-        assert_eq!(v.len(), 7);
+        assert_eq!(p.params.values_of(&[0.5; 3]).len(), 3);
+        // Table 1's trials ran the PID alone: the stationary angle's limit out of reach on
+        // the observations' cells only.
+        assert!(p.cells.iter().all(|c| c.finding
+            != c.values
+                .iter()
+                .any(|(k, _)| k == "controller.guidance.offset_limit_m")));
         // Search seeds apart from the table's 1–16.
         assert!(f.first_seed > 16 && f.rescore.first_seed > f.first_seed + u64::from(f.seeds));
     }
