@@ -123,6 +123,7 @@ impl Synchronize for Sensors {
             unseen_crab_rad: self
                 .crab
                 .as_ref()
+                .filter(|_| self.attitude.reads_crab_at(now.t_s, dt_since))
                 .map_or(0.0, |f| f.at_rad(c.origin_m.x, c.origin_m.y)),
         };
         let attitude = self.attitude.step_motion(now.t_s, dt_since, &truth);

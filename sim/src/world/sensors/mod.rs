@@ -116,6 +116,11 @@ impl EpochClock {
         k as f64 / self.rate_hz
     }
 
+    /// The time of the next epoch not yet reached, seconds.
+    pub(crate) fn next_epoch_s(&self) -> f64 {
+        self.epoch_s(self.next_k)
+    }
+
     /// The epochs reached by `t_s` that were not reached before, as the half-open range of
     /// their indices (empty when none is due). After this call they count as done.
     ///
