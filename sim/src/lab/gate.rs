@@ -33,13 +33,15 @@ const fn entry(label: &'static str, base: &'static str, seeds: &'static [u64]) -
     }
 }
 
-/// The suite: the paper's rows at its three speeds, a row started 30 cm off its line (the
-/// time to acquire it), the go-turn-back test and a whole field with a hidden ditch, a
-/// slope and U-turns. About 3,500 s simulated: a few seconds on 2 cores.
+/// The suite: the paper's rows at its three speeds, the paper's machine (its controller on
+/// the calibrated machine, where Table 1 runs), a row started 30 cm off its line (the time
+/// to acquire it), the go-turn-back test and a whole field with a hidden ditch, a slope
+/// and U-turns. About 3,900 s simulated: a few seconds on 2 cores.
 pub const SUITE: &[SuiteEntry] = &[
     entry("paper-row-0.3", "paper-row-0.3", &[1, 2, 3, 4, 5, 6]),
     entry("paper-row-0.7", "paper-row-0.7", &[1, 2, 3, 4, 5, 6]),
     entry("paper-row-1.2", "paper-row-1.2", &[1, 2, 3, 4, 5, 6]),
+    entry("paper-machine-0.7", "paper-machine-0.7", &[1, 2, 3, 4, 5, 6]),
     SuiteEntry {
         label: "row-0.7-off-30cm",
         base: "paper-row-0.7",
