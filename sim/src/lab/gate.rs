@@ -41,7 +41,11 @@ pub const SUITE: &[SuiteEntry] = &[
     entry("paper-row-0.3", "paper-row-0.3", &[1, 2, 3, 4, 5, 6]),
     entry("paper-row-0.7", "paper-row-0.7", &[1, 2, 3, 4, 5, 6]),
     entry("paper-row-1.2", "paper-row-1.2", &[1, 2, 3, 4, 5, 6]),
-    entry("paper-machine-0.7", "paper-machine-0.7", &[1, 2, 3, 4, 5, 6]),
+    entry(
+        "paper-machine-0.7",
+        "paper-machine-0.7",
+        &[1, 2, 3, 4, 5, 6],
+    ),
     SuiteEntry {
         label: "row-0.7-off-30cm",
         base: "paper-row-0.7",

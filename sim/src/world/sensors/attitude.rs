@@ -245,16 +245,18 @@ impl AttitudeSensor {
 
     /// Whether the step of `dt_s` ending at `t_s` must be given the machine's true crab
     /// ([`TrueMotion::unseen_crab_rad`]): every step under the output filter (it filters
-    /// the crab with the rest), else only the steps at and just before an output epoch,
-    /// where a sample's heading and its rate's one-step difference read it (one step more
-    /// than needed, so that no rounding of the step times can skip one). Elsewhere the crab
+    /// the crab with the rest), else only the step at an output epoch and the one before,
+    /// where a sample's heading and its rate's one-step difference read it (the window
+    /// reaches half a step further, far beyond any rounding of the step times, so none can
+    /// be skipped; the test below checks it at a rate the output's is no multiple of).
+    /// Elsewhere the crab
     /// given is not read, so a caller may leave the field unevaluated there: the paper
     /// machine's 64-wave crab at every 200 Hz step cost a quarter of a run.
     pub fn reads_crab_at(&self, t_s: f64, dt_s: f64) -> bool {
         self.lag.is_some()
             || !dt_s.is_finite()
             || dt_s <= 0.0
-            || t_s + 2.0 * dt_s + EpochClock::TOLERANCE_S >= self.clock.next_epoch_s()
+            || t_s + 1.5 * dt_s + EpochClock::TOLERANCE_S >= self.clock.next_epoch_s()
     }
 
     /// Called every physics step: integrates the gyro error over the step `dt_s` that ended
@@ -435,35 +437,39 @@ mod tests {
     #[test]
     fn the_crab_is_read_only_where_a_sample_needs_it() {
         let p = AttitudeParams::default();
-        let (mut every, mut lazy) = (
-            AttitudeSensor::new(p.clone(), 4, 1.0).unwrap(),
-            AttitudeSensor::new(p.clone(), 4, 1.0).unwrap(),
-        );
         let beta = |t: f64| 0.02 * (0.5 * t).sin() + 0.01 * (3.1 * t).cos();
-        let dt = 1.0 / 170.0;
-        let (mut samples, mut skipped) = (0, 0);
-        for k in 0..3000u32 {
-            let t = f64::from(k) * dt;
-            let step = if k == 0 { 0.0 } else { dt };
-            let truth = |crab: f64| TrueMotion {
-                heading_rad: 1.0 + 0.1 * t,
-                yaw_rate_radps: 0.1,
-                roll_rad: 0.01,
-                pitch_rad: 0.0,
-                velocity_xy_mps: [0.0, 0.7],
-                unseen_crab_rad: crab,
-            };
-            let read = lazy.reads_crab_at(t, step);
-            skipped += u32::from(!read);
-            let a = every.step_motion(t, step, &truth(beta(t)));
-            let b = lazy.step_motion(t, step, &truth(if read { beta(t) } else { 7.0 }));
-            assert_eq!(a, b, "step {k}");
-            samples += u32::from(a.is_some());
+        for physics_hz in [170.0, 200.0, 1000.0 / 3.0, 1000.0] {
+            let (mut every, mut lazy) = (
+                AttitudeSensor::new(p.clone(), 4, 1.0).unwrap(),
+                AttitudeSensor::new(p.clone(), 4, 1.0).unwrap(),
+            );
+            let dt = 1.0 / physics_hz;
+            let steps = (20.0 * physics_hz) as u32;
+            let (mut samples, mut skipped) = (0, 0);
+            for k in 0..steps {
+                let t = f64::from(k) / physics_hz;
+                let step = if k == 0 { 0.0 } else { dt };
+                let truth = |crab: f64| TrueMotion {
+                    heading_rad: 1.0 + 0.1 * t,
+                    yaw_rate_radps: 0.1,
+                    roll_rad: 0.01,
+                    pitch_rad: 0.0,
+                    velocity_xy_mps: [0.0, 0.7],
+                    unseen_crab_rad: crab,
+                };
+                let read = lazy.reads_crab_at(t, step);
+                skipped += u32::from(!read);
+                let a = every.step_motion(t, step, &truth(beta(t)));
+                let b = lazy.step_motion(t, step, &truth(if read { beta(t) } else { 7.0 }));
+                assert_eq!(a, b, "{physics_hz} Hz, step {k}");
+                samples += u32::from(a.is_some());
+            }
+            // 20 s of 20 Hz samples; all but about two steps in each sample period skipped.
+            assert!(
+                samples == 400 && f64::from(skipped) > 0.6 * f64::from(steps),
+                "{physics_hz} Hz: {samples} samples, {skipped} of {steps} steps skipped"
+            );
         }
-        assert!(
-            samples > 300 && skipped > 1500,
-            "{samples} samples, {skipped} skipped"
-        );
         let lagged = AttitudeSensor::new(
             AttitudeParams {
                 filter_tau_s: 0.1,
