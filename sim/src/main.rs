@@ -282,6 +282,11 @@ enum Command {
         /// Seeds per experiment (1, 2, ..., at most 1000).
         #[arg(long, default_value_t = 8)]
         seeds: u32,
+        /// Set a scenario field on every experiment's scenario, e.g.
+        /// terrain.hardpan_depth_field.sigma=0.021288 (repeatable): the suite on another
+        /// machine, such as a calibration's fit (its fitted-set.json).
+        #[arg(long, value_name = "PATH=VALUE")]
+        set: Vec<String>,
     },
     /// Print the default controller configuration as JSON, or check and print a file's.
     Config {
@@ -407,6 +412,7 @@ enum LabCommand {
         /// --print-default to copy and edit).
         file: Option<PathBuf>,
         /// Output directory: calibration.json/.md, fitted-set.json, fitted-scenario.json,
+        /// fitted-validate.md/.json (validate's published tier on the fitted machine),
         /// table.md/.csv (the holdout), the run cache (resumable, one writer at a time).
         #[arg(long, default_value = "out/calibrate")]
         out: PathBuf,
@@ -582,6 +588,7 @@ fn run(cli: Cli) -> Result<()> {
             tier,
             threads,
             seeds,
+            set,
         } => commands::validate::run(&commands::validate::ValidateArgs {
             json,
             out: &out,
@@ -589,6 +596,7 @@ fn run(cli: Cli) -> Result<()> {
             tier: &tier,
             threads: commands::args::threads(threads)?,
             seeds,
+            set: &set,
         }),
         Command::Lab(lab) => run_lab(lab),
     }

@@ -80,9 +80,19 @@ fn a_resumed_calibration_gives_the_same_result_on_any_thread_count() {
         "fitted-scenario.json",
         "search.json",
         "calibrate.log",
+        "fitted-validate.md",
+        "fitted-validate.json",
     ] {
         assert!(out.join(f).is_file(), "{f} missing");
     }
+    // validate's published tier ran on the fitted machine (the file's set with the fit).
+    let md = read(&out.join("calibration.md"));
+    assert!(
+        md.contains("published tier on the fitted machine")
+            && md.contains("experiments within their bands"),
+        "{md}"
+    );
+    assert!(read(&out.join("fitted-validate.md")).contains("`controller.field.row_length_m=8.0`"));
     // Stop it: no search.json, the last run's line cut short.
     std::fs::remove_file(out.join("search.json")).unwrap();
     let cache = out.join("evaluations.jsonl");

@@ -82,3 +82,50 @@ fn the_exit_code_follows_the_records_and_a_wrong_name_lists_the_experiments() {
     let o = run(&["validate", "--tier", "hard", "--out", out.to_str().unwrap()]);
     assert_eq!(o.status.code(), Some(2));
 }
+
+/// `--set` reaches every experiment's scenario: the sinkage over the soft layer moves with
+/// the hardpan's depth field, the table names the fields, and a field no scenario has is
+/// an error naming it.
+#[test]
+fn set_runs_the_suite_on_another_machine() {
+    let dir = tempfile::tempdir().unwrap();
+    let sinkage = |set: &[&str]| -> (f64, String) {
+        let out = dir.path().join(format!("v{}", set.len()));
+        let mut args = vec![
+            "validate",
+            "--only",
+            "sinkage-hardpan",
+            "--seeds",
+            "1",
+            "--out",
+            out.to_str().unwrap(),
+        ];
+        for s in set {
+            args.extend(["--set", s]);
+        }
+        let o = run(&args);
+        assert!(matches!(o.status.code(), Some(0 | 1)), "{}", text(&o));
+        let records: Vec<serde_json::Value> =
+            serde_json::from_str(&std::fs::read_to_string(out.join("validate.json")).unwrap())
+                .unwrap();
+        let md = std::fs::read_to_string(out.join("validate.md")).unwrap();
+        (records[0]["measured"]["mean_m"].as_f64().unwrap(), md)
+    };
+    let (built_in, md) = sinkage(&[]);
+    assert!(md.starts_with("| experiment"), "{md}");
+    let (flat_pan, md) = sinkage(&["terrain.hardpan_depth_field.sigma=0"]);
+    assert_ne!(built_in, flat_pan);
+    assert!(md.contains("`terrain.hardpan_depth_field.sigma=0`"), "{md}");
+    let out = dir.path().join("bad");
+    let o = run(&[
+        "validate",
+        "--only",
+        "sinkage-hardpan",
+        "--set",
+        "terrain.no_such=1",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o));
+    assert!(text(&o).contains("terrain.no_such"), "{}", text(&o));
+}

@@ -14,6 +14,9 @@
 //!   near-best range, profile and verdict; the best's score per cell;
 //! - `fitted-set.json` (the adopted `[path, value]` list) and `fitted-scenario.json` (the
 //!   first scenario with them);
+//! - `fitted-validate.md`, `fitted-validate.json`: `paddysim validate`'s published tier
+//!   with the file's `set` and the adopted values on every experiment's scenario (a check
+//!   the fit did not see), summed up in calibration.md;
 //! - `table.md`, `table.csv`, `table.json` (what `paddysim report` redraws the page from): the best's holdout as the paper's Table 1 (built-in
 //!   observations only), with its figures (`table_rms`, `table_max_min`: each cell's
 //!   single-trial PI90 and the paper's value) and `report.html`;
@@ -395,17 +398,58 @@ fn write_json(path: &Path, v: &impl Serialize) -> Result<()> {
     atomic::write_synced(path, format!("{}\n", serde_json::to_string_pretty(v)?))
 }
 
+/// Seeds of the check on `paddysim validate`'s published tier.
+const VALIDATE_SEEDS: u64 = 8;
+
+/// `paddysim validate`'s published tier on the fitted machine (the file's `set` and the
+/// adopted values on every experiment's scenario), a check the fit did not see: writes
+/// `fitted-validate.md` and `fitted-validate.json` and returns calibration.md's section.
+/// A machine the built-in experiments cannot take (a field of the user's own scenario) is
+/// said there, not an error: the fit's results stand without it.
+fn validate_fitted(
+    problem: &Problem,
+    fitted: &[(String, Value)],
+    out: &Path,
+    threads: Option<usize>,
+) -> Result<String> {
+    use sim::lab::validate::{self, Tier};
+    let machine: Vec<(String, Value)> = problem.file.set.iter().chain(fitted).cloned().collect();
+    let published: Vec<_> = validate::suite()
+        .into_iter()
+        .filter(|e| e.tier == Tier::Published)
+        .collect();
+    let seeds: Vec<u64> = (1..=VALIDATE_SEEDS).collect();
+    let head = "\n## `paddysim validate`'s published tier on the fitted machine\n\n";
+    match validate::run_suite(&published, &seeds, threads, &machine) {
+        Ok(records) => {
+            let md = validate::markdown_on(&records, &machine);
+            atomic::write(
+                &outdir::under(out, "fitted-validate.md")?,
+                format!("{md}\n"),
+            )?;
+            write_json(&outdir::under(out, "fitted-validate.json")?, &records)?;
+            let within = records.iter().filter(|r| r.pass).count();
+            Ok(format!(
+                "{head}{within} of {} experiments within their bands ({VALIDATE_SEEDS} seeds; `fitted-validate.md`).\n",
+                records.len()
+            ))
+        }
+        Err(e) => Ok(format!("{head}Not run: {e}.\n")),
+    }
+}
+
 fn write_outputs(
     problem: &Problem,
     out: &Path,
     c: &Calibration,
     holdout: Vec<Vec<Summary>>,
     figures: bool,
+    threads: Option<usize>,
 ) -> Result<String> {
     write_json(&outdir::under(out, "calibration.json")?, c)?;
-    let md = markdown(problem, c);
-    atomic::write_synced(&outdir::under(out, "calibration.md")?, &md)?;
     let set = fit::fitted_set(c);
+    let md = markdown(problem, c) + &validate_fitted(problem, &set, out, threads)?;
+    atomic::write_synced(&outdir::under(out, "calibration.md")?, &md)?;
     write_json(&outdir::under(out, "fitted-set.json")?, &set)?;
     let scenario = sweep::scenario_with_values(&problem.bases[0], &set)
         .map_err(|e| anyhow::anyhow!("the fitted scenario: {e}"))?;
@@ -534,7 +578,7 @@ pub fn run(args: &CalibrateArgs<'_>) -> Result<()> {
     for m in &said {
         log.write(m);
     }
-    let md = write_outputs(&problem, out, &calibration, holdout, args.figures)?;
+    let md = write_outputs(&problem, out, &calibration, holdout, args.figures, threads)?;
     log.say(&format!("calibration written to {}", out.display()));
     std::io::stdout()
         .lock()

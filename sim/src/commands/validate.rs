@@ -20,6 +20,9 @@ pub struct ValidateArgs<'a> {
     pub threads: Option<usize>,
     /// Seeds per experiment (from 1).
     pub seeds: u32,
+    /// `PATH=VALUE` fields set on every experiment's scenario (another machine, such as a
+    /// calibration's fit).
+    pub set: &'a [String],
 }
 
 /// Run the suite; a failed experiment is a verdict (exit 1), not an error.
@@ -52,14 +55,15 @@ pub fn run(args: &ValidateArgs<'_>) -> Result<()> {
             names.join(", ")
         );
     }
+    let machine = super::scenario_input::parse_set(args.set)?;
     let _lock = super::outdir::lock(args.out, super::provenance::Kind::Validate)?;
     let seeds: Vec<u64> = (1..=u64::from(args.seeds)).collect();
     let started = std::time::Instant::now();
     eprintln!("{} experiments × {} seeds ...", chosen.len(), seeds.len());
-    let records =
-        validate::run_suite(&chosen, &seeds, args.threads).map_err(|e| anyhow::anyhow!(e))?;
+    let records = validate::run_suite(&chosen, &seeds, args.threads, &machine)
+        .map_err(|e| anyhow::anyhow!(e))?;
     eprintln!("{:.1} s", started.elapsed().as_secs_f64());
-    let md = validate::markdown(&records);
+    let md = validate::markdown_on(&records, &machine);
     let json = serde_json::to_string_pretty(&records)?;
     for (name, text) in [("validate.md", &md), ("validate.json", &json)] {
         let path = args.out.join(name);

@@ -12,6 +12,7 @@ use scenarios::driver::{BrakeSpec, DriverSpec, OpenLoopSpec, RearWheel, SteerPro
 use scenarios::terrain::Roughness;
 use scenarios::Scenario;
 use serde::{Deserialize, Serialize};
+use serde_json::Value;
 
 /// Which experiments: the checks that must hold now, or the published measurements.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -266,19 +267,23 @@ fn geometry_and_actuator_experiments() -> Vec<Experiment> {
     ]
 }
 
-fn builtin(name: &str) -> Result<Scenario, String> {
-    scenarios::builtin::get(name)
-        .ok_or_else(|| format!("no built-in {name}"))?
-        .map_err(|e| e.to_string())
+/// The fields set on every experiment's scenario (`paddysim validate --set`, `[path,
+/// value]`): the suite run on another machine than the built-ins', for example a
+/// calibration's fit. Empty: the built-ins as they are.
+pub type Machine = [(String, Value)];
+
+/// The built-in scenario `name` with the fields of `machine` set.
+fn builtin(name: &str, machine: &Machine) -> Result<Scenario, String> {
+    crate::lab::gate::scenario_with(name, machine).map_err(|e| e.to_string())
 }
 
 /// A flat field (no slopes, no ditches) of the paper's row, paddy or firm ground.
-fn flat(firm: bool) -> Result<Scenario, String> {
-    let mut s = builtin("paper-row-0.7")?;
+fn flat(firm: bool, machine: &Machine) -> Result<Scenario, String> {
+    let mut s = builtin("paper-row-0.7", machine)?;
     s.terrain.slopes.clear();
     s.terrain.ditches.clear();
     if firm {
-        s.terrain.ground = builtin("go-turn-back")?.terrain.ground;
+        s.terrain.ground = builtin("go-turn-back", machine)?.terrain.ground;
     }
     s.run.stop_when_finished = false;
     Ok(s)
@@ -321,8 +326,9 @@ fn circle_radius(
     v: f64,
     brake: bool,
     seed: u64,
+    machine: &Machine,
 ) -> Result<(f64, f64), String> {
-    let mut s = flat(firm)?;
+    let mut s = flat(firm, machine)?;
     let geo = geometric_radius_m(&s, steer_deg);
     let settle_s = 10.0;
     s.run.speed_mps = v;
@@ -367,11 +373,11 @@ fn servo_step_time_s(
     cruise_deg / rate_deg_s + 0.5 * accel_s + approach_s
 }
 
-/// One seed's value of a measure.
-fn measure(m: Measure, seed: u64) -> Result<f64, String> {
+/// One seed's value of a measure, on `machine`.
+fn measure(m: Measure, seed: u64, machine: &Machine) -> Result<f64, String> {
     match m {
-        Measure::Towed { speed_mps } => towed_coefficient(speed_mps, seed),
-        Measure::Driven { speed_mps } => driven_coefficient(speed_mps, seed),
+        Measure::Towed { speed_mps } => towed_coefficient(speed_mps, seed, machine),
+        Measure::Driven { speed_mps } => driven_coefficient(speed_mps, seed, machine),
         Measure::Circle {
             firm,
             steer_deg,
@@ -379,22 +385,22 @@ fn measure(m: Measure, seed: u64) -> Result<f64, String> {
             inner_brake,
             ratio,
         } => {
-            let (r, geo) = circle_radius(firm, steer_deg, speed_mps, inner_brake, seed)?;
+            let (r, geo) = circle_radius(firm, steer_deg, speed_mps, inner_brake, seed, machine)?;
             Ok(if ratio { r / geo } else { r })
         }
-        Measure::GyroDrift => gyro_within_2deg(seed),
-        Measure::SteeringStep => steering_step_ratio(seed),
-        Measure::StraightNoNoise => straight_max_offset_mm(seed),
-        Measure::LeverArm => lever_arm_ratio(seed),
-        Measure::TiltEstimate => tilt_estimate_error_cm(seed),
-        Measure::Sinkage => sinkage_over_depth(seed),
+        Measure::GyroDrift => gyro_within_2deg(seed, machine),
+        Measure::SteeringStep => steering_step_ratio(seed, machine),
+        Measure::StraightNoNoise => straight_max_offset_mm(seed, machine),
+        Measure::LeverArm => lever_arm_ratio(seed, machine),
+        Measure::TiltEstimate => tilt_estimate_error_cm(seed, machine),
+        Measure::Sinkage => sinkage_over_depth(seed, machine),
     }
 }
 
 /// The tow's pull over the weight: the machine towed at `speed_mps` on the puddled paddy
 /// for 25 s, the first 10 s settling.
-fn towed_coefficient(speed_mps: f64, seed: u64) -> Result<f64, String> {
-    let mut s = flat(false)?;
+fn towed_coefficient(speed_mps: f64, seed: u64, machine: &Machine) -> Result<f64, String> {
+    let mut s = flat(false, machine)?;
     s.run.duration_s = 25.0;
     s.run.driver = DriverSpec::Tow(TowSpec {
         speed_mps,
@@ -410,8 +416,8 @@ fn towed_coefficient(speed_mps: f64, seed: u64) -> Result<f64, String> {
 
 /// The rear axle's resistance over its load on the paper's row at `speed_mps`, over the
 /// metrics' window.
-fn driven_coefficient(speed_mps: f64, seed: u64) -> Result<f64, String> {
-    let s = builtin(&format!("paper-row-{speed_mps}"))?;
+fn driven_coefficient(speed_mps: f64, seed: u64, machine: &Machine) -> Result<f64, String> {
+    let s = builtin(&format!("paper-row-{speed_mps}"), machine)?;
     let out = run(&s, seed, false).map_err(|e| e.to_string())?;
     out.summary
         .wheels
@@ -421,8 +427,8 @@ fn driven_coefficient(speed_mps: f64, seed: u64) -> Result<f64, String> {
 
 /// 1 when the attitude sensor standing still for 600 s ends within ±2° of its start, else 0
 /// (a share over seeds, the paper's drift figure).
-fn gyro_within_2deg(seed: u64) -> Result<f64, String> {
-    let s = builtin("paper-row-0.7")?;
+fn gyro_within_2deg(seed: u64, machine: &Machine) -> Result<f64, String> {
+    let s = builtin("paper-row-0.7", machine)?;
     let mut gyro =
         AttitudeSensor::new(s.sensors.attitude.clone(), seed, 0.0).map_err(|e| e.to_string())?;
     let dt = 1.0 / s.run.physics_hz;
@@ -447,8 +453,8 @@ fn gyro_within_2deg(seed: u64) -> Result<f64, String> {
 
 /// The time the wheel takes to reach 14.5° of a 15° step over [`servo_step_time_s`]; an
 /// error when a stepper step is lost.
-fn steering_step_ratio(seed: u64) -> Result<f64, String> {
-    let mut s = builtin("paper-row-0.7")?;
+fn steering_step_ratio(seed: u64, machine: &Machine) -> Result<f64, String> {
+    let mut s = builtin("paper-row-0.7", machine)?;
     s.run.duration_s = 6.0;
     s.run.stop_when_finished = false;
     s.run.driver = DriverSpec::OpenLoop(OpenLoopSpec {
@@ -472,8 +478,8 @@ fn steering_step_ratio(seed: u64) -> Result<f64, String> {
 }
 
 /// The largest true offset of the paper's row at 0.7 m/s with every noise off, mm.
-fn straight_max_offset_mm(seed: u64) -> Result<f64, String> {
-    let mut s = builtin("paper-row-0.7")?;
+fn straight_max_offset_mm(seed: u64, machine: &Machine) -> Result<f64, String> {
+    let mut s = builtin("paper-row-0.7", machine)?;
     every_noise_off(&mut s);
     let out = run(&s, seed, false).map_err(|e| e.to_string())?;
     let m = out
@@ -487,8 +493,8 @@ fn straight_max_offset_mm(seed: u64) -> Result<f64, String> {
 
 /// The antenna's offset across the row of the machine standing on a 3 % cross slope, over
 /// `h · sin(roll)`.
-fn lever_arm_ratio(seed: u64) -> Result<f64, String> {
-    let mut s = flat(false)?;
+fn lever_arm_ratio(seed: u64, machine: &Machine) -> Result<f64, String> {
+    let mut s = flat(false, machine)?;
     cross_slope(&mut s, 0.03);
     uniform_ground(&mut s);
     s.run.duration_s = 3.0;
@@ -516,8 +522,8 @@ fn lever_arm_ratio(seed: u64) -> Result<f64, String> {
 
 /// The mean of the controller's tilt-corrected offset minus the true offset over the
 /// second half of a noise-free row along a 3 % cross slope, cm.
-fn tilt_estimate_error_cm(seed: u64) -> Result<f64, String> {
-    let mut s = builtin("paper-row-0.7")?;
+fn tilt_estimate_error_cm(seed: u64, machine: &Machine) -> Result<f64, String> {
+    let mut s = builtin("paper-row-0.7", machine)?;
     cross_slope(&mut s, 0.03);
     every_noise_off(&mut s);
     let out = run(&s, seed, true).map_err(|e| e.to_string())?;
@@ -535,8 +541,8 @@ fn tilt_estimate_error_cm(seed: u64) -> Result<f64, String> {
 
 /// The rear wheels' sinkage over the soft layer's depth on the paper's row at 0.7 m/s,
 /// sampled every 0.2 s after 5 s where the layer is deeper than 1 cm.
-fn sinkage_over_depth(seed: u64) -> Result<f64, String> {
-    let s = builtin("paper-row-0.7")?;
+fn sinkage_over_depth(seed: u64, machine: &Machine) -> Result<f64, String> {
+    let s = builtin("paper-row-0.7", machine)?;
     let mut sim = Simulation::new(&s, seed, false).map_err(|e| e.to_string())?;
     let (mut sum, mut n) = (0.0, 0u64);
     let every = (s.run.physics_hz * 0.2).round().max(1.0) as u64;
@@ -559,13 +565,16 @@ fn sinkage_over_depth(seed: u64) -> Result<f64, String> {
         .ok_or_else(|| "no sample".into())
 }
 
-/// Run `experiments` over `seeds`, on `threads` workers (all cores when `None`), in a
-/// deterministic order. A seed whose measurement fails makes its experiment fail.
+/// Run `experiments` over `seeds` on `machine`, on `threads` workers (all cores when
+/// `None`), in a deterministic order. A seed whose measurement fails makes its experiment
+/// fail; a field of `machine` that a scenario refuses is an error naming it.
 pub fn run_suite(
     experiments: &[Experiment],
     seeds: &[u64],
     threads: Option<usize>,
+    machine: &Machine,
 ) -> Result<Vec<Record>, String> {
+    builtin("paper-row-0.7", machine)?;
     use rayon::prelude::*;
     let mut builder = rayon::ThreadPoolBuilder::new();
     if let Some(n) = threads {
@@ -578,7 +587,7 @@ pub fn run_suite(
     let values: Vec<Result<f64, String>> = pool.install(|| {
         jobs.par_iter()
             .with_max_len(1)
-            .map(|&(e, s)| measure(experiments[e].measure, s))
+            .map(|&(e, s)| measure(experiments[e].measure, s, machine))
             .collect()
     });
     Ok(experiments
@@ -617,6 +626,20 @@ pub fn run_suite(
             }
         })
         .collect())
+}
+
+/// The records as a markdown table, after a line naming the fields of `machine` when it
+/// sets any (without, the same bytes as [`markdown`]).
+pub fn markdown_on(records: &[Record], machine: &Machine) -> String {
+    if machine.is_empty() {
+        return markdown(records);
+    }
+    let fields: Vec<String> = machine.iter().map(|(p, v)| format!("`{p}={v}`")).collect();
+    format!(
+        "On the built-ins with {} set on every experiment's scenario.\n\n{}",
+        fields.join(", "),
+        markdown(records)
+    )
 }
 
 /// The records as a markdown table.
