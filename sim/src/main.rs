@@ -280,7 +280,7 @@ enum Command {
         #[arg(long)]
         threads: Option<usize>,
         /// Seeds per experiment (1, 2, ..., at most 1000).
-        #[arg(long, default_value_t = 8)]
+        #[arg(long, default_value_t = sim::lab::validate::DEFAULT_SEEDS)]
         seeds: u32,
         /// Set a scenario field on every experiment's scenario, e.g.
         /// terrain.hardpan_depth_field.sigma=0.021288 (repeatable): the suite on another

@@ -398,9 +398,6 @@ fn write_json(path: &Path, v: &impl Serialize) -> Result<()> {
     atomic::write_synced(path, format!("{}\n", serde_json::to_string_pretty(v)?))
 }
 
-/// Seeds of the check on `paddysim validate`'s published tier.
-const VALIDATE_SEEDS: u64 = 8;
-
 /// `paddysim validate`'s published tier on the fitted machine (the file's `set` and the
 /// adopted values on every experiment's scenario), a check the fit did not see: writes
 /// `fitted-validate.md` and `fitted-validate.json` and returns calibration.md's section.
@@ -418,7 +415,7 @@ fn validate_fitted(
         .into_iter()
         .filter(|e| e.tier == Tier::Published)
         .collect();
-    let seeds: Vec<u64> = (1..=VALIDATE_SEEDS).collect();
+    let seeds: Vec<u64> = (1..=u64::from(validate::DEFAULT_SEEDS)).collect();
     let head = "\n## `paddysim validate`'s published tier on the fitted machine\n\n";
     match validate::run_suite(&published, &seeds, threads, &machine) {
         Ok(records) => {
@@ -430,8 +427,9 @@ fn validate_fitted(
             write_json(&outdir::under(out, "fitted-validate.json")?, &records)?;
             let within = records.iter().filter(|r| r.pass).count();
             Ok(format!(
-                "{head}{within} of {} experiments within their bands ({VALIDATE_SEEDS} seeds; `fitted-validate.md`).\n",
-                records.len()
+                "{head}{within} of {} experiments within their bands ({} seeds; `fitted-validate.md`).\n",
+                records.len(),
+                seeds.len()
             ))
         }
         Err(e) => Ok(format!("{head}Not run: {e}.\n")),

@@ -14,6 +14,10 @@ use scenarios::Scenario;
 use serde::{Deserialize, Serialize};
 use serde_json::Value;
 
+/// Seeds per experiment unless told otherwise (`paddysim validate --seeds`, and the check
+/// `paddysim calibrate` runs on its fit).
+pub const DEFAULT_SEEDS: u32 = 8;
+
 /// Which experiments: the checks that must hold now, or the published measurements.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
@@ -574,6 +578,8 @@ pub fn run_suite(
     threads: Option<usize>,
     machine: &Machine,
 ) -> Result<Vec<Record>, String> {
+    // A field the base row refuses is the caller's error, named once here, rather than a
+    // failed seed in every experiment.
     builtin("paper-row-0.7", machine)?;
     use rayon::prelude::*;
     let mut builder = rayon::ThreadPoolBuilder::new();

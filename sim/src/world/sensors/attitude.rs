@@ -249,9 +249,8 @@ impl AttitudeSensor {
     /// where a sample's heading and its rate's one-step difference read it (the window
     /// reaches half a step further, far beyond any rounding of the step times, so none can
     /// be skipped; the test below checks it at a rate the output's is no multiple of).
-    /// Elsewhere the crab
-    /// given is not read, so a caller may leave the field unevaluated there: the paper
-    /// machine's 64-wave crab at every 200 Hz step cost a quarter of a run.
+    /// Elsewhere the crab given is not read, so a caller may leave the field unevaluated
+    /// there: the paper machine's 64-wave crab at every 200 Hz step cost a third of a run.
     pub fn reads_crab_at(&self, t_s: f64, dt_s: f64) -> bool {
         self.lag.is_some()
             || !dt_s.is_finite()
